@@ -1,0 +1,59 @@
+/* cli.h - shared pieces of the brk tool. The tool uses only <brk.h>. */
+#ifndef BRK_CLI_H
+#define BRK_CLI_H
+
+#include <brk.h>
+#include <stdint.h>
+#include <stdio.h>
+
+/* Exit statuses, documented in brk(1). */
+#define CLI_OK 0
+#define CLI_FAIL 1
+#define CLI_USAGE 2
+
+/* Commands: argv[0] is the command name; getopt state is reset before. */
+int cmd_info(int argc, char **argv);
+int cmd_dt(int argc, char **argv);
+int cmd_register(int argc, char **argv);
+int cmd_analyze(int argc, char **argv);
+int cmd_perturb(int argc, char **argv);
+int cmd_params(int argc, char **argv);
+
+/* "brk: FILE: message" (FILE may be NULL) on stderr. */
+void cli_error(const char *file, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+/* A usage error of COMMAND: message, then a hint to -h; returns CLI_USAGE. */
+int cli_usage(const char *command, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+/* Reports a library failure on FILE: "brk: FILE: <last error or strerror>".
+ * Returns CLI_FAIL. */
+int cli_fail(brk_ctx *ctx, const char *file, brk_status st);
+
+/* A context with the given seed whose warnings go to stderr as
+ * "brk: warning: ..." and whose progress goes to stderr when it is a
+ * terminal. NULL (after a message) if it cannot be made. */
+brk_ctx *cli_context(uint64_t seed);
+
+/* Parses "name=value" and sets the parameter; CLI_OK or CLI_USAGE. */
+int cli_param(brk_ctx *ctx, const char *command, const char *assignment);
+/* Number parsing with full checks; 0 on success, -1 otherwise. */
+int cli_parse_u64(const char *s, uint64_t *out);
+int cli_parse_double(const char *s, double *out);
+
+/* Reads a map; CLI_OK or CLI_FAIL after the message. */
+int cli_read_map(brk_ctx *ctx, const char *path, brk_grid **out);
+
+/* Writes text to PATH ("-" = stdout) through a temporary file renamed into
+ * place; CLI_OK or CLI_FAIL after the message. */
+int cli_write_text(const char *path, const char *text, size_t len);
+
+/* Whether stderr is a terminal (progress output). */
+int cli_stderr_is_tty(void);
+
+#endif

@@ -1,0 +1,252 @@
+/* main.c - brk: map brokenness from the command line. */
+#define _POSIX_C_SOURCE 200809L
+#include "cli.h"
+
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+static const struct {
+    const char *name;
+    int (*fn)(int, char **);
+    const char *summary;
+} commands[] = {
+    {"info", cmd_info, "size, resolution, origin and cell counts of a map"},
+    {"dt", cmd_dt, "Manhattan distance transform as a 16-bit PNG"},
+    {"register", cmd_register, "register a map onto a reference"},
+    {"analyze", cmd_analyze, "degree of brokenness of a map"},
+    {"perturb", cmd_perturb, "make a broken map with ground truth"},
+    {"params", cmd_params, "list the parameters accepted by -P"},
+};
+#define NCOMMANDS (sizeof commands / sizeof commands[0])
+
+static void usage(FILE *f)
+{
+    size_t i;
+    fprintf(f, "usage: brk [-hV] command [options] file ...\n\ncommands:\n");
+    for (i = 0; i < NCOMMANDS; i++)
+        fprintf(f, "  %-10s %s\n", commands[i].name, commands[i].summary);
+    fprintf(f, "\nRun 'brk command -h' for the options of a command; "
+               "see brk(1).\n");
+}
+
+void cli_error(const char *file, const char *fmt, ...)
+{
+    va_list ap;
+    fputs("brk: ", stderr);
+    if (file)
+        fprintf(stderr, "%s: ", file);
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fputc('\n', stderr);
+}
+
+int cli_usage(const char *command, const char *fmt, ...)
+{
+    va_list ap;
+    fprintf(stderr, "brk %s: ", command);
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fprintf(stderr, "\nTry 'brk %s -h'.\n", command);
+    return CLI_USAGE;
+}
+
+int cli_fail(brk_ctx *ctx, const char *file, brk_status st)
+{
+    const char *msg = ctx ? brk_ctx_last_error(ctx) : "";
+    if (!msg[0])
+        msg = brk_strerror(st);
+    /* Library messages about files already start with the file's name. */
+    if (file && strncmp(msg, file, strlen(file)) == 0)
+        file = NULL;
+    cli_error(file, "%s", msg);
+    return CLI_FAIL;
+}
+
+int cli_stderr_is_tty(void) { return isatty(2); }
+
+static void log_to_stderr(void *ud, brk_log_level level, const char *msg)
+{
+    (void)ud;
+    if (level == BRK_LOG_WARNING)
+        fprintf(stderr, "brk: warning: %s\n", msg);
+    else if (level == BRK_LOG_INFO && cli_stderr_is_tty())
+        fprintf(stderr, "brk: %s\n", msg);
+}
+
+brk_ctx *cli_context(uint64_t seed)
+{
+    brk_ctx *ctx = NULL;
+    brk_status st = brk_ctx_new(&ctx, seed);
+    if (st != BRK_OK) {
+        cli_error(NULL, "%s", brk_strerror(st));
+        return NULL;
+    }
+    brk_ctx_set_log(ctx, log_to_stderr, NULL);
+    return ctx;
+}
+
+int cli_parse_u64(const char *s, uint64_t *out)
+{
+    char *end;
+    unsigned long long v;
+    if (!s || !*s || *s == '-')
+        return -1;
+    errno = 0;
+    v = strtoull(s, &end, 10);
+    if (errno || *end)
+        return -1;
+    *out = (uint64_t)v;
+    return 0;
+}
+
+int cli_parse_double(const char *s, double *out)
+{
+    char *end;
+    double v;
+    if (!s || !*s)
+        return -1;
+    errno = 0;
+    v = strtod(s, &end);
+    if (errno || *end || isnan(v) || isinf(v))
+        return -1;
+    *out = v;
+    return 0;
+}
+
+int cli_param(brk_ctx *ctx, const char *command, const char *assignment)
+{
+    char name[64];
+    const char *eq = strchr(assignment, '=');
+    double v;
+    brk_param p;
+    brk_status st;
+    if (!eq || eq == assignment || (size_t)(eq - assignment) >= sizeof name)
+        return cli_usage(command, "-P wants name=value, not '%s'",
+                         assignment);
+    memcpy(name, assignment, (size_t)(eq - assignment));
+    name[eq - assignment] = '\0';
+    if (brk_param_from_name(name, &p) != BRK_OK)
+        return cli_usage(command,
+                         "unknown parameter '%s' (brk params lists them)",
+                         name);
+    if (cli_parse_double(eq + 1, &v) != 0)
+        return cli_usage(command, "parameter %s: '%s' is not a number", name,
+                         eq + 1);
+    st = brk_param_set(ctx, p, v);
+    if (st != BRK_OK)
+        return cli_usage(command, "%s", brk_ctx_last_error(ctx));
+    return CLI_OK;
+}
+
+int cli_read_map(brk_ctx *ctx, const char *path, brk_grid **out)
+{
+    brk_status st = brk_grid_read(ctx, path, out);
+    if (st != BRK_OK)
+        return cli_fail(ctx, path, st);
+    return CLI_OK;
+}
+
+int cli_write_text(const char *path, const char *text, size_t len)
+{
+    char *tmp;
+    FILE *f;
+    int ok;
+    if (strcmp(path, "-") == 0) {
+        if (fwrite(text, 1, len, stdout) != len || fflush(stdout) != 0) {
+            cli_error("stdout", "%s", strerror(errno));
+            return CLI_FAIL;
+        }
+        return CLI_OK;
+    }
+    tmp = malloc(strlen(path) + 16);
+    if (!tmp) {
+        cli_error(path, "out of memory");
+        return CLI_FAIL;
+    }
+    sprintf(tmp, "%s.tmp%ld", path, (long)getpid());
+    f = fopen(tmp, "wb");
+    if (!f) {
+        cli_error(path, "cannot create: %s", strerror(errno));
+        free(tmp);
+        return CLI_FAIL;
+    }
+    ok = fwrite(text, 1, len, f) == len;
+    ok = (fclose(f) == 0) && ok;
+    if (!ok || rename(tmp, path) != 0) {
+        cli_error(path, "cannot write: %s", strerror(errno));
+        remove(tmp);
+        free(tmp);
+        return CLI_FAIL;
+    }
+    free(tmp);
+    return CLI_OK;
+}
+
+int cmd_params(int argc, char **argv)
+{
+    size_t i;
+    brk_param p;
+    (void)argv;
+    if (argc > 1 && (strcmp(argv[1], "-h") == 0 ||
+                     strcmp(argv[1], "--help") == 0)) {
+        printf("usage: brk params\n\nLists every parameter that -P "
+               "name=value accepts, with bounds and default.\n");
+        return CLI_OK;
+    }
+    if (argc > 1)
+        return cli_usage("params", "takes no arguments");
+    printf("%-20s %-10s %-22s %s\n", "name", "default", "bounds",
+           "description");
+    for (i = 0; brk_param_at(i, &p) == BRK_OK; i++) {
+        brk_bounds b;
+        double def;
+        char bounds[64];
+        brk_param_bounds(p, &b, &def);
+        snprintf(bounds, sizeof bounds, "[%g, %g]", b.lower, b.upper);
+        printf("%-20s %-10g %-22s %s%s\n", brk_param_name(p), def, bounds,
+               brk_param_description(p),
+               brk_param_is_integer(p) ? " (integer)" : "");
+    }
+    return CLI_OK;
+}
+
+int main(int argc, char **argv)
+{
+    size_t i;
+    const char *cmd;
+    if (argc < 2) {
+        usage(stderr);
+        return CLI_USAGE;
+    }
+    cmd = argv[1];
+    if (strcmp(cmd, "-h") == 0 || strcmp(cmd, "--help") == 0) {
+        usage(stdout);
+        return CLI_OK;
+    }
+    if (strcmp(cmd, "-V") == 0 || strcmp(cmd, "--version") == 0) {
+        printf("brk %s (libbrk %s)\n", BRK_VERSION_STRING,
+               brk_version_string());
+        return CLI_OK;
+    }
+    if (cmd[0] == '-') {
+        fprintf(stderr, "brk: unknown option '%s'\n", cmd);
+        usage(stderr);
+        return CLI_USAGE;
+    }
+    for (i = 0; i < NCOMMANDS; i++)
+        if (strcmp(cmd, commands[i].name) == 0) {
+            optind = 1;
+            opterr = 0;
+            return commands[i].fn(argc - 1, argv + 1);
+        }
+    fprintf(stderr, "brk: unknown command '%s'\n", cmd);
+    usage(stderr);
+    return CLI_USAGE;
+}
