@@ -140,6 +140,29 @@ static inline double brki_param(const brk_ctx *ctx, int index)
 brk_status brki_check_size(brk_ctx *ctx, size_t width, size_t height,
                            const char *what);
 
+/* Every parameter to its default (params.c). */
+void brki_params_init(double *params);
+
+/* Exact L1 distance transform on a raw row-major byte mask (nonzero =
+ * target) of w x h, min(d, max_dist), into out[w*h]; BRK_DT_INFINITY
+ * everywhere when no byte is set and max_dist is BRK_DT_INFINITY. No
+ * allocation. dt_manhattan.c; brk_dt_manhattan() is built on it. */
+void brki_dt_l1(const uint8_t *mask, size_t w, size_t h, uint32_t max_dist,
+                uint32_t *out);
+
+/* Atomic output (io_write.c): opens a temporary file beside `path`;
+ * brki_out_commit() closes it and renames it into place, brki_out_abort()
+ * closes and removes it. Errors name `path`. */
+typedef struct brki_out {
+    void *file; /* FILE* */
+    char *tmp_path;
+    const char *path;
+    const brk_allocator *alloc;
+} brki_out;
+brk_status brki_out_open(brk_ctx *ctx, brki_out *o, const char *path);
+brk_status brki_out_commit(brk_ctx *ctx, brki_out *o);
+void brki_out_abort(brki_out *o);
+
 /* Monotonic wall-clock seconds (for reports only; never for results). */
 double brki_now(void);
 

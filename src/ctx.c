@@ -7,7 +7,6 @@
 #include <string.h>
 #include <time.h>
 
-void brki_params_init(double *params); /* params.c */
 
 static void *std_malloc(void *ud, size_t n) { (void)ud; return malloc(n); }
 static void *std_realloc(void *ud, void *p, size_t n)

@@ -82,8 +82,6 @@ static const param_def table[BRKI_P_COUNT] = {
      "share of the map's free cells turned occupied (salt noise)"},
 };
 
-void brki_params_init(double *params); /* used by ctx.c */
-
 void brki_params_init(double *params)
 {
     int i;
