@@ -1,4 +1,14 @@
-# GNU Makefile for libbrk. See README.md; meson.build gives the same result.
+# GNU Makefile for libbrk (modelled on zstd's lib/Makefile).
+# meson.build gives the same installed tree; .ci/run compares the two.
+#
+#   make [all|lib|cli]      libbrk.a, libbrk.so.X.Y.Z (+ symlinks), brk, libbrk.pc
+#   make check              every tests/test_* and tests/test_cli.sh
+#   make check-all          check + check-python + check-matlab (where present)
+#   make install            PREFIX=/usr/local DESTDIR= (LIBDIR, BINDIR, ... too)
+#   make man-lint bench mex python uninstall clean
+#
+# Private build directory: make B=/tmp/build-me check
+
 PREFIX ?= /usr/local
 EXEC_PREFIX ?= $(PREFIX)
 BINDIR ?= $(EXEC_PREFIX)/bin
@@ -10,10 +20,18 @@ DESTDIR ?=
 
 CC ?= cc
 CFLAGS ?= -O2 -g
-WARN = -std=c99 -Wall -Wextra -Werror -pedantic
+LDFLAGS ?=
+AR ?= ar
+INSTALL ?= install
 PKG_CONFIG ?= pkg-config
+PYTHON ?= python3
+MANDOC ?= mandoc
 PNG ?= auto
+# Output format of cmocka in `make check` (meson sets TAP).
+CMOCKA_MESSAGE_OUTPUT ?= STDOUT
+WARN = -std=c99 -Wall -Wextra -Werror -pedantic
 
+# The version lives in include/brk.h only (scripts/version.sh for meson).
 VERSION_MAJOR := $(shell sed -n 's/^\#define BRK_VERSION_MAJOR \([0-9]*\).*/\1/p' include/brk.h)
 VERSION_MINOR := $(shell sed -n 's/^\#define BRK_VERSION_MINOR \([0-9]*\).*/\1/p' include/brk.h)
 VERSION_PATCH := $(shell sed -n 's/^\#define BRK_VERSION_PATCH \([0-9]*\).*/\1/p' include/brk.h)
@@ -34,15 +52,29 @@ CLI_SRC := $(sort $(wildcard src/cli/*.c))
 LIB_OBJ := $(LIB_SRC:src/%.c=$(B)/obj/%.o)
 PIC_OBJ := $(LIB_SRC:src/%.c=$(B)/pic/%.o)
 CLI_OBJ := $(CLI_SRC:src/cli/%.c=$(B)/cli/%.o)
+# test_abi uses only brk.h and the shared library; the others link the
+# static library, which also carries the internal brki_* functions.
 TEST_SRC := $(sort $(wildcard tests/test_*.c))
 TESTS := $(TEST_SRC:tests/%.c=$(B)/tests/%)
+UNIT_TESTS := $(filter-out $(B)/tests/test_abi,$(TESTS))
+BENCH_SRC := $(sort $(wildcard bench/*.c))
+BENCHES := $(BENCH_SRC:bench/%.c=$(B)/bench/%)
+MAN1 := $(sort $(wildcard man/*.1))
+MAN3 := $(sort $(wildcard man/*.3))
 
 ALL_CFLAGS = $(WARN) $(CFLAGS) -Iinclude -Isrc -fvisibility=hidden $(PNG_CFLAGS)
 LIBS = $(PNG_LIBS) -lm
 SONAME := libbrk.so.$(VERSION_MAJOR)
 SHLIB := $(B)/libbrk.so.$(VERSION)
+CMOCKA_CFLAGS = $(shell $(PKG_CONFIG) --cflags cmocka)
+CMOCKA_LIBS = $(shell $(PKG_CONFIG) --libs cmocka)
+TEST_ENV = BRK_TEST_DATA=$(CURDIR)/tests/data \
+           CMOCKA_MESSAGE_OUTPUT=$(CMOCKA_MESSAGE_OUTPUT)
 
-.PHONY: all lib cli check install uninstall clean man-lint bench
+.PHONY: all lib cli check check-unit check-cli check-python check-matlab \
+        check-all install uninstall clean man-lint bench mex python
+.DELETE_ON_ERROR:
+
 all: lib cli $(B)/libbrk.pc
 
 lib: $(B)/libbrk.a $(SHLIB)
@@ -63,26 +95,114 @@ $(B)/libbrk.a: $(LIB_OBJ)
 	$(AR) rcs $@ $^
 $(SHLIB): $(PIC_OBJ) src/libbrk.map
 	$(CC) -shared -Wl,-soname,$(SONAME) -Wl,--version-script=src/libbrk.map \
-	  $(LDFLAGS) -o $@ $(PIC_OBJ) $(LIBS)
+	  -Wl,--no-undefined $(CFLAGS) $(LDFLAGS) -o $@ $(PIC_OBJ) $(LIBS)
 	ln -sf libbrk.so.$(VERSION) $(B)/$(SONAME)
 	ln -sf $(SONAME) $(B)/libbrk.so
 
+# The tool links the static library, so build/brk runs from the tree.
 $(B)/brk: $(CLI_OBJ) $(B)/libbrk.a
-	$(CC) $(LDFLAGS) -o $@ $(CLI_OBJ) $(B)/libbrk.a $(LIBS)
+	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $(CLI_OBJ) $(B)/libbrk.a $(LIBS)
 
-$(B)/libbrk.pc: src/libbrk.pc.in include/brk.h
-	sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@LIBDIR@|$(LIBDIR)|' \
-	    -e 's|@INCLUDEDIR@|$(INCLUDEDIR)|' -e 's|@VERSION@|$(VERSION)|' \
-	    -e 's|@REQUIRES_PRIVATE@|$(REQUIRES_PRIVATE)|' $< > $@
+# Directories under PREFIX are written relative to ${prefix}, as meson does;
+# an empty Requires.private line is dropped.
+PC_LIBDIR = $(patsubst $(PREFIX)/%,$${prefix}/%,$(LIBDIR))
+PC_INCLUDEDIR = $(patsubst $(PREFIX)/%,$${prefix}/%,$(INCLUDEDIR))
+$(B)/libbrk.pc: src/libbrk.pc.in include/brk.h Makefile
+	@mkdir -p $(@D)
+	sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@LIBDIR@|$(PC_LIBDIR)|' \
+	    -e 's|@INCLUDEDIR@|$(PC_INCLUDEDIR)|' -e 's|@VERSION@|$(VERSION)|' \
+	    -e 's|@REQUIRES_PRIVATE@|$(REQUIRES_PRIVATE)|' \
+	    -e '/^Requires.private: *$$/d' $< > $@
+
+# ---- tests -------------------------------------------------------------
+$(B)/tests/test_abi: tests/test_abi.c include/brk.h $(SHLIB)
+	@mkdir -p $(@D)
+	$(CC) $(WARN) $(CFLAGS) -Iinclude $(CMOCKA_CFLAGS) -o $@ $< \
+	  -L$(B) -lbrk -Wl,-rpath,$(abspath $(B)) $(LDFLAGS) $(CMOCKA_LIBS)
 
 $(B)/tests/%: tests/%.c tests/brk_test.h $(B)/libbrk.a
 	@mkdir -p $(@D)
-	$(CC) $(WARN) $(CFLAGS) -Iinclude -Isrc $(PNG_CFLAGS) $(shell $(PKG_CONFIG) --cflags cmocka) \
-	  -o $@ $< $(B)/libbrk.a $(shell $(PKG_CONFIG) --libs cmocka) $(LIBS)
+	$(CC) $(WARN) $(CFLAGS) -Iinclude -Isrc $(PNG_CFLAGS) $(CMOCKA_CFLAGS) \
+	  -o $@ $< $(B)/libbrk.a $(LDFLAGS) $(CMOCKA_LIBS) $(LIBS)
 
+# Runs every test even after a failure, then one closing line
+# "check: N passed, N failed" and a non-zero status on any failure.
 check: $(TESTS) $(B)/brk
-	@set -e; for t in $(TESTS); do echo "== $$t"; BRK_TEST_DATA=tests/data $$t; done
-	@BRK=$(B)/brk sh tests/test_cli.sh
+	@pass=0; fail=0; failed=; \
+	for t in $(TESTS); do \
+	  echo "== $$t"; \
+	  if $(TEST_ENV) $$t; then pass=$$((pass+1)); \
+	  else fail=$$((fail+1)); failed="$$failed $$t"; fi; \
+	done; \
+	echo "== tests/test_cli.sh"; \
+	if BRK=$(CURDIR)/$(B)/brk $(TEST_ENV) sh tests/test_cli.sh; then \
+	  pass=$$((pass+1)); else fail=$$((fail+1)); failed="$$failed cli"; fi; \
+	[ -z "$$failed" ] || echo "failed:$$failed"; \
+	echo "check: $$pass passed, $$fail failed"; \
+	[ $$fail -eq 0 ]
+
+# The bindings' tests, when the bindings are there.
+check-python:
+	@if [ -f bindings/python/pyproject.toml ] || [ -f bindings/python/setup.py ]; then \
+	  set -e; $(PYTHON) -m pip install -q ./bindings/python && \
+	  cd bindings/python && $(PYTHON) -m pytest -q tests; \
+	else echo "check-python: no bindings/python package yet, nothing to test"; fi
+
+check-matlab:
+	@if [ -f bindings/matlab/Makefile ]; then \
+	  $(MAKE) -C bindings/matlab check; \
+	elif [ -f bindings/matlab/tests/test_brk.m ]; then \
+	  cd bindings/matlab && octave --no-gui --no-window-system --quiet \
+	    --eval "make; cd tests; test_brk"; \
+	else echo "check-matlab: no bindings/matlab tests yet, nothing to test"; fi
+
+check-all: check check-python check-matlab
+
+# ---- bindings, benchmarks, man pages ------------------------------------
+mex:
+	@if [ -f bindings/matlab/Makefile ]; then $(MAKE) -C bindings/matlab; \
+	elif [ -f bindings/matlab/make.m ]; then \
+	  cd bindings/matlab && octave --no-gui --no-window-system --quiet --eval make; \
+	else echo "mex: bindings/matlab has no Makefile or make.m yet" >&2; exit 1; fi
+
+python:
+	$(PYTHON) -m pip install ./bindings/python
+
+$(B)/bench/%: bench/%.c $(B)/libbrk.a
+	@mkdir -p $(@D)
+	$(CC) $(WARN) $(CFLAGS) -Iinclude -Isrc $(PNG_CFLAGS) -o $@ $< \
+	  $(B)/libbrk.a $(LDFLAGS) $(LIBS)
+bench: $(BENCHES)
+	@[ -n "$(BENCHES)" ] || echo "bench: no bench/*.c"
+	@for b in $(BENCHES); do echo "built $$b"; done
+
+# mandoc exits non-zero on any WARNING or ERROR (-Wwarning); STYLE notes such
+# as "referenced manual not found" depend on what is installed and pass.
+man-lint:
+	$(MANDOC) -Tlint -Wwarning $(MAN1) $(MAN3)
+
+# ---- install -------------------------------------------------------------
+install: all
+	$(INSTALL) -d $(DESTDIR)$(BINDIR) $(DESTDIR)$(LIBDIR) \
+	  $(DESTDIR)$(INCLUDEDIR) $(DESTDIR)$(PKGCONFIGDIR) \
+	  $(DESTDIR)$(MANDIR)/man1 $(DESTDIR)$(MANDIR)/man3
+	$(INSTALL) -m 755 $(B)/brk $(DESTDIR)$(BINDIR)/brk
+	$(INSTALL) -m 755 $(SHLIB) $(DESTDIR)$(LIBDIR)/libbrk.so.$(VERSION)
+	ln -sf libbrk.so.$(VERSION) $(DESTDIR)$(LIBDIR)/$(SONAME)
+	ln -sf $(SONAME) $(DESTDIR)$(LIBDIR)/libbrk.so
+	$(INSTALL) -m 644 $(B)/libbrk.a $(DESTDIR)$(LIBDIR)/libbrk.a
+	$(INSTALL) -m 644 include/brk.h $(DESTDIR)$(INCLUDEDIR)/brk.h
+	$(INSTALL) -m 644 $(B)/libbrk.pc $(DESTDIR)$(PKGCONFIGDIR)/libbrk.pc
+	$(INSTALL) -m 644 $(MAN1) $(DESTDIR)$(MANDIR)/man1
+	$(INSTALL) -m 644 $(MAN3) $(DESTDIR)$(MANDIR)/man3
+
+uninstall:
+	rm -f $(DESTDIR)$(BINDIR)/brk $(DESTDIR)$(LIBDIR)/libbrk.so.$(VERSION) \
+	  $(DESTDIR)$(LIBDIR)/$(SONAME) $(DESTDIR)$(LIBDIR)/libbrk.so \
+	  $(DESTDIR)$(LIBDIR)/libbrk.a $(DESTDIR)$(INCLUDEDIR)/brk.h \
+	  $(DESTDIR)$(PKGCONFIGDIR)/libbrk.pc
+	rm -f $(MAN1:man/%=$(DESTDIR)$(MANDIR)/man1/%) \
+	  $(MAN3:man/%=$(DESTDIR)$(MANDIR)/man3/%)
 
 clean:
 	rm -rf $(B)
