@@ -6,7 +6,11 @@ test_env.set('BRK_TEST_DATA', meson.current_source_dir() / 'data')
 test_env.set('CMOCKA_MESSAGE_OUTPUT', 'TAP')
 
 unit_tests = [
+  'ctx',
   'grid',
+  'params',
+  'rng',
+  'status',
 ]
 slow_tests = [
 ]
@@ -21,6 +25,17 @@ foreach name : unit_tests + slow_tests
     suite: slow_tests.contains(name) ? 'slow' : 'unit',
     timeout: slow_tests.contains(name) ? 300 : 60)
 endforeach
+
+# test_abi: only <brk.h> and the SHARED library, as a client sees it.
+if get_option('default_library') != 'static'
+  libbrk_shared = get_option('default_library') == 'both' ? libbrk.get_shared_lib() : libbrk
+  test_abi = executable('test_abi', 'test_abi.c',
+    include_directories: inc,
+    link_with: libbrk_shared,
+    dependencies: [cmocka_dep, m_dep],
+    install: false)
+  test('abi', test_abi, env: test_env, protocol: 'tap', suite: 'unit')
+endif
 
 if get_option('cli')
   cli_env = environment()
