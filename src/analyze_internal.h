@@ -1,0 +1,101 @@
+/*
+ * analyze_internal.h - internals of the brokenness analysis, shared by
+ * analyze.c (the loop of Algorithm 1), mask.c (masking by region growing)
+ * and report.c (the brk_report object). Not installed.
+ */
+#ifndef BRK_ANALYZE_INTERNAL_H
+#define BRK_ANALYZE_INTERNAL_H
+
+#include "brk_internal.h"
+
+/* ---- report ------------------------------------------------------------ */
+
+typedef struct brki_report_part {
+    brk_pose2 pose;    /* absolute: map cells -> reference cells */
+    size_t cells;      /* #L_i after the final labelling          */
+    double score;      /* Psi of the registration that found it  */
+    double confidence;
+} brki_report_part;
+
+typedef struct brki_report_round {
+    double score, region_cells, time, confidence, accepted;
+} brki_report_round;
+
+struct brk_report {
+    brk_allocator alloc;
+    size_t width, height;      /* the map's size                       */
+    uint16_t *labels;          /* width * height, row-major            */
+    size_t n_parts, cap_parts;
+    brki_report_part *parts;
+    size_t n_rounds, cap_rounds;
+    brki_report_round *rounds;
+    size_t occupied;           /* #L^M                                 */
+    size_t unassigned;         /* occupied cells in no partition       */
+    double time;               /* seconds, whole run                   */
+    uint64_t seed;
+    double resolution;         /* the map's, 0 if unknown              */
+};
+
+/* An empty report for a width x height map (labels all zero). */
+brk_status brki_report_new(brk_ctx *ctx, size_t width, size_t height,
+                           brk_report **out);
+/* Appends a partition / a round; BRK_E_NO_MEMORY on failure. */
+brk_status brki_report_add_part(brk_ctx *ctx, brk_report *r,
+                                const brki_report_part *part);
+brk_status brki_report_add_round(brk_ctx *ctx, brk_report *r,
+                                 const brki_report_round *round);
+
+/* ---- masking ------------------------------------------------------------ */
+
+/* Label value of an occupied map cell that is still in T (unexplained). */
+#define BRKI_LABEL_REMAINING ((uint16_t)BRK_LABEL_UNASSIGNED)
+
+typedef struct brki_masker brki_masker;
+
+/* Precomputes what masking needs: the reference's truncated L1 distance
+ * field and the wall direction of its nearest occupied cell, the map's
+ * local wall directions, both maps' cell spacing, and from them the
+ * tolerances (mask_dist <= 0: automatic). */
+brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
+                           const brk_grid *map, double mask_dist,
+                           double direction_tol_deg, brki_masker **out);
+void brki_masker_free(brki_masker *m);
+
+/* The occupied map cells (row-major indices, raster order). */
+size_t brki_masker_occupied(const brki_masker *m, const uint32_t **cells);
+/* The tolerances in use: L1 distance to R (cells) and the gap region
+ * growing bridges (Chebyshev, cells); the measured median spacings. */
+int brki_masker_dist_tol(const brki_masker *m);
+int brki_masker_gap(const brki_masker *m);
+double brki_masker_spacing(const brki_masker *m, int of_reference);
+
+/* Whether map cell `cell` (row-major index) lies on R under `pose`: within
+ * the distance tolerance of an occupied reference cell, and, where both
+ * have a clear wall direction, with directions that agree. */
+int brki_mask_agrees(const brki_masker *m, size_t cell,
+                     const brk_pose2 *pose);
+
+/* The largest region of cells labelled BRKI_LABEL_REMAINING that agree
+ * under `pose`, connected across gaps up to the masker's gap. Writes its
+ * cell indices into region (room for every occupied cell) and returns its
+ * size. */
+size_t brki_mask_grow(brki_masker *m, const uint16_t *labels,
+                      const brk_pose2 *pose, uint32_t *region);
+
+/* Final labelling where partitions overlap: cells that agree under the
+ * transforms of several partitions (and leftover cells that agree under
+ * one) go to the partition whose uncontested cells reach them first
+ * through agreeing cells (breadth first, gaps bridged as in growing).
+ * labels: 0, k = partition k-1, BRKI_LABEL_REMAINING; rewritten in place. */
+brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
+                             const brk_pose2 *poses, size_t n_poses,
+                             uint16_t *labels);
+
+/* Marks the reference cells that `region` explains under `pose` in
+ * ref_weight (one byte per reference cell) with `weight`, never raising a
+ * weight. */
+void brki_mask_explain(const brki_masker *m, const uint32_t *region,
+                       size_t n, const brk_pose2 *pose, uint8_t weight,
+                       uint8_t *ref_weight);
+
+#endif

@@ -1,0 +1,530 @@
+/*
+ * mask.c - the masking step of Algorithm 1: which cells of the remaining
+ * map T lie on the reference under a found transform, grown into the
+ * largest consistent region (Psi_2 = Psi_1, read cell by cell: a cell
+ * agrees when it lands within the distance tolerance of an occupied
+ * reference cell, so it adds to agr and adds little to D_psi).
+ *
+ * Two things that a distance test alone gets wrong (DESIGN.md, lessons):
+ *  - crossing walls of different partitions lie on R at the crossing, and
+ *    region growing glues them together. A cell agrees only if its local
+ *    wall direction, turned by theta, also agrees with the wall direction
+ *    of the nearest occupied reference cell (within direction_tol), where
+ *    both have a clear direction (corners and blobs have none);
+ *  - sparse maps are dots, not lines: the gap region growing bridges and
+ *    the window that measures directions come from the median spacing of
+ *    the map's own occupied cells, not from a constant.
+ * Where partitions overlap, cells that lie on R under two partitions'
+ * transforms are given, after the loop, to the partition whose uncontested
+ * cells reach them first (brki_mask_resolve), not to whichever came first.
+ */
+#include "analyze_internal.h"
+
+#include <math.h>
+#include <string.h>
+
+#define DIR_NONE 255u      /* no clear local wall direction            */
+#define COHERENCE_MIN 0.5  /* anisotropy below which a direction is none */
+#define SPACING_MAX 12     /* spacing search radius, cells             */
+#define DIST_CAP 255       /* the distance field saturates here        */
+
+struct brki_masker {
+    brk_allocator alloc;
+    size_t rw, rh, mw, mh;
+    uint8_t *rdist;  /* rw*rh: L1 distance to the nearest occupied R cell */
+    uint8_t *rdir;   /* rw*rh: wall direction (deg, 0..179) of that cell  */
+    uint8_t *mdir;   /* mw*mh: wall direction of each occupied map cell   */
+    uint8_t *flag;   /* mw*mh scratch, all zero between calls             */
+    size_t n_occ;
+    uint32_t *occ;   /* the occupied map cells, raster order             */
+    uint32_t *queue; /* n_occ scratch                                    */
+    uint32_t *cand;  /* n_occ scratch                                    */
+    int dist_tol, gap;
+    double dir_tol;  /* degrees */
+    double spacing_m, spacing_r;
+};
+
+/* Occupancy of a grid as one byte per cell, row-major. */
+static uint8_t *occupancy(const brk_allocator *a, const brk_grid *g,
+                          size_t *count)
+{
+    size_t x, y, n = 0;
+    uint8_t *o = brki_malloc(a, g->width * g->height);
+    if (!o)
+        return NULL;
+    for (y = 0; y < g->height; y++)
+        for (x = 0; x < g->width; x++) {
+            uint8_t v = (uint8_t)brki_occupied(g, x, y);
+            o[y * g->width + x] = v;
+            n += v;
+        }
+    *count = n;
+    return o;
+}
+
+/* Median Chebyshev distance from an occupied cell to its nearest other
+ * occupied cell (SPACING_MAX + 1 when none is that close). */
+static double median_spacing(const uint8_t *occ, size_t w, size_t h,
+                             size_t n_occ)
+{
+    size_t hist[SPACING_MAX + 2];
+    size_t x, y, acc = 0;
+    int d;
+    memset(hist, 0, sizeof hist);
+    if (n_occ < 2)
+        return 1.0;
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            int found = SPACING_MAX + 1;
+            if (!occ[y * w + x])
+                continue;
+            for (d = 1; d <= SPACING_MAX && found > SPACING_MAX; d++) {
+                long yy, xx;
+                long y0 = (long)y - d, y1 = (long)y + d;
+                long x0 = (long)x - d, x1 = (long)x + d;
+                for (yy = y0; yy <= y1 && found > SPACING_MAX; yy++) {
+                    long step = (yy == y0 || yy == y1) ? 1 : (x1 - x0);
+                    if (yy < 0 || yy >= (long)h)
+                        continue;
+                    for (xx = x0; xx <= x1; xx += step) {
+                        if (xx < 0 || xx >= (long)w)
+                            continue;
+                        if (occ[(size_t)yy * w + (size_t)xx]) {
+                            found = d;
+                            break;
+                        }
+                    }
+                }
+            }
+            hist[found]++;
+        }
+    for (d = 1; d <= SPACING_MAX + 1; d++) {
+        acc += hist[d];
+        if (2 * acc >= n_occ)
+            return (double)d;
+    }
+    return (double)(SPACING_MAX + 1);
+}
+
+/* Local wall direction at (x, y): principal axis of the occupied cells in
+ * the (2r+1)^2 window, in whole degrees 0..179 (x right, y down, angle from
+ * +x towards +y), DIR_NONE if the cells are too few or not elongated. */
+static uint8_t direction(const uint8_t *occ, size_t w, size_t h, size_t x,
+                         size_t y, int r)
+{
+    long n = 0, sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+    long x0 = (long)x - r, x1 = (long)x + r, y0 = (long)y - r,
+         y1 = (long)y + r, xx, yy;
+    double mx, my, cxx, cyy, cxy, tr, an, deg;
+    int q;
+    if (x0 < 0)
+        x0 = 0;
+    if (y0 < 0)
+        y0 = 0;
+    if (x1 >= (long)w)
+        x1 = (long)w - 1;
+    if (y1 >= (long)h)
+        y1 = (long)h - 1;
+    for (yy = y0; yy <= y1; yy++) {
+        const uint8_t *row = occ + (size_t)yy * w;
+        long dy = yy - (long)y;
+        for (xx = x0; xx <= x1; xx++)
+            if (row[xx]) {
+                long dx = xx - (long)x;
+                n++;
+                sx += dx;
+                sy += dy;
+                sxx += dx * dx;
+                syy += dy * dy;
+                sxy += dx * dy;
+            }
+    }
+    if (n < 3)
+        return DIR_NONE;
+    mx = (double)sx / (double)n;
+    my = (double)sy / (double)n;
+    cxx = (double)sxx / (double)n - mx * mx;
+    cyy = (double)syy / (double)n - my * my;
+    cxy = (double)sxy / (double)n - mx * my;
+    tr = cxx + cyy;
+    if (tr <= 1e-12)
+        return DIR_NONE;
+    an = sqrt((cxx - cyy) * (cxx - cyy) + 4.0 * cxy * cxy);
+    if (an < COHERENCE_MIN * tr)
+        return DIR_NONE;
+    deg = 0.5 * atan2(2.0 * cxy, cxx - cyy) * (180.0 / 3.14159265358979323846);
+    if (deg < 0.0)
+        deg += 180.0;
+    q = (int)floor(deg + 0.5);
+    if (q >= 180)
+        q -= 180;
+    return (uint8_t)q;
+}
+
+/* Truncated L1 distance to the nearest occupied cell and that cell's
+ * direction: two raster passes with the 4-neighbourhood (exact for L1). */
+static void distance_direction(const uint8_t *occ, size_t w, size_t h,
+                               int wr, uint8_t *dist, uint8_t *dir)
+{
+    size_t x, y, i;
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            i = y * w + x;
+            if (occ[i]) {
+                dist[i] = 0;
+                dir[i] = direction(occ, w, h, x, y, wr);
+            } else {
+                dist[i] = DIST_CAP;
+                dir[i] = DIR_NONE;
+            }
+        }
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            i = y * w + x;
+            if (x > 0 && dist[i - 1] + 1 < dist[i]) {
+                dist[i] = (uint8_t)(dist[i - 1] + 1);
+                dir[i] = dir[i - 1];
+            }
+            if (y > 0 && dist[i - w] + 1 < dist[i]) {
+                dist[i] = (uint8_t)(dist[i - w] + 1);
+                dir[i] = dir[i - w];
+            }
+        }
+    for (y = h; y-- > 0;)
+        for (x = w; x-- > 0;) {
+            i = y * w + x;
+            if (x + 1 < w && dist[i + 1] + 1 < dist[i]) {
+                dist[i] = (uint8_t)(dist[i + 1] + 1);
+                dir[i] = dir[i + 1];
+            }
+            if (y + 1 < h && dist[i + w] + 1 < dist[i]) {
+                dist[i] = (uint8_t)(dist[i + w] + 1);
+                dir[i] = dir[i + w];
+            }
+        }
+}
+
+static int clampi(int v, int lo, int hi)
+{
+    return v < lo ? lo : v > hi ? hi : v;
+}
+
+void brki_masker_free(brki_masker *m)
+{
+    brk_allocator a;
+    if (!m)
+        return;
+    a = m->alloc;
+    brki_free(&a, m->rdist);
+    brki_free(&a, m->rdir);
+    brki_free(&a, m->mdir);
+    brki_free(&a, m->flag);
+    brki_free(&a, m->occ);
+    brki_free(&a, m->queue);
+    brki_free(&a, m->cand);
+    brki_free(&a, m);
+}
+
+brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
+                           const brk_grid *map, double mask_dist,
+                           double direction_tol_deg, brki_masker **out)
+{
+    const brk_allocator *a = &ctx->alloc;
+    brki_masker *m;
+    uint8_t *rocc = NULL, *mocc = NULL;
+    size_t n_ref = 0, x, y, k;
+    int wr_m, wr_r;
+    double s;
+
+    *out = NULL;
+    m = brki_calloc(a, 1, sizeof *m);
+    if (!m)
+        goto nomem;
+    m->alloc = ctx->alloc;
+    m->rw = reference->width;
+    m->rh = reference->height;
+    m->mw = map->width;
+    m->mh = map->height;
+    m->dir_tol = direction_tol_deg;
+    rocc = occupancy(a, reference, &n_ref);
+    mocc = occupancy(a, map, &m->n_occ);
+    if (!rocc || !mocc)
+        goto nomem;
+    if (m->n_occ > UINT32_MAX || m->mw * m->mh > UINT32_MAX) {
+        brki_free(a, rocc);
+        brki_free(a, mocc);
+        brki_masker_free(m);
+        return brki_error(ctx, BRK_E_TOO_LARGE,
+                          "brk_analyze: map of %zu x %zu cells is too "
+                          "large to analyse",
+                          map->width, map->height);
+    }
+    m->spacing_m = median_spacing(mocc, m->mw, m->mh, m->n_occ);
+    m->spacing_r = median_spacing(rocc, m->rw, m->rh, n_ref);
+    /* Bridge gaps of up to 1.5 times the map's spacing (at least one
+     * missing cell); accept up to the coarser spacing, plus one cell for
+     * resampling and registration error. */
+    m->gap = clampi((int)ceil(1.5 * m->spacing_m), 2, 16);
+    s = m->spacing_m > m->spacing_r ? m->spacing_m : m->spacing_r;
+    if (mask_dist > 0.0)
+        m->dist_tol = clampi((int)ceil(mask_dist), 1, DIST_CAP - 1);
+    else
+        m->dist_tol = clampi((int)ceil(s) + 1, 2, 16);
+    wr_m = clampi((int)ceil(2.0 * m->spacing_m), 3, 24);
+    wr_r = clampi((int)ceil(2.0 * m->spacing_r), 3, 24);
+
+    m->rdist = brki_malloc(a, m->rw * m->rh);
+    m->rdir = brki_malloc(a, m->rw * m->rh);
+    m->mdir = brki_malloc(a, m->mw * m->mh);
+    m->flag = brki_calloc(a, m->mw * m->mh, 1);
+    m->occ = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->occ);
+    m->queue = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->queue);
+    m->cand = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->cand);
+    if (!m->rdist || !m->rdir || !m->mdir || !m->flag || !m->occ ||
+        !m->queue || !m->cand)
+        goto nomem;
+    distance_direction(rocc, m->rw, m->rh, wr_r, m->rdist, m->rdir);
+    memset(m->mdir, DIR_NONE, m->mw * m->mh);
+    k = 0;
+    for (y = 0; y < m->mh; y++)
+        for (x = 0; x < m->mw; x++) {
+            size_t i = y * m->mw + x;
+            if (!mocc[i])
+                continue;
+            m->occ[k++] = (uint32_t)i;
+            m->mdir[i] = direction(mocc, m->mw, m->mh, x, y, wr_m);
+        }
+    brki_free(a, rocc);
+    brki_free(a, mocc);
+    *out = m;
+    return BRK_OK;
+nomem:
+    brki_free(a, rocc);
+    brki_free(a, mocc);
+    brki_masker_free(m);
+    return brki_error(ctx, BRK_E_NO_MEMORY,
+                      "brk_analyze: out of memory for the masks of a %zu x "
+                      "%zu map",
+                      map->width, map->height);
+}
+
+size_t brki_masker_occupied(const brki_masker *m, const uint32_t **cells)
+{
+    if (cells)
+        *cells = m->occ;
+    return m->n_occ;
+}
+
+int brki_masker_dist_tol(const brki_masker *m) { return m->dist_tol; }
+int brki_masker_gap(const brki_masker *m) { return m->gap; }
+double brki_masker_spacing(const brki_masker *m, int of_reference)
+{
+    return of_reference ? m->spacing_r : m->spacing_m;
+}
+
+/* A pose prepared for many agreement tests. */
+typedef struct prepared {
+    double c, s, tx, ty, deg;
+} prepared;
+
+static void prepare(prepared *p, const brk_pose2 *pose)
+{
+    double deg = fmod(pose->theta * (180.0 / 3.14159265358979323846), 180.0);
+    p->c = cos(pose->theta);
+    p->s = sin(pose->theta);
+    p->tx = pose->tx;
+    p->ty = pose->ty;
+    p->deg = deg < 0.0 ? deg + 180.0 : deg;
+}
+
+static int agrees(const brki_masker *m, size_t cell, const prepared *p)
+{
+    double x = (double)(cell % m->mw), y = (double)(cell / m->mw);
+    double xr = floor(p->c * x - p->s * y + p->tx + 0.5);
+    double yr = floor(p->s * x + p->c * y + p->ty + 0.5);
+    size_t j;
+    unsigned dm, dr;
+    double diff;
+    if (xr < 0.0 || yr < 0.0 || xr >= (double)m->rw || yr >= (double)m->rh)
+        return 0;
+    j = (size_t)yr * m->rw + (size_t)xr;
+    if (m->rdist[j] > m->dist_tol)
+        return 0;
+    dm = m->mdir[cell];
+    dr = m->rdir[j];
+    if (dm == DIR_NONE || dr == DIR_NONE)
+        return 1;
+    diff = fmod((double)dm + p->deg - (double)dr + 360.0, 180.0);
+    if (diff > 90.0)
+        diff = 180.0 - diff;
+    return diff <= m->dir_tol;
+}
+
+int brki_mask_agrees(const brki_masker *m, size_t cell,
+                     const brk_pose2 *pose)
+{
+    prepared p;
+    prepare(&p, pose);
+    return agrees(m, cell, &p);
+}
+
+/* Pushes every neighbour of `i` within the gap whose flag is `from`,
+ * setting it to `to`; returns the new tail. */
+static size_t spread(brki_masker *m, size_t i, uint8_t from, uint8_t to,
+                     size_t tail)
+{
+    long g = m->gap, x = (long)(i % m->mw), y = (long)(i / m->mw), dx, dy;
+    for (dy = -g; dy <= g; dy++) {
+        long yy = y + dy;
+        uint8_t *row;
+        if (yy < 0 || yy >= (long)m->mh)
+            continue;
+        row = m->flag + (size_t)yy * m->mw;
+        for (dx = -g; dx <= g; dx++) {
+            long xx = x + dx;
+            if (xx < 0 || xx >= (long)m->mw || row[xx] != from)
+                continue;
+            row[xx] = to;
+            m->queue[tail++] = (uint32_t)((size_t)yy * m->mw + (size_t)xx);
+        }
+    }
+    return tail;
+}
+
+size_t brki_mask_grow(brki_masker *m, const uint16_t *labels,
+                      const brk_pose2 *pose, uint32_t *region)
+{
+    prepared p;
+    size_t k, n_cand = 0, tail = 0, best_start = 0, best_len = 0;
+    prepare(&p, pose);
+    for (k = 0; k < m->n_occ; k++) {
+        uint32_t i = m->occ[k];
+        if (labels[i] == BRKI_LABEL_REMAINING && agrees(m, i, &p)) {
+            m->flag[i] = 1;
+            m->cand[n_cand++] = i;
+        }
+    }
+    /* Connected components in raster order of their first cell; the
+     * first of the largest wins. */
+    for (k = 0; k < n_cand; k++) {
+        uint32_t seed = m->cand[k];
+        size_t start = tail, head = tail;
+        if (m->flag[seed] != 1)
+            continue;
+        m->flag[seed] = 2;
+        m->queue[tail++] = seed;
+        while (head < tail)
+            tail = spread(m, m->queue[head++], 1, 2, tail);
+        if (tail - start > best_len) {
+            best_len = tail - start;
+            best_start = start;
+        }
+    }
+    if (best_len)
+        memcpy(region, m->queue + best_start, best_len * sizeof *region);
+    for (k = 0; k < n_cand; k++)
+        m->flag[m->cand[k]] = 0;
+    return best_len;
+}
+
+brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
+                             const brk_pose2 *poses, size_t n_poses,
+                             uint16_t *labels)
+{
+    prepared *pp;
+    size_t k, j, head = 0, tail = 0;
+    if (n_poses == 0)
+        return BRK_OK;
+    pp = brki_alloc_n(&ctx->alloc, n_poses, sizeof *pp);
+    if (!pp)
+        return brki_error(ctx, BRK_E_NO_MEMORY,
+                          "brk_analyze: out of memory");
+    for (j = 0; j < n_poses; j++)
+        prepare(&pp[j], &poses[j]);
+    /* flag 2: seed (uncontested member of its partition), 1: candidate
+     * (contested, or leftover that agrees under some partition). */
+    for (k = 0; k < m->n_occ; k++) {
+        uint32_t i = m->occ[k];
+        uint16_t l = labels[i];
+        int other = 0;
+        for (j = 0; j < n_poses && !other; j++)
+            if (j + 1 != l && agrees(m, i, &pp[j]))
+                other = 1;
+        if (l != BRKI_LABEL_REMAINING && l >= 1 && l <= n_poses) {
+            if (other) {
+                m->flag[i] = 1;
+            } else {
+                m->flag[i] = 2;
+                m->queue[tail++] = i;
+            }
+        } else if (other) {
+            m->flag[i] = 1;
+        }
+    }
+    /* Breadth first from every seed at once: a candidate goes to the
+     * partition that reaches it first through cells agreeing with it. */
+    while (head < tail) {
+        uint32_t i = m->queue[head++];
+        uint16_t l = labels[i];
+        const prepared *p = &pp[l - 1];
+        long g = m->gap, x = (long)(i % m->mw), y = (long)(i / m->mw), dx,
+             dy;
+        for (dy = -g; dy <= g; dy++) {
+            long yy = y + dy;
+            if (yy < 0 || yy >= (long)m->mh)
+                continue;
+            for (dx = -g; dx <= g; dx++) {
+                long xx = x + dx;
+                size_t q;
+                if (xx < 0 || xx >= (long)m->mw)
+                    continue;
+                q = (size_t)yy * m->mw + (size_t)xx;
+                if (m->flag[q] != 1 || !agrees(m, q, p))
+                    continue;
+                m->flag[q] = 2;
+                labels[q] = l;
+                m->queue[tail++] = (uint32_t)q;
+            }
+        }
+    }
+    for (k = 0; k < m->n_occ; k++)
+        m->flag[m->occ[k]] = 0;
+    brki_free(&ctx->alloc, pp);
+    return BRK_OK;
+}
+
+void brki_mask_explain(const brki_masker *m, const uint32_t *region,
+                       size_t n, const brk_pose2 *pose, uint8_t weight,
+                       uint8_t *ref_weight)
+{
+    prepared p;
+    long r = m->dist_tol, dx, dy;
+    size_t k;
+    prepare(&p, pose);
+    for (k = 0; k < n; k++) {
+        double x = (double)(region[k] % m->mw), y = (double)(region[k] / m->mw);
+        double fx = floor(p.c * x - p.s * y + p.tx + 0.5);
+        double fy = floor(p.s * x + p.c * y + p.ty + 0.5);
+        long xr, yr;
+        if (fx < -(double)r || fy < -(double)r ||
+            fx > (double)(m->rw + (size_t)r) ||
+            fy > (double)(m->rh + (size_t)r))
+            continue;
+        xr = (long)fx;
+        yr = (long)fy;
+        for (dy = -r; dy <= r; dy++) {
+            long yy = yr + dy;
+            if (yy < 0 || yy >= (long)m->rh)
+                continue;
+            for (dx = -r; dx <= r; dx++) {
+                long xx = xr + dx;
+                uint8_t *w;
+                if (xx < 0 || xx >= (long)m->rw)
+                    continue;
+                w = &ref_weight[(size_t)yy * m->rw + (size_t)xx];
+                if (*w > weight)
+                    *w = weight;
+            }
+        }
+    }
+}

@@ -1,0 +1,379 @@
+/*
+ * report.c - the brk_report object: partitions, norms, labels, the trace of
+ * the rounds, and its JSON form (DESIGN.md fields).
+ *
+ * Norms (DESIGN decision 5): ||T_i|| = |wrap(theta_i)| / pi with theta_i the
+ * rotation of partition i relative to partition 0 and wrap into (-pi, pi];
+ * T_G = sum over i >= 1. This corrects the paper's printed |theta - pi|/pi.
+ * Relative transform (decision 6): T_rel,i = T_0^-1 o T_i, which maps the
+ * cells of partition i into the frame in which partition 0 is correct.
+ */
+#include "analyze_internal.h"
+
+#include <inttypes.h>
+#include <math.h>
+#include <string.h>
+
+#define PI 3.14159265358979323846
+
+brk_status brki_report_new(brk_ctx *ctx, size_t width, size_t height,
+                           brk_report **out)
+{
+    brk_report *r = brki_calloc(&ctx->alloc, 1, sizeof *r);
+    *out = NULL;
+    if (!r)
+        return brki_error(ctx, BRK_E_NO_MEMORY, "brk_analyze: out of memory");
+    r->alloc = ctx->alloc;
+    r->width = width;
+    r->height = height;
+    r->labels = brki_calloc(&ctx->alloc, width * height, sizeof *r->labels);
+    if (!r->labels) {
+        brki_free(&ctx->alloc, r);
+        return brki_error(ctx, BRK_E_NO_MEMORY,
+                          "brk_analyze: out of memory for the labels of a "
+                          "%zu x %zu map",
+                          width, height);
+    }
+    r->seed = ctx->seed;
+    *out = r;
+    return BRK_OK;
+}
+
+static brk_status grow(brk_ctx *ctx, brk_report *r, void **array,
+                       size_t *cap, size_t n, size_t size)
+{
+    size_t ncap;
+    void *p;
+    if (n < *cap)
+        return BRK_OK;
+    ncap = *cap ? 2 * *cap : 8;
+    p = brki_realloc(&r->alloc, *array, ncap * size);
+    if (!p)
+        return brki_error(ctx, BRK_E_NO_MEMORY, "brk_analyze: out of memory");
+    *array = p;
+    *cap = ncap;
+    return BRK_OK;
+}
+
+brk_status brki_report_add_part(brk_ctx *ctx, brk_report *r,
+                                const brki_report_part *part)
+{
+    void *a = r->parts;
+    brk_status st = grow(ctx, r, &a, &r->cap_parts, r->n_parts, sizeof *part);
+    r->parts = a;
+    if (st != BRK_OK)
+        return st;
+    r->parts[r->n_parts++] = *part;
+    return BRK_OK;
+}
+
+brk_status brki_report_add_round(brk_ctx *ctx, brk_report *r,
+                                 const brki_report_round *round)
+{
+    void *a = r->rounds;
+    brk_status st =
+        grow(ctx, r, &a, &r->cap_rounds, r->n_rounds, sizeof *round);
+    r->rounds = a;
+    if (st != BRK_OK)
+        return st;
+    r->rounds[r->n_rounds++] = *round;
+    return BRK_OK;
+}
+
+void brk_report_free(brk_report *report)
+{
+    brk_allocator a;
+    if (!report)
+        return;
+    a = report->alloc;
+    brki_free(&a, report->labels);
+    brki_free(&a, report->parts);
+    brki_free(&a, report->rounds);
+    brki_free(&a, report);
+}
+
+/* Into (-pi, pi]. */
+static double wrap(double t)
+{
+    t = fmod(t, 2.0 * PI);
+    if (t <= -PI)
+        t += 2.0 * PI;
+    else if (t > PI)
+        t -= 2.0 * PI;
+    return t;
+}
+
+/* T_0^-1 o T_i. */
+static void relative(const brk_report *r, size_t i, brk_pose2 *rel)
+{
+    const brk_pose2 *p0 = &r->parts[0].pose, *pi = &r->parts[i].pose;
+    double c = cos(p0->theta), s = sin(p0->theta);
+    double dx = pi->tx - p0->tx, dy = pi->ty - p0->ty;
+    if (i == 0) {
+        rel->theta = rel->tx = rel->ty = 0.0;
+        return;
+    }
+    rel->theta = wrap(pi->theta - p0->theta);
+    rel->tx = c * dx + s * dy;
+    rel->ty = -s * dx + c * dy;
+}
+
+static double norm_of(const brk_report *r, size_t i)
+{
+    brk_pose2 rel;
+    relative(r, i, &rel);
+    return fabs(rel.theta) / PI;
+}
+
+unsigned brk_report_n_bn(const brk_report *report)
+{
+    if (!report || report->n_parts == 0)
+        return 0;
+    return (unsigned)(report->n_parts - 1);
+}
+
+double brk_report_t_global(const brk_report *report)
+{
+    double t = 0.0;
+    size_t i;
+    if (!report)
+        return NAN;
+    for (i = 1; i < report->n_parts; i++)
+        t += norm_of(report, i);
+    return t;
+}
+
+size_t brk_report_partition_count(const brk_report *report)
+{
+    return report ? report->n_parts : 0;
+}
+
+size_t brk_report_occupied_cells(const brk_report *report)
+{
+    return report ? report->occupied : 0;
+}
+
+double brk_report_unassigned_fraction(const brk_report *report)
+{
+    if (!report)
+        return NAN;
+    if (report->occupied == 0)
+        return 0.0;
+    return (double)report->unassigned / (double)report->occupied;
+}
+
+double brk_report_time(const brk_report *report)
+{
+    return report ? report->time : NAN;
+}
+
+double brk_report_partition(const brk_report *report, size_t index,
+                            brk_part_value what)
+{
+    const brki_report_part *p;
+    brk_pose2 rel;
+    if (!report || index >= report->n_parts)
+        return NAN;
+    p = &report->parts[index];
+    switch (what) {
+    case BRK_PART_CELLS:
+        return (double)p->cells;
+    case BRK_PART_FRACTION:
+        return report->occupied
+                   ? (double)p->cells / (double)report->occupied
+                   : 0.0;
+    case BRK_PART_THETA:
+        return p->pose.theta;
+    case BRK_PART_TX:
+        return p->pose.tx;
+    case BRK_PART_TY:
+        return p->pose.ty;
+    case BRK_PART_REL_THETA:
+        relative(report, index, &rel);
+        return rel.theta;
+    case BRK_PART_REL_TX:
+        relative(report, index, &rel);
+        return rel.tx;
+    case BRK_PART_REL_TY:
+        relative(report, index, &rel);
+        return rel.ty;
+    case BRK_PART_NORM:
+        return norm_of(report, index);
+    case BRK_PART_SCORE:
+        return p->score;
+    case BRK_PART_CONFIDENCE:
+        return p->confidence;
+    }
+    return NAN;
+}
+
+size_t brk_report_round_count(const brk_report *report)
+{
+    return report ? report->n_rounds : 0;
+}
+
+double brk_report_round(const brk_report *report, size_t index,
+                        brk_round_value what)
+{
+    const brki_report_round *r;
+    if (!report || index >= report->n_rounds)
+        return NAN;
+    r = &report->rounds[index];
+    switch (what) {
+    case BRK_ROUND_SCORE:
+        return r->score;
+    case BRK_ROUND_REGION_CELLS:
+        return r->region_cells;
+    case BRK_ROUND_TIME:
+        return r->time;
+    case BRK_ROUND_CONFIDENCE:
+        return r->confidence;
+    case BRK_ROUND_ACCEPTED:
+        return r->accepted;
+    }
+    return NAN;
+}
+
+brk_status brk_report_labels(const brk_report *report, uint16_t *out,
+                             size_t out_count, ptrdiff_t row_stride,
+                             ptrdiff_t col_stride)
+{
+    size_t x, y, w, h;
+    double lo, hi, rs, cs;
+    if (!report || !out)
+        return BRK_E_INVALID_ARGUMENT;
+    w = report->width;
+    h = report->height;
+    if (row_stride == 0 && col_stride == 0) {
+        row_stride = (ptrdiff_t)w;
+        col_stride = 1;
+    }
+    /* Extreme offsets, in doubles so that no product overflows. */
+    rs = (double)row_stride * (double)(h - 1);
+    cs = (double)col_stride * (double)(w - 1);
+    lo = (rs < 0 ? rs : 0) + (cs < 0 ? cs : 0);
+    hi = (rs > 0 ? rs : 0) + (cs > 0 ? cs : 0);
+    if (lo < 0.0 || hi >= (double)out_count)
+        return BRK_E_SIZE_MISMATCH;
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++)
+            out[(ptrdiff_t)y * row_stride + (ptrdiff_t)x * col_stride] =
+                report->labels[y * w + x];
+    return BRK_OK;
+}
+
+size_t brk_report_width(const brk_report *report)
+{
+    return report ? report->width : 0;
+}
+
+size_t brk_report_height(const brk_report *report)
+{
+    return report ? report->height : 0;
+}
+
+static void key_number(brki_buf *b, const char *key, double v)
+{
+    brki_buf_printf(b, "\"%s\": ", key);
+    brki_buf_number(b, v);
+}
+
+static void transform_json(brki_buf *b, const brk_pose2 *p, double res,
+                           const char *indent)
+{
+    brki_buf_printf(b, "%s", indent);
+    key_number(b, "theta_deg", p->theta * (180.0 / PI));
+    brki_buf_printf(b, ",\n%s", indent);
+    key_number(b, "tx", p->tx);
+    brki_buf_printf(b, ",\n%s", indent);
+    key_number(b, "ty", p->ty);
+    if (res > 0.0) {
+        brki_buf_printf(b, ",\n%s", indent);
+        key_number(b, "tx_m", p->tx * res);
+        brki_buf_printf(b, ",\n%s", indent);
+        key_number(b, "ty_m", p->ty * res);
+    }
+}
+
+size_t brk_report_json(const brk_report *report, double resolution,
+                       int with_times, char *buffer, size_t capacity)
+{
+    brki_buf b;
+    size_t i;
+    b.out = buffer;
+    b.cap = buffer ? capacity : 0;
+    b.len = 0;
+    if (!report) {
+        brki_buf_printf(&b, "null\n");
+        return brki_buf_finish(&b);
+    }
+    if (!(resolution > 0.0) || !isfinite(resolution))
+        resolution = 0.0;
+    brki_buf_printf(&b, "{\n  ");
+    key_number(&b, "n_bn", (double)brk_report_n_bn(report));
+    brki_buf_printf(&b, ",\n  ");
+    key_number(&b, "t_global", brk_report_t_global(report));
+    brki_buf_printf(&b, ",\n  ");
+    key_number(&b, "unassigned_fraction",
+               brk_report_unassigned_fraction(report));
+    brki_buf_printf(&b, ",\n  ");
+    key_number(&b, "occupied_cells", (double)report->occupied);
+    brki_buf_printf(&b, ",\n  ");
+    key_number(&b, "unassigned_cells", (double)report->unassigned);
+    brki_buf_printf(&b, ",\n  ");
+    key_number(&b, "width", (double)report->width);
+    brki_buf_printf(&b, ",\n  ");
+    key_number(&b, "height", (double)report->height);
+    brki_buf_printf(&b, ",\n  \"seed\": %" PRIu64, report->seed);
+    if (resolution > 0.0) {
+        brki_buf_printf(&b, ",\n  ");
+        key_number(&b, "resolution", resolution);
+    }
+    brki_buf_printf(&b, ",\n  \"partitions\": [");
+    for (i = 0; i < report->n_parts; i++) {
+        const brki_report_part *p = &report->parts[i];
+        brk_pose2 rel;
+        relative(report, i, &rel);
+        brki_buf_printf(&b, "%s\n    {\n      \"index\": %zu,\n      ",
+                        i ? "," : "", i);
+        key_number(&b, "cells", (double)p->cells);
+        brki_buf_printf(&b, ",\n      ");
+        key_number(&b, "fraction",
+                   brk_report_partition(report, i, BRK_PART_FRACTION));
+        brki_buf_printf(&b, ",\n");
+        transform_json(&b, &rel, resolution, "      ");
+        brki_buf_printf(&b, ",\n      ");
+        key_number(&b, "norm", norm_of(report, i));
+        brki_buf_printf(&b, ",\n      ");
+        key_number(&b, "score", p->score);
+        brki_buf_printf(&b, ",\n      ");
+        key_number(&b, "confidence", p->confidence);
+        brki_buf_printf(&b, ",\n      \"absolute\": {\n");
+        transform_json(&b, &p->pose, resolution, "        ");
+        brki_buf_printf(&b, "\n      }\n    }");
+    }
+    brki_buf_printf(&b, "%s],\n  \"rounds\": [", report->n_parts ? "\n  " : "");
+    for (i = 0; i < report->n_rounds; i++) {
+        const brki_report_round *r = &report->rounds[i];
+        brki_buf_printf(&b, "%s\n    {", i ? "," : "");
+        key_number(&b, "score", r->score);
+        brki_buf_printf(&b, ", ");
+        key_number(&b, "region_cells", r->region_cells);
+        brki_buf_printf(&b, ", ");
+        key_number(&b, "confidence", r->confidence);
+        brki_buf_printf(&b, ", \"accepted\": %s",
+                        r->accepted != 0.0 ? "true" : "false");
+        if (with_times) {
+            brki_buf_printf(&b, ", ");
+            key_number(&b, "time_s", r->time);
+        }
+        brki_buf_printf(&b, "}");
+    }
+    brki_buf_printf(&b, "%s]", report->n_rounds ? "\n  " : "");
+    if (with_times) {
+        brki_buf_printf(&b, ",\n  ");
+        key_number(&b, "time_s", report->time);
+    }
+    brki_buf_printf(&b, "\n}\n");
+    return brki_buf_finish(&b);
+}
