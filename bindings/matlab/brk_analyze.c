@@ -1,0 +1,157 @@
+/*
+ * brk_analyze.c - MEX gateway:
+ *   A = brk_analyze(REFERENCE, MAP, 'name', value, ...)
+ * Help text: brk_analyze.m.
+ */
+#include "brk_mexutils.h"
+
+#define FN "brk_analyze"
+
+enum { IN_REF = 0, IN_MAP, IN_END };
+enum { OUT_RESULT = 0, OUT_END };
+
+enum { OPT_SEED = 1 };
+static const brk_mx_option options[] = {{"seed", OPT_SEED}, {NULL, 0}};
+
+static const char *const fields[] = {
+    "n_bn",   "t_global",   "unassigned_fraction", "occupied_cells",
+    "partitions", "labels", "rounds", "time", "json"};
+
+static const char *const part_fields[] = {
+    "cells",     "fraction", "theta_deg", "norm",   "theta",
+    "tx",        "ty",       "rel_theta", "rel_tx", "rel_ty",
+    "score",     "confidence", "matrix"};
+
+static const char *const round_fields[] = {"score", "region_cells",
+                                           "confidence", "accepted", "time"};
+
+static const double rad2deg = 57.295779513082320876798154814105;
+
+void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
+{
+    brk_ctx *ctx;
+    brk_grid *ref, *map;
+    brk_report *rep = NULL;
+    brk_status st;
+    const mxArray *value = NULL;
+    int next = IN_END, opt;
+    size_t k, np, nr, w, h, len;
+    mxArray *a, *parts, *rounds, *labels;
+    char *json;
+
+    if (nin < 2)
+        brk_mx_fail(BRK_E_INVALID_ARGUMENT, FN,
+                    "usage: A = brk_analyze(REFERENCE, MAP, 'name', value, "
+                    "...)");
+    if (nout > OUT_END)
+        brk_mx_fail(BRK_E_INVALID_ARGUMENT, FN, "at most one output");
+    ctx = brk_mx_context(FN);
+    while ((opt = brk_mx_next_option(ctx, FN, options, nin, in, &next,
+                                     &value)) != 0) {
+        if (opt == OPT_SEED)
+            brk_ctx_seed(ctx, brk_mx_seed(value, FN));
+    }
+    ref = brk_mx_grid(ctx, IN(REF), FN, "REFERENCE");
+    map = brk_mx_grid(ctx, IN(MAP), FN, "MAP");
+
+    st = brk_analyze(ctx, ref, map, &rep);
+    if (st != BRK_OK)
+        brk_mx_error(ctx, st, FN);
+
+    a = mxCreateStructMatrix(1, 1, sizeof fields / sizeof fields[0],
+                             (const char **)fields);
+    mxSetField(a, 0, "n_bn", brk_mx_double((double)brk_report_n_bn(rep)));
+    mxSetField(a, 0, "t_global", brk_mx_double(brk_report_t_global(rep)));
+    mxSetField(a, 0, "unassigned_fraction",
+               brk_mx_double(brk_report_unassigned_fraction(rep)));
+    mxSetField(a, 0, "occupied_cells",
+               brk_mx_double((double)brk_report_occupied_cells(rep)));
+    mxSetField(a, 0, "time", brk_mx_double(brk_report_time(rep)));
+
+    np = brk_report_partition_count(rep);
+    parts = mxCreateStructMatrix(1, (mwSize)np,
+                                 sizeof part_fields / sizeof part_fields[0],
+                                 (const char **)part_fields);
+    for (k = 0; k < np; k++) {
+        mwIndex i = (mwIndex)k;
+        brk_pose2 p;
+        p.theta = brk_report_partition(rep, k, BRK_PART_THETA);
+        p.tx = brk_report_partition(rep, k, BRK_PART_TX);
+        p.ty = brk_report_partition(rep, k, BRK_PART_TY);
+        mxSetField(parts, i, "cells",
+                   brk_mx_double(brk_report_partition(rep, k, BRK_PART_CELLS)));
+        mxSetField(parts, i, "fraction",
+                   brk_mx_double(
+                       brk_report_partition(rep, k, BRK_PART_FRACTION)));
+        mxSetField(parts, i, "theta_deg",
+                   brk_mx_double(rad2deg * brk_report_partition(
+                                               rep, k, BRK_PART_REL_THETA)));
+        mxSetField(parts, i, "norm",
+                   brk_mx_double(brk_report_partition(rep, k, BRK_PART_NORM)));
+        mxSetField(parts, i, "theta", brk_mx_double(p.theta));
+        mxSetField(parts, i, "tx", brk_mx_double(p.tx));
+        mxSetField(parts, i, "ty", brk_mx_double(p.ty));
+        mxSetField(parts, i, "rel_theta",
+                   brk_mx_double(
+                       brk_report_partition(rep, k, BRK_PART_REL_THETA)));
+        mxSetField(parts, i, "rel_tx",
+                   brk_mx_double(brk_report_partition(rep, k, BRK_PART_REL_TX)));
+        mxSetField(parts, i, "rel_ty",
+                   brk_mx_double(brk_report_partition(rep, k, BRK_PART_REL_TY)));
+        mxSetField(parts, i, "score",
+                   brk_mx_double(brk_report_partition(rep, k, BRK_PART_SCORE)));
+        mxSetField(parts, i, "confidence",
+                   brk_mx_double(
+                       brk_report_partition(rep, k, BRK_PART_CONFIDENCE)));
+        mxSetField(parts, i, "matrix", brk_mx_matrix(&p));
+    }
+    mxSetField(a, 0, "partitions", parts);
+
+    nr = brk_report_round_count(rep);
+    rounds = mxCreateStructMatrix(1, (mwSize)nr,
+                                  sizeof round_fields / sizeof round_fields[0],
+                                  (const char **)round_fields);
+    for (k = 0; k < nr; k++) {
+        mwIndex i = (mwIndex)k;
+        mxSetField(rounds, i, "score",
+                   brk_mx_double(brk_report_round(rep, k, BRK_ROUND_SCORE)));
+        mxSetField(rounds, i, "region_cells",
+                   brk_mx_double(
+                       brk_report_round(rep, k, BRK_ROUND_REGION_CELLS)));
+        mxSetField(rounds, i, "confidence",
+                   brk_mx_double(
+                       brk_report_round(rep, k, BRK_ROUND_CONFIDENCE)));
+        mxSetField(rounds, i, "accepted",
+                   mxCreateLogicalScalar(
+                       brk_report_round(rep, k, BRK_ROUND_ACCEPTED) != 0));
+        mxSetField(rounds, i, "time",
+                   brk_mx_double(brk_report_round(rep, k, BRK_ROUND_TIME)));
+    }
+    mxSetField(a, 0, "rounds", rounds);
+
+    /* uint16 H x W, filled in place: 0 not occupied, k partition k (the
+     * k-th element of .partitions), 65535 occupied but unassigned. */
+    w = brk_report_width(rep);
+    h = brk_report_height(rep);
+    labels = mxCreateNumericMatrix((mwSize)h, (mwSize)w, mxUINT16_CLASS,
+                                   mxREAL);
+    st = brk_report_labels(rep, (uint16_t *)mxGetData(labels), w * h, 1,
+                           (ptrdiff_t)h);
+    if (st != BRK_OK)
+        brk_mx_error(ctx, st, FN);
+    mxSetField(a, 0, "labels", labels);
+
+    /* The same bytes as `brk analyze --json` (no times, metres when the
+     * map has a resolution). */
+    len = brk_report_json(rep, brk_grid_resolution(map), 0, NULL, 0);
+    json = (char *)mxMalloc(len + 1);
+    brk_report_json(rep, brk_grid_resolution(map), 0, json, len + 1);
+    mxSetField(a, 0, "json", mxCreateString(json));
+    mxFree(json);
+
+    OUT(RESULT) = a;
+    brk_report_free(rep);
+    brk_grid_free(map);
+    brk_grid_free(ref);
+    brk_ctx_free(ctx);
+}

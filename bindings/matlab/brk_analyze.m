@@ -1,0 +1,65 @@
+%BRK_ANALYZE  Structural brokenness of a map against a reference (libbrk).
+%   A = BRK_ANALYZE(REFERENCE, MAP) splits MAP into the partitions
+%   L_1..L_n that are each consistent with REFERENCE but rotated or shifted
+%   against each other (A. Birk, "A Quantitative Assessment of Structural
+%   Errors in Grid Maps": register, mask, count). Maps are given as for
+%   BRK_DT_MANHATTAN: logical, uint8 cell codes, double (nonzero occupied),
+%   a file name, or a struct from BRK_READ_MAP. Reference first, as in the
+%   CLI (`brk analyze REFERENCE MAP`).
+%
+%   A is a struct:
+%     n_bn                 degree of brokenness: partitions - 1
+%                          (0 for a map that is not broken)
+%     t_global             T_G, the sum of the partitions' norms, a fraction
+%     unassigned_fraction  share of MAP's occupied cells in no partition
+%     occupied_cells       number of occupied cells of MAP
+%     partitions           1 x (n_bn+1) struct array, in the order found:
+%       cells              #L_k, occupied cells in the partition
+%       fraction           #L_k / occupied_cells
+%       theta_deg          rotation relative to partition 1, degrees
+%       norm               |wrap(rel_theta)| / pi, in [0, 1]
+%       theta, tx, ty      absolute transform onto REFERENCE (radians,
+%                          cells; the C convention, see below)
+%       rel_theta, rel_tx, rel_ty
+%                          transform relative to partition 1
+%       score, confidence  of the partition's registration
+%       matrix             absolute transform on 1-based indices (3 x 3)
+%     labels               H x W uint16, the size of MAP: 0 not an occupied
+%                          cell, k a cell of partitions(k), 65535 occupied
+%                          but unassigned (the CLI's labels image)
+%     rounds               struct array, one per registration round (score,
+%                          region_cells, confidence, accepted, time)
+%     time                 seconds spent
+%     json                 the JSON text of `brk analyze --json`, the same
+%                          bytes for the same files, parameters and seed
+%
+%   Partition indices are 1-based: partitions(1) is the anchor (the C
+%   library's partition 0) and labels == k selects partitions(k). The
+%   transforms theta, tx, ty act on 0-based cell coordinates x = column - 1,
+%   y = row - 1, exactly as in C, the CLI, the JSON and Python:
+%       x' = cos(theta) x - sin(theta) y + tx
+%       y' = sin(theta) x + cos(theta) y + ty
+%   and .matrix is the same map on 1-based [column; row; 1], see
+%   BRK_REGISTER_ARW.
+%
+%   Options (name/value pairs, names case-insensitive):
+%     'seed', S     the PRNG seed (default 0, as the CLI); the result is a
+%                   deterministic function of inputs, parameters and seed
+%     any library parameter: 'min_partition', 'min_partition_cells',
+%     'max_partitions', 'explained_weight', 'mask_dist', 'direction_tol',
+%     and the registration parameters of BRK_REGISTER_ARW (`brk params`
+%     lists them all)
+%
+%   Errors: libbrk:empty (no occupied cell), libbrk:resolution (the two
+%   files have different resolutions), libbrk:invalid_argument,
+%   libbrk:unknown_param, libbrk:out_of_range, libbrk:io, libbrk:format,
+%   libbrk:too_large.
+%
+%   Example:
+%     A = brk_analyze('reference.yaml', 'map.yaml', 'seed', 1);
+%     fprintf('n_BN = %d, T_G = %.1f%%\n', A.n_bn, 100 * A.t_global);
+%     imagesc(A.labels); axis image;
+%
+%   See also BRK_REGISTER_ARW, BRK_READ_MAP, BRK_DT_MANHATTAN.
+
+% This file holds the help text only; the function is brk_analyze.c.
