@@ -1,0 +1,92 @@
+/*
+ * io_internal.h - what the map-file sources (io_read.c, io_png.c,
+ * io_pgm.c, io_yaml.c, io_write.c) share. Not installed; included only by
+ * those files, so that <png.h> stays confined to io_png.c.
+ */
+#ifndef BRK_IO_INTERNAL_H
+#define BRK_IO_INTERNAL_H
+
+#include "brk_internal.h"
+
+/* map_server "mode". */
+enum { BRKI_MODE_TRINARY = 0, BRKI_MODE_SCALE = 1, BRKI_MODE_RAW = 2 };
+
+/* How image values become cells (DESIGN.md decision 1). */
+typedef struct brki_classify {
+    double occupied_thresh;
+    double free_thresh;
+    int negate;
+    int mode;         /* BRKI_MODE_* */
+    const char *name; /* file name for messages */
+} brki_classify;
+
+/* Pixel counts gathered while classifying, for the nav2 205 warning. */
+typedef struct brki_classify_stats {
+    size_t grey205; /* cells whose colour average is exactly 205 (8-bit) */
+    int eight_bit;  /* 1 when maxval was 255 */
+} brki_classify_stats;
+
+/* The classification of ctx's occupied_thresh / free_thresh, negate 0,
+ * trinary: what images without a YAML use. */
+void brki_classify_default(brk_ctx *ctx, brki_classify *c, const char *name);
+
+/* Classifies one row of `width` pixels of `channels` samples (1 grey,
+ * 2 grey+alpha, 3 RGB, 4 RGBA), each `bytes` (1, or 2 big-endian) wide,
+ * with maximum sample value `maxval`, into cell codes out[0..width). */
+void brki_classify_row(const brki_classify *c, const uint8_t *row,
+                       size_t width, int channels, int bytes, unsigned maxval,
+                       uint8_t *out, brki_classify_stats *stats);
+
+/* Warns (brki_log) about the nav2 signature when it applies. */
+void brki_classify_warn(brk_ctx *ctx, const brki_classify *c,
+                        const brki_classify_stats *stats);
+
+/* A new owned grid for a decoder, after brki_check_size(); names `name`
+ * in errors. */
+brk_status brki_grid_for_image(brk_ctx *ctx, size_t width, size_t height,
+                               const char *name, brk_grid **out);
+/* The owned cells of a grid made by brki_grid_for_image / brk_grid_new. */
+uint8_t *brki_grid_cells(brk_grid *grid);
+
+/* Reads a whole file into memory from the context allocator. */
+brk_status brki_read_file(brk_ctx *ctx, const char *path, uint8_t **data,
+                          size_t *size);
+
+/* Image decoders: memory in, classified grid out. `c->name` names the
+ * data in messages. Sizes are checked before any pixel memory is taken. */
+brk_status brki_png_decode(brk_ctx *ctx, const void *data, size_t size,
+                           const brki_classify *c, brk_grid **out,
+                           brki_classify_stats *stats);
+brk_status brki_pgm_decode(brk_ctx *ctx, const void *data, size_t size,
+                           const brki_classify *c, brk_grid **out,
+                           brki_classify_stats *stats);
+
+/* Whether data starts with the PNG signature / "P2" or "P5". */
+int brki_is_png(const void *data, size_t size);
+int brki_is_pgm(const void *data, size_t size);
+
+/* Image encoders into an open atomic output (io_png.c, io_write.c).
+ * Pixels as in brk_image_write(); row_stride already resolved. */
+brk_status brki_png_encode(brk_ctx *ctx, brki_out *o, const void *pixels,
+                           size_t width, size_t height, int channels,
+                           int bit_depth, size_t row_stride);
+
+/* brk_image_write() with the format chosen by the caller. */
+enum { BRKI_IMG_AUTO = 0, BRKI_IMG_PNG = 1, BRKI_IMG_PNM = 2 };
+brk_status brki_image_write(brk_ctx *ctx, const char *path, int format,
+                            const void *pixels, size_t width, size_t height,
+                            int channels, int bit_depth, size_t row_stride);
+
+/* The map_saver grey values of a grid (occupied 0, free 254, unknown 205),
+ * row-major, from the context allocator. */
+brk_status brki_grid_to_grey(brk_ctx *ctx, const brk_grid *grid,
+                             uint8_t **pixels);
+
+/* Locale-independent number formatting and parsing for text formats:
+ * shortest "%g"-like text that reads back to v, always with '.'; and a
+ * parser of decimal numbers (sign, digits, '.', exponent) that needs the
+ * whole string s[0..len) to be the number. 0 on success. */
+void brki_format_double(char *buf, size_t cap, double v);
+int brki_parse_double(const char *s, size_t len, double *out);
+
+#endif

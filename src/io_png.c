@@ -1,0 +1,392 @@
+/* io_png.c - PNG reading and writing through libpng. The only file that
+ * includes <png.h>. libpng's setjmp/longjmp error handling stays inside
+ * this file: each job keeps every resource in a struct owned by the caller
+ * of the function that calls setjmp, so nothing is lost on a longjmp and
+ * the same cleanup runs on every path. Without BRK_HAVE_PNG every entry
+ * point still exists and returns BRK_E_NOT_SUPPORTED. */
+#include "io_internal.h"
+
+#include <stdio.h>
+#include <string.h>
+
+#define PNG_SIG_LEN 8
+
+int brki_is_png(const void *data, size_t size)
+{
+    static const uint8_t sig[PNG_SIG_LEN] = {0x89, 'P', 'N', 'G',
+                                             '\r', '\n', 0x1a, '\n'};
+    return data && size >= PNG_SIG_LEN && memcmp(data, sig, PNG_SIG_LEN) == 0;
+}
+
+#if defined(BRK_HAVE_PNG)
+
+#include <errno.h>
+#include <png.h>
+#include <setjmp.h>
+
+typedef struct png_job {
+    brk_ctx *ctx;
+    const char *name;
+    png_structp png;
+    png_infop info;
+    int oom;          /* an allocation through the context failed */
+    char msg[200];    /* libpng's message */
+    /* reading */
+    const uint8_t *in;
+    size_t in_size, in_pos;
+    uint8_t *pixels;  /* the whole image (interlaced) or one row */
+    uint8_t **rowptr; /* row pointers into pixels (interlaced) */
+    brk_grid *grid;
+    /* writing */
+    FILE *file;
+} png_job;
+
+static png_voidp job_malloc(png_structp png, png_alloc_size_t n)
+{
+    png_job *j = png_get_mem_ptr(png);
+    void *p = brki_malloc(&j->ctx->alloc, n);
+    if (!p)
+        j->oom = 1;
+    return p;
+}
+
+static void job_free(png_structp png, png_voidp p)
+{
+    png_job *j = png_get_mem_ptr(png);
+    brki_free(&j->ctx->alloc, p);
+}
+
+static void job_error(png_structp png, png_const_charp msg)
+{
+    png_job *j = png_get_error_ptr(png);
+    if (j && !j->msg[0])
+        snprintf(j->msg, sizeof j->msg, "%s", msg ? msg : "libpng error");
+    png_longjmp(png, 1);
+}
+
+static void job_warning(png_structp png, png_const_charp msg)
+{
+    (void)png;
+    (void)msg; /* ancillary-chunk trouble; the image is still usable */
+}
+
+static void job_read(png_structp png, png_bytep out, size_t n)
+{
+    png_job *j = png_get_io_ptr(png);
+    size_t left = j->in_size - j->in_pos;
+    if (n > left) {
+        snprintf(j->msg, sizeof j->msg,
+                 "truncated: expected %zu more bytes at offset %zu, got %zu",
+                 n, j->in_pos, left);
+        png_error(png, j->msg);
+    }
+    memcpy(out, j->in + j->in_pos, n);
+    j->in_pos += n;
+}
+
+static void job_write(png_structp png, png_bytep data, size_t n)
+{
+    png_job *j = png_get_io_ptr(png);
+    if (fwrite(data, 1, n, j->file) != n) {
+        snprintf(j->msg, sizeof j->msg, "cannot write: %s", strerror(errno));
+        png_error(png, j->msg);
+    }
+}
+
+static void job_flush(png_structp png)
+{
+    png_job *j = png_get_io_ptr(png);
+    fflush(j->file);
+}
+
+static brk_status job_fail(png_job *j, brk_status st_default)
+{
+    if (j->oom)
+        return brki_error(j->ctx, BRK_E_NO_MEMORY, "%s: out of memory",
+                          j->name);
+    return brki_error(j->ctx, st_default, "%s: %s", j->name,
+                      j->msg[0] ? j->msg : "PNG error");
+}
+
+/* Everything that may longjmp; resources go into *j only. */
+static brk_status decode_run(png_job *j, const brki_classify *c,
+                             brki_classify_stats *stats)
+{
+    png_uint_32 w, h, y;
+    int depth, color, interlace, passes, channels;
+    size_t rowbytes;
+    brk_status st;
+    if (setjmp(png_jmpbuf(j->png)))
+        return job_fail(j, BRK_E_FORMAT);
+    png_set_read_fn(j->png, j, job_read);
+    /* Our own limit (max_cells) decides; libpng's 1e6 default would refuse
+     * some legal maps with a less helpful message. */
+    png_set_user_limits(j->png, 0x7fffffffU, 0x7fffffffU);
+    png_read_info(j->png, j->info);
+    png_get_IHDR(j->png, j->info, &w, &h, &depth, &color, &interlace, NULL,
+                 NULL);
+    st = brki_check_size(j->ctx, w, h, j->name);
+    if (st != BRK_OK)
+        return st;
+    if (color == PNG_COLOR_TYPE_PALETTE)
+        png_set_palette_to_rgb(j->png);
+    if (color == PNG_COLOR_TYPE_GRAY && depth < 8)
+        png_set_expand_gray_1_2_4_to_8(j->png);
+    if (png_get_valid(j->png, j->info, PNG_INFO_tRNS))
+        png_set_tRNS_to_alpha(j->png);
+    passes = png_set_interlace_handling(j->png);
+    png_read_update_info(j->png, j->info);
+    channels = png_get_channels(j->png, j->info);
+    depth = png_get_bit_depth(j->png, j->info);
+    rowbytes = png_get_rowbytes(j->png, j->info);
+    if (channels < 1 || channels > 4 || (depth != 8 && depth != 16) ||
+        rowbytes != (size_t)w * (size_t)channels * (size_t)(depth / 8)) {
+        snprintf(j->msg, sizeof j->msg,
+                 "unsupported PNG layout (%d channels, %d bits)", channels,
+                 depth);
+        return job_fail(j, BRK_E_FORMAT);
+    }
+    st = brki_grid_for_image(j->ctx, w, h, j->name, &j->grid);
+    if (st != BRK_OK)
+        return st;
+    if (passes > 1) {
+        j->pixels = brki_alloc_n(&j->ctx->alloc, rowbytes, h);
+        j->rowptr = brki_alloc_n(&j->ctx->alloc, h, sizeof *j->rowptr);
+        if (!j->pixels || !j->rowptr) {
+            j->oom = 1;
+            return job_fail(j, BRK_E_NO_MEMORY);
+        }
+        for (y = 0; y < h; y++)
+            j->rowptr[y] = j->pixels + (size_t)y * rowbytes;
+        png_read_image(j->png, j->rowptr);
+        for (y = 0; y < h; y++)
+            brki_classify_row(c, j->rowptr[y], w, channels, depth / 8,
+                              depth == 16 ? 65535u : 255u,
+                              brki_grid_cells(j->grid) + (size_t)y * w,
+                              stats);
+    } else {
+        j->pixels = brki_malloc(&j->ctx->alloc, rowbytes);
+        if (!j->pixels) {
+            j->oom = 1;
+            return job_fail(j, BRK_E_NO_MEMORY);
+        }
+        for (y = 0; y < h; y++) {
+            png_read_row(j->png, j->pixels, NULL);
+            brki_classify_row(c, j->pixels, w, channels, depth / 8,
+                              depth == 16 ? 65535u : 255u,
+                              brki_grid_cells(j->grid) + (size_t)y * w,
+                              stats);
+        }
+    }
+    /* The trailing chunks (after the image data) are not needed. */
+    return BRK_OK;
+}
+
+brk_status brki_png_decode(brk_ctx *ctx, const void *data, size_t size,
+                           const brki_classify *c, brk_grid **out,
+                           brki_classify_stats *stats)
+{
+    png_job j;
+    brk_status st;
+    *out = NULL;
+    memset(&j, 0, sizeof j);
+    j.ctx = ctx;
+    j.name = c->name;
+    j.in = data;
+    j.in_size = size;
+    if (!brki_is_png(data, size))
+        return brki_error(ctx, BRK_E_FORMAT, "%s: not a PNG file", c->name);
+    j.png = png_create_read_struct_2(PNG_LIBPNG_VER_STRING, &j, job_error,
+                                     job_warning, &j, job_malloc, job_free);
+    if (!j.png)
+        return brki_error(ctx, BRK_E_NO_MEMORY, "%s: cannot start libpng",
+                          c->name);
+    j.info = png_create_info_struct(j.png);
+    if (!j.info) {
+        png_destroy_read_struct(&j.png, NULL, NULL);
+        return brki_error(ctx, BRK_E_NO_MEMORY, "%s: cannot start libpng",
+                          c->name);
+    }
+    stats->grey205 = 0;
+    stats->eight_bit = 0;
+    st = decode_run(&j, c, stats);
+    png_destroy_read_struct(&j.png, &j.info, NULL);
+    brki_free(&ctx->alloc, j.rowptr);
+    brki_free(&ctx->alloc, j.pixels);
+    if (st != BRK_OK) {
+        brk_grid_free(j.grid);
+        return st;
+    }
+    *out = j.grid;
+    return BRK_OK;
+}
+
+static brk_status encode_run(png_job *j, const uint8_t *px, size_t w,
+                             size_t h, int channels, int depth,
+                             size_t row_stride)
+{
+    size_t y;
+    const uint16_t one = 1;
+    if (setjmp(png_jmpbuf(j->png)))
+        return job_fail(j, BRK_E_IO);
+    png_set_write_fn(j->png, j, job_write, job_flush);
+    png_set_user_limits(j->png, 0x7fffffffU, 0x7fffffffU);
+    png_set_IHDR(j->png, j->info, (png_uint_32)w, (png_uint_32)h, depth,
+                 channels == 1 ? PNG_COLOR_TYPE_GRAY : PNG_COLOR_TYPE_RGB,
+                 PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
+                 PNG_FILTER_TYPE_DEFAULT);
+    png_write_info(j->png, j->info);
+    /* 16-bit samples are native uint16_t; PNG stores them big-endian. */
+    if (depth == 16 && *(const uint8_t *)&one == 1)
+        png_set_swap(j->png);
+    for (y = 0; y < h; y++)
+        png_write_row(j->png, px + y * row_stride);
+    png_write_end(j->png, j->info);
+    return BRK_OK;
+}
+
+brk_status brki_png_encode(brk_ctx *ctx, brki_out *o, const void *pixels,
+                           size_t width, size_t height, int channels,
+                           int bit_depth, size_t row_stride)
+{
+    png_job j;
+    brk_status st;
+    memset(&j, 0, sizeof j);
+    j.ctx = ctx;
+    j.name = o->path;
+    j.file = (FILE *)o->file;
+    if (width > 0x7fffffffU || height > 0x7fffffffU)
+        return brki_error(ctx, BRK_E_TOO_LARGE,
+                          "%s: %zu x %zu is too large for PNG", o->path,
+                          width, height);
+    j.png = png_create_write_struct_2(PNG_LIBPNG_VER_STRING, &j, job_error,
+                                      job_warning, &j, job_malloc, job_free);
+    if (!j.png)
+        return brki_error(ctx, BRK_E_NO_MEMORY, "%s: cannot start libpng",
+                          o->path);
+    j.info = png_create_info_struct(j.png);
+    if (!j.info) {
+        png_destroy_write_struct(&j.png, NULL);
+        return brki_error(ctx, BRK_E_NO_MEMORY, "%s: cannot start libpng",
+                          o->path);
+    }
+    st = encode_run(&j, pixels, width, height, channels, bit_depth,
+                    row_stride);
+    png_destroy_write_struct(&j.png, &j.info);
+    return st;
+}
+
+#else /* !BRK_HAVE_PNG */
+
+static brk_status no_png(brk_ctx *ctx, const char *name)
+{
+    return brki_error(ctx, BRK_E_NOT_SUPPORTED,
+                      "%s: PNG support is not built in (libbrk was built "
+                      "without libpng)",
+                      name ? name : "PNG");
+}
+
+brk_status brki_png_decode(brk_ctx *ctx, const void *data, size_t size,
+                           const brki_classify *c, brk_grid **out,
+                           brki_classify_stats *stats)
+{
+    (void)data;
+    (void)size;
+    (void)stats;
+    *out = NULL;
+    return no_png(ctx, c->name);
+}
+
+brk_status brki_png_encode(brk_ctx *ctx, brki_out *o, const void *pixels,
+                           size_t width, size_t height, int channels,
+                           int bit_depth, size_t row_stride)
+{
+    (void)pixels;
+    (void)width;
+    (void)height;
+    (void)channels;
+    (void)bit_depth;
+    (void)row_stride;
+    return no_png(ctx, o->path);
+}
+
+#endif /* BRK_HAVE_PNG */
+
+/* ---- public entry points (both configurations) ------------------------- */
+
+brk_status brk_grid_read_png_mem(brk_ctx *ctx, const void *data, size_t size,
+                                 brk_grid **out)
+{
+    brki_classify c;
+    brki_classify_stats stats;
+    brk_status st;
+    if (!out)
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
+                          "brk_grid_read_png_mem: out is NULL");
+    *out = NULL;
+    if (!ctx)
+        return BRK_E_INVALID_ARGUMENT;
+    if (!data)
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
+                          "brk_grid_read_png_mem: data is NULL");
+    brki_classify_default(ctx, &c, "<memory>");
+    st = brki_png_decode(ctx, data, size, &c, out, &stats);
+    if (st == BRK_OK)
+        brki_classify_warn(ctx, &c, &stats);
+    return st;
+}
+
+brk_status brk_grid_read_png(brk_ctx *ctx, const char *path, brk_grid **out)
+{
+    brki_classify c;
+    brki_classify_stats stats;
+    brk_status st;
+    uint8_t *data = NULL;
+    size_t size = 0;
+    if (!out)
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
+                          "brk_grid_read_png: out is NULL");
+    *out = NULL;
+    if (!ctx)
+        return BRK_E_INVALID_ARGUMENT;
+    if (!path)
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
+                          "brk_grid_read_png: path is NULL");
+#if !defined(BRK_HAVE_PNG)
+    return no_png(ctx, path);
+#endif
+    st = brki_read_file(ctx, path, &data, &size);
+    if (st != BRK_OK)
+        return st;
+    brki_classify_default(ctx, &c, path);
+    st = brki_png_decode(ctx, data, size, &c, out, &stats);
+    brki_free(&ctx->alloc, data);
+    if (st == BRK_OK)
+        brki_classify_warn(ctx, &c, &stats);
+    return st;
+}
+
+brk_status brk_grid_write_png(brk_ctx *ctx, const brk_grid *grid,
+                              const char *path)
+{
+    if (!ctx)
+        return BRK_E_INVALID_ARGUMENT;
+    if (!path)
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
+                          "brk_grid_write_png: path is NULL");
+#if !defined(BRK_HAVE_PNG)
+    (void)grid;
+    return no_png(ctx, path);
+#else
+    {
+        uint8_t *px;
+        brk_status st = brki_grid_to_grey(ctx, grid, &px);
+        if (st != BRK_OK)
+            return st;
+        st = brki_image_write(ctx, path, BRKI_IMG_PNG, px, grid->width,
+                              grid->height, 1, 8, 0);
+        brki_free(&ctx->alloc, px);
+        return st;
+    }
+#endif
+}

@@ -1,0 +1,190 @@
+/* io_read.c - brk_grid_read (format by content) and what the readers
+ * share: whole-file reading and the map_server classification of pixel
+ * values into cells (DESIGN.md decision 1). */
+#include "io_internal.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <string.h>
+
+brk_status brki_read_file(brk_ctx *ctx, const char *path, uint8_t **data,
+                          size_t *size)
+{
+    FILE *f;
+    uint8_t *buf = NULL;
+    size_t cap = 0, len = 0;
+    *data = NULL;
+    *size = 0;
+    f = fopen(path, "rb");
+    if (!f)
+        return brki_error(ctx, BRK_E_IO, "%s: cannot open: %s", path,
+                          strerror(errno));
+    for (;;) {
+        size_t got;
+        if (len == cap) {
+            size_t ncap = cap ? cap * 2 : 65536;
+            uint8_t *nbuf;
+            if (ncap < cap) {
+                fclose(f);
+                brki_free(&ctx->alloc, buf);
+                return brki_error(ctx, BRK_E_TOO_LARGE, "%s: file too large",
+                                  path);
+            }
+            nbuf = buf ? brki_realloc(&ctx->alloc, buf, ncap)
+                       : brki_malloc(&ctx->alloc, ncap);
+            if (!nbuf) {
+                fclose(f);
+                brki_free(&ctx->alloc, buf);
+                return brki_error(ctx, BRK_E_NO_MEMORY,
+                                  "%s: out of memory reading the file", path);
+            }
+            buf = nbuf;
+            cap = ncap;
+        }
+        got = fread(buf + len, 1, cap - len, f);
+        len += got;
+        if (got == 0 || len < cap) {
+            if (ferror(f)) {
+                int e = errno;
+                fclose(f);
+                brki_free(&ctx->alloc, buf);
+                return brki_error(ctx, BRK_E_IO, "%s: cannot read: %s", path,
+                                  strerror(e));
+            }
+            if (feof(f))
+                break;
+        }
+    }
+    fclose(f);
+    *data = buf;
+    *size = len;
+    return BRK_OK;
+}
+
+brk_status brki_grid_for_image(brk_ctx *ctx, size_t width, size_t height,
+                               const char *name, brk_grid **out)
+{
+    brk_status st = brki_check_size(ctx, width, height, name);
+    if (st != BRK_OK)
+        return st;
+    st = brk_grid_new(ctx, width, height, out);
+    if (st == BRK_E_NO_MEMORY)
+        return brki_error(ctx, st, "%s: out of memory for %zu x %zu cells",
+                          name, width, height);
+    return st;
+}
+
+uint8_t *brki_grid_cells(brk_grid *grid) { return grid->owned; }
+
+void brki_classify_default(brk_ctx *ctx, brki_classify *c, const char *name)
+{
+    c->occupied_thresh = brki_param(ctx, BRKI_P_OCCUPIED_THRESH);
+    c->free_thresh = brki_param(ctx, BRKI_P_FREE_THRESH);
+    c->negate = 0;
+    c->mode = BRKI_MODE_TRINARY;
+    c->name = name;
+}
+
+/* The cell of colour average v (alpha aside). */
+static uint8_t classify_value(const brki_classify *c, double v, double max)
+{
+    if (c->mode == BRKI_MODE_RAW) {
+        /* The value is the occupancy in per cent (map_server raw). */
+        if (v > 100.0)
+            return BRK_CELL_UNKNOWN;
+        if (v > c->occupied_thresh * 100.0)
+            return BRK_CELL_OCCUPIED;
+        if (v < c->free_thresh * 100.0)
+            return BRK_CELL_FREE;
+        return BRK_CELL_UNKNOWN;
+    } else {
+        double p = c->negate ? v / max : (max - v) / max;
+        if (p > c->occupied_thresh)
+            return BRK_CELL_OCCUPIED;
+        if (p < c->free_thresh)
+            return BRK_CELL_FREE;
+        return BRK_CELL_UNKNOWN;
+    }
+}
+
+void brki_classify_row(const brki_classify *c, const uint8_t *row,
+                       size_t width, int channels, int bytes, unsigned maxval,
+                       uint8_t *out, brki_classify_stats *stats)
+{
+    int has_alpha = channels == 2 || channels == 4;
+    int ncol = has_alpha ? channels - 1 : channels;
+    double max = (double)maxval;
+    size_t x;
+    if (maxval == 255)
+        stats->eight_bit = 1;
+    for (x = 0; x < width; x++) {
+        unsigned s[4] = {0, 0, 0, 0}, sum = 0;
+        int k;
+        double v;
+        for (k = 0; k < channels; k++) {
+            s[k] = bytes == 2 ? (unsigned)row[0] << 8 | row[1] : row[0];
+            row += bytes;
+        }
+        for (k = 0; k < ncol; k++)
+            sum += s[k];
+        if (maxval == 255 && sum == 205u * (unsigned)ncol)
+            stats->grey205++;
+        v = ncol == 1 ? (double)sum : (double)sum / (double)ncol;
+        if (c->mode == BRKI_MODE_SCALE && has_alpha && s[ncol] < maxval)
+            out[x] = BRK_CELL_UNKNOWN;
+        else
+            out[x] = classify_value(c, v, max);
+    }
+}
+
+void brki_classify_warn(brk_ctx *ctx, const brki_classify *c,
+                        const brki_classify_stats *stats)
+{
+    char ft[40];
+    if (c->mode != BRKI_MODE_TRINARY || !stats->eight_bit ||
+        stats->grey205 == 0)
+        return;
+    if (classify_value(c, 205.0, 255.0) != BRK_CELL_FREE)
+        return;
+    brki_format_double(ft, sizeof ft, c->free_thresh);
+    brki_log(ctx, BRK_LOG_WARNING,
+             "%s: %zu cells of grey 205, which map_saver writes for unknown "
+             "space, are read as FREE because free_thresh is %s (over "
+             "50/255 = 0.196; the nav2 map_saver trap); if 205 means "
+             "unknown, set free_thresh to 0.196 (in the YAML, or -P "
+             "free_thresh=0.196 for plain images)",
+             c->name, stats->grey205, ft);
+}
+
+brk_status brk_grid_read(brk_ctx *ctx, const char *path, brk_grid **out)
+{
+    uint8_t head[8];
+    size_t n;
+    FILE *f;
+    if (!out)
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
+                          "brk_grid_read: out is NULL");
+    *out = NULL;
+    if (!ctx)
+        return BRK_E_INVALID_ARGUMENT;
+    if (!path)
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
+                          "brk_grid_read: path is NULL");
+    f = fopen(path, "rb");
+    if (!f)
+        return brki_error(ctx, BRK_E_IO, "%s: cannot open: %s", path,
+                          strerror(errno));
+    n = fread(head, 1, sizeof head, f);
+    if (n < sizeof head && ferror(f)) {
+        int e = errno;
+        fclose(f);
+        return brki_error(ctx, BRK_E_IO, "%s: cannot read: %s", path,
+                          strerror(e));
+    }
+    fclose(f);
+    if (brki_is_png(head, n))
+        return brk_grid_read_png(ctx, path, out);
+    if (brki_is_pgm(head, n))
+        return brk_grid_read_pgm(ctx, path, out);
+    return brk_grid_read_yaml(ctx, path, out);
+}
