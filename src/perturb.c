@@ -1,0 +1,1121 @@
+/*
+ * perturb.c - broken maps with ground truth by the paper's bump-noise model
+ * (Birk, section 1): a simulated robot with a 2D range sensor drives through
+ * the free space of an environment; the reference is built from its true
+ * poses, the map from poses that suffer bump noise.
+ *
+ * Stages: (1) the path: random waypoints on the free cells with clearance,
+ * joined by BFS shortest paths, each waypoint the nearest of a few random
+ * cells no scan has seen yet (a coverage-like walk); poses every `step`
+ * cells of path, heading along the path. (2) ray casting: `beams` beams over
+ * 180 degrees (-90 .. +90 inclusive) up to `range` cells against the
+ * environment's occupied cells. (3) bump noise and map building
+ * (brki_perturb_build, shared with brk_perturb_carmen). See brk_perturb(3).
+ */
+#include "perturb.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+#define DEG (M_PI / 180.0)
+/* Hard limits of the walk, so that no map makes it run away. */
+#define MAX_WAYPOINTS 2000
+#define MAX_POSES 200000
+#define TARGET_SAMPLES 4
+#define COVERAGE_DONE 0.97
+
+double brki_wrap_angle(double a)
+{
+    if (!isfinite(a))
+        return a;
+    a = fmod(a, 2.0 * M_PI);
+    if (a > M_PI)
+        a -= 2.0 * M_PI;
+    else if (a <= -M_PI)
+        a += 2.0 * M_PI;
+    return a;
+}
+
+/* ---- scan streams ------------------------------------------------------ */
+
+void brki_scans_free(const brk_allocator *a, brki_scans *s)
+{
+    brki_free(a, s->px);
+    brki_free(a, s->py);
+    brki_free(a, s->pth);
+    brki_free(a, s->first);
+    brki_free(a, s->ex);
+    brki_free(a, s->ey);
+    brki_free(a, s->hit);
+    memset(s, 0, sizeof *s);
+}
+
+static int grow(const brk_allocator *a, void **p, size_t n, size_t size)
+{
+    void *q;
+    if (n > (size_t)-1 / size)
+        return -1;
+    q = brki_realloc(a, *p, n * size);
+    if (!q)
+        return -1;
+    *p = q;
+    return 0;
+}
+
+brk_status brki_scans_pose(brk_ctx *ctx, brki_scans *s, size_t *cap,
+                           double x, double y, double theta)
+{
+    const brk_allocator *a = &ctx->alloc;
+    if (s->n_poses + 1 >= *cap || !s->first) {
+        size_t nc = *cap ? *cap * 2 : 256;
+        if (grow(a, (void **)&s->px, nc, sizeof *s->px) ||
+            grow(a, (void **)&s->py, nc, sizeof *s->py) ||
+            grow(a, (void **)&s->pth, nc, sizeof *s->pth) ||
+            grow(a, (void **)&s->first, nc + 1, sizeof *s->first))
+            return brki_error(ctx, BRK_E_NO_MEMORY,
+                              "perturb: no memory for %zu poses", nc);
+        *cap = nc;
+        if (s->n_poses == 0)
+            s->first[0] = 0;
+    }
+    s->px[s->n_poses] = x;
+    s->py[s->n_poses] = y;
+    s->pth[s->n_poses] = theta;
+    s->n_poses++;
+    s->first[s->n_poses] = s->n_beams;
+    return BRK_OK;
+}
+
+brk_status brki_scans_beam(brk_ctx *ctx, brki_scans *s, double ex, double ey,
+                           int hit)
+{
+    const brk_allocator *a = &ctx->alloc;
+    if (s->n_beams >= s->cap_beams) {
+        size_t nc = s->cap_beams ? s->cap_beams * 2 : 4096;
+        if (grow(a, (void **)&s->ex, nc, sizeof *s->ex) ||
+            grow(a, (void **)&s->ey, nc, sizeof *s->ey) ||
+            grow(a, (void **)&s->hit, nc, sizeof *s->hit))
+            return brki_error(ctx, BRK_E_NO_MEMORY,
+                              "perturb: no memory for %zu beams", nc);
+        s->cap_beams = nc;
+    }
+    s->ex[s->n_beams] = ex;
+    s->ey[s->n_beams] = ey;
+    s->hit[s->n_beams] = (uint8_t)(hit != 0);
+    s->n_beams++;
+    if (s->n_poses)
+        s->first[s->n_poses] = s->n_beams;
+    return BRK_OK;
+}
+
+/* ---- rigid transforms (brk.h convention) ------------------------------- */
+
+static brk_pose2 tf_make(double theta, double tx, double ty)
+{
+    brk_pose2 t;
+    t.theta = theta;
+    t.tx = tx;
+    t.ty = ty;
+    return t;
+}
+
+static void tf_apply(const brk_pose2 *t, double x, double y, double *ox,
+                     double *oy)
+{
+    double c, s;
+    if (t->theta == 0.0) { /* exact: bumps = 0 must give map == reference */
+        *ox = x + t->tx;
+        *oy = y + t->ty;
+        return;
+    }
+    c = cos(t->theta);
+    s = sin(t->theta);
+    *ox = c * x - s * y + t->tx;
+    *oy = s * x + c * y + t->ty;
+}
+
+/* a o b: first b, then a. */
+static brk_pose2 tf_compose(const brk_pose2 *a, const brk_pose2 *b)
+{
+    double x, y;
+    tf_apply(a, b->tx, b->ty, &x, &y);
+    return tf_make(a->theta + b->theta, x, y);
+}
+
+static brk_pose2 tf_inverse(const brk_pose2 *a)
+{
+    brk_pose2 r = tf_make(-a->theta, 0, 0);
+    double x, y;
+    tf_apply(&r, -a->tx, -a->ty, &x, &y);
+    r.tx = x;
+    r.ty = y;
+    return r;
+}
+
+/* Turning by theta about (cx, cy). */
+static brk_pose2 tf_about(double theta, double cx, double cy)
+{
+    brk_pose2 r = tf_make(theta, 0, 0);
+    double x, y;
+    tf_apply(&r, cx, cy, &x, &y);
+    r.tx = cx - x;
+    r.ty = cy - y;
+    return r;
+}
+
+static long cell_of(double v) { return (long)floor(v + 0.5); }
+
+/* ---- ray casting and rendering ----------------------------------------- */
+
+/* Cell accumulators of one grid being built. */
+typedef struct acc {
+    size_t w, h;
+    uint16_t *hits, *frees;
+    /* label tracking (map only): segments render in order, so the hits of
+     * one segment on a cell are contiguous in time. */
+    uint32_t *cur_seg, *best_seg;
+    uint16_t *cur_cnt, *best_cnt;
+} acc;
+
+static void mark(acc *A, long x, long y, int hit, uint32_t seg)
+{
+    size_t i;
+    if (x < 0 || y < 0 || (size_t)x >= A->w || (size_t)y >= A->h)
+        return;
+    i = (size_t)y * A->w + (size_t)x;
+    if (!hit) {
+        if (A->frees[i] < UINT16_MAX)
+            A->frees[i]++;
+        return;
+    }
+    if (A->hits[i] < UINT16_MAX)
+        A->hits[i]++;
+    if (A->cur_seg) {
+        if (A->cur_seg[i] != seg) {
+            A->cur_seg[i] = seg;
+            A->cur_cnt[i] = 0;
+        }
+        if (A->cur_cnt[i] < UINT16_MAX)
+            A->cur_cnt[i]++;
+        if (A->cur_cnt[i] > A->best_cnt[i]) { /* ties: the earlier one */
+            A->best_cnt[i] = A->cur_cnt[i];
+            A->best_seg[i] = seg;
+        }
+    }
+}
+
+/* Cells from the sensor (sx, sy) to the end point (ex, ey): every cell the
+ * segment crosses is free, the end cell occupied if `hit`. A grid walk
+ * (Amanatides and Woo) that always arrives at the end cell. */
+static void trace(acc *A, double sx, double sy, double ex, double ey,
+                  int hit, uint32_t seg)
+{
+    long cx = cell_of(sx), cy = cell_of(sy);
+    long tx = cell_of(ex), ty = cell_of(ey);
+    double dx = ex - sx, dy = ey - sy;
+    long stx = dx > 0 ? 1 : -1, sty = dy > 0 ? 1 : -1;
+    double tmx = HUGE_VAL, tmy = HUGE_VAL, tdx = HUGE_VAL, tdy = HUGE_VAL;
+    long n = labs(tx - cx) + labs(ty - cy), k;
+    if (dx != 0) {
+        tmx = ((double)cx + 0.5 * (double)stx - sx) / dx;
+        tdx = 1.0 / fabs(dx);
+    }
+    if (dy != 0) {
+        tmy = ((double)cy + 0.5 * (double)sty - sy) / dy;
+        tdy = 1.0 / fabs(dy);
+    }
+    if (tx != cx)
+        stx = tx > cx ? 1 : -1;
+    if (ty != cy)
+        sty = ty > cy ? 1 : -1;
+    for (k = 0; k < n; k++) {
+        mark(A, cx, cy, 0, seg);
+        if (cx != tx && (cy == ty || tmx < tmy)) {
+            cx += stx;
+            tmx += tdx;
+        } else {
+            cy += sty;
+            tmy += tdy;
+        }
+    }
+    mark(A, tx, ty, hit, seg);
+}
+
+/* Casts one beam from (px, py) at angle a against the occupied cells of
+ * env, at most `range` cells. End point in the middle of the hit cell's
+ * stretch of the ray, so that rendering it marks that very cell. */
+static int cast(const brk_grid *env, double px, double py, double a,
+                double range, uint8_t *seen, double *ex, double *ey)
+{
+    double dx = cos(a), dy = sin(a);
+    long cx = cell_of(px), cy = cell_of(py);
+    long stx = dx > 0 ? 1 : -1, sty = dy > 0 ? 1 : -1;
+    double tmx = HUGE_VAL, tmy = HUGE_VAL, tdx = HUGE_VAL, tdy = HUGE_VAL;
+    double t_enter = 0.0;
+    long w = (long)env->width, h = (long)env->height;
+    if (fabs(dx) > 1e-12) {
+        tmx = ((double)cx + 0.5 * (double)stx - px) / dx;
+        tdx = 1.0 / fabs(dx);
+    }
+    if (fabs(dy) > 1e-12) {
+        tmy = ((double)cy + 0.5 * (double)sty - py) / dy;
+        tdy = 1.0 / fabs(dy);
+    }
+    for (;;) {
+        double t_exit = tmx < tmy ? tmx : tmy;
+        if (cx < 0 || cy < 0 || cx >= w || cy >= h)
+            break;
+        if (t_enter > 0 && brki_occupied(env, (size_t)cx, (size_t)cy)) {
+            double t = 0.5 * (t_enter + t_exit);
+            if (t > range)
+                t = range;
+            *ex = px + t * dx;
+            *ey = py + t * dy;
+            return 1;
+        }
+        if (seen)
+            seen[(size_t)cy * env->width + (size_t)cx] = 1;
+        if (t_exit > range)
+            break;
+        t_enter = t_exit;
+        if (tmx < tmy) {
+            cx += stx;
+            tmx += tdx;
+        } else {
+            cy += sty;
+            tmy += tdy;
+        }
+    }
+    *ex = px + range * dx;
+    *ey = py + range * dy;
+    return 0;
+}
+
+/* ---- the path ---------------------------------------------------------- */
+
+typedef struct walk {
+    brk_ctx *ctx;
+    const brk_grid *env;
+    size_t w, h, n;
+    uint8_t *ok;       /* traversable: free with clearance               */
+    uint8_t *seen;     /* touched by a scan                              */
+    int32_t *dist;     /* BFS                                            */
+    uint32_t *parent;
+    uint32_t *queue;
+    uint32_t *path;    /* cells of the current leg                       */
+    double range, step;
+    int beams;
+    brki_scans *scans;
+    size_t cap_poses;
+    double carry;      /* path length since the last pose                */
+    double last_theta;
+} walk;
+
+/* L1 distance of every cell to the nearest cell that is not free (or the
+ * border), truncated at 255: two passes. */
+static void clearance(const brk_grid *env, uint8_t *out)
+{
+    size_t w = env->width, h = env->height, x, y;
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            unsigned v = 0;
+            if (brki_cell(env, x, y) == BRK_CELL_FREE) {
+                unsigned l = x ? out[y * w + x - 1] : 0;
+                unsigned u = y ? out[(y - 1) * w + x] : 0;
+                v = (l < u ? l : u) + 1;
+                if (v > 255)
+                    v = 255;
+            }
+            out[y * w + x] = (uint8_t)v;
+        }
+    for (y = h; y-- > 0;)
+        for (x = w; x-- > 0;) {
+            unsigned v = out[y * w + x];
+            unsigned r = x + 1 < w ? out[y * w + x + 1] : 0;
+            unsigned d = y + 1 < h ? out[(y + 1) * w + x] : 0;
+            unsigned m = (r < d ? r : d) + 1;
+            if (m < v)
+                out[y * w + x] = (uint8_t)m;
+        }
+}
+
+static const int NX[8] = {1, -1, 0, 0, 1, 1, -1, -1};
+static const int NY[8] = {0, 0, 1, -1, 1, -1, 1, -1};
+
+/* BFS over traversable cells from `src`; returns the cells reached (in
+ * queue order, queue[0 .. count-1]). dist -1 where not reached. */
+static size_t bfs(walk *W, uint32_t src)
+{
+    size_t head = 0, tail = 0, i;
+    for (i = 0; i < W->n; i++)
+        W->dist[i] = -1;
+    W->dist[src] = 0;
+    W->parent[src] = src;
+    W->queue[tail++] = src;
+    while (head < tail) {
+        uint32_t c = W->queue[head++];
+        long x = (long)(c % W->w), y = (long)(c / W->w);
+        int k;
+        for (k = 0; k < 8; k++) {
+            long nx = x + NX[k], ny = y + NY[k];
+            uint32_t nc;
+            if (nx < 0 || ny < 0 || nx >= (long)W->w || ny >= (long)W->h)
+                continue;
+            nc = (uint32_t)((size_t)ny * W->w + (size_t)nx);
+            if (!W->ok[nc] || W->dist[nc] >= 0)
+                continue;
+            /* no corner cutting between two blocked cells */
+            if (k >= 4 && !W->ok[(size_t)y * W->w + (size_t)nx] &&
+                !W->ok[(size_t)ny * W->w + (size_t)x])
+                continue;
+            W->dist[nc] = W->dist[c] + 1;
+            W->parent[nc] = c;
+            W->queue[tail++] = nc;
+        }
+    }
+    return tail;
+}
+
+/* A scan at path cell c heading theta. */
+static brk_status scan_at(walk *W, uint32_t c, double theta)
+{
+    double px = (double)(c % W->w), py = (double)(c / W->w);
+    brk_status st;
+    int j;
+    if (W->scans->n_poses >= MAX_POSES)
+        return BRK_OK;
+    st = brki_scans_pose(W->ctx, W->scans, &W->cap_poses, px, py, theta);
+    if (st != BRK_OK)
+        return st;
+    for (j = 0; j < W->beams; j++) {
+        double a = W->beams == 1
+                       ? theta
+                       : theta - 0.5 * M_PI +
+                             M_PI * (double)j / (double)(W->beams - 1);
+        double ex, ey;
+        int hit = cast(W->env, px, py, a, W->range, W->seen, &ex, &ey);
+        st = brki_scans_beam(W->ctx, W->scans, ex, ey, hit);
+        if (st != BRK_OK)
+            return st;
+    }
+    return BRK_OK;
+}
+
+/* Drives along path[0 .. len-1] (path[0] is where the robot stands),
+ * scanning every `step` cells. */
+static brk_status drive(walk *W, size_t len, int first)
+{
+    size_t i, look = (size_t)ceil(W->step);
+    if (look < 3)
+        look = 3;
+    for (i = 0; i < len; i++) {
+        uint32_t c = W->path[i];
+        int scan = 0;
+        W->seen[c] = 1;
+        if (i == 0) {
+            scan = first;
+        } else {
+            uint32_t p = W->path[i - 1];
+            int diag = (p % W->w != c % W->w) && (p / W->w != c / W->w);
+            W->carry += diag ? 1.4142135623730951 : 1.0;
+            if (W->carry + 1e-9 >= W->step) {
+                W->carry -= W->step;
+                if (W->carry > W->step)
+                    W->carry = 0;
+                scan = 1;
+            }
+        }
+        if (scan) {
+            size_t j = i + look < len ? i + look : len - 1;
+            uint32_t a = W->path[j];
+            double theta = W->last_theta;
+            if (a != c) {
+                double dx = (double)(a % W->w) - (double)(c % W->w);
+                double dy = (double)(a / W->w) - (double)(c / W->w);
+                theta = atan2(dy, dx);
+            }
+            W->last_theta = theta;
+            if (scan_at(W, c, theta) != BRK_OK)
+                return BRK_E_NO_MEMORY;
+        }
+    }
+    return BRK_OK;
+}
+
+static brk_status simulate(brk_ctx *ctx, brki_rng *rng, const brk_grid *env,
+                           brki_scans *scans)
+{
+    walk W;
+    uint8_t *clr = NULL;
+    size_t i, reach, comp = 0, best = 0, waypoints = 0, n_ok = 0;
+    uint32_t cur = 0;
+    int c;
+    brk_status st = BRK_OK;
+    const brk_allocator *al = &ctx->alloc;
+
+    memset(&W, 0, sizeof W);
+    W.ctx = ctx;
+    W.env = env;
+    W.w = env->width;
+    W.h = env->height;
+    W.n = W.w * W.h;
+    W.range = brki_param(ctx, BRKI_P_PERTURB_RANGE);
+    W.step = brki_param(ctx, BRKI_P_PERTURB_STEP);
+    W.beams = (int)brki_param(ctx, BRKI_P_PERTURB_BEAMS);
+    W.scans = scans;
+    if (W.n > UINT32_MAX - 1)
+        return brki_error(ctx, BRK_E_TOO_LARGE,
+                          "perturb: environment of %zu cells is too large",
+                          W.n);
+    clr = brki_malloc(al, W.n);
+    W.ok = brki_calloc(al, W.n, 1);
+    W.seen = brki_calloc(al, W.n, 1);
+    W.dist = brki_alloc_n(al, W.n, sizeof *W.dist);
+    W.parent = brki_alloc_n(al, W.n, sizeof *W.parent);
+    W.queue = brki_alloc_n(al, W.n, sizeof *W.queue);
+    W.path = brki_alloc_n(al, W.n, sizeof *W.path);
+    if (!clr || !W.ok || !W.seen || !W.dist || !W.parent || !W.queue ||
+        !W.path) {
+        st = brki_error(ctx, BRK_E_NO_MEMORY,
+                        "perturb: no memory for a %zu x %zu environment", W.w,
+                        W.h);
+        goto done;
+    }
+    clearance(env, clr);
+
+    /* The largest 8-connected region of cells with clearance >= c, for the
+     * largest c <= 3 that leaves a region of at least 16 cells. */
+    for (c = 3; c >= 1; c--) {
+        for (i = 0; i < W.n; i++)
+            W.ok[i] = clr[i] >= c;
+        memset(W.seen, 0, W.n);
+        best = 0;
+        for (i = 0; i < W.n; i++) {
+            if (!W.ok[i] || W.seen[i])
+                continue;
+            reach = bfs(&W, (uint32_t)i);
+            for (comp = 0; comp < reach; comp++)
+                W.seen[W.queue[comp]] = 1;
+            if (reach > best) {
+                best = reach;
+                cur = (uint32_t)i;
+            }
+        }
+        if (best >= 16)
+            break;
+    }
+    if (best < 16) {
+        st = brki_error(ctx, BRK_E_EMPTY,
+                        "perturb: the environment has no free space to "
+                        "drive through (no 16 connected free cells)");
+        goto done;
+    }
+    /* Keep only the chosen region. */
+    reach = bfs(&W, cur);
+    for (i = 0; i < W.n; i++)
+        W.ok[i] = W.dist[i] >= 0;
+    n_ok = reach;
+    memset(W.seen, 0, W.n);
+    /* Start at a random cell of the region. */
+    cur = W.queue[brki_rng_below(rng, (uint32_t)reach)];
+    W.path[0] = cur;
+    W.last_theta = 2.0 * M_PI * brki_rng_uniform(rng) - M_PI;
+    st = drive(&W, 1, 1);
+    if (st != BRK_OK)
+        goto done;
+
+    while (waypoints < MAX_WAYPOINTS && scans->n_poses < MAX_POSES) {
+        size_t unseen = 0, k, len;
+        uint32_t target = cur;
+        int32_t tdist = -1;
+        reach = bfs(&W, cur);
+        for (k = 0; k < reach; k++)
+            if (!W.seen[W.queue[k]])
+                W.queue[unseen++] = W.queue[k]; /* compacts in place */
+        if (unseen == 0 || (double)unseen < (1.0 - COVERAGE_DONE) *
+                                                 (double)n_ok)
+            break;
+        /* the nearest of a few random unseen cells */
+        for (k = 0; k < TARGET_SAMPLES; k++) {
+            uint32_t t = W.queue[brki_rng_below(rng, (uint32_t)unseen)];
+            if (tdist < 0 || W.dist[t] < tdist) {
+                tdist = W.dist[t];
+                target = t;
+            }
+        }
+        len = (size_t)tdist + 1;
+        {
+            uint32_t q = target;
+            size_t j = len;
+            while (j-- > 0) {
+                W.path[j] = q;
+                q = W.parent[q];
+            }
+        }
+        st = drive(&W, len, 0);
+        if (st != BRK_OK)
+            goto done;
+        cur = target;
+        waypoints++;
+    }
+    if (scans->n_poses >= MAX_POSES)
+        brki_log(ctx, BRK_LOG_WARNING,
+                 "perturb: the walk stopped at %d poses", MAX_POSES);
+    brki_log(ctx, BRK_LOG_INFO, "perturb: %zu waypoints, %zu poses",
+             waypoints, scans->n_poses);
+done:
+    brki_free(al, clr);
+    brki_free(al, W.ok);
+    brki_free(al, W.seen);
+    brki_free(al, W.dist);
+    brki_free(al, W.parent);
+    brki_free(al, W.queue);
+    brki_free(al, W.path);
+    return st;
+}
+
+/* ---- bumps, rendering and the ground truth ----------------------------- */
+
+static int cmp_size(const void *a, const void *b)
+{
+    const size_t *x = a, *y = b;
+    return *x < *y ? -1 : *x > *y;
+}
+
+typedef struct group {
+    brk_pose2 abs;     /* map -> reference                              */
+    size_t cells;
+    size_t first_segment, segments;
+    long index;        /* partition index after sorting, -1 = small     */
+} group;
+
+/* Sort keys of the groups: larger first, then the earlier segment. */
+typedef struct gkey {
+    size_t cells, first, idx;
+} gkey;
+static int cmp_gkey(const void *a, const void *b)
+{
+    const gkey *x = a, *y = b;
+    if (x->cells != y->cells)
+        return x->cells > y->cells ? -1 : 1;
+    return x->first < y->first ? -1 : x->first > y->first;
+}
+
+static void acc_free(const brk_allocator *a, acc *A)
+{
+    brki_free(a, A->hits);
+    brki_free(a, A->frees);
+    brki_free(a, A->cur_seg);
+    brki_free(a, A->best_seg);
+    brki_free(a, A->cur_cnt);
+    brki_free(a, A->best_cnt);
+}
+
+static int acc_init(const brk_allocator *a, acc *A, size_t w, size_t h,
+                    int labels)
+{
+    memset(A, 0, sizeof *A);
+    A->w = w;
+    A->h = h;
+    A->hits = brki_calloc(a, w * h, sizeof *A->hits);
+    A->frees = brki_calloc(a, w * h, sizeof *A->frees);
+    if (!A->hits || !A->frees)
+        return -1;
+    if (labels) {
+        A->cur_seg = brki_calloc(a, w * h, sizeof *A->cur_seg);
+        A->best_seg = brki_calloc(a, w * h, sizeof *A->best_seg);
+        A->cur_cnt = brki_calloc(a, w * h, sizeof *A->cur_cnt);
+        A->best_cnt = brki_calloc(a, w * h, sizeof *A->best_cnt);
+        if (!A->cur_seg || !A->best_seg || !A->cur_cnt || !A->best_cnt)
+            return -1;
+    }
+    return 0;
+}
+
+/* Occupied where some beam ended and at least as many ended as passed. */
+static void classify(const acc *A, uint8_t *cells)
+{
+    size_t i, n = A->w * A->h;
+    for (i = 0; i < n; i++) {
+        if (A->hits[i] && A->hits[i] >= A->frees[i])
+            cells[i] = BRK_CELL_OCCUPIED;
+        else if (A->frees[i])
+            cells[i] = BRK_CELL_FREE;
+        else
+            cells[i] = BRK_CELL_UNKNOWN;
+    }
+}
+
+static brk_status new_grid(brk_ctx *ctx, size_t w, size_t h, brk_grid **g)
+{
+    brk_status st = brk_grid_new(ctx, w, h, g);
+    if (st != BRK_OK)
+        return st;
+    if (!(*g)->owned) {
+        brk_grid_free(*g);
+        *g = NULL;
+        return brki_error(ctx, BRK_E_INTERNAL, "perturb: grid not owned");
+    }
+    return BRK_OK;
+}
+
+brk_status brki_perturb_build(brk_ctx *ctx, brki_rng *rng,
+                              const brki_scans *S, size_t ref_w,
+                              size_t ref_h, double resolution,
+                              double origin_x, double origin_y,
+                              double origin_yaw, int from_carmen,
+                              brk_scenario **out)
+{
+    const brk_allocator *al = &ctx->alloc;
+    brk_scenario *sc = NULL;
+    size_t n = S->n_poses, i, k, nb = 0, cap_b = 0;
+    size_t *bpose = NULL;
+    brki_bump *bumps = NULL;
+    brk_pose2 *seg_tf = NULL; /* per segment: world -> map canvas        */
+    group *groups = NULL;
+    gkey *keys = NULL;
+    size_t *seg_cells = NULL, *seg_group = NULL;
+    double *seg_cx = NULL, *seg_cy = NULL;
+    size_t n_seg, n_groups = 0, n_parts = 0;
+    acc R, M;
+    brk_pose2 F;
+    double minx, miny, maxx, maxy;
+    long x0, y0, x1, y1;
+    size_t mw, mh;
+    brk_status st = BRK_OK;
+    double pb = brki_param(ctx, BRKI_P_PERTURB_PB);
+    double K = brki_param(ctx, BRKI_P_PERTURB_BUMPS);
+    double theta_max = brki_param(ctx, BRKI_P_PERTURB_THETA_MAX) * DEG;
+    double shift_max = brki_param(ctx, BRKI_P_PERTURB_SHIFT_MAX);
+    double min_part;
+    size_t seg, salt_n = 0;
+
+    memset(&R, 0, sizeof R);
+    memset(&M, 0, sizeof M);
+    *out = NULL;
+    if (n == 0)
+        return brki_error(ctx, BRK_E_EMPTY, "perturb: no poses to map from");
+
+    /* 1. Where the bumps strike. */
+    if (pb > 0) {
+        for (i = 1; i < n; i++)
+            if (brki_rng_uniform(rng) < pb) {
+                if (nb == cap_b &&
+                    grow(al, (void **)&bpose, cap_b = cap_b ? 2 * cap_b : 16,
+                         sizeof *bpose)) {
+                    st = brki_error(ctx, BRK_E_NO_MEMORY, "perturb: bumps");
+                    goto done;
+                }
+                bpose[nb++] = i;
+            }
+    } else if (K > 0) {
+        size_t kk = (size_t)K, g, slack;
+        if (n < kk + 1) {
+            st = brki_error(ctx, BRK_E_OUT_OF_RANGE,
+                            "perturb: %zu bumps need at least %zu poses, the "
+                            "path has %zu (lower step or bumps)",
+                            kk, kk + 1, n);
+            goto done;
+        }
+        /* No segment shorter than a quarter of the average: K sorted draws
+         * from the slack, spread by the minimum gap g. */
+        g = n / (4 * (kk + 1));
+        if (g < 1)
+            g = 1;
+        slack = n - (kk + 1) * g;
+        bpose = brki_alloc_n(al, kk, sizeof *bpose);
+        if (!bpose) {
+            st = brki_error(ctx, BRK_E_NO_MEMORY, "perturb: bumps");
+            goto done;
+        }
+        for (i = 0; i < kk; i++)
+            bpose[i] = slack + 1 > UINT32_MAX
+                           ? (size_t)(brki_rng_uniform(rng) * (double)(slack + 1))
+                           : brki_rng_below(rng, (uint32_t)(slack + 1));
+        qsort(bpose, kk, sizeof *bpose, cmp_size);
+        for (i = 0; i < kk; i++)
+            bpose[i] += (i + 1) * g;
+        nb = kk;
+    }
+    bumps = brki_calloc(al, nb ? nb : 1, sizeof *bumps);
+    seg_tf = brki_alloc_n(al, nb + 1, sizeof *seg_tf);
+    if (!bumps || !seg_tf) {
+        st = brki_error(ctx, BRK_E_NO_MEMORY, "perturb: bumps");
+        goto done;
+    }
+    for (i = 0; i < nb; i++) {
+        bumps[i].pose = bpose[i];
+        bumps[i].theta = (brki_rng_uniform(rng) - 0.5) * theta_max;
+        bumps[i].shift = brki_rng_uniform(rng) * shift_max;
+        bumps[i].direction = brki_rng_uniform(rng) * 2.0 * M_PI - M_PI;
+    }
+
+    /* 2. The error of every segment (accumulated: each bump is applied on
+     * top of the earlier ones), then the frame change. */
+    {
+        double ft = brki_param(ctx, BRKI_P_PERTURB_FRAME_THETA) * DEG;
+        double cx = 0.5 * (double)(ref_w - 1), cy = 0.5 * (double)(ref_h - 1);
+        brk_pose2 rc = tf_about(ft, cx, cy);
+        brk_pose2 sh = tf_make(0, brki_param(ctx, BRKI_P_PERTURB_FRAME_TX),
+                               brki_param(ctx, BRKI_P_PERTURB_FRAME_TY));
+        brk_pose2 E = tf_make(0, 0, 0);
+        F = ft == 0 ? sh : tf_compose(&sh, &rc);
+        for (k = 0; k <= nb; k++) {
+            if (k > 0) {
+                size_t p = bumps[k - 1].pose;
+                double qx, qy;
+                brk_pose2 rot, shift, t;
+                tf_apply(&E, S->px[p], S->py[p], &qx, &qy);
+                rot = tf_about(bumps[k - 1].theta, qx, qy);
+                shift = tf_make(0, bumps[k - 1].shift *
+                                       cos(bumps[k - 1].direction),
+                                bumps[k - 1].shift *
+                                    sin(bumps[k - 1].direction));
+                t = tf_compose(&rot, &E);
+                E = tf_compose(&shift, &t);
+            }
+            seg_tf[k] = tf_compose(&F, &E);
+        }
+    }
+
+    /* 3. The canvas of the map: the reference's, grown so that no end point
+     * falls off. */
+    minx = 0;
+    miny = 0;
+    maxx = (double)ref_w - 1;
+    maxy = (double)ref_h - 1;
+    for (k = 0, seg = 0; k < n; k++) {
+        size_t b;
+        double x, y;
+        while (seg < nb && bumps[seg].pose <= k)
+            seg++;
+        tf_apply(&seg_tf[seg], S->px[k], S->py[k], &x, &y);
+        if (x < minx) minx = x;
+        if (x > maxx) maxx = x;
+        if (y < miny) miny = y;
+        if (y > maxy) maxy = y;
+        for (b = S->first[k]; b < S->first[k + 1]; b++) {
+            tf_apply(&seg_tf[seg], S->ex[b], S->ey[b], &x, &y);
+            if (x < minx) minx = x;
+            if (x > maxx) maxx = x;
+            if (y < miny) miny = y;
+            if (y > maxy) maxy = y;
+        }
+    }
+    if (!(minx > -1e8 && miny > -1e8 && maxx < 1e8 && maxy < 1e8)) {
+        st = brki_error(ctx, BRK_E_TOO_LARGE,
+                        "perturb: the broken map would span more than 1e8 "
+                        "cells (shift_max or frame_tx/ty too large)");
+        goto done;
+    }
+    x0 = cell_of(minx);
+    y0 = cell_of(miny);
+    x1 = cell_of(maxx);
+    y1 = cell_of(maxy);
+    mw = (size_t)(x1 - x0 + 1);
+    mh = (size_t)(y1 - y0 + 1);
+    st = brki_check_size(ctx, mw, mh, "perturb: broken map");
+    if (st != BRK_OK)
+        goto done;
+    {
+        brk_pose2 C = tf_make(0, -(double)x0, -(double)y0);
+        for (k = 0; k <= nb; k++)
+            if (x0 || y0)
+                seg_tf[k] = tf_compose(&C, &seg_tf[k]);
+    }
+
+    /* 4. Render the reference from the true poses and the map from the
+     * bumped ones. */
+    if (acc_init(al, &R, ref_w, ref_h, 0) || acc_init(al, &M, mw, mh, 1)) {
+        st = brki_error(ctx, BRK_E_NO_MEMORY,
+                        "perturb: no memory for a %zu x %zu map", mw, mh);
+        goto done;
+    }
+    for (k = 0, seg = 0; k < n; k++) {
+        size_t b;
+        double sx, sy;
+        while (seg < nb && bumps[seg].pose <= k)
+            seg++;
+        tf_apply(&seg_tf[seg], S->px[k], S->py[k], &sx, &sy);
+        for (b = S->first[k]; b < S->first[k + 1]; b++) {
+            double ex, ey;
+            trace(&R, S->px[k], S->py[k], S->ex[b], S->ey[b], S->hit[b], 0);
+            tf_apply(&seg_tf[seg], S->ex[b], S->ey[b], &ex, &ey);
+            trace(&M, sx, sy, ex, ey, S->hit[b], (uint32_t)seg + 1);
+        }
+    }
+
+    sc = brki_calloc(al, 1, sizeof *sc);
+    if (!sc) {
+        st = brki_error(ctx, BRK_E_NO_MEMORY, "perturb: scenario");
+        goto done;
+    }
+    sc->alloc = ctx->alloc;
+    st = new_grid(ctx, ref_w, ref_h, &sc->reference);
+    if (st == BRK_OK)
+        st = new_grid(ctx, mw, mh, &sc->map);
+    if (st != BRK_OK)
+        goto done;
+    sc->labels = brki_calloc(al, mw * mh, sizeof *sc->labels);
+    if (!sc->labels) {
+        st = brki_error(ctx, BRK_E_NO_MEMORY, "perturb: labels");
+        goto done;
+    }
+    classify(&R, sc->reference->owned);
+    classify(&M, sc->map->owned);
+    sc->width = mw;
+    sc->height = mh;
+    sc->offset_x = x0;
+    sc->offset_y = y0;
+
+    /* 5. Salt: a share of the map's free cells turned occupied (partial
+     * Fisher-Yates over the free cells, drawn after everything else). */
+    {
+        double salt = brki_param(ctx, BRKI_P_PERTURB_SALT);
+        size_t nfree = 0, j;
+        uint32_t *idx;
+        if (salt > 0) {
+            for (i = 0; i < mw * mh; i++)
+                nfree += sc->map->owned[i] == BRK_CELL_FREE;
+            salt_n = (size_t)floor(salt * (double)nfree + 0.5);
+            if (salt_n > 0) {
+                idx = brki_alloc_n(al, nfree, sizeof *idx);
+                if (!idx) {
+                    st = brki_error(ctx, BRK_E_NO_MEMORY, "perturb: salt");
+                    goto done;
+                }
+                for (i = 0, j = 0; i < mw * mh; i++)
+                    if (sc->map->owned[i] == BRK_CELL_FREE)
+                        idx[j++] = (uint32_t)i;
+                for (j = 0; j < salt_n; j++) {
+                    size_t r = j + brki_rng_below(rng, (uint32_t)(nfree - j));
+                    uint32_t t = idx[r];
+                    idx[r] = idx[j];
+                    idx[j] = t;
+                    sc->map->owned[t] = BRK_CELL_OCCUPIED;
+                    M.best_seg[t] = 0; /* made by no segment */
+                }
+                brki_free(al, idx);
+            }
+        }
+    }
+
+    /* 6. The ground truth: segments with (nearly) the same error are one
+     * partition; partitions below the minimum partition size are reported
+     * as small and their cells unassigned. */
+    n_seg = nb + 1;
+    seg_cells = brki_calloc(al, n_seg + 1, sizeof *seg_cells);
+    seg_group = brki_calloc(al, n_seg + 1, sizeof *seg_group);
+    seg_cx = brki_calloc(al, n_seg + 1, sizeof *seg_cx);
+    seg_cy = brki_calloc(al, n_seg + 1, sizeof *seg_cy);
+    groups = brki_calloc(al, n_seg + 1, sizeof *groups);
+    keys = brki_calloc(al, n_seg + 1, sizeof *keys);
+    if (!seg_cells || !seg_group || !seg_cx || !seg_cy || !groups || !keys) {
+        st = brki_error(ctx, BRK_E_NO_MEMORY, "perturb: partitions");
+        goto done;
+    }
+    for (i = 0; i < mw * mh; i++) {
+        if (sc->map->owned[i] != BRK_CELL_OCCUPIED)
+            continue;
+        sc->occupied++;
+        seg = M.best_seg[i];
+        if (seg == 0) {
+            sc->salt_cells++;
+            continue;
+        }
+        seg_cells[seg]++;
+        seg_cx[seg] += (double)(i % mw);
+        seg_cy[seg] += (double)(i / mw);
+    }
+    if (sc->occupied == sc->salt_cells) {
+        st = brki_error(ctx, BRK_E_EMPTY,
+                        "perturb: the scans hit no occupied cell of the "
+                        "environment");
+        goto done;
+    }
+    for (seg = 1; seg <= n_seg; seg++) {
+        brk_pose2 a;
+        double cx, cy;
+        size_t g;
+        if (!seg_cells[seg])
+            continue;
+        sc->segments++;
+        a = tf_inverse(&seg_tf[seg - 1]);
+        cx = seg_cx[seg] / (double)seg_cells[seg];
+        cy = seg_cy[seg] / (double)seg_cells[seg];
+        for (g = 0; g < n_groups; g++) {
+            double ax, ay, bx, by;
+            if (fabs(brki_wrap_angle(a.theta - groups[g].abs.theta)) >
+                0.5 * DEG)
+                continue;
+            tf_apply(&a, cx, cy, &ax, &ay);
+            tf_apply(&groups[g].abs, cx, cy, &bx, &by);
+            if (hypot(ax - bx, ay - by) < 1.0)
+                break;
+        }
+        if (g == n_groups) {
+            groups[g].abs = a;
+            groups[g].first_segment = seg;
+            n_groups++;
+        }
+        groups[g].cells += seg_cells[seg];
+        groups[g].segments++;
+        seg_group[seg] = g;
+    }
+    min_part = brki_param(ctx, BRKI_P_MIN_PARTITION) * (double)sc->occupied;
+    if (min_part < brki_param(ctx, BRKI_P_MIN_PARTITION_CELLS))
+        min_part = brki_param(ctx, BRKI_P_MIN_PARTITION_CELLS);
+    for (i = 0; i < n_groups; i++) {
+        keys[i].cells = groups[i].cells;
+        keys[i].first = groups[i].first_segment;
+        keys[i].idx = i;
+    }
+    qsort(keys, n_groups, sizeof *keys, cmp_gkey);
+    for (i = 0; i < n_groups; i++) {
+        group *g = &groups[keys[i].idx];
+        if ((double)g->cells >= min_part && n_parts < 65534) {
+            g->index = (long)n_parts++;
+        } else {
+            g->index = -1;
+            sc->small_segments += g->segments;
+        }
+    }
+    /* The largest group is a partition even when everything is small. */
+    if (n_parts == 0 && n_groups > 0) {
+        groups[keys[0].idx].index = 0;
+        sc->small_segments -= groups[keys[0].idx].segments;
+        n_parts = 1;
+    }
+    sc->parts = brki_calloc(al, n_parts ? n_parts : 1, sizeof *sc->parts);
+    if (!sc->parts) {
+        st = brki_error(ctx, BRK_E_NO_MEMORY, "perturb: partitions");
+        goto done;
+    }
+    sc->n_parts = n_parts;
+    for (i = 0; i < n_groups; i++) {
+        const group *g = &groups[i];
+        brki_part *p;
+        if (g->index < 0)
+            continue;
+        p = &sc->parts[g->index];
+        p->cells = g->cells;
+        p->fraction = (double)g->cells / (double)sc->occupied;
+        p->theta = brki_wrap_angle(g->abs.theta);
+        p->tx = g->abs.tx;
+        p->ty = g->abs.ty;
+        p->first_segment = g->first_segment;
+        p->segments = g->segments;
+    }
+    {
+        brk_pose2 a0 = tf_make(sc->parts[0].theta, sc->parts[0].tx,
+                               sc->parts[0].ty);
+        brk_pose2 inv0 = tf_inverse(&a0);
+        for (i = 0; i < n_parts; i++) {
+            brki_part *p = &sc->parts[i];
+            brk_pose2 ai = tf_make(p->theta, p->tx, p->ty);
+            brk_pose2 rel = tf_compose(&inv0, &ai);
+            p->rel_theta = i == 0 ? 0.0 : brki_wrap_angle(rel.theta);
+            p->rel_tx = i == 0 ? 0.0 : rel.tx;
+            p->rel_ty = i == 0 ? 0.0 : rel.ty;
+            p->norm = fabs(p->rel_theta) / M_PI;
+        }
+    }
+    for (i = 0; i < mw * mh; i++) {
+        long gi;
+        if (sc->map->owned[i] != BRK_CELL_OCCUPIED)
+            continue;
+        seg = M.best_seg[i];
+        gi = seg ? groups[seg_group[seg]].index : -1;
+        if (gi < 0) {
+            sc->labels[i] = BRK_LABEL_UNASSIGNED;
+            sc->unassigned++;
+        } else {
+            sc->labels[i] = (uint16_t)(gi + 1);
+        }
+    }
+
+    /* 7. Metadata. */
+    sc->n_bumps = nb;
+    sc->bumps = bumps;
+    bumps = NULL;
+    for (i = 0; i < sc->n_bumps; i++)
+        sc->bumps[i].theta = brki_wrap_angle(sc->bumps[i].theta);
+    sc->n_poses = n;
+    sc->seed = ctx->seed;
+    sc->from_carmen = from_carmen;
+    sc->resolution = resolution;
+    memcpy(sc->params, ctx->params, sizeof sc->params);
+    if (resolution > 0) {
+        double dx = (double)x0 * resolution;
+        double dy = -(double)(y1 - ((long)ref_h - 1)) * resolution;
+        brk_grid_set_resolution(sc->reference, resolution);
+        brk_grid_set_resolution(sc->map, resolution);
+        brk_grid_set_origin(sc->reference, origin_x, origin_y, origin_yaw);
+        brk_grid_set_origin(sc->map,
+                            origin_x + cos(origin_yaw) * dx -
+                                sin(origin_yaw) * dy,
+                            origin_y + sin(origin_yaw) * dx +
+                                cos(origin_yaw) * dy,
+                            origin_yaw);
+    }
+    *out = sc;
+    sc = NULL;
+done:
+    acc_free(al, &R);
+    acc_free(al, &M);
+    brki_free(al, bpose);
+    brki_free(al, bumps);
+    brki_free(al, seg_tf);
+    brki_free(al, groups);
+    brki_free(al, keys);
+    brki_free(al, seg_cells);
+    brki_free(al, seg_group);
+    brki_free(al, seg_cx);
+    brki_free(al, seg_cy);
+    brk_scenario_free(sc);
+    return st;
+}
+
+brk_status brk_perturb(brk_ctx *ctx, const brk_grid *environment,
+                       brk_scenario **out)
+{
+    brki_rng rng;
+    brki_scans scans;
+    brk_status st;
+    double ox, oy, oyaw;
+    if (!out)
+        return ctx ? brki_error(ctx, BRK_E_INVALID_ARGUMENT,
+                                "brk_perturb: out is NULL")
+                   : BRK_E_INVALID_ARGUMENT;
+    *out = NULL;
+    if (!ctx)
+        return BRK_E_INVALID_ARGUMENT;
+    if (!environment)
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
+                          "brk_perturb: environment is NULL");
+    if (environment->width < 2 || environment->height < 2)
+        return brki_error(ctx, BRK_E_EMPTY,
+                          "perturb: the environment (%zu x %zu) is too small",
+                          environment->width, environment->height);
+    st = brki_check_size(ctx, environment->width, environment->height,
+                         "perturb: environment");
+    if (st != BRK_OK)
+        return st;
+    brki_rng_seed(&rng, ctx->seed, BRKI_RNG_STREAM);
+    memset(&scans, 0, sizeof scans);
+    st = simulate(ctx, &rng, environment, &scans);
+    if (st == BRK_OK) {
+        brk_grid_origin(environment, &ox, &oy, &oyaw);
+        st = brki_perturb_build(ctx, &rng, &scans, environment->width,
+                                environment->height,
+                                brk_grid_resolution(environment), ox, oy,
+                                oyaw, 0, out);
+    }
+    brki_scans_free(&ctx->alloc, &scans);
+    return st;
+}
