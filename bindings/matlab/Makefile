@@ -36,6 +36,7 @@ MEX_CFLAGS ?= -std=c99 -O2 -Wall -Wextra -pedantic
 CPPFLAGS_BRK := -I../../include -I../../src $(PNG_CFLAGS)
 
 .PHONY: mex check clean
+.SECONDARY: $(CORE_OBJ)
 mex: $(MEXFILES)
 
 $(O)/%.o: ../../src/%.c $(CORE_HDR)

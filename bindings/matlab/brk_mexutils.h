@@ -61,35 +61,57 @@ typedef char brk_mx_logical_is_one_byte[sizeof(mxLogical) == 1 ? 1 : -1];
 /* ---- errors --------------------------------------------------------------- */
 #define BRK_MX_MSG_LEN 768
 
+/* Raises id with the message "FN: text". Octave's mexErrMsgIdAndTxt puts
+ * "FN: " in front of every message itself, MATLAB's does not: the prefix
+ * is added here only for MATLAB, so the text is the same in both hosts. A
+ * text that already starts with "FN:" (library messages often name the
+ * function) is not prefixed twice. */
+static inline void brk_mx_raise(const char *id, const char *fn,
+                                const char *text)
+{
+    size_t n = strlen(fn);
+    int named = strncmp(text, fn, n) == 0 && text[n] == ':';
+#ifdef HAVE_OCTAVE
+    if (named) {
+        text += n + 1;
+        while (*text == ' ')
+            text++;
+    }
+    mexErrMsgIdAndTxt(id, "%s", text);
+#else
+    if (named)
+        mexErrMsgIdAndTxt(id, "%s", text);
+    else
+        mexErrMsgIdAndTxt(id, "%s: %s", fn, text);
+#endif
+}
+
 #if defined(__GNUC__)
-static inline void brk_mx_fail(brk_status status, const char *fn, const char *fmt,
-                        ...) __attribute__((format(printf, 3, 4)));
+static inline void brk_mx_fail(brk_status status, const char *fn,
+                               const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
 #endif
 
 /*! brk_mx_fail() : raises the error "libbrk:<status name>" with the message
  *  "FN: <formatted text>". Never returns. */
-static inline void brk_mx_fail(brk_status status, const char *fn, const char *fmt,
-                        ...)
+static inline void brk_mx_fail(brk_status status, const char *fn,
+                               const char *fmt, ...)
 {
     char id[64];
     char msg[BRK_MX_MSG_LEN];
-    int n;
     va_list ap;
     snprintf(id, sizeof id, "libbrk:%s", brk_status_name(status));
-    n = snprintf(msg, sizeof msg, "%s: ", fn);
-    if (n < 0 || (size_t)n >= sizeof msg)
-        n = 0;
     va_start(ap, fmt);
-    vsnprintf(msg + n, sizeof msg - (size_t)n, fmt, ap);
+    vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
-    mexErrMsgIdAndTxt(id, "%s", msg);
+    brk_mx_raise(id, fn, msg);
 }
 
 /*! brk_mx_error() : raises "libbrk:<status name>" with the last error of
  *  ctx (or brk_strerror(status) when the library left none). The message is
- *  copied before raising: ctx is MX memory, freed by the unwinding. */
+ *  copied first: ctx is MX memory, which the unwinding frees. */
 static inline void brk_mx_error(const brk_ctx *ctx, brk_status status,
-                         const char *fn)
+                                const char *fn)
 {
     char text[BRK_MX_MSG_LEN];
     const char *m = ctx ? brk_ctx_last_error(ctx) : "";

@@ -212,28 +212,47 @@ assert(isequal(map3.occupied, map2.occupied), 'names are case-insensitive');
 end
 
 function skip = t_read_map_repo_fixtures(here)
-% Whatever maps the repository ships (tests/data, examples) must read.
+% The maps the repository ships (tests/data, examples/*/) read as a plain
+% MATLAB reading of their YAML and P5 image says: size, resolution, origin
+% and the map_server trinary thresholds.
 skip = '';
 root = fullfile(here, '..', '..', '..');
-files = [dir(fullfile(root, 'tests', 'data', '*.yaml')); ...
-         dir(fullfile(root, 'tests', 'data', '*.pgm')); ...
-         dir(fullfile(root, 'examples', '*.yaml')); ...
-         dir(fullfile(root, 'examples', '*.pgm'))];
-if isempty(files)
-  skip = 'no maps in tests/data or examples';
-  return;
-end
-for k = 1:numel(files)
-  f = fullfile(files(k).folder, files(k).name);
-  try
-    map = brk_read_map(f);
-  catch err
-    % Fixtures made to be malformed are allowed to fail, with a libbrk id.
-    assert(strncmp(err.identifier, 'libbrk:', 7), '%s: %s', f, err.message);
-    continue;
+dirs = {fullfile(root, 'tests', 'data'), fullfile(root, 'examples')};
+sub = dir(fullfile(root, 'examples'));
+for k = 1:numel(sub)
+  if sub(k).isdir && sub(k).name(1) ~= '.'
+    dirs{end + 1} = fullfile(root, 'examples', sub(k).name); %#ok<AGROW>
   end
-  assert(isequal(size(map.occupancy), [map.height map.width]), f);
-  assert(all(map.occupancy(:) <= 2), f);
+end
+n = 0;
+for k = 1:numel(dirs)
+  files = dir(fullfile(dirs{k}, '*.yaml'));
+  for f = 1:numel(files)
+    file = fullfile(dirs{k}, files(f).name);
+    y = read_text(file);
+    image = strtrim(regexp(y, 'image:\s*([^\r\n]+)', 'tokens', 'once'));
+    res = str2double(regexp(y, 'resolution:\s*([-+0-9.eE]+)', 'tokens', 'once'));
+    org = regexp(y, 'origin:\s*\[([^\]]*)\]', 'tokens', 'once');
+    org = str2double(strsplit(org{1}, ','));
+    occ = str2double(regexp(y, 'occupied_thresh:\s*([-+0-9.eE]+)', 'tokens', 'once'));
+    fre = str2double(regexp(y, 'free_thresh:\s*([-+0-9.eE]+)', 'tokens', 'once'));
+    neg = str2double(regexp(y, 'negate:\s*([0-9]+)', 'tokens', 'once'));
+    mode = regexp(y, 'mode:\s*(\w+)', 'tokens', 'once');
+    map = brk_read_map(file);
+    assert(abs(map.resolution - res) < 1e-12, '%s: resolution', file);
+    assert(max(abs(map.origin - org)) < 1e-12, '%s: origin', file);
+    img = read_pgm(fullfile(dirs{k}, image{1}));
+    assert(isequal(size(map.occupancy), size(img)), '%s: size', file);
+    if neg == 0 && (isempty(mode) || strcmp(mode{1}, 'trinary'))
+      p = (255 - double(img)) / 255;
+      assert(isequal(map.occupied, p > occ), '%s: occupied cells', file);
+      assert(isequal(map.free, p < fre), '%s: free cells', file);
+    end
+    n = n + 1;
+  end
+end
+if n == 0
+  skip = 'no YAML maps in tests/data or examples';
 end
 end
 
