@@ -48,6 +48,7 @@ endif
 
 B := build
 LIB_SRC := $(sort $(wildcard src/*.c))
+LIB_HDR := $(wildcard src/*.h)
 CLI_SRC := $(sort $(wildcard src/cli/*.c))
 LIB_OBJ := $(LIB_SRC:src/%.c=$(B)/obj/%.o)
 PIC_OBJ := $(LIB_SRC:src/%.c=$(B)/pic/%.o)
@@ -68,10 +69,12 @@ SONAME := libbrk.so.$(VERSION_MAJOR)
 SHLIB := $(B)/libbrk.so.$(VERSION)
 CMOCKA_CFLAGS = $(shell $(PKG_CONFIG) --cflags cmocka)
 CMOCKA_LIBS = $(shell $(PKG_CONFIG) --libs cmocka)
-TEST_ENV = BRK_TEST_DATA=$(CURDIR)/tests/data \
+# Tests may use ../shared/maps when it is there, and skip without it.
+BRK_SHARED_MAPS ?= $(abspath ../shared/maps)
+TEST_ENV = BRK_TEST_DATA=$(CURDIR)/tests/data BRK_SHARED_MAPS=$(BRK_SHARED_MAPS) \
            CMOCKA_MESSAGE_OUTPUT=$(CMOCKA_MESSAGE_OUTPUT)
 
-.PHONY: all lib cli check check-unit check-cli check-python check-matlab \
+.PHONY: all lib cli tests check check-python check-matlab \
         check-all install uninstall clean man-lint bench mex python
 .DELETE_ON_ERROR:
 
@@ -80,10 +83,10 @@ all: lib cli $(B)/libbrk.pc
 lib: $(B)/libbrk.a $(SHLIB)
 cli: $(B)/brk
 
-$(B)/obj/%.o: src/%.c include/brk.h src/brk_internal.h
+$(B)/obj/%.o: src/%.c include/brk.h $(LIB_HDR)
 	@mkdir -p $(@D)
 	$(CC) $(ALL_CFLAGS) -c $< -o $@
-$(B)/pic/%.o: src/%.c include/brk.h src/brk_internal.h
+$(B)/pic/%.o: src/%.c include/brk.h $(LIB_HDR)
 	@mkdir -p $(@D)
 	$(CC) $(ALL_CFLAGS) -fPIC -c $< -o $@
 $(B)/cli/%.o: src/cli/%.c src/cli/cli.h include/brk.h
@@ -125,6 +128,8 @@ $(B)/tests/%: tests/%.c tests/brk_test.h $(B)/libbrk.a
 	$(CC) $(WARN) $(CFLAGS) -Iinclude -Isrc $(PNG_CFLAGS) $(CMOCKA_CFLAGS) \
 	  -o $@ $< $(B)/libbrk.a $(LDFLAGS) $(CMOCKA_LIBS) $(LIBS)
 
+tests: $(TESTS)
+
 # Runs every test even after a failure, then one closing line
 # "check: N passed, N failed" and a non-zero status on any failure.
 check: $(TESTS) $(B)/brk
@@ -141,16 +146,23 @@ check: $(TESTS) $(B)/brk
 	echo "check: $$pass passed, $$fail failed"; \
 	[ $$fail -eq 0 ]
 
-# The bindings' tests, when the bindings are there.
-check-python:
+# The bindings' tests, when the bindings are there. The Python package is
+# installed into a virtual environment under $(B) that sees the system's
+# numpy, cffi and pytest (scripts/install-deps.sh).
+check-python: $(B)/brk
 	@if [ -f bindings/python/pyproject.toml ] || [ -f bindings/python/setup.py ]; then \
-	  set -e; $(PYTHON) -m pip install -q ./bindings/python && \
-	  cd bindings/python && $(PYTHON) -m pytest -q tests; \
+	  set -e; \
+	  $(PYTHON) -m venv --system-site-packages $(B)/venv; \
+	  $(B)/venv/bin/python -m pip install -q ./bindings/python; \
+	  cd bindings/python && BRK=$(CURDIR)/$(B)/brk $(TEST_ENV) \
+	    $(CURDIR)/$(B)/venv/bin/python -m pytest -q tests; \
 	else echo "check-python: no bindings/python package yet, nothing to test"; fi
 
-check-matlab:
-	@if [ -f bindings/matlab/Makefile ]; then \
-	  $(MAKE) -C bindings/matlab check; \
+check-matlab: $(B)/brk
+	@if ! command -v octave >/dev/null 2>&1; then \
+	  echo "check-matlab: octave is not installed (scripts/install-deps.sh)" >&2; exit 1; \
+	elif [ -f bindings/matlab/Makefile ]; then \
+	  $(MAKE) -C bindings/matlab check BRK=$(CURDIR)/$(B)/brk; \
 	elif [ -f bindings/matlab/tests/test_brk.m ]; then \
 	  cd bindings/matlab && octave --no-gui --no-window-system --quiet \
 	    --eval "make; cd tests; test_brk"; \

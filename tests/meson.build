@@ -4,6 +4,8 @@
 test_env = environment()
 test_env.set('BRK_TEST_DATA', meson.current_source_dir() / 'data')
 test_env.set('CMOCKA_MESSAGE_OUTPUT', 'TAP')
+# Tests may use ../shared/maps beside the source tree, and skip without it.
+test_env.set('BRK_SHARED_MAPS', meson.project_source_root() / '..' / 'shared' / 'maps')
 
 unit_tests = [
   'ctx',
