@@ -127,15 +127,14 @@ class BrkError(Exception):
     detail: str
 
     def __init__(self, status: int, detail: str = "") -> None:
+        strerror = _cstr(lib.brk_strerror(int(status)))
+        text = "%s (%s)" % (detail, strerror) if detail else strerror
+        super().__init__(text)
+        # after Exception.__init__: OSError's own __init__ resets strerror
         self.status = int(status)
         self.name = _cstr(lib.brk_status_name(self.status))
-        self.strerror = _cstr(lib.brk_strerror(self.status))
+        self.strerror = strerror
         self.detail = detail
-        if detail:
-            text = "%s (%s)" % (detail, self.strerror)
-        else:
-            text = self.strerror
-        super().__init__(text)
 
     def __reduce__(self):  # picklable despite the custom __init__
         return (type(self), (self.status, self.detail))
