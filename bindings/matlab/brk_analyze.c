@@ -14,13 +14,19 @@ enum { OPT_SEED = 1 };
 static const brk_mx_option options[] = {{"seed", OPT_SEED}, {NULL, 0}};
 
 static const char *const fields[] = {
-    "n_bn",   "t_global",   "unassigned_fraction", "occupied_cells",
-    "partitions", "labels", "rounds", "time", "json"};
+    "n_bn",       "t_global", "unassigned_fraction", "occupied_cells",
+    "unassigned_cells", "seed", "partitions", "labels", "rounds", "time",
+    "json"};
 
+/* As in the JSON: the top-level transform of a partition is relative to
+ * partition 1 (the anchor), the absolute one (onto the reference) is in
+ * .absolute. */
 static const char *const part_fields[] = {
-    "cells",     "fraction", "theta_deg", "norm",   "theta",
-    "tx",        "ty",       "rel_theta", "rel_tx", "rel_ty",
-    "score",     "confidence", "matrix"};
+    "cells", "fraction", "theta", "theta_deg", "tx", "ty", "norm",
+    "score", "confidence", "absolute"};
+
+static const char *const abs_fields[] = {"theta", "theta_deg", "tx", "ty",
+                                         "matrix"};
 
 static const char *const round_fields[] = {"score", "region_cells",
                                            "confidence", "accepted", "time"};
@@ -67,6 +73,14 @@ void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
     mxSetField(a, 0, "occupied_cells",
                brk_mx_double((double)brk_report_occupied_cells(rep)));
     mxSetField(a, 0, "time", brk_mx_double(brk_report_time(rep)));
+    {
+        /* Unassigned cells are the occupied cells labelled 65535; counted
+         * from the labels below. The seed is uint64, exactly. */
+        mxArray *sd = mxCreateNumericMatrix(1, 1, mxUINT64_CLASS, mxREAL);
+        uint64_t seed = brk_ctx_get_seed(ctx);
+        memcpy(mxGetData(sd), &seed, sizeof seed);
+        mxSetField(a, 0, "seed", sd);
+    }
 
     np = brk_report_partition_count(rep);
     parts = mxCreateStructMatrix(1, (mwSize)np,
@@ -75,35 +89,37 @@ void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
     for (k = 0; k < np; k++) {
         mwIndex i = (mwIndex)k;
         brk_pose2 p;
-        p.theta = brk_report_partition(rep, k, BRK_PART_THETA);
-        p.tx = brk_report_partition(rep, k, BRK_PART_TX);
-        p.ty = brk_report_partition(rep, k, BRK_PART_TY);
+        mxArray *ab;
+        double rel = brk_report_partition(rep, k, BRK_PART_REL_THETA);
         mxSetField(parts, i, "cells",
                    brk_mx_double(brk_report_partition(rep, k, BRK_PART_CELLS)));
         mxSetField(parts, i, "fraction",
                    brk_mx_double(
                        brk_report_partition(rep, k, BRK_PART_FRACTION)));
-        mxSetField(parts, i, "theta_deg",
-                   brk_mx_double(rad2deg * brk_report_partition(
-                                               rep, k, BRK_PART_REL_THETA)));
+        mxSetField(parts, i, "theta", brk_mx_double(rel));
+        mxSetField(parts, i, "theta_deg", brk_mx_double(rel * rad2deg));
+        mxSetField(parts, i, "tx",
+                   brk_mx_double(brk_report_partition(rep, k, BRK_PART_REL_TX)));
+        mxSetField(parts, i, "ty",
+                   brk_mx_double(brk_report_partition(rep, k, BRK_PART_REL_TY)));
         mxSetField(parts, i, "norm",
                    brk_mx_double(brk_report_partition(rep, k, BRK_PART_NORM)));
-        mxSetField(parts, i, "theta", brk_mx_double(p.theta));
-        mxSetField(parts, i, "tx", brk_mx_double(p.tx));
-        mxSetField(parts, i, "ty", brk_mx_double(p.ty));
-        mxSetField(parts, i, "rel_theta",
-                   brk_mx_double(
-                       brk_report_partition(rep, k, BRK_PART_REL_THETA)));
-        mxSetField(parts, i, "rel_tx",
-                   brk_mx_double(brk_report_partition(rep, k, BRK_PART_REL_TX)));
-        mxSetField(parts, i, "rel_ty",
-                   brk_mx_double(brk_report_partition(rep, k, BRK_PART_REL_TY)));
         mxSetField(parts, i, "score",
                    brk_mx_double(brk_report_partition(rep, k, BRK_PART_SCORE)));
         mxSetField(parts, i, "confidence",
                    brk_mx_double(
                        brk_report_partition(rep, k, BRK_PART_CONFIDENCE)));
-        mxSetField(parts, i, "matrix", brk_mx_matrix(&p));
+        p.theta = brk_report_partition(rep, k, BRK_PART_THETA);
+        p.tx = brk_report_partition(rep, k, BRK_PART_TX);
+        p.ty = brk_report_partition(rep, k, BRK_PART_TY);
+        ab = mxCreateStructMatrix(1, 1, sizeof abs_fields / sizeof abs_fields[0],
+                                  (const char **)abs_fields);
+        mxSetField(ab, 0, "theta", brk_mx_double(p.theta));
+        mxSetField(ab, 0, "theta_deg", brk_mx_double(p.theta * rad2deg));
+        mxSetField(ab, 0, "tx", brk_mx_double(p.tx));
+        mxSetField(ab, 0, "ty", brk_mx_double(p.ty));
+        mxSetField(ab, 0, "matrix", brk_mx_matrix(&p));
+        mxSetField(parts, i, "absolute", ab);
     }
     mxSetField(a, 0, "partitions", parts);
 
@@ -140,6 +156,13 @@ void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
     if (st != BRK_OK)
         brk_mx_error(ctx, st, FN);
     mxSetField(a, 0, "labels", labels);
+    {
+        const uint16_t *l = (const uint16_t *)mxGetData(labels);
+        size_t i, un = 0;
+        for (i = 0; i < w * h; i++)
+            un += l[i] == BRK_LABEL_UNASSIGNED;
+        mxSetField(a, 0, "unassigned_cells", brk_mx_double((double)un));
+    }
 
     /* The same bytes as `brk analyze --json` (no times, metres when the
      * map has a resolution). */

@@ -13,17 +13,20 @@
 %     t_global             T_G, the sum of the partitions' norms, a fraction
 %     unassigned_fraction  share of MAP's occupied cells in no partition
 %     occupied_cells       number of occupied cells of MAP
-%     partitions           1 x (n_bn+1) struct array, in the order found:
+%     unassigned_cells     how many: occupied cells labelled 65535
+%     seed                 the seed used (uint64)
+%     partitions           1 x (n_bn+1) struct array, in the order found,
+%                          with the fields of the JSON's partitions:
 %       cells              #L_k, occupied cells in the partition
 %       fraction           #L_k / occupied_cells
-%       theta_deg          rotation relative to partition 1, degrees
-%       norm               |wrap(rel_theta)| / pi, in [0, 1]
-%       theta, tx, ty      absolute transform onto REFERENCE (radians,
-%                          cells; the C convention, see below)
-%       rel_theta, rel_tx, rel_ty
-%                          transform relative to partition 1
+%       theta, theta_deg   rotation relative to partition 1 (radians,
+%                          degrees)
+%       tx, ty             translation relative to partition 1 (cells)
+%       norm               ||T_k|| = |wrap(theta)| / pi, in [0, 1]
 %       score, confidence  of the partition's registration
-%       matrix             absolute transform on 1-based indices (3 x 3)
+%       absolute           the transform onto REFERENCE: theta, theta_deg,
+%                          tx, ty (the C convention, see below) and matrix
+%                          (the same on 1-based indices, 3 x 3)
 %     labels               H x W uint16, the size of MAP: 0 not an occupied
 %                          cell, k a cell of partitions(k), 65535 occupied
 %                          but unassigned (the CLI's labels image)
@@ -34,13 +37,15 @@
 %                          bytes for the same files, parameters and seed
 %
 %   Partition indices are 1-based: partitions(1) is the anchor (the C
-%   library's partition 0) and labels == k selects partitions(k). The
-%   transforms theta, tx, ty act on 0-based cell coordinates x = column - 1,
-%   y = row - 1, exactly as in C, the CLI, the JSON and Python:
+%   library's and the JSON's partition 0, "index": 0) and labels == k
+%   selects partitions(k). All transforms act on 0-based cell coordinates
+%   x = column - 1, y = row - 1, exactly as in C, the CLI, the JSON and
+%   Python; the absolute one maps a cell of MAP onto REFERENCE:
 %       x' = cos(theta) x - sin(theta) y + tx
 %       y' = sin(theta) x + cos(theta) y + ty
-%   and .matrix is the same map on 1-based [column; row; 1], see
-%   BRK_REGISTER_ARW.
+%   and .absolute.matrix is the same map on 1-based [column; row; 1]
+%   (see BRK_REGISTER_ARW):
+%       [c_ref; r_ref; 1] = A.partitions(k).absolute.matrix * [c; r; 1]
 %
 %   Options (name/value pairs, names case-insensitive):
 %     'seed', S     the PRNG seed (default 0, as the CLI); the result is a

@@ -427,8 +427,10 @@ assert(a.occupied_cells == nnz(R));
 assert(isa(a.labels, 'uint16') && isequal(size(a.labels), size(R)));
 assert(isequal(a.labels ~= 0, R), 'labels exactly on occupied cells');
 p = a.partitions(1);
-assert(abs(p.theta) < 0.02 && abs(p.tx) < 0.75 && abs(p.ty) < 0.75);
-assert(p.rel_theta == 0 && p.theta_deg == 0 && p.norm == 0);
+q = p.absolute;
+assert(abs(q.theta) < 0.02 && abs(q.tx) < 0.75 && abs(q.ty) < 0.75);
+assert(p.theta == 0 && p.theta_deg == 0 && p.tx == 0 && p.ty == 0);
+assert(p.norm == 0 && a.unassigned_cells == nnz(a.labels == 65535));
 end
 
 function check_report(a, M)
@@ -445,13 +447,16 @@ for k = 1:n
   p = a.partitions(k);
   assert(nnz(a.labels == k) == p.cells, 'partition %d: cells', k);
   assert(abs(p.fraction - p.cells / a.occupied_cells) < 1e-12);
-  assert(abs(p.theta_deg - p.rel_theta * 180 / pi) < 1e-9);
+  assert(abs(p.theta_deg - p.theta * 180 / pi) < 1e-9);
+  assert(abs(p.absolute.theta_deg - p.absolute.theta * 180 / pi) < 1e-9);
+  assert(abs(p.norm - abs(atan2(sin(p.theta), cos(p.theta))) / pi) < 1e-9);
   if k > 1
     tg = tg + p.norm;
   end
 end
 assert(abs(a.t_global - tg) < 1e-12, 't_global is the sum of norms');
-assert(abs(a.unassigned_fraction - nnz(a.labels == 65535) / nnz(M)) < 1e-12);
+assert(a.unassigned_cells == nnz(a.labels == 65535));
+assert(abs(a.unassigned_fraction - a.unassigned_cells / nnz(M)) < 1e-12);
 end
 
 function skip = t_analyze_broken(~)
