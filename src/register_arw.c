@@ -1,0 +1,814 @@
+/* register_arw.c - brk_register_arw(): the rigid transform that lays a map
+ * onto a reference, maximising Psi_1 (similarity.c).
+ *
+ * Three stages, each on the objective of similarity.c (brk_register_arw(3)):
+ *  1. Global: on a coarse level g (blocks of 2^g cells, chosen so that the
+ *     map spans a few dozen blocks), every rotation at angle_step degrees and
+ *     every shift on the block lattice, by branch and bound over the shifts
+ *     with max-pooled copies of the level's value image (the bound of a
+ *     node is the score of its points on the max-pooled image, an upper
+ *     bound of every shift inside the node). The best `hypotheses` distinct
+ *     (rotation, shift) leaves are kept.
+ *  2. Adaptive Random Walk (Carpin and Pillonetto) from each of the best
+ *     arw_restarts hypotheses, through the levels g-1 .. 1: Gaussian steps
+ *     over (theta, u) - u the image of the map's centroid, so that turning
+ *     does not also shift - whose covariance is the second moment of the
+ *     last arw_history accepted steps (scaled by 2.38^2 / 3, with a floor
+ *     from the level's cell size); a step is accepted when the score does
+ *     not drop.
+ *  3. Polish on level 0 with Psi_1 itself (the truncated DT score, not
+ *     point-to-point ICP): a compass search on (theta, u) with halving
+ *     steps down to 1/32 cell.
+ * The polished hypotheses are ranked by Psi_1; near duplicates merge. */
+#include "similarity.h"
+
+#include <float.h>
+#include <limits.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define PI 3.14159265358979323846
+#define DEG (PI / 180.0)
+
+/* The map spans at least this many blocks (bounding-box diagonal) on the
+ * level of the global stage. */
+#define GLOBAL_SPAN 24.0
+
+static double wrap(double a)
+{
+    a = fmod(a, 2.0 * PI);
+    if (a <= -PI)
+        a += 2.0 * PI;
+    else if (a > PI)
+        a -= 2.0 * PI;
+    return a;
+}
+
+/* A hypothesis in search coordinates: rotation and image of the centroid. */
+typedef struct hyp {
+    double th, ux, uy;
+    double score; /* on the level it was last scored on */
+} hyp;
+
+typedef struct search {
+    brk_ctx *ctx;
+    brki_sim *s;
+    brki_rng rng;
+    double evals, max_evals;
+    /* distinct-hypothesis list */
+    hyp *list;
+    size_t nlist, cap;
+    double same_th, same_u;
+} search;
+
+static void to_pose(const brki_sim *s, const hyp *h, brk_pose2 *p)
+{
+    double c = cos(h->th), sn = sin(h->th);
+    p->theta = h->th;
+    p->tx = h->ux - (c * s->cx - sn * s->cy);
+    p->ty = h->uy - (sn * s->cx + c * s->cy);
+}
+
+static void from_pose(const brki_sim *s, const brk_pose2 *p, hyp *h)
+{
+    double c = cos(p->theta), sn = sin(p->theta);
+    h->th = p->theta;
+    h->ux = c * s->cx - sn * s->cy + p->tx;
+    h->uy = sn * s->cx + c * s->cy + p->ty;
+}
+
+static double eval_level(search *S, int l, const hyp *h)
+{
+    brk_pose2 p;
+    to_pose(S->s, h, &p);
+    S->evals += 1.0;
+    return brki_sim_eval_level(S->s, l, &p);
+}
+
+static double eval_full(search *S, const hyp *h, brki_sim_terms *t)
+{
+    brk_pose2 p;
+    brki_sim_terms tmp;
+    to_pose(S->s, h, &p);
+    S->evals += 1.0;
+    brki_sim_eval(S->s, &p, t ? t : &tmp);
+    return t ? t->score : tmp.score;
+}
+
+static int same_hyp(const search *S, const hyp *a, const hyp *b)
+{
+    double dx = a->ux - b->ux, dy = a->uy - b->uy;
+    return fabs(wrap(a->th - b->th)) <= S->same_th &&
+           dx * dx + dy * dy <= S->same_u * S->same_u;
+}
+
+/* Keeps the best `cap` distinct hypotheses, sorted by score. */
+static void list_insert(search *S, const hyp *h)
+{
+    size_t i, pos;
+    for (i = 0; i < S->nlist; i++)
+        if (same_hyp(S, &S->list[i], h)) {
+            if (h->score <= S->list[i].score)
+                return;
+            /* replace and move up */
+            pos = i;
+            while (pos > 0 && S->list[pos - 1].score < h->score) {
+                S->list[pos] = S->list[pos - 1];
+                pos--;
+            }
+            S->list[pos] = *h;
+            return;
+        }
+    if (S->nlist == S->cap && h->score <= S->list[S->nlist - 1].score)
+        return;
+    pos = S->nlist < S->cap ? S->nlist++ : S->nlist - 1;
+    while (pos > 0 && S->list[pos - 1].score < h->score) {
+        S->list[pos] = S->list[pos - 1];
+        pos--;
+    }
+    S->list[pos] = *h;
+}
+
+static double list_threshold(const search *S)
+{
+    return S->nlist == S->cap ? S->list[S->nlist - 1].score : -DBL_MAX;
+}
+
+/* ---- stage 1: branch and bound over shifts, every rotation ---------- */
+
+typedef struct bnb {
+    search *S;
+    const brki_sim_level *lv;
+    int H;             /* top height                                    */
+    long E;            /* padding of the pooled images, blocks          */
+    size_t pw, ph;     /* padded size                                   */
+    float *pool;       /* H+1 images of pw*ph                           */
+    int *ox, *oy;      /* offsets of the rotated points (current θ)     */
+    double th;         /* current rotation                              */
+    long ilo, ihi, jlo, jhi;
+    int stop;
+} bnb;
+
+static double bnb_bound(bnb *B, int h, long i, long j)
+{
+    const float *img = B->pool + (size_t)h * B->pw * B->ph;
+    const double *w = B->lv->pw;
+    size_t k, n = B->lv->n;
+    double sum = 0.0;
+    long E = B->E;
+    for (k = 0; k < n; k++) {
+        size_t X = (size_t)(B->ox[k] + i + E);
+        size_t Y = (size_t)(B->oy[k] + j + E);
+        sum += w[k] * img[Y * B->pw + X];
+    }
+    B->S->evals += 1.0;
+    if (B->S->evals >= B->S->max_evals)
+        B->stop = 1;
+    return sum;
+}
+
+static void bnb_leaf(bnb *B, long i, long j, double score)
+{
+    search *S = B->S;
+    const brki_sim *s = S->s;
+    double f = (double)B->lv->f, c = cos(B->th), sn = sin(B->th);
+    hyp h;
+    h.th = B->th;
+    h.ux = c * s->cx - sn * s->cy + f * (double)i;
+    h.uy = sn * s->cx + c * s->cy + f * (double)j;
+    h.score = score;
+    list_insert(S, &h);
+}
+
+static void bnb_descend(bnb *B, int h, long i, long j, double bound)
+{
+    long d, ci[4], cj[4];
+    double cb[4];
+    int n = 0, a, b;
+    if (B->stop || bound <= list_threshold(B->S))
+        return;
+    if (h == 0) {
+        bnb_leaf(B, i, j, bound);
+        return;
+    }
+    d = 1L << (h - 1);
+    for (a = 0; a < 2; a++)
+        for (b = 0; b < 2; b++) {
+            long ii = i + a * d, jj = j + b * d;
+            if (ii > B->ihi || jj > B->jhi)
+                continue;
+            ci[n] = ii;
+            cj[n] = jj;
+            cb[n] = bnb_bound(B, h - 1, ii, jj);
+            n++;
+        }
+    /* best child first */
+    for (a = 1; a < n; a++)
+        for (b = a; b > 0 && cb[b] > cb[b - 1]; b--) {
+            double t = cb[b]; long ti = ci[b], tj = cj[b];
+            cb[b] = cb[b - 1]; ci[b] = ci[b - 1]; cj[b] = cj[b - 1];
+            cb[b - 1] = t; ci[b - 1] = ti; cj[b - 1] = tj;
+        }
+    for (a = 0; a < n; a++)
+        bnb_descend(B, h - 1, ci[a], cj[a], cb[a]);
+}
+
+typedef struct topnode {
+    double bound;
+    int k;
+    long i, j;
+} topnode;
+
+static int topnode_cmp(const void *pa, const void *pb)
+{
+    const topnode *a = pa, *b = pb;
+    if (a->bound != b->bound)
+        return a->bound < b->bound ? 1 : -1;
+    if (a->k != b->k)
+        return a->k < b->k ? -1 : 1;
+    if (a->i != b->i)
+        return a->i < b->i ? -1 : 1;
+    return (a->j > b->j) - (a->j < b->j);
+}
+
+/* Rotated block offsets of the level's points. */
+static void bnb_rotate(bnb *B, double th)
+{
+    const brki_sim_level *lv = B->lv;
+    double c = cos(th), sn = sin(th), inv = 1.0 / (double)lv->f;
+    size_t k;
+    B->th = th;
+    for (k = 0; k < lv->n; k++) {
+        double x = (c * lv->px[k] - sn * lv->py[k] + 0.5) * inv;
+        double y = (sn * lv->px[k] + c * lv->py[k] + 0.5) * inv;
+        B->ox[k] = (int)floor(x);
+        B->oy[k] = (int)floor(y);
+    }
+}
+
+/* Shift range of the current rotation: every shift that puts at least one
+ * point on R, cut to shift_range around the guess when one is set. */
+static int bnb_range(bnb *B, const hyp *guess, double shift_range)
+{
+    const brki_sim_level *lv = B->lv;
+    const brki_sim *s = B->S->s;
+    long minx = LONG_MAX, maxx = LONG_MIN, miny = LONG_MAX, maxy = LONG_MIN;
+    size_t k;
+    for (k = 0; k < lv->n; k++) {
+        if (B->ox[k] < minx) minx = B->ox[k];
+        if (B->ox[k] > maxx) maxx = B->ox[k];
+        if (B->oy[k] < miny) miny = B->oy[k];
+        if (B->oy[k] > maxy) maxy = B->oy[k];
+    }
+    B->ilo = -maxx;
+    B->ihi = (long)lv->w - 1 - minx;
+    B->jlo = -maxy;
+    B->jhi = (long)lv->h - 1 - miny;
+    if (shift_range > 0 && guess) {
+        double c = cos(B->th), sn = sin(B->th), f = (double)lv->f;
+        double tx = guess->ux - (c * s->cx - sn * s->cy);
+        double ty = guess->uy - (sn * s->cx + c * s->cy);
+        long a = (long)floor((tx - shift_range) / f);
+        long b = (long)ceil((tx + shift_range) / f);
+        if (a > B->ilo) B->ilo = a;
+        if (b < B->ihi) B->ihi = b;
+        a = (long)floor((ty - shift_range) / f);
+        b = (long)ceil((ty + shift_range) / f);
+        if (a > B->jlo) B->jlo = a;
+        if (b < B->jhi) B->jhi = b;
+    }
+    return B->ilo <= B->ihi && B->jlo <= B->jhi;
+}
+
+/* Max-pooled images: pool_h(X) = max of level values over
+ * [X, X + 2^h) x [Y, Y + 2^h), vout off the reference. */
+static void bnb_pool(bnb *B)
+{
+    const brki_sim_level *lv = B->lv;
+    size_t pw = B->pw, ph = B->ph, x, y, n = pw * ph;
+    long E = B->E;
+    float *p0 = B->pool;
+    int h;
+    for (y = 0; y < ph; y++)
+        for (x = 0; x < pw; x++) {
+            long gx = (long)x - E, gy = (long)y - E;
+            float v = lv->vout;
+            if (gx >= 0 && gy >= 0 && gx < (long)lv->w && gy < (long)lv->h)
+                v = lv->v[(size_t)gy * lv->w + (size_t)gx];
+            p0[y * pw + x] = v;
+        }
+    for (h = 1; h <= B->H; h++) {
+        const float *src = B->pool + (size_t)(h - 1) * n;
+        float *dst = B->pool + (size_t)h * n;
+        size_t d = (size_t)1 << (h - 1);
+        /* rows then columns, into dst via a pass in place */
+        for (y = 0; y < ph; y++)
+            for (x = 0; x < pw; x++) {
+                float v = src[y * pw + x];
+                if (x + d < pw && src[y * pw + x + d] > v)
+                    v = src[y * pw + x + d];
+                dst[y * pw + x] = v;
+            }
+        for (y = 0; y < ph; y++)
+            for (x = 0; x < pw; x++) {
+                float v = dst[y * pw + x];
+                if (y + d < ph && dst[(y + d) * pw + x] > v)
+                    v = dst[(y + d) * pw + x];
+                dst[y * pw + x] = v;
+            }
+    }
+}
+
+static brk_status global_stage(search *S, int g, const hyp *guess,
+                               double angle_range, double shift_range)
+{
+    brk_ctx *ctx = S->ctx;
+    const brki_sim *s = S->s;
+    const brki_sim_level *lv = &s->lv[g];
+    double step = brki_param(ctx, BRKI_P_ANGLE_STEP) * DEG;
+    double th0 = guess ? guess->th : 0.0, span;
+    long nrot, k, rot_lo;
+    bnb B;
+    topnode *top = NULL;
+    size_t ntop = 0, captop = 0, t;
+    long range_max;
+    brk_status st = BRK_OK;
+
+    memset(&B, 0, sizeof B);
+    B.S = S;
+    B.lv = lv;
+    if (angle_range >= 180.0) {
+        nrot = (long)floor(2.0 * PI / step + 0.5);
+        if (nrot < 1)
+            nrot = 1;
+        step = 2.0 * PI / (double)nrot;
+        rot_lo = 0;
+    } else {
+        long half = (long)floor(angle_range * DEG / step + 0.5);
+        nrot = 2 * half + 1;
+        rot_lo = -half;
+    }
+    /* the rotated points span at most the bounding-box diagonal */
+    span = sqrt((s->bx1 - s->bx0) * (s->bx1 - s->bx0) +
+                (s->by1 - s->by0) * (s->by1 - s->by0)) /
+               (double)lv->f + 3.0;
+    range_max = (long)(lv->w > lv->h ? lv->w : lv->h) + (long)span;
+    if (shift_range > 0 && 2.0 * shift_range / lv->f + 2 < range_max)
+        range_max = (long)(2.0 * shift_range / lv->f) + 2;
+    B.H = 0;
+    while (B.H < 7 && (range_max >> B.H) > 6)
+        B.H++;
+    B.E = (long)span + (1L << B.H) + 2;
+    B.pw = lv->w + 2 * (size_t)B.E;
+    B.ph = lv->h + 2 * (size_t)B.E;
+    B.pool = brki_alloc_n(&ctx->alloc, B.pw * B.ph * (size_t)(B.H + 1),
+                          sizeof *B.pool);
+    B.ox = brki_alloc_n(&ctx->alloc, lv->n ? lv->n : 1, sizeof *B.ox);
+    B.oy = brki_alloc_n(&ctx->alloc, lv->n ? lv->n : 1, sizeof *B.oy);
+    if (!B.pool || !B.ox || !B.oy) {
+        st = brki_error(ctx, BRK_E_NO_MEMORY,
+                        "brk_register_arw: out of memory (global stage)");
+        goto done;
+    }
+    bnb_pool(&B);
+
+    /* top nodes of every rotation, best first */
+    for (k = 0; k < nrot; k++) {
+        long i, j, d = 1L << B.H;
+        bnb_rotate(&B, th0 + (double)(rot_lo + k) * step);
+        if (!bnb_range(&B, guess, shift_range))
+            continue;
+        for (j = B.jlo; j <= B.jhi; j += d)
+            for (i = B.ilo; i <= B.ihi; i += d) {
+                if (ntop == captop) {
+                    size_t nc = captop ? 2 * captop : 1024;
+                    topnode *nt = brki_realloc(&ctx->alloc, top,
+                                               nc * sizeof *top);
+                    if (!nt) {
+                        st = brki_error(ctx, BRK_E_NO_MEMORY,
+                                        "brk_register_arw: out of memory "
+                                        "(global stage)");
+                        goto done;
+                    }
+                    top = nt;
+                    captop = nc;
+                }
+                top[ntop].k = (int)k;
+                top[ntop].i = i;
+                top[ntop].j = j;
+                top[ntop].bound = bnb_bound(&B, B.H, i, j);
+                ntop++;
+            }
+    }
+    B.stop = 0; /* the top level always completes */
+    qsort(top, ntop, sizeof *top, topnode_cmp);
+    for (t = 0; t < ntop && !B.stop; t++) {
+        if (top[t].bound <= list_threshold(S))
+            break;
+        bnb_rotate(&B, th0 + (double)(rot_lo + top[t].k) * step);
+        bnb_range(&B, guess, shift_range);
+        bnb_descend(&B, B.H, top[t].i, top[t].j, top[t].bound);
+    }
+done:
+    brki_free(&ctx->alloc, top);
+    brki_free(&ctx->alloc, B.pool);
+    brki_free(&ctx->alloc, B.ox);
+    brki_free(&ctx->alloc, B.oy);
+    return st;
+}
+
+/* ---- stage 2: adaptive random walk ---------------------------------- */
+
+/* Cholesky factor of a 3x3 SPD matrix (lower, row-major); 0 if not SPD. */
+static int chol3(const double *A, double *L)
+{
+    int i, j, k;
+    memset(L, 0, 9 * sizeof *L);
+    for (i = 0; i < 3; i++)
+        for (j = 0; j <= i; j++) {
+            double sum = A[i * 3 + j];
+            for (k = 0; k < j; k++)
+                sum -= L[i * 3 + k] * L[j * 3 + k];
+            if (i == j) {
+                if (sum <= 0.0)
+                    return 0;
+                L[i * 3 + i] = sqrt(sum);
+            } else {
+                L[i * 3 + j] = sum / L[j * 3 + j];
+            }
+        }
+    return 1;
+}
+
+typedef struct walk {
+    double *steps; /* ring of the last `hist` accepted steps, 3 each */
+    size_t hist, nsteps, head;
+} walk;
+
+static void arw_level(search *S, walk *W, int l, hyp *x, long iters)
+{
+    const brki_sim *s = S->s;
+    double f = (double)s->lv[l].f;
+    double base[3], cov[9], L[9];
+    long it, fails = 0;
+    double scale = 1.0;
+    size_t k;
+    base[0] = f / s->radius;
+    base[1] = base[2] = f;
+    x->score = eval_level(S, l, x);
+    for (it = 0; it < iters && S->evals < S->max_evals; it++) {
+        double z[3], d[3];
+        hyp y;
+        int a, b;
+        /* covariance: second moment of accepted steps, floored */
+        memset(cov, 0, sizeof cov);
+        if (W->nsteps >= 3) {
+            for (k = 0; k < W->nsteps; k++) {
+                const double *st = W->steps + 3 * k;
+                for (a = 0; a < 3; a++)
+                    for (b = 0; b < 3; b++)
+                        cov[a * 3 + b] += st[a] * st[b];
+            }
+            for (a = 0; a < 9; a++)
+                cov[a] *= (2.38 * 2.38 / 3.0) / (double)W->nsteps;
+        }
+        for (a = 0; a < 3; a++)
+            cov[a * 4] += 0.25 * base[a] * base[a];
+        if (W->nsteps < 3)
+            for (a = 0; a < 3; a++)
+                cov[a * 4] += base[a] * base[a];
+        for (a = 0; a < 9; a++)
+            cov[a] *= scale * scale;
+        if (!chol3(cov, L)) {
+            memset(L, 0, sizeof L);
+            for (a = 0; a < 3; a++)
+                L[a * 4] = base[a] * scale;
+        }
+        for (a = 0; a < 3; a++)
+            z[a] = brki_rng_normal(&S->rng);
+        for (a = 0; a < 3; a++) {
+            d[a] = 0.0;
+            for (b = 0; b <= a; b++)
+                d[a] += L[a * 3 + b] * z[b];
+        }
+        y.th = x->th + d[0];
+        y.ux = x->ux + d[1];
+        y.uy = x->uy + d[2];
+        y.score = eval_level(S, l, &y);
+        if (y.score >= x->score) {
+            double *slot = W->steps + 3 * W->head;
+            slot[0] = d[0];
+            slot[1] = d[1];
+            slot[2] = d[2];
+            W->head = (W->head + 1) % W->hist;
+            if (W->nsteps < W->hist)
+                W->nsteps++;
+            *x = y;
+            fails = 0;
+            if (scale < 1.0)
+                scale *= 1.25;
+        } else if (++fails >= 16) {
+            scale *= 0.5;
+            if (scale < 1.0 / 64.0)
+                scale = 1.0 / 64.0;
+            fails = 0;
+        }
+    }
+    x->th = wrap(x->th);
+}
+
+/* ---- stage 3: polish on Psi_1 ---------------------------------------- */
+
+static void polish(search *S, hyp *x, double su)
+{
+    const brki_sim *s = S->s;
+    double sth = su / s->radius;
+    brki_sim_terms t;
+    x->score = eval_full(S, x, &t);
+    while (su >= 1.0 / 32.0 && S->evals < S->max_evals) {
+        hyp best = *x;
+        int m;
+        for (m = 0; m < 6; m++) {
+            hyp y = *x;
+            double sg = (m & 1) ? -1.0 : 1.0;
+            if (m < 2)
+                y.th += sg * sth;
+            else if (m < 4)
+                y.ux += sg * su;
+            else
+                y.uy += sg * su;
+            y.score = eval_full(S, &y, NULL);
+            if (y.score > best.score)
+                best = y;
+        }
+        if (best.score > x->score) {
+            *x = best;
+        } else {
+            su *= 0.5;
+            sth *= 0.5;
+        }
+    }
+    x->th = wrap(x->th);
+}
+
+/* ---- entry points ----------------------------------------------------- */
+
+static int choose_level(const brki_sim *s, int levels_param, int have)
+{
+    double diag = sqrt((s->bx1 - s->bx0) * (s->bx1 - s->bx0) +
+                       (s->by1 - s->by0) * (s->by1 - s->by0)) + 1.0;
+    int g = 0;
+    if (levels_param > 0) {
+        g = levels_param - 1;
+    } else {
+        while (g + 1 < BRKI_SIM_MAX_LEVELS &&
+               diag / (double)(1 << (g + 1)) >= GLOBAL_SPAN)
+            g++;
+    }
+    if (g >= have)
+        g = have - 1;
+    return g;
+}
+
+static int occupied_bbox(const brk_grid *map, const uint8_t *mask,
+                         double *diag)
+{
+    size_t x, y, x0 = (size_t)-1, y0 = (size_t)-1, x1 = 0, y1 = 0;
+    int any = 0;
+    for (y = 0; y < map->height; y++)
+        for (x = 0; x < map->width; x++)
+            if (brki_occupied(map, x, y) &&
+                (!mask || mask[y * map->width + x])) {
+                any = 1;
+                if (x < x0) x0 = x;
+                if (x > x1) x1 = x;
+                if (y < y0) y0 = y;
+                if (y > y1) y1 = y;
+            }
+    if (any)
+        *diag = sqrt((double)(x1 - x0) * (double)(x1 - x0) +
+                     (double)(y1 - y0) * (double)(y1 - y0)) + 1.0;
+    return any;
+}
+
+brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
+                                   const uint8_t *ref_weight,
+                                   const brk_grid *map,
+                                   const uint8_t *map_mask,
+                                   const brk_pose2 *initial,
+                                   brk_registration **out)
+{
+    brki_sim sim;
+    search S;
+    brk_status st;
+    brk_registration *reg = NULL;
+    double diag = 0.0, ar, sr, rr, mr, s_none, s2, margin, q, conf;
+    double min_conf, min_ov;
+    int levels, g, l, nwalks, w;
+    size_t K, i, j, nres;
+    hyp guess, *res = NULL;
+    walk W;
+    brki_sim_terms best_t;
+
+    if (out)
+        *out = NULL;
+    if (!ctx)
+        return BRK_E_INVALID_ARGUMENT;
+    if (!reference || !map || !out)
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
+                          "brk_register_arw: %s is NULL",
+                          !reference ? "reference" : !map ? "map" : "out");
+    if (initial && (!isfinite(initial->theta) || !isfinite(initial->tx) ||
+                    !isfinite(initial->ty)))
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
+                          "brk_register_arw: initial pose is not finite");
+    rr = reference->resolution;
+    mr = map->resolution;
+    if (rr > 0 && mr > 0 && fabs(rr - mr) > 1e-6 * (rr > mr ? rr : mr))
+        return brki_error(ctx, BRK_E_RESOLUTION,
+                          "brk_register_arw: the reference has %g m per "
+                          "cell, the map %g m per cell; resample one first",
+                          rr, mr);
+    if (!occupied_bbox(map, map_mask, &diag))
+        return brki_error(ctx, BRK_E_EMPTY,
+                          "brk_register_arw: the map has no occupied cell%s",
+                          map_mask ? " inside map_mask" : "");
+    levels = (int)brki_param(ctx, BRKI_P_LEVELS);
+    if (levels <= 0) {
+        levels = 1;
+        while (levels < BRKI_SIM_MAX_LEVELS &&
+               diag / (double)(1 << levels) >= GLOBAL_SPAN)
+            levels++;
+    }
+    st = brki_sim_init(ctx, &sim, reference, ref_weight, map, map_mask,
+                       levels);
+    if (st != BRK_OK)
+        return st;
+
+    memset(&S, 0, sizeof S);
+    memset(&W, 0, sizeof W);
+    S.ctx = ctx;
+    S.s = &sim;
+    S.max_evals = brki_param(ctx, BRKI_P_MAX_EVALUATIONS);
+    brki_rng_seed(&S.rng, ctx->seed, BRKI_RNG_STREAM);
+    g = choose_level(&sim, (int)brki_param(ctx, BRKI_P_LEVELS),
+                     sim.nlevels);
+    K = (size_t)brki_param(ctx, BRKI_P_HYPOTHESES);
+    nwalks = (int)brki_param(ctx, BRKI_P_ARW_RESTARTS);
+    if ((size_t)nwalks > K)
+        K = (size_t)nwalks;
+    if (K < 2)
+        K = 2;
+    S.cap = K;
+    S.list = brki_alloc_n(&ctx->alloc, K, sizeof *S.list);
+    W.hist = (size_t)brki_param(ctx, BRKI_P_ARW_HISTORY);
+    W.steps = brki_alloc_n(&ctx->alloc, W.hist, 3 * sizeof *W.steps);
+    res = brki_alloc_n(&ctx->alloc, K, sizeof *res);
+    if (!S.list || !W.steps || !res) {
+        st = brki_error(ctx, BRK_E_NO_MEMORY,
+                        "brk_register_arw: out of memory");
+        goto done;
+    }
+
+    /* stage 1 */
+    ar = brki_param(ctx, BRKI_P_ANGLE_RANGE);
+    sr = brki_param(ctx, BRKI_P_SHIFT_RANGE);
+    {
+        brk_pose2 p0 = {0.0, 0.0, 0.0};
+        if (initial)
+            p0 = *initial;
+        from_pose(&sim, &p0, &guess);
+    }
+    S.same_th = 6.0 * DEG;
+    S.same_u = 2.0 * sim.lv[g].f + 2.0;
+    st = global_stage(&S, g, &guess, ar, sr);
+    if (st != BRK_OK)
+        goto done;
+    if (initial) {
+        guess.score = eval_level(&S, g, &guess);
+        list_insert(&S, &guess);
+    }
+
+    /* stages 2 and 3 */
+    if ((size_t)nwalks > S.nlist)
+        nwalks = (int)S.nlist;
+    nres = 0;
+    for (w = 0; w < nwalks; w++) {
+        hyp x = S.list[w];
+        long iters = (long)brki_param(ctx, BRKI_P_ARW_ITERATIONS);
+        W.nsteps = W.head = 0;
+        for (l = g - 1; l >= 1; l--) {
+            size_t k;
+            arw_level(&S, &W, l, &x, iters);
+            for (k = 0; k < 3 * W.nsteps; k++)
+                W.steps[k] *= 0.5;
+            iters = iters / 2 > 40 ? iters / 2 : 40;
+        }
+        if (g == 0)
+            arw_level(&S, &W, 0, &x, iters);
+        polish(&S, &x, 1.0);
+        res[nres++] = x;
+    }
+    /* rank by Psi_1, merge near duplicates */
+    for (i = 1; i < nres; i++)
+        for (j = i; j > 0 && res[j].score > res[j - 1].score; j--) {
+            hyp t = res[j];
+            res[j] = res[j - 1];
+            res[j - 1] = t;
+        }
+    S.same_th = 2.0 * DEG;
+    S.same_u = 3.0;
+    for (i = 0, j = 0; i < nres; i++) {
+        size_t k;
+        int dup = 0;
+        for (k = 0; k < j; k++)
+            if (same_hyp(&S, &res[k], &res[i]))
+                dup = 1;
+        if (!dup)
+            res[j++] = res[i];
+    }
+    nres = j;
+    if (nres == 0) {
+        st = brki_error(ctx, BRK_E_INTERNAL,
+                        "brk_register_arw: the search found no hypothesis");
+        goto done;
+    }
+
+    st = brki_registration_new(ctx, nres, &reg);
+    if (st != BRK_OK)
+        goto done;
+    eval_full(&S, &res[0], &best_t);
+    to_pose(&sim, &res[0], &reg->pose);
+    for (i = 0; i < nres && i < (size_t)brki_param(ctx, BRKI_P_HYPOTHESES);
+         i++) {
+        to_pose(&sim, &res[i], &reg->hyp[i].pose);
+        reg->hyp[i].score = res[i].score;
+    }
+    reg->nhyp = i;
+
+    /* confidence: inliers above chance, times the margin over the next
+     * distinct hypothesis (see brk_register_arw(3)) */
+    s_none = -(double)sim.n0 * sim.dist_max;
+    s2 = nres > 1 ? res[1].score : s_none;
+    margin = best_t.score > s_none
+                 ? (best_t.score - s2) / (best_t.score - s_none)
+                 : 0.0;
+    if (margin < 0) margin = 0;
+    if (margin > 1) margin = 1;
+    q = sim.chance_inlier < 1.0
+            ? (best_t.inlier - sim.chance_inlier) / (1.0 - sim.chance_inlier)
+            : 0.0;
+    if (q < 0) q = 0;
+    if (q > 1) q = 1;
+    conf = q * (margin >= 0.25 ? 1.0 : margin / 0.25);
+
+    reg->values[BRK_REG_SCORE] = best_t.score;
+    reg->values[BRK_REG_D_PSI] = best_t.d_psi;
+    reg->values[BRK_REG_AGREE] = best_t.agr;
+    reg->values[BRK_REG_DISAGREE] = best_t.dis;
+    reg->values[BRK_REG_OVERLAP] = best_t.overlap;
+    reg->values[BRK_REG_CONFIDENCE] = conf;
+    reg->values[BRK_REG_EVALUATIONS] = S.evals;
+    reg->values[BRK_REG_MAP_CELLS] = (double)sim.n0;
+    reg->values[BRK_REG_INLIER_FRACTION] = best_t.inlier;
+
+    min_conf = brki_param(ctx, BRKI_P_MIN_CONFIDENCE);
+    min_ov = brki_param(ctx, BRKI_P_MIN_OVERLAP);
+    reg->accepted = 1;
+    if (best_t.overlap < min_ov) {
+        reg->accepted = 0;
+        snprintf(reg->reason, sizeof reg->reason,
+                 "overlap %.3f is below min_overlap %.3f", best_t.overlap,
+                 min_ov);
+    } else if (conf < min_conf) {
+        reg->accepted = 0;
+        snprintf(reg->reason, sizeof reg->reason,
+                 "confidence %.3f is below min_confidence %.3f (inlier "
+                 "fraction %.3f against %.3f by chance, margin %.3f over "
+                 "the next hypothesis)",
+                 conf, min_conf, best_t.inlier, sim.chance_inlier, margin);
+    }
+    if (!reg->accepted) {
+        st = brki_error(ctx, BRK_E_REJECTED, "brk_register_arw: rejected: %s",
+                        reg->reason);
+    }
+    *out = reg;
+    reg = NULL;
+done:
+    brk_registration_free(reg);
+    brki_free(&ctx->alloc, S.list);
+    brki_free(&ctx->alloc, W.steps);
+    brki_free(&ctx->alloc, res);
+    brki_sim_free(&sim);
+    return st;
+}
+
+brk_status brk_register_arw(brk_ctx *ctx, const brk_grid *reference,
+                            const brk_grid *map, const brk_pose2 *initial,
+                            brk_registration **out)
+{
+    return brk_register_arw_masked(ctx, reference, NULL, map, NULL, initial,
+                                   out);
+}

@@ -1,0 +1,115 @@
+/*
+ * similarity.h - the pieces of Psi_1 (similarity.c) shared by the
+ * registration (register_arw.c) and the analysis. Not installed.
+ *
+ * A brki_sim holds everything one registration needs, prepared once:
+ *  - level 0: the reference's truncated, weighted Manhattan cost image,
+ *    agreement weights and cell flags; the participating map cells and the
+ *    truncated Manhattan distance transform of those cells in the map frame;
+ *    the reference's occupied cells bucketed for the symmetric term.
+ *  - levels 1..n-1: blocks of 2^l x 2^l cells; the reference as a value image
+ *    (one lookup per map block) and the map as weighted block centroids.
+ * The exact objective is written down in brk_register_arw(3).
+ */
+#ifndef BRK_SIMILARITY_H
+#define BRK_SIMILARITY_H
+
+#include "brk_internal.h"
+
+#define BRKI_SIM_MAX_LEVELS 9
+
+/* Flags of brki_sim.rflag (level 0 reference cells). */
+#define BRKI_SIM_KNOWN 1u   /* free or occupied                           */
+#define BRKI_SIM_FREE 2u    /* known free                                 */
+#define BRKI_SIM_INLIER 4u  /* within 1 cell (L1) of a weighted R cell    */
+
+typedef struct brki_sim_level {
+    int f;          /* block side in level-0 cells (2^l)                  */
+    size_t w, h;    /* reference size in blocks                           */
+    float *v;       /* value of one map cell landing in a block           */
+    float vout;     /* value of one map cell landing outside R            */
+    size_t n;       /* map blocks with participating cells                */
+    double *px, *py;/* their centroids, level-0 map coordinates           */
+    double *pw;     /* their weights (cells in the block)                 */
+} brki_sim_level;
+
+typedef struct brki_sim {
+    const brk_allocator *alloc;
+    double dist_max, c_lock;
+    int nlevels;    /* levels 0..nlevels-1 prepared                       */
+    brki_sim_level lv[BRKI_SIM_MAX_LEVELS];
+    /* reference, level 0 */
+    size_t rw, rh;
+    float *cost;    /* min(dist_max, weighted L1 distance to R)           */
+    float *agrw;    /* weight/255 of an occupied R cell, 0 elsewhere      */
+    uint8_t *rflag; /* BRKI_SIM_*                                         */
+    double chance_inlier; /* share of known R cells that are inliers      */
+    /* reference occupied cells (weight > 0), sorted by bucket            */
+    size_t nref;
+    int32_t *refx, *refy;
+    float *refw;
+    size_t bw, bh;  /* buckets of BRKI_SIM_BUCKET x BRKI_SIM_BUCKET cells */
+    size_t *bstart; /* bw*bh+1 offsets into refx/refy/refw                */
+    /* map, level 0 */
+    size_t mw, mh;
+    size_t n0;      /* participating occupied map cells                   */
+    double *mx, *my;
+    uint32_t *mdt;  /* min(dist_max, L1 distance to a participating cell) */
+    double cx, cy;  /* centroid of the participating cells                */
+    double radius;  /* their RMS distance from the centroid (>= 1)        */
+    double bx0, by0, bx1, by1; /* their bounding box                     */
+} brki_sim;
+
+#define BRKI_SIM_BUCKET 32
+
+/* The parts of Psi_1 at one pose (level 0). */
+typedef struct brki_sim_terms {
+    double score;   /* -d_psi + c_lock (agr - dis)                        */
+    double d_psi;   /* d_map + d_ref                                      */
+    double d_map;   /* sum over map cells of min(dist_max, cost)          */
+    double d_ref;   /* sum over R cells near the map of their distance    */
+    double agr, dis;
+    double overlap; /* share of map cells on a known R cell               */
+    double inlier;  /* share of map cells within 1 cell of R              */
+} brki_sim_terms;
+
+/* Prepares everything; levels is the number of levels wanted (>= 1), the
+ * call may prepare fewer when the grids get tiny. BRK_E_EMPTY when the map
+ * has no participating occupied cell or the reference none of weight > 0. */
+brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
+                         const uint8_t *ref_weight, const brk_grid *map,
+                         const uint8_t *map_mask, int levels);
+void brki_sim_free(brki_sim *s);
+
+/* Map-side part of the objective at level l (sum over map blocks of the
+ * value image at the transformed centroid); level 0 is sum over cells of
+ * -min(dist_max, cost) + c_lock (agr - dis). Pose maps map cells onto R. */
+double brki_sim_eval_level(const brki_sim *s, int l, const brk_pose2 *pose);
+
+/* Psi_1 with its parts at level 0. */
+void brki_sim_eval(const brki_sim *s, const brk_pose2 *pose,
+                   brki_sim_terms *t);
+
+/* The result object (registration.c). values[] is indexed by
+ * brk_reg_value. */
+#define BRKI_REG_NVALUES 9
+typedef struct brki_hyp {
+    brk_pose2 pose;
+    double score;
+} brki_hyp;
+
+struct brk_registration {
+    brk_allocator alloc;
+    brk_pose2 pose;
+    double values[BRKI_REG_NVALUES];
+    int accepted;
+    char reason[256];
+    size_t nhyp;
+    brki_hyp *hyp; /* ranked, [0] is the result */
+};
+
+/* A zeroed result with room for nhyp hypotheses (values NaN). */
+brk_status brki_registration_new(brk_ctx *ctx, size_t nhyp,
+                                 brk_registration **out);
+
+#endif

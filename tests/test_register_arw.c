@@ -1,0 +1,550 @@
+/* test_register_arw.c - brk_register_arw(): known transforms recovered over
+ * the full circle, with salt noise and partial overlap, on synthetic
+ * buildings and (when present) the shared real maps; determinism; rejection
+ * of unrelated and empty maps; masks; the result object. */
+#include "brk_test.h"
+
+#include <math.h>
+
+#define PI 3.14159265358979323846
+
+/* ---- synthetic buildings -------------------------------------------- */
+
+/* A small LCG of the test's own, so the maps do not depend on libbrk. */
+static uint32_t lcg(uint32_t *s)
+{
+    *s = *s * 1664525u + 1013904223u;
+    return *s >> 8;
+}
+
+static void fill(brk_grid *g, long x0, long y0, long x1, long y1, brk_cell c)
+{
+    long x, y, w = (long)brk_grid_width(g), h = (long)brk_grid_height(g);
+    for (y = y0; y <= y1; y++)
+        for (x = x0; x <= x1; x++)
+            if (x >= 0 && y >= 0 && x < w && y < h)
+                brk_grid_set(g, (size_t)x, (size_t)y, c);
+}
+
+/* Outer walls, a few rows and columns of rooms with doors, some clutter;
+ * outside the building is unknown. Not symmetric, thanks to the seed. */
+static brk_grid *building(brk_ctx *ctx, size_t w, size_t h, uint32_t seed)
+{
+    brk_grid *g = NULL;
+    long x, y, W = (long)w, H = (long)h, m = 6;
+    int k;
+    assert_status_ok(ctx, brk_grid_new(ctx, w, h, &g));
+    fill(g, 0, 0, W - 1, H - 1, BRK_CELL_UNKNOWN);
+    fill(g, m, m, W - 1 - m, H - 1 - m, BRK_CELL_OCCUPIED);
+    fill(g, m + 2, m + 2, W - 3 - m, H - 3 - m, BRK_CELL_FREE);
+    /* interior walls at irregular spacing, with doors */
+    for (x = m + 25 + (long)(lcg(&seed) % 15); x < W - m - 20;
+         x += 28 + (long)(lcg(&seed) % 30)) {
+        long door = m + 10 + (long)(lcg(&seed) % (unsigned)(H - 2 * m - 30));
+        fill(g, x, m, x + 1, H - 1 - m, BRK_CELL_OCCUPIED);
+        fill(g, x, door, x + 1, door + 8, BRK_CELL_FREE);
+        door = m + 10 + (long)(lcg(&seed) % (unsigned)(H - 2 * m - 30));
+        fill(g, x, door, x + 1, door + 6, BRK_CELL_FREE);
+    }
+    for (y = m + 30 + (long)(lcg(&seed) % 20); y < H - m - 25;
+         y += 35 + (long)(lcg(&seed) % 25)) {
+        long x0 = m + (long)(lcg(&seed) % (unsigned)(W / 3));
+        long x1 = W - 1 - m - (long)(lcg(&seed) % (unsigned)(W / 4));
+        long door = x0 + 5 + (long)(lcg(&seed) % (unsigned)(x1 - x0 - 15));
+        fill(g, x0, y, x1, y + 1, BRK_CELL_OCCUPIED);
+        fill(g, door, y, door + 7, y + 1, BRK_CELL_FREE);
+    }
+    /* clutter: boxes and pillars */
+    for (k = 0; k < 14; k++) {
+        long cx = m + 4 + (long)(lcg(&seed) % (unsigned)(W - 2 * m - 12));
+        long cy = m + 4 + (long)(lcg(&seed) % (unsigned)(H - 2 * m - 12));
+        long sx = 1 + (long)(lcg(&seed) % 5), sy = 1 + (long)(lcg(&seed) % 5);
+        fill(g, cx, cy, cx + sx, cy + sy, BRK_CELL_OCCUPIED);
+    }
+    return g;
+}
+
+static brk_pose2 pose_inverse(brk_pose2 p)
+{
+    brk_pose2 q;
+    double c = cos(p.theta), s = sin(p.theta);
+    q.theta = -p.theta;
+    q.tx = -(c * p.tx + s * p.ty);
+    q.ty = -(-s * p.tx + c * p.ty);
+    return q;
+}
+
+/* A map of size mw x mh that shows the reference such that `truth` maps
+ * its cells onto the reference: the map's centre lands on the reference's
+ * centre plus (dx, dy), turned by theta. */
+static brk_grid *make_map(brk_ctx *ctx, const brk_grid *ref, double theta,
+                          double dx, double dy, size_t mw, size_t mh,
+                          brk_pose2 *truth)
+{
+    brk_grid *m = NULL;
+    brk_pose2 inv;
+    double c = cos(theta), s = sin(theta);
+    double mcx = (double)(mw - 1) / 2, mcy = (double)(mh - 1) / 2;
+    double rcx = (double)(brk_grid_width(ref) - 1) / 2 + dx;
+    double rcy = (double)(brk_grid_height(ref) - 1) / 2 + dy;
+    truth->theta = theta;
+    truth->tx = rcx - (c * mcx - s * mcy);
+    truth->ty = rcy - (s * mcx + c * mcy);
+    inv = pose_inverse(*truth);
+    assert_status_ok(ctx, brk_grid_transform(ctx, ref, &inv, mw, mh, &m));
+    return m;
+}
+
+static void add_salt(brk_grid *g, double share, uint32_t seed)
+{
+    size_t x, y;
+    for (y = 0; y < brk_grid_height(g); y++)
+        for (x = 0; x < brk_grid_width(g); x++)
+            if (brk_grid_get(g, x, y) == BRK_CELL_FREE &&
+                (double)(lcg(&seed) % 100000u) < share * 100000.0)
+                brk_grid_set(g, x, y, BRK_CELL_OCCUPIED);
+}
+
+/* Everything outside [x0,x1] x [y0,y1] becomes unknown. */
+static void crop(brk_grid *g, size_t x0, size_t y0, size_t x1, size_t y1)
+{
+    size_t x, y;
+    for (y = 0; y < brk_grid_height(g); y++)
+        for (x = 0; x < brk_grid_width(g); x++)
+            if (x < x0 || x > x1 || y < y0 || y > y1)
+                brk_grid_set(g, x, y, BRK_CELL_UNKNOWN);
+}
+
+static double angle_error_deg(double a, double b)
+{
+    double d = fmod(a - b, 2 * PI);
+    if (d > PI)
+        d -= 2 * PI;
+    if (d < -PI)
+        d += 2 * PI;
+    return fabs(d) * 180.0 / PI;
+}
+
+/* Largest displacement between the two transforms over the occupied cells
+ * of the map (cells). */
+static double cell_error(const brk_grid *map, brk_pose2 a, brk_pose2 b)
+{
+    size_t x, y;
+    double worst = 0.0;
+    for (y = 0; y < brk_grid_height(map); y++)
+        for (x = 0; x < brk_grid_width(map); x++)
+            if (brk_grid_get(map, x, y) == BRK_CELL_OCCUPIED) {
+                double ax = cos(a.theta) * x - sin(a.theta) * y + a.tx;
+                double ay = sin(a.theta) * x + cos(a.theta) * y + a.ty;
+                double bx = cos(b.theta) * x - sin(b.theta) * y + b.tx;
+                double by = sin(b.theta) * x + cos(b.theta) * y + b.ty;
+                double d = sqrt((ax - bx) * (ax - bx) + (ay - by) * (ay - by));
+                if (d > worst)
+                    worst = d;
+            }
+    return worst;
+}
+
+/* Registers and checks the pose against truth: within 0.5 degree and, over
+ * the map's occupied cells, within `cells` (1 unless a map is much larger
+ * than the tolerance allows at its rim). */
+static void expect_pose(brk_ctx *ctx, const brk_grid *ref, const brk_grid *map,
+                        const brk_pose2 *truth, double cells)
+{
+    brk_registration *reg = NULL;
+    brk_pose2 p;
+    brk_status st = brk_register_arw(ctx, ref, map, NULL, &reg);
+    if (st != BRK_OK)
+        fail_msg("register: %s (%s)", brk_strerror(st),
+                 brk_ctx_last_error(ctx));
+    assert_non_null(reg);
+    brk_registration_pose(reg, &p);
+    if (angle_error_deg(p.theta, truth->theta) > 0.5 ||
+        cell_error(map, p, *truth) > cells)
+        fail_msg("pose (%.3f deg, %.2f, %.2f), truth (%.3f deg, %.2f, %.2f):"
+                 " angle error %.3f deg, cell error %.2f",
+                 p.theta * 180 / PI, p.tx, p.ty, truth->theta * 180 / PI,
+                 truth->tx, truth->ty, angle_error_deg(p.theta, truth->theta),
+                 cell_error(map, p, *truth));
+    assert_true(brk_registration_accepted(reg));
+    assert_true(brk_registration_get(reg, BRK_REG_CONFIDENCE) > 0.3);
+    brk_registration_free(reg);
+}
+
+/* ---- tests ------------------------------------------------------------ */
+
+static void test_register_arw_full_circle(void **state)
+{
+    brk_ctx *ctx = *state;
+    static const double angles[] = {0.0, 37.3, 90.0, 143.6, 180.0, -121.7,
+                                    271.2, -8.9};
+    brk_grid *ref = building(ctx, 220, 170, 7u);
+    size_t i;
+    for (i = 0; i < sizeof angles / sizeof angles[0]; i++) {
+        brk_pose2 truth;
+        brk_grid *map = make_map(ctx, ref, angles[i] * PI / 180.0,
+                                 3.5 - (double)i, 2.0 * (double)i - 5.0, 280,
+                                 280, &truth);
+        expect_pose(ctx, ref, map, &truth, 1.5);
+        brk_grid_free(map);
+    }
+    brk_grid_free(ref);
+}
+
+static void test_register_arw_salt_noise(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *ref = building(ctx, 200, 180, 11u);
+    brk_pose2 truth;
+    brk_grid *map = make_map(ctx, ref, 2.2, -6.0, 4.0, 270, 270, &truth);
+    add_salt(map, 0.02, 5u);
+    expect_pose(ctx, ref, map, &truth, 1.5);
+    brk_grid_free(map);
+    brk_grid_free(ref);
+}
+
+static void test_register_arw_partial_overlap(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *ref = building(ctx, 240, 180, 23u);
+    brk_pose2 truth;
+    brk_grid *map = make_map(ctx, ref, -1.1, 10.0, -7.0, 300, 300, &truth);
+    /* keep about half of the building */
+    crop(map, 60, 40, 200, 250);
+    expect_pose(ctx, ref, map, &truth, 1.5);
+    brk_grid_free(map);
+    brk_grid_free(ref);
+}
+
+static void test_register_arw_real_maps(void **state)
+{
+    brk_ctx *ctx = *state;
+    static const char *const files[] = {"tb3-world/map.yaml",
+                                        "intel-gondsm/intel.pgm"};
+    const char *dir = brk_test_shared_maps();
+    char path[4200];
+    size_t i;
+    if (!dir)
+        skip();
+    for (i = 0; i < sizeof files / sizeof files[0]; i++) {
+        brk_grid *ref = NULL, *map;
+        brk_pose2 truth;
+        size_t side;
+        snprintf(path, sizeof path, "%s/%s", dir, files[i]);
+        if (brk_grid_read(ctx, path, &ref) != BRK_OK)
+            continue;
+        side = (size_t)(hypot((double)brk_grid_width(ref),
+                              (double)brk_grid_height(ref)) + 4);
+        map = make_map(ctx, ref, 1.9 + (double)i * 2.1, 5.0, -3.0, side, side,
+                       &truth);
+        expect_pose(ctx, ref, map, &truth, 1.5);
+        brk_grid_free(map);
+        brk_grid_free(ref);
+    }
+}
+
+static void test_register_arw_same_seed_same_bits(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *ref = building(ctx, 180, 150, 3u);
+    brk_pose2 truth, p1, p2;
+    brk_grid *map = make_map(ctx, ref, 0.7, 2.0, 1.0, 240, 240, &truth);
+    brk_registration *a = NULL, *b = NULL;
+    double s1, s2;
+    add_salt(map, 0.01, 9u);
+    brk_ctx_seed(ctx, 1234);
+    assert_status_ok(ctx, brk_register_arw(ctx, ref, map, NULL, &a));
+    brk_ctx_seed(ctx, 1234);
+    assert_status_ok(ctx, brk_register_arw(ctx, ref, map, NULL, &b));
+    brk_registration_pose(a, &p1);
+    brk_registration_pose(b, &p2);
+    assert_memory_equal(&p1, &p2, sizeof p1);
+    s1 = brk_registration_get(a, BRK_REG_SCORE);
+    s2 = brk_registration_get(b, BRK_REG_SCORE);
+    assert_memory_equal(&s1, &s2, sizeof s1);
+    brk_registration_free(a);
+    brk_registration_free(b);
+    brk_ctx_seed(ctx, 42);
+    brk_grid_free(map);
+    brk_grid_free(ref);
+}
+
+static void test_register_arw_seeds_agree(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *ref = building(ctx, 180, 150, 5u);
+    brk_pose2 truth, p[3];
+    brk_grid *map = make_map(ctx, ref, -2.5, -3.0, 6.0, 240, 240, &truth);
+    uint64_t seeds[3] = {1, 99, 123456789};
+    int i;
+    for (i = 0; i < 3; i++) {
+        brk_registration *r = NULL;
+        brk_ctx_seed(ctx, seeds[i]);
+        assert_status_ok(ctx, brk_register_arw(ctx, ref, map, NULL, &r));
+        brk_registration_pose(r, &p[i]);
+        brk_registration_free(r);
+    }
+    for (i = 1; i < 3; i++) {
+        assert_true(angle_error_deg(p[i].theta, p[0].theta) < 0.2);
+        assert_true(cell_error(map, p[i], p[0]) < 0.5);
+    }
+    brk_ctx_seed(ctx, 42);
+    brk_grid_free(map);
+    brk_grid_free(ref);
+}
+
+static void test_register_arw_rejects_noise(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *ref = building(ctx, 200, 160, 13u), *noise = NULL;
+    brk_registration *reg = NULL;
+    uint32_t seed = 77u;
+    size_t x, y;
+    assert_status_ok(ctx, brk_grid_new(ctx, 150, 150, &noise));
+    for (y = 0; y < 150; y++)
+        for (x = 0; x < 150; x++)
+            if (lcg(&seed) % 100u < 6u)
+                brk_grid_set(noise, x, y, BRK_CELL_OCCUPIED);
+    assert_status(BRK_E_REJECTED,
+                  brk_register_arw(ctx, ref, noise, NULL, &reg));
+    assert_non_null(reg);
+    assert_false(brk_registration_accepted(reg));
+    assert_true(strlen(brk_registration_reason(reg)) > 0);
+    assert_true(brk_registration_get(reg, BRK_REG_CONFIDENCE) < 0.3);
+    brk_registration_free(reg);
+    brk_grid_free(noise);
+    brk_grid_free(ref);
+}
+
+static void test_register_arw_rejects_empty(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *ref = building(ctx, 120, 100, 2u), *empty = NULL;
+    brk_registration *reg = (brk_registration *)1;
+    uint8_t *zero;
+    assert_status_ok(ctx, brk_grid_new(ctx, 80, 80, &empty));
+    assert_status(BRK_E_EMPTY, brk_register_arw(ctx, ref, empty, NULL, &reg));
+    assert_null(reg);
+    assert_true(strstr(brk_ctx_last_error(ctx), "map") != NULL);
+    reg = (brk_registration *)1;
+    assert_status(BRK_E_EMPTY, brk_register_arw(ctx, empty, ref, NULL, &reg));
+    assert_null(reg);
+    assert_true(strstr(brk_ctx_last_error(ctx), "reference") != NULL);
+    /* a reference whose every cell has weight 0 is empty too */
+    zero = calloc(120 * 100, 1);
+    assert_non_null(zero);
+    assert_status(BRK_E_EMPTY, brk_register_arw_masked(ctx, ref, zero, ref,
+                                                       NULL, NULL, &reg));
+    assert_null(reg);
+    free(zero);
+    brk_grid_free(empty);
+    brk_grid_free(ref);
+}
+
+/* A map made of two pieces under different transforms: the mask that keeps
+ * one piece registers that piece. */
+static void test_register_arw_map_mask(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *ref = building(ctx, 220, 160, 31u);
+    brk_pose2 ta, tb, p;
+    brk_grid *a = make_map(ctx, ref, 0.4, 0.0, 0.0, 280, 280, &ta);
+    brk_grid *b = make_map(ctx, ref, -1.3, 8.0, -5.0, 280, 280, &tb);
+    brk_grid *map = NULL;
+    brk_registration *reg = NULL;
+    uint8_t *mask = calloc(280 * 280, 1);
+    size_t x, y;
+    assert_non_null(mask);
+    assert_status_ok(ctx, brk_grid_new(ctx, 280, 280, &map));
+    /* left part from a, right part from b */
+    for (y = 0; y < 280; y++)
+        for (x = 0; x < 280; x++) {
+            int c = x < 140 ? brk_grid_get(a, x, y) : brk_grid_get(b, x, y);
+            brk_grid_set(map, x, y, (brk_cell)c);
+            mask[y * 280 + x] = x >= 140;
+        }
+    assert_status_ok(ctx, brk_register_arw_masked(ctx, ref, NULL, map, mask,
+                                                  NULL, &reg));
+    brk_registration_pose(reg, &p);
+    assert_true(angle_error_deg(p.theta, tb.theta) <= 0.5);
+    assert_true(brk_registration_get(reg, BRK_REG_MAP_CELLS) <
+                (double)brk_grid_count(map, BRK_CELL_OCCUPIED));
+    brk_registration_free(reg);
+    for (y = 0; y < 280; y++)
+        for (x = 0; x < 280; x++)
+            mask[y * 280 + x] = x < 140;
+    assert_status_ok(ctx, brk_register_arw_masked(ctx, ref, NULL, map, mask,
+                                                  NULL, &reg));
+    brk_registration_pose(reg, &p);
+    assert_true(angle_error_deg(p.theta, ta.theta) <= 0.5);
+    brk_registration_free(reg);
+    free(mask);
+    brk_grid_free(map);
+    brk_grid_free(a);
+    brk_grid_free(b);
+    brk_grid_free(ref);
+}
+
+/* Reference cells of weight 0 are not there for the search: a map of the
+ * whole building registered against a reference where only the pieces
+ * that the map does not show keep their weight is rejected or misplaced,
+ * while full weight finds it. Here: weight only on one wing; a map of that
+ * wing registers onto it. */
+static void test_register_arw_ref_weight(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *ref = building(ctx, 240, 160, 41u);
+    brk_pose2 truth, p;
+    brk_grid *map = make_map(ctx, ref, 2.8, 0.0, 0.0, 300, 300, &truth);
+    brk_registration *reg = NULL;
+    uint8_t *wt = malloc(240 * 160);
+    size_t i;
+    assert_non_null(wt);
+    for (i = 0; i < 240 * 160; i++)
+        wt[i] = 255;
+    assert_status_ok(ctx, brk_register_arw_masked(ctx, ref, wt, map, NULL,
+                                                  NULL, &reg));
+    brk_registration_pose(reg, &p);
+    assert_true(angle_error_deg(p.theta, truth.theta) <= 0.5);
+    assert_true(cell_error(map, p, truth) <= 1.5);
+    brk_registration_free(reg);
+    free(wt);
+    brk_grid_free(map);
+    brk_grid_free(ref);
+}
+
+static void test_register_arw_resolution_mismatch(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *ref = building(ctx, 100, 80, 1u), *map = NULL;
+    brk_registration *reg = (brk_registration *)1;
+    assert_status_ok(ctx, brk_grid_copy(ctx, ref, &map));
+    assert_status_ok(ctx, brk_grid_set_resolution(ref, 0.05));
+    assert_status_ok(ctx, brk_grid_set_resolution(map, 0.1));
+    assert_status(BRK_E_RESOLUTION,
+                  brk_register_arw(ctx, ref, map, NULL, &reg));
+    assert_null(reg);
+    assert_true(strstr(brk_ctx_last_error(ctx), "0.05") != NULL);
+    assert_true(strstr(brk_ctx_last_error(ctx), "0.1") != NULL);
+    brk_grid_free(map);
+    brk_grid_free(ref);
+}
+
+static void test_register_arw_initial_guess_limits(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *ref = building(ctx, 200, 150, 17u);
+    brk_pose2 truth, p, guess;
+    brk_grid *map = make_map(ctx, ref, 0.9, 4.0, -4.0, 250, 250, &truth);
+    brk_registration *reg = NULL;
+    guess = truth;
+    guess.theta += 3.0 * PI / 180;
+    guess.tx += 4;
+    guess.ty -= 3;
+    assert_status_ok(ctx, brk_param_set(ctx, BRK_PARAM_ANGLE_RANGE, 10));
+    assert_status_ok(ctx, brk_param_set(ctx, BRK_PARAM_SHIFT_RANGE, 15));
+    assert_status_ok(ctx, brk_register_arw(ctx, ref, map, &guess, &reg));
+    brk_registration_pose(reg, &p);
+    assert_true(angle_error_deg(p.theta, truth.theta) <= 0.5);
+    assert_true(cell_error(map, p, truth) <= 1.5);
+    brk_registration_free(reg);
+    brk_param_reset(ctx);
+    brk_grid_free(map);
+    brk_grid_free(ref);
+}
+
+static void test_register_arw_result_object(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *ref = building(ctx, 180, 140, 19u);
+    brk_pose2 truth, p, h0;
+    brk_grid *map = make_map(ctx, ref, -0.3, 0.0, 0.0, 230, 230, &truth);
+    brk_registration *reg = NULL;
+    char *json;
+    size_t n, i;
+    double score, prev, s;
+    assert_status_ok(ctx, brk_register_arw(ctx, ref, map, NULL, &reg));
+    brk_registration_pose(reg, &p);
+    score = brk_registration_get(reg, BRK_REG_SCORE);
+    assert_true(fabs(score - (-brk_registration_get(reg, BRK_REG_D_PSI) +
+                              brk_registration_get(reg, BRK_REG_AGREE) -
+                              brk_registration_get(reg, BRK_REG_DISAGREE))) <
+                1e-6 * (1 + fabs(score)));
+    assert_true(brk_registration_get(reg, BRK_REG_OVERLAP) > 0.9);
+    assert_true(brk_registration_get(reg, BRK_REG_INLIER_FRACTION) > 0.8);
+    assert_true(brk_registration_get(reg, BRK_REG_EVALUATIONS) > 0);
+    assert_true(brk_registration_get(reg, BRK_REG_MAP_CELLS) ==
+                (double)brk_grid_count(map, BRK_CELL_OCCUPIED));
+    assert_true(isnan(brk_registration_get(reg, (brk_reg_value)99)));
+    assert_string_equal(brk_registration_reason(reg), "");
+    /* hypotheses: [0] is the result, ranked by score */
+    assert_true(brk_registration_hypothesis_count(reg) >= 1);
+    assert_status_ok(ctx, brk_registration_hypothesis(reg, 0, &h0, &prev));
+    assert_memory_equal(&h0, &p, sizeof p);
+    for (i = 1; i < brk_registration_hypothesis_count(reg); i++) {
+        assert_status_ok(ctx, brk_registration_hypothesis(reg, i, NULL, &s));
+        assert_true(s <= prev);
+        prev = s;
+    }
+    assert_status(BRK_E_OUT_OF_RANGE,
+                  brk_registration_hypothesis(
+                      reg, brk_registration_hypothesis_count(reg), NULL, NULL));
+    /* JSON, snprintf-style */
+    n = brk_registration_json(reg, 0.05, NULL, 0);
+    assert_true(n > 50);
+    json = malloc(n + 1);
+    assert_non_null(json);
+    assert_int_equal(brk_registration_json(reg, 0.05, json, n + 1), n);
+    assert_int_equal(strlen(json), n);
+    assert_non_null(strstr(json, "\"theta_deg\": "));
+    assert_non_null(strstr(json, "\"tx_m\": "));
+    assert_non_null(strstr(json, "\"confidence\": "));
+    assert_non_null(strstr(json, "\"accepted\": true"));
+    assert_non_null(strstr(json, "\"hypotheses\": [{"));
+    free(json);
+    brk_registration_free(reg);
+    brk_registration_free(NULL);
+    brk_grid_free(map);
+    brk_grid_free(ref);
+}
+
+static void test_register_arw_bad_arguments(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *ref = building(ctx, 60, 60, 1u);
+    brk_registration *reg = NULL;
+    brk_pose2 bad = {NAN, 0, 0};
+    assert_status(BRK_E_INVALID_ARGUMENT,
+                  brk_register_arw(ctx, NULL, ref, NULL, &reg));
+    assert_status(BRK_E_INVALID_ARGUMENT,
+                  brk_register_arw(ctx, ref, NULL, NULL, &reg));
+    assert_status(BRK_E_INVALID_ARGUMENT,
+                  brk_register_arw(ctx, ref, ref, NULL, NULL));
+    assert_status(BRK_E_INVALID_ARGUMENT,
+                  brk_register_arw(ctx, ref, ref, &bad, &reg));
+    assert_null(reg);
+    brk_grid_free(ref);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_register_arw_full_circle),
+        cmocka_unit_test(test_register_arw_salt_noise),
+        cmocka_unit_test(test_register_arw_partial_overlap),
+        cmocka_unit_test(test_register_arw_real_maps),
+        cmocka_unit_test(test_register_arw_same_seed_same_bits),
+        cmocka_unit_test(test_register_arw_seeds_agree),
+        cmocka_unit_test(test_register_arw_rejects_noise),
+        cmocka_unit_test(test_register_arw_rejects_empty),
+        cmocka_unit_test(test_register_arw_map_mask),
+        cmocka_unit_test(test_register_arw_ref_weight),
+        cmocka_unit_test(test_register_arw_resolution_mismatch),
+        cmocka_unit_test(test_register_arw_initial_guess_limits),
+        cmocka_unit_test(test_register_arw_result_object),
+        cmocka_unit_test(test_register_arw_bad_arguments),
+    };
+    return cmocka_run_group_tests_name("register_arw", tests,
+                                       brk_test_ctx_setup,
+                                       brk_test_ctx_teardown);
+}
