@@ -40,6 +40,7 @@ struct brki_masker {
     uint32_t *queue; /* n_occ scratch                                    */
     uint32_t *cand;  /* n_occ scratch                                    */
     int dist_tol, gap;
+    size_t min_island; /* smallest component taken into a region       */
     double dir_tol;  /* degrees */
     double spacing_m, spacing_r;
 };
@@ -270,6 +271,7 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
         m->dist_tol = clampi((int)ceil(mask_dist), 1, DIST_CAP - 1);
     else
         m->dist_tol = clampi((int)ceil(s) + 1, 2, 16);
+    m->min_island = (size_t)(2 * m->gap);
     wr_m = clampi((int)ceil(2.0 * m->spacing_m), 3, 24);
     wr_r = clampi((int)ceil(2.0 * m->spacing_r), 3, 24);
 
@@ -396,6 +398,7 @@ size_t brki_mask_grow(brki_masker *m, const uint16_t *labels,
 {
     prepared p;
     size_t k, n_cand = 0, tail = 0, best_start = 0, best_len = 0;
+    size_t n_region = 0;
     prepare(&p, pose);
     for (k = 0; k < m->n_occ; k++) {
         uint32_t i = m->occ[k];
@@ -404,8 +407,11 @@ size_t brki_mask_grow(brki_masker *m, const uint16_t *labels,
             m->cand[n_cand++] = i;
         }
     }
-    /* Connected components in raster order of their first cell; the
-     * first of the largest wins. */
+    /* Connected components (gaps up to m->gap bridged), in raster order of
+     * their first cell. The region is every component of at least
+     * min_island cells - one partition is everything the robot saw between
+     * two bumps, furniture and far walls included - and always the largest
+     * one; specks smaller than that stay in T. */
     for (k = 0; k < n_cand; k++) {
         uint32_t seed = m->cand[k];
         size_t start = tail, head = tail;
@@ -415,16 +421,22 @@ size_t brki_mask_grow(brki_masker *m, const uint16_t *labels,
         m->queue[tail++] = seed;
         while (head < tail)
             tail = spread(m, m->queue[head++], 1, 2, tail);
-        if (tail - start > best_len) {
+        if (tail - start >= m->min_island) {
+            memmove(region + n_region, m->queue + start,
+                    (tail - start) * sizeof *region);
+            n_region += tail - start;
+        } else if (tail - start > best_len) {
             best_len = tail - start;
             best_start = start;
         }
     }
-    if (best_len)
+    if (n_region == 0 && best_len) {
         memcpy(region, m->queue + best_start, best_len * sizeof *region);
+        n_region = best_len;
+    }
     for (k = 0; k < n_cand; k++)
         m->flag[m->cand[k]] = 0;
-    return best_len;
+    return n_region;
 }
 
 brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,

@@ -1,0 +1,637 @@
+/* test_analyze.c - brk_analyze: the degree of brokenness of maps whose
+ * partitions are known because the test breaks them itself. */
+#include "brk_test.h"
+
+#include <math.h>
+
+#define PI 3.14159265358979323846
+
+#ifdef BRK_DEV_FAKE_REG
+extern brk_pose2 fake_cands[16];
+extern size_t fake_n;
+#endif
+
+/* ---- a room-like reference ---------------------------------------------- */
+
+/* A small LCG for the layouts, independent of the library's PRNG. */
+static uint32_t lcg(uint32_t *s)
+{
+    *s = *s * 1664525u + 1013904223u;
+    return *s >> 8;
+}
+
+static void fill(brk_grid *g, long x0, long y0, long x1, long y1,
+                 brk_cell c)
+{
+    long x, y, w = (long)brk_grid_width(g), h = (long)brk_grid_height(g);
+    for (y = y0; y <= y1; y++)
+        for (x = x0; x <= x1; x++)
+            if (x >= 0 && y >= 0 && x < w && y < h)
+                brk_grid_set(g, (size_t)x, (size_t)y, c);
+}
+
+static void outline(brk_grid *g, long x0, long y0, long x1, long y1)
+{
+    fill(g, x0, y0, x1, y0, BRK_CELL_OCCUPIED);
+    fill(g, x0, y1, x1, y1, BRK_CELL_OCCUPIED);
+    fill(g, x0, y0, x0, y1, BRK_CELL_OCCUPIED);
+    fill(g, x1, y0, x1, y1, BRK_CELL_OCCUPIED);
+}
+
+/* Walls 2 cells thick, rooms of uneven size with doors, furniture
+ * outlines, pillars and a slanted wall: no symmetry to confuse a match. */
+static brk_grid *rooms(brk_ctx *ctx, size_t w, size_t h, uint32_t seed)
+{
+    brk_grid *g = NULL;
+    long W = (long)w, H = (long)h, i, t;
+    long vx[3], hy[2];
+    uint32_t s = seed;
+    assert_status_ok(ctx, brk_grid_new(ctx, w, h, &g));
+    fill(g, 0, 0, W - 1, 1, BRK_CELL_OCCUPIED);
+    fill(g, 0, H - 2, W - 1, H - 1, BRK_CELL_OCCUPIED);
+    fill(g, 0, 0, 1, H - 1, BRK_CELL_OCCUPIED);
+    fill(g, W - 2, 0, W - 1, H - 1, BRK_CELL_OCCUPIED);
+    vx[0] = W * 27 / 100;
+    vx[1] = W * 52 / 100;
+    vx[2] = W * 78 / 100;
+    hy[0] = H * 40 / 100;
+    hy[1] = H * 63 / 100;
+    /* vertical walls, the middle one only in the upper half */
+    fill(g, vx[0], 0, vx[0] + 1, H - 1, BRK_CELL_OCCUPIED);
+    fill(g, vx[1], 0, vx[1] + 1, hy[1], BRK_CELL_OCCUPIED);
+    fill(g, vx[2], hy[0], vx[2] + 1, H - 1, BRK_CELL_OCCUPIED);
+    /* horizontal walls of different extent */
+    fill(g, 0, hy[0], vx[1], hy[0] + 1, BRK_CELL_OCCUPIED);
+    fill(g, vx[1], hy[1], W - 1, hy[1] + 1, BRK_CELL_OCCUPIED);
+    /* doors */
+    for (i = 0; i < 3; i++) {
+        long y = 8 + (long)(lcg(&s) % (uint32_t)(H - 30));
+        fill(g, vx[i], y, vx[i] + 1, y + 11, BRK_CELL_FREE);
+    }
+    for (i = 0; i < 2; i++) {
+        long x0 = i ? vx[1] : 0, x1 = i ? W : vx[1];
+        long x = x0 + 6 + (long)(lcg(&s) % (uint32_t)(x1 - x0 - 24));
+        fill(g, x, hy[i], x + 11, hy[i] + 1, BRK_CELL_FREE);
+    }
+    /* furniture outlines and pillars */
+    for (i = 0; i < 14; i++) {
+        long x = 6 + (long)(lcg(&s) % (uint32_t)(W - 40));
+        long y = 6 + (long)(lcg(&s) % (uint32_t)(H - 40));
+        long bw = 5 + (long)(lcg(&s) % 20), bh = 4 + (long)(lcg(&s) % 14);
+        outline(g, x, y, x + bw, y + bh);
+    }
+    for (i = 0; i < 10; i++) {
+        long x = 4 + (long)(lcg(&s) % (uint32_t)(W - 10));
+        long y = 4 + (long)(lcg(&s) % (uint32_t)(H - 10));
+        fill(g, x, y, x + 2, y + 2, BRK_CELL_OCCUPIED);
+    }
+    /* a slanted wall in the lower left room */
+    for (t = 0; t < W / 5; t++) {
+        long x = 8 + t, y = H - 10 - t / 2;
+        fill(g, x, y, x + 1, y, BRK_CELL_OCCUPIED);
+    }
+    return g;
+}
+
+/* ---- breaking it -------------------------------------------------------- */
+
+/* A piece of R that the broken map draws with its own rigid motion A:
+ * q = Rot(phi) (p - c) + c + d. Cells of R inside [x0, x1] x [y0, y1] go
+ * to the first exclusive piece containing them, else to piece 0 (the rest);
+ * an `again` piece draws its cells once more (the robot came back). */
+typedef struct piece {
+    long x0, y0, x1, y1;
+    double phi_deg, cx, cy, dx, dy;
+    int again;
+} piece;
+
+typedef struct broken {
+    brk_grid *map;
+    size_t n;            /* pieces                                */
+    size_t cells[8];     /* map cells drawn by each piece          */
+    brk_pose2 truth[8];  /* T = A^-1: map cells -> reference cells */
+    uint16_t *labels;    /* truth label of every map cell          */
+} broken;
+
+static void apply(const piece *p, double x, double y, double *qx, double *qy)
+{
+    double a = p->phi_deg * PI / 180.0, c = cos(a), s = sin(a);
+    *qx = c * (x - p->cx) - s * (y - p->cy) + p->cx + p->dx;
+    *qy = s * (x - p->cx) + c * (y - p->cy) + p->cy + p->dy;
+}
+
+static brk_pose2 inverse_of(const piece *p)
+{
+    /* A(p) = Rot p + (c + d - Rot c)  =>  A^-1(q) = Rot^T q - Rot^T (c + d
+     * - Rot c) = Rot^T q + (c - Rot^T (c + d)). */
+    double a = p->phi_deg * PI / 180.0, c = cos(a), s = sin(a);
+    double ex = p->cx + p->dx, ey = p->cy + p->dy;
+    brk_pose2 t;
+    t.theta = -a;
+    t.tx = p->cx - (c * ex + s * ey);
+    t.ty = p->cy - (-s * ex + c * ey);
+    return t;
+}
+
+static int inside(const piece *p, size_t x, size_t y)
+{
+    return (long)x >= p->x0 && (long)x <= p->x1 && (long)y >= p->y0 &&
+           (long)y <= p->y1;
+}
+
+static void draw(broken *b, size_t k, const piece *p, double x, double y)
+{
+    double qx, qy;
+    long X, Y;
+    size_t mw = brk_grid_width(b->map), mh = brk_grid_height(b->map);
+    apply(p, x, y, &qx, &qy);
+    X = (long)floor(qx + 0.5);
+    Y = (long)floor(qy + 0.5);
+    if (X < 0 || Y < 0 || X >= (long)mw || Y >= (long)mh)
+        return;
+    if (brk_grid_get(b->map, (size_t)X, (size_t)Y) == BRK_CELL_OCCUPIED)
+        return;
+    brk_grid_set(b->map, (size_t)X, (size_t)Y, BRK_CELL_OCCUPIED);
+    b->labels[(size_t)Y * mw + (size_t)X] = (uint16_t)(k + 1);
+    b->cells[k]++;
+}
+
+static void break_map(brk_ctx *ctx, const brk_grid *ref, const piece *pieces,
+                      size_t n, size_t mw, size_t mh, broken *b)
+{
+    size_t x, y, k;
+    memset(b, 0, sizeof *b);
+    b->n = n;
+    assert_status_ok(ctx, brk_grid_new(ctx, mw, mh, &b->map));
+    b->labels = calloc(mw * mh, sizeof *b->labels);
+    assert_non_null(b->labels);
+    for (k = 0; k < n; k++)
+        b->truth[k] = inverse_of(&pieces[k]);
+    for (y = 0; y < brk_grid_height(ref); y++)
+        for (x = 0; x < brk_grid_width(ref); x++) {
+            size_t owner = 0;
+            if (brk_grid_get(ref, x, y) != BRK_CELL_OCCUPIED)
+                continue;
+            for (k = 1; k < n; k++)
+                if (!pieces[k].again && inside(&pieces[k], x, y)) {
+                    owner = k;
+                    break;
+                }
+            draw(b, owner, &pieces[owner], (double)x, (double)y);
+            for (k = 1; k < n; k++)
+                if (pieces[k].again && inside(&pieces[k], x, y))
+                    draw(b, k, &pieces[k], (double)x, (double)y);
+        }
+#ifdef BRK_DEV_FAKE_REG
+    fake_n = n;
+    for (k = 0; k < n; k++)
+        fake_cands[k] = b->truth[k];
+#endif
+}
+
+static void broken_free(broken *b)
+{
+    brk_grid_free(b->map);
+    free(b->labels);
+}
+
+/* ---- checks ------------------------------------------------------------- */
+
+static double wrapd(double t)
+{
+    t = fmod(t, 2.0 * PI);
+    if (t <= -PI)
+        t += 2.0 * PI;
+    else if (t > PI)
+        t -= 2.0 * PI;
+    return t;
+}
+
+/* Labels agree with the partition cell counts and the unassigned share,
+ * and mark exactly the occupied cells. */
+static void check_labels(const brk_report *rep, const brk_grid *map)
+{
+    size_t w = brk_grid_width(map), h = brk_grid_height(map), i, n;
+    size_t counts[64], unassigned = 0, occupied = 0;
+    uint16_t *lab = malloc(w * h * sizeof *lab);
+    assert_non_null(lab);
+    n = brk_report_partition_count(rep);
+    assert_true(n < 64);
+    memset(counts, 0, sizeof counts);
+    assert_int_equal(brk_report_width(rep), w);
+    assert_int_equal(brk_report_height(rep), h);
+    assert_status(BRK_OK, brk_report_labels(rep, lab, w * h, 0, 0));
+    for (i = 0; i < w * h; i++) {
+        int occ = brk_grid_get(map, i % w, i / w) == BRK_CELL_OCCUPIED;
+        if (!occ) {
+            assert_int_equal(lab[i], BRK_LABEL_NONE);
+            continue;
+        }
+        occupied++;
+        if (lab[i] == BRK_LABEL_UNASSIGNED) {
+            unassigned++;
+        } else {
+            assert_true(lab[i] >= 1 && lab[i] <= n);
+            counts[lab[i] - 1]++;
+        }
+    }
+    assert_int_equal(occupied, brk_report_occupied_cells(rep));
+    for (i = 0; i < n; i++)
+        assert_int_equal(counts[i],
+                         (size_t)brk_report_partition(rep, i, BRK_PART_CELLS));
+    assert_true(fabs(brk_report_unassigned_fraction(rep) -
+                     (double)unassigned / (double)occupied) < 1e-12);
+    free(lab);
+}
+
+static int cmp_desc(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? 1 : x > y ? -1 : 0;
+}
+
+/* n_BN exact; partition sizes (sorted) within 3 points of the truth; every
+ * true rotation found within a degree; T_G accordingly. */
+static void check_against(const brk_report *rep, const broken *b)
+{
+    double found[64], truth[8], tg = 0.0, occupied = 0.0;
+    size_t n = brk_report_partition_count(rep), i, j;
+    for (i = 0; i < b->n; i++)
+        occupied += (double)b->cells[i];
+    if (brk_report_n_bn(rep) != b->n - 1) {
+        for (i = 0; i < n; i++)
+            print_message("partition %zu: %.0f cells, %.2f deg\n", i,
+                          brk_report_partition(rep, i, BRK_PART_CELLS),
+                          brk_report_partition(rep, i, BRK_PART_REL_THETA) *
+                              180 / PI);
+    }
+    assert_int_equal(brk_report_n_bn(rep), b->n - 1);
+    assert_int_equal(n, b->n);
+    for (i = 0; i < n; i++) {
+        found[i] = brk_report_partition(rep, i, BRK_PART_FRACTION);
+        truth[i] = (double)b->cells[i] / occupied;
+    }
+    qsort(found, n, sizeof *found, cmp_desc);
+    qsort(truth, n, sizeof *truth, cmp_desc);
+    for (i = 0; i < n; i++)
+        if (fabs(found[i] - truth[i]) > 0.03)
+            fail_msg("partition size %zu: %.3f found, %.3f true", i,
+                     found[i], truth[i]);
+    /* Rotations relative to the anchor: the anchor is one of the pieces;
+     * every piece's rotation relative to it must be among those found. */
+    for (j = 0; j < b->n; j++) {
+        double a0 = brk_report_partition(rep, 0, BRK_PART_THETA);
+        double want = wrapd(b->truth[j].theta - a0);
+        int ok = 0;
+        for (i = 0; i < n; i++)
+            if (fabs(wrapd(brk_report_partition(rep, i, BRK_PART_REL_THETA) -
+                           want)) < PI / 180.0)
+                ok = 1;
+        if (!ok)
+            fail_msg("piece %zu: relative rotation %.2f deg not found", j,
+                     want * 180 / PI);
+        tg += fabs(want) / PI;
+    }
+    assert_true(fabs(brk_report_t_global(rep) - tg) < 0.02);
+}
+
+/* ---- tests -------------------------------------------------------------- */
+
+static void test_analyze_self_is_whole(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *r = rooms(ctx, 300, 230, 7);
+    brk_report *rep = NULL;
+    assert_status_ok(ctx, brk_analyze(ctx, r, r, &rep));
+    assert_int_equal(brk_report_n_bn(rep), 0);
+    assert_int_equal(brk_report_partition_count(rep), 1);
+    assert_true(brk_report_t_global(rep) == 0.0);
+    assert_true(brk_report_partition(rep, 0, BRK_PART_FRACTION) > 0.98);
+    assert_true(fabs(brk_report_partition(rep, 0, BRK_PART_THETA)) < 0.01);
+    assert_true(fabs(brk_report_partition(rep, 0, BRK_PART_TX)) < 1.0);
+    assert_true(brk_report_partition(rep, 0, BRK_PART_NORM) == 0.0);
+    check_labels(rep, r);
+    assert_true(brk_report_round_count(rep) >= 1);
+    assert_true(brk_report_round(rep, 0, BRK_ROUND_ACCEPTED) == 1.0);
+    assert_true(isnan(brk_report_partition(rep, 1, BRK_PART_CELLS)));
+    assert_true(isnan(brk_report_round(rep, 99, BRK_ROUND_SCORE)));
+    brk_report_free(rep);
+    brk_grid_free(r);
+}
+
+static void test_analyze_salt_and_pepper_is_whole(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *r = rooms(ctx, 300, 230, 11), *m = NULL;
+    brk_report *rep = NULL;
+    size_t x, y;
+    uint32_t s = 99;
+    assert_status_ok(ctx, brk_grid_copy(ctx, r, &m));
+    for (y = 0; y < 230; y++)
+        for (x = 0; x < 300; x++) {
+            uint32_t v = lcg(&s) % 1000;
+            int occ = brk_grid_get(m, x, y) == BRK_CELL_OCCUPIED;
+            if (occ && v < 30) /* pepper: 3% of the walls lost */
+                brk_grid_set(m, x, y, BRK_CELL_FREE);
+            else if (!occ && v < 3) /* salt: 0.3% of the free cells */
+                brk_grid_set(m, x, y, BRK_CELL_OCCUPIED);
+        }
+#ifdef BRK_DEV_FAKE_REG
+    fake_n = 1;
+    memset(fake_cands, 0, sizeof fake_cands);
+#endif
+    assert_status_ok(ctx, brk_analyze(ctx, r, m, &rep));
+    assert_int_equal(brk_report_n_bn(rep), 0);
+    assert_true(brk_report_partition(rep, 0, BRK_PART_FRACTION) > 0.8);
+    assert_true(brk_report_unassigned_fraction(rep) > 0.0);
+    check_labels(rep, m);
+    brk_report_free(rep);
+    brk_grid_free(m);
+    brk_grid_free(r);
+}
+
+static void test_analyze_global_frame_is_whole(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *r = rooms(ctx, 280, 220, 5);
+    broken b;
+    piece p = {0, 0, 0, 0, 25.0, 140, 110, 60, 50, 0};
+    brk_report *rep = NULL;
+    break_map(ctx, r, &p, 1, 400, 340, &b);
+    assert_status_ok(ctx, brk_analyze(ctx, r, b.map, &rep));
+    assert_int_equal(brk_report_n_bn(rep), 0);
+    assert_true(brk_report_t_global(rep) == 0.0);
+    assert_true(brk_report_partition(rep, 0, BRK_PART_FRACTION) > 0.95);
+    assert_true(fabs(wrapd(brk_report_partition(rep, 0, BRK_PART_THETA) -
+                           b.truth[0].theta)) < 0.5 * PI / 180);
+    assert_true(fabs(brk_report_partition(rep, 0, BRK_PART_TX) -
+                     b.truth[0].tx) < 2.0);
+    assert_true(fabs(brk_report_partition(rep, 0, BRK_PART_TY) -
+                     b.truth[0].ty) < 2.0);
+    check_labels(rep, b.map);
+    brk_report_free(rep);
+    broken_free(&b);
+    brk_grid_free(r);
+}
+
+static void test_analyze_one_room_turned(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *r = rooms(ctx, 320, 240, 3);
+    broken b;
+    /* The right part of the building turned by 20 degrees about the point
+     * where the robot bumped. */
+    piece p[2] = {{0, 0, 0, 0, 0, 0, 0, 0, 0, 0},
+                  {200, 0, 319, 239, 20.0, 200, 120, 4, -3, 0}};
+    brk_report *rep = NULL;
+    break_map(ctx, r, p, 2, 360, 300, &b);
+    assert_status_ok(ctx, brk_analyze(ctx, r, b.map, &rep));
+    check_against(rep, &b);
+    check_labels(rep, b.map);
+    assert_true(fabs(brk_report_partition(rep, 1, BRK_PART_NORM) -
+                     20.0 / 180.0) < 0.01);
+    brk_report_free(rep);
+    broken_free(&b);
+    brk_grid_free(r);
+}
+
+static void test_analyze_three_bumps_small_partition(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *r = rooms(ctx, 360, 260, 21);
+    broken b;
+    /* rotations of -35, 52 and 14 degrees; the last piece is small (a few
+     * per cent of the cells). */
+    piece p[4] = {{0, 0, 0, 0, 0, 0, 0, 0, 0, 0},
+                  {0, 150, 150, 259, -35.0, 75, 150, 0, 0, 0},
+                  {260, 0, 359, 259, 52.0, 260, 130, 0, 0, 0},
+                  {160, 0, 215, 45, 14.0, 160, 45, 0, 0, 0}};
+    brk_report *rep = NULL;
+    break_map(ctx, r, p, 4, 420, 340, &b);
+    assert_true((double)b.cells[3] <
+                0.08 * (double)(b.cells[0] + b.cells[1] + b.cells[2] +
+                                b.cells[3]));
+    assert_status_ok(ctx, brk_analyze(ctx, r, b.map, &rep));
+    check_against(rep, &b);
+    check_labels(rep, b.map);
+    brk_report_free(rep);
+    broken_free(&b);
+    brk_grid_free(r);
+}
+
+static void test_analyze_overlapping_partitions(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *r = rooms(ctx, 320, 240, 9);
+    broken b;
+    /* After a bump the robot came back and drew the middle rooms again,
+     * turned by 30 degrees, over what it had drawn before. */
+    piece p[2] = {{0, 0, 0, 0, 0, 0, 0, 0, 0, 0},
+                  {80, 0, 250, 239, 30.0, 165, 120, 0, 0, 1}};
+    brk_report *rep = NULL;
+    break_map(ctx, r, p, 2, 360, 300, &b);
+    assert_status_ok(ctx, brk_analyze(ctx, r, b.map, &rep));
+    check_against(rep, &b);
+    check_labels(rep, b.map);
+    brk_report_free(rep);
+    broken_free(&b);
+    brk_grid_free(r);
+}
+
+static void test_analyze_json_deterministic(void **state)
+{
+    brk_ctx *ctx = *state, *ctx2 = NULL;
+    brk_grid *r = rooms(ctx, 300, 230, 3);
+    broken b;
+    piece p[2] = {{0, 0, 0, 0, 0, 0, 0, 0, 0, 0},
+                  {190, 0, 299, 229, -24.0, 190, 100, 0, 0, 0}};
+    brk_report *r1 = NULL, *r2 = NULL;
+    char *j1, *j2;
+    size_t n1, n2;
+    break_map(ctx, r, p, 2, 340, 280, &b);
+    assert_status_ok(ctx, brk_ctx_new(&ctx2, brk_ctx_get_seed(ctx)));
+    assert_status_ok(ctx, brk_analyze(ctx, r, b.map, &r1));
+    assert_status_ok(ctx2, brk_analyze(ctx2, r, b.map, &r2));
+    n1 = brk_report_json(r1, 0.05, 0, NULL, 0);
+    n2 = brk_report_json(r2, 0.05, 0, NULL, 0);
+    assert_int_equal(n1, n2);
+    j1 = malloc(n1 + 1);
+    j2 = malloc(n2 + 1);
+    assert_int_equal(brk_report_json(r1, 0.05, 0, j1, n1 + 1), n1);
+    assert_int_equal(brk_report_json(r2, 0.05, 0, j2, n2 + 1), n2);
+    assert_string_equal(j1, j2);
+    assert_non_null(strstr(j1, "\"n_bn\": 1"));
+    assert_non_null(strstr(j1, "\"t_global\": "));
+    assert_non_null(strstr(j1, "\"unassigned_fraction\": "));
+    assert_non_null(strstr(j1, "\"absolute\": {"));
+    assert_non_null(strstr(j1, "\"tx_m\": "));
+    assert_non_null(strstr(j1, "\"seed\": 42"));
+    assert_null(strstr(j1, "time"));
+    /* truncated output is NUL-terminated and reports the full length */
+    assert_int_equal(brk_report_json(r1, 0.05, 0, j2, 10), n1);
+    assert_int_equal(strlen(j2), 9);
+    /* no metres without a resolution; times only on request */
+    n2 = brk_report_json(r1, 0, 1, NULL, 0);
+    free(j2);
+    j2 = malloc(n2 + 1);
+    brk_report_json(r1, 0, 1, j2, n2 + 1);
+    assert_null(strstr(j2, "tx_m"));
+    assert_non_null(strstr(j2, "\"time_s\": "));
+    free(j1);
+    free(j2);
+    brk_report_free(r1);
+    brk_report_free(r2);
+    brk_ctx_free(ctx2);
+    broken_free(&b);
+    brk_grid_free(r);
+}
+
+static void test_analyze_resolution_mismatch(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *r = rooms(ctx, 120, 100, 1), *m = NULL;
+    brk_report *rep = (brk_report *)1;
+    assert_status_ok(ctx, brk_grid_copy(ctx, r, &m));
+    assert_status_ok(ctx, brk_grid_set_resolution(r, 0.05));
+    assert_status_ok(ctx, brk_grid_set_resolution(m, 0.1));
+    assert_status(BRK_E_RESOLUTION, brk_analyze(ctx, r, m, &rep));
+    assert_null(rep);
+    assert_non_null(strstr(brk_ctx_last_error(ctx), "0.05"));
+    assert_non_null(strstr(brk_ctx_last_error(ctx), "0.1"));
+    brk_grid_free(m);
+    brk_grid_free(r);
+}
+
+static void test_analyze_empty(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *r = rooms(ctx, 120, 100, 1), *e = NULL;
+    brk_report *rep = NULL;
+    assert_status_ok(ctx, brk_grid_new(ctx, 120, 100, &e));
+    assert_status(BRK_E_EMPTY, brk_analyze(ctx, r, e, &rep));
+    assert_non_null(strstr(brk_ctx_last_error(ctx), "map"));
+    assert_status(BRK_E_EMPTY, brk_analyze(ctx, e, r, &rep));
+    assert_non_null(strstr(brk_ctx_last_error(ctx), "reference"));
+    assert_null(rep);
+    assert_status(BRK_E_INVALID_ARGUMENT, brk_analyze(ctx, NULL, r, &rep));
+    assert_status(BRK_E_INVALID_ARGUMENT, brk_analyze(ctx, r, r, NULL));
+    brk_grid_free(e);
+    brk_grid_free(r);
+}
+
+static void test_analyze_null_report(void **state)
+{
+    uint16_t lab[4];
+    char buf[16];
+    (void)state;
+    brk_report_free(NULL);
+    assert_int_equal(brk_report_n_bn(NULL), 0);
+    assert_int_equal(brk_report_partition_count(NULL), 0);
+    assert_true(isnan(brk_report_partition(NULL, 0, BRK_PART_CELLS)));
+    assert_status(BRK_E_INVALID_ARGUMENT,
+                  brk_report_labels(NULL, lab, 4, 0, 0));
+    assert_int_equal(brk_report_json(NULL, 0, 0, buf, sizeof buf), 5);
+}
+
+static void test_analyze_labels_strided(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *r = rooms(ctx, 90, 70, 4);
+    brk_report *rep = NULL;
+    uint16_t *a, *b;
+    size_t x, y;
+#ifdef BRK_DEV_FAKE_REG
+    fake_n = 1;
+    memset(fake_cands, 0, sizeof fake_cands);
+#endif
+    assert_status_ok(ctx, brk_analyze(ctx, r, r, &rep));
+    a = malloc(90 * 70 * sizeof *a);
+    b = malloc(90 * 70 * sizeof *b);
+    assert_status(BRK_OK, brk_report_labels(rep, a, 90 * 70, 0, 0));
+    /* column-major (MATLAB) */
+    assert_status(BRK_OK, brk_report_labels(rep, b, 90 * 70, 1, 70));
+    for (y = 0; y < 70; y++)
+        for (x = 0; x < 90; x++)
+            assert_int_equal(a[y * 90 + x], b[x * 70 + y]);
+    assert_status(BRK_E_SIZE_MISMATCH,
+                  brk_report_labels(rep, b, 90 * 70 - 1, 0, 0));
+    assert_status(BRK_E_SIZE_MISMATCH,
+                  brk_report_labels(rep, b, 90 * 70, -90, 1));
+    free(a);
+    free(b);
+    brk_report_free(rep);
+    brk_grid_free(r);
+}
+
+/* Real maps against themselves (when ../shared/maps is there). */
+static void test_analyze_real_maps_self(void **state)
+{
+    static const char *maps[] = {"tb3-world/map.yaml",
+                                 "aws-bookstore/map.yaml"};
+    brk_ctx *ctx = *state;
+    const char *dir = brk_test_shared_maps();
+    size_t i;
+    if (!dir)
+        skip();
+    for (i = 0; i < sizeof maps / sizeof *maps; i++) {
+        char path[4200];
+        brk_grid *g = NULL;
+        brk_report *rep = NULL;
+        snprintf(path, sizeof path, "%s/%s", dir, maps[i]);
+        if (brk_grid_read(ctx, path, &g) != BRK_OK)
+            continue;
+#ifdef BRK_DEV_FAKE_REG
+        fake_n = 1;
+        memset(fake_cands, 0, sizeof fake_cands);
+#endif
+        assert_status_ok(ctx, brk_analyze(ctx, g, g, &rep));
+        if (brk_report_n_bn(rep) != 0)
+            fail_msg("%s against itself: n_bn %u", path,
+                     brk_report_n_bn(rep));
+        assert_true(brk_report_partition(rep, 0, BRK_PART_FRACTION) > 0.95);
+        check_labels(rep, g);
+        brk_report_free(rep);
+        brk_grid_free(g);
+    }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup_teardown(test_analyze_self_is_whole,
+                                        brk_test_ctx_setup,
+                                        brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_analyze_salt_and_pepper_is_whole,
+                                        brk_test_ctx_setup,
+                                        brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_analyze_global_frame_is_whole,
+                                        brk_test_ctx_setup,
+                                        brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_analyze_one_room_turned,
+                                        brk_test_ctx_setup,
+                                        brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(
+            test_analyze_three_bumps_small_partition, brk_test_ctx_setup,
+            brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_analyze_overlapping_partitions,
+                                        brk_test_ctx_setup,
+                                        brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_analyze_json_deterministic,
+                                        brk_test_ctx_setup,
+                                        brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_analyze_resolution_mismatch,
+                                        brk_test_ctx_setup,
+                                        brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_analyze_empty,
+                                        brk_test_ctx_setup,
+                                        brk_test_ctx_teardown),
+        cmocka_unit_test(test_analyze_null_report),
+        cmocka_unit_test_setup_teardown(test_analyze_labels_strided,
+                                        brk_test_ctx_setup,
+                                        brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_analyze_real_maps_self,
+                                        brk_test_ctx_setup,
+                                        brk_test_ctx_teardown),
+    };
+    return cmocka_run_group_tests_name("analyze", tests, NULL, NULL);
+}
