@@ -188,10 +188,11 @@ bench: $(BENCHES)
 	@[ -n "$(BENCHES)" ] || echo "bench: no bench/*.c"
 	@for b in $(BENCHES); do echo "built $$b"; done
 
-# mandoc exits non-zero on any WARNING or ERROR (-Wwarning); STYLE notes such
-# as "referenced manual not found" depend on what is installed and pass.
+# mandoc -Tlint -Wwarning on every page (STYLE notes such as "referenced
+# manual not found" depend on what is installed and pass), plus the API
+# coverage and the compiling EXAMPLES: scripts/check-manpages.sh.
 man-lint:
-	$(MANDOC) -Tlint -Wwarning $(MAN1) $(MAN3)
+	CC="$(CC)" sh scripts/check-manpages.sh
 
 # ---- install -------------------------------------------------------------
 install: all

@@ -40,7 +40,7 @@ for p in man/*.1 $pages; do
     for f in $(comm -23 "$tmp/used" "$tmp/idents"); do
         fail "$p names $f, which is not in $header"
     done
-    grep -o '\<BRK_[A-Z0-9_]*' "$p" | sort -u > "$tmp/consts" || true
+    grep -v '^\.Dt ' "$p" | grep -o '\<BRK_[A-Z0-9_]*' | sort -u > "$tmp/consts" || true
     for c in $(comm -23 "$tmp/consts" "$tmp/idents"); do
         fail "$p mentions $c, which is not in $header"
     done
@@ -50,18 +50,42 @@ for p in man/*.1 $pages; do
         case $name in
         brk*|libbrk*) [ -f "man/$name.$sec" ] || echo "$name($sec)" ;;
         esac
-    done > "$tmp/dangling"
+    done | sort -u > "$tmp/dangling"
     if [ -s "$tmp/dangling" ]; then
         fail "$p refers to missing pages: $(tr '\n' ' ' < "$tmp/dangling")"
     fi
 done
 
+# Each page's EXAMPLES: the .Bd -literal blocks, with mdoc escapes undone,
+# must compile as C99 against brk.h (-Werror). A block without main() is
+# compiled as a translation unit of its own.
+for p in $pages; do
+    awk '/^\.Sh EXAMPLES/ {e = 1; next} /^\.Sh / {e = 0}
+         e && /^\.Bd -literal/ {b = 1; n++; next} e && /^\.Ed/ {b = 0; next}
+         e && b {print > (out "." n ".c")}' out="$tmp/ex" "$p"
+    for c in "$tmp"/ex.*.c; do
+        [ -e "$c" ] || continue
+        sed -e 's/\\e/\\/g' -e 's/\\&//g' -e 's/\\(aq/\x27/g' -e 's/\\(dq/"/g' "$c" > "$tmp/example.c"
+        if ! ${CC:-cc} -std=c99 -Wall -Wextra -Werror -pedantic -Iinclude \
+                -c "$tmp/example.c" -o "$tmp/example.o" 2> "$tmp/cc.log"; then
+            sed 's/^/    /' "$tmp/cc.log" >&2
+            fail "$p: an EXAMPLES block does not compile"
+        fi
+        rm -f "$c"
+    done
+done
+
 # The pages themselves: mandoc lint at WARNING level (STYLE notes pass).
+# mandoc knows only its own list of .Lb names: "unknown library name:
+# Lb libbrk" is expected and dropped.
 if ! command -v mandoc >/dev/null 2>&1; then
     echo "check-manpages: mandoc is not installed" >&2
     exit 2
 fi
-if ! mandoc -Tlint -Wwarning man/*.1 $pages; then
+mandoc -Tlint -Wwarning man/*.1 $pages > "$tmp/lint" 2>&1 || true
+grep -v 'WARNING: unknown library name: Lb libbrk$' "$tmp/lint" > "$tmp/lint2" || true
+if [ -s "$tmp/lint2" ]; then
+    cat "$tmp/lint2" >&2
     fail "mandoc -Tlint -Wwarning reports problems (above)"
 fi
 
