@@ -18,7 +18,7 @@ tests = {@t_read_map_yaml, @t_read_map_pgm_thresholds, ...
          @t_dt_empty_and_max_dist, @t_dt_input_types, @t_dt_file_and_struct, ...
          @t_register_shift, @t_register_rot90_matrix, ...
          @t_register_input_types, @t_register_rejected, ...
-         @t_analyze_identical, @t_analyze_broken, @t_analyze_input_types, ...
+         @t_analyze_identical, @t_analyze_broken, @t_analyze_input_types, @t_analyze_struct_input, ...
          @t_analyze_matches_cli, @t_errors, @t_errors_leave_no_state, ...
          @t_help};
 npass = 0; nfail = 0; nskip = 0;
@@ -482,6 +482,30 @@ assert(isequal(a.labels, b.labels) && isequal(a.labels, c.labels));
 % Column-major handled: the transposed problem has the transposed labels.
 t = brk_analyze(R', M', 'seed', 4);
 check_report(t, M');
+end
+
+function skip = t_analyze_struct_input(here)
+% A struct from brk_read_map carries the resolution along: the same JSON
+% (metres included) as the file itself; the bare matrix gives the same
+% partitions and labels, without metres.
+skip = '';
+file = fullfile(here, '..', '..', '..', 'examples', 'tb3-world', 'map.yaml');
+if ~exist(file, 'file')
+  skip = 'no examples/tb3-world/map.yaml';
+  return;
+end
+R = brk_read_map(file);
+M = R;
+M.occupancy = uint8(shift_map(R.occupied, 1, 2));
+M.occupancy(R.unknown & ~logical(M.occupancy)) = 2;
+a = brk_analyze(file, M, 'seed', 3);
+b = brk_analyze(R, M, 'seed', 3);
+assert(strcmp(a.json, b.json), 'file and struct inputs differ');
+assert(~isempty(strfind(a.json, '"resolution": 0.05')), 'metres in the JSON');
+c = brk_analyze(R.occupancy, M.occupancy, 'seed', 3);
+assert(isequal(c.labels, a.labels) && c.n_bn == a.n_bn);
+assert(isempty(strfind(c.json, '"resolution"')), 'no metres without one');
+check_report(a, M.occupancy == 1);
 end
 
 function skip = t_analyze_matches_cli(here)
