@@ -1,0 +1,489 @@
+/*
+ * dt_manhattan.c - exact L1 (taxicab) distance transform.
+ *
+ * The L1 distance transform is separable: the distance from (x, y) to the
+ * nearest target is min over rows y' of (r(x, y') + |y - y'|), where r is the
+ * distance along row y' to the nearest target of that row. The column part is
+ * the 1-D recurrence d[y] = min(d[y], d[y-1] + 1) run down and then up.
+ *
+ * Memory traffic decides the speed, so the work is done in bands of rows
+ * that fit in the L2 cache:
+ *   A. For each band, top to bottom: the row pass of every row (written
+ *      straight into the output), fused with the downward recurrence; then
+ *      the upward recurrence inside the band; then the upward recurrence
+ *      continued into the band above (still in cache) until a row no longer
+ *      changes. If that reaches the top row of the band above, the band
+ *      above that is marked pending.
+ *   B. Bottom to top, each pending band gets the upward recurrence from the
+ *      band below, again stopping at the first row that does not change, and
+ *      marks the band above it when it reaches its own top row.
+ * Every band is corrected at most twice, so the time is linear; on real maps
+ * phase B does nothing and the output is written once. Stopping early is
+ * exact: when row y does not change, row y-1 already satisfies
+ * d[y-1] <= d[y] + 1 from an earlier pass, and so does everything above.
+ *
+ * Values are capped at cap = min(max_dist, width + height), which is larger
+ * than any finite distance, so nothing overflows and min(d, max_dist) is
+ * exact; a grid without targets is filled with max_dist at the end.
+ * Integer arithmetic only: the result is the same bits on every platform.
+ */
+#include "brk_internal.h"
+
+#include <string.h>
+
+/* Bytes of output per band (about half the L2 of current CPUs: the band
+ * and the band above stay in cache), and the number of pending flags. */
+#define DT_BAND_BYTES (512u * 1024u)
+#define DT_MAX_BANDS 4096u
+/* Largest width + height: keeps cap + width + height below 2^31. */
+#define DT_MAX_EXTENT ((size_t)1 << 30)
+/* Inner loops run over fixed chunks so that compilers vectorise them
+ * without runtime checks (gcc -O2 "very cheap" model). */
+#define DT_CHUNK 16
+
+/* Where the rows of the (possibly transposed) problem come from: byte
+ * (x, r) of virtual row r is base[r * rs + x * cs]. */
+typedef struct dt_src {
+    const uint8_t *base;
+    ptrdiff_t rs, cs;
+    int codes;        /* 1: target is byte == 1; 0: target is byte != 0 */
+    uint8_t *scratch; /* w bytes, used when cs != 1                      */
+} dt_src;
+
+static const uint8_t *dt_fetch(const dt_src *s, size_t r, size_t w)
+{
+    const uint8_t *p = s->base + (ptrdiff_t)r * s->rs;
+    size_t x;
+    if (s->cs == 1)
+        return p;
+    for (x = 0; x < w; x++)
+        s->scratch[x] = p[(ptrdiff_t)x * s->cs];
+    return s->scratch;
+}
+
+/* Eight bytes with no target, judged conservatively: for codes the low bit
+ * (1 has it, 0 and 2 do not), for masks any bit. */
+static int dt_word_empty(const uint8_t *m, int codes)
+{
+    uint64_t v;
+    memcpy(&v, m, 8);
+    if (codes)
+        v &= UINT64_C(0x0101010101010101);
+    return v == 0;
+}
+
+static inline int dt_is_target(uint8_t v, int codes)
+{
+    return codes ? v == 1 : v != 0;
+}
+
+/* Arguments of the row pass that stay fixed for a whole transform. */
+typedef struct dt_par {
+    int32_t cap;  /* min(max_dist, width + height)                     */
+    int trunc;    /* cap < width + height: values are clamped to cap   */
+} dt_par;
+
+static inline int32_t dt_min(int32_t a, int32_t b) { return a < b ? a : b; }
+
+/* o[x] = min(distance along the row to its nearest target, prev[x] + 1),
+ * clamped to cap when truncating; prev is the finished row above, or NULL.
+ * Returns 1 if the row has a target. The forward sweep carries the
+ * position p of the last target seen (a one-cycle dependency) and skips
+ * eight empty bytes at a time; the backward sweep does the same with q and
+ * folds in the row above. Values are int32_t and stay below 2^31 (so that
+ * SSE2-class vector units can compare them); without truncation rows above
+ * the first target may exceed cap, which the upward passes then repair. */
+static inline int dt_row(const uint8_t *restrict m, size_t w, dt_par par,
+                         const int32_t *restrict prev, int32_t *restrict o,
+                         int codes)
+{
+    /* With no target to the left, p = -cap - 1 gives x - p > cap; p can
+     * never equal a real position. */
+    const int32_t none = -par.cap - 1, cap = par.cap;
+    const int trunc = par.trunc;
+    int32_t p = none, q;
+    size_t x, j;
+
+    for (x = 0; x + 8 <= w; x += 8) {
+        if (dt_word_empty(m + x, codes)) {
+            for (j = 0; j < 8; j++)
+                o[x + j] = (int32_t)(x + j) - p;
+        } else {
+            for (j = 0; j < 8; j++) {
+                if (dt_is_target(m[x + j], codes))
+                    p = (int32_t)(x + j);
+                o[x + j] = (int32_t)(x + j) - p;
+            }
+        }
+    }
+    for (; x < w; x++) {
+        if (dt_is_target(m[x], codes))
+            p = (int32_t)x;
+        o[x] = (int32_t)x - p;
+    }
+    if (p == none) {
+        /* No target in the row: only the row above counts. */
+        if (!prev) {
+            for (x = 0; x < w; x++)
+                o[x] = cap;
+        } else if (trunc) {
+            for (x = 0; x + DT_CHUNK <= w; x += DT_CHUNK)
+                for (j = 0; j < DT_CHUNK; j++)
+                    o[x + j] = dt_min(prev[x + j] + 1, cap);
+            for (; x < w; x++)
+                o[x] = dt_min(prev[x] + 1, cap);
+        } else {
+            for (x = 0; x + DT_CHUNK <= w; x += DT_CHUNK)
+                for (j = 0; j < DT_CHUNK; j++)
+                    o[x + j] = prev[x + j] + 1;
+            for (; x < w; x++)
+                o[x] = prev[x] + 1;
+        }
+        return 0;
+    }
+
+    /* q - x >= cap until a target is seen from the right. */
+    q = (int32_t)w - 1 + cap;
+    x = w;
+    while (x % 8 != 0) {
+        int32_t v;
+        x--;
+        if (dt_is_target(m[x], codes))
+            q = (int32_t)x;
+        v = dt_min(o[x], q - (int32_t)x);
+        if (prev)
+            v = dt_min(v, prev[x] + 1);
+        o[x] = trunc ? dt_min(v, cap) : v;
+    }
+    while (x >= 8) {
+        x -= 8;
+        if (dt_word_empty(m + x, codes)) {
+            /* The common case: straight-line code over eight cells. */
+            if (!prev) {
+                for (j = 0; j < 8; j++)
+                    o[x + j] = dt_min(o[x + j], q - (int32_t)(x + j));
+            } else {
+                for (j = 0; j < 8; j++)
+                    o[x + j] = dt_min(dt_min(o[x + j], q - (int32_t)(x + j)),
+                                      prev[x + j] + 1);
+            }
+            if (trunc)
+                for (j = 0; j < 8; j++)
+                    o[x + j] = dt_min(o[x + j], cap);
+        } else {
+            for (j = 8; j-- > 0;) {
+                int32_t v;
+                if (dt_is_target(m[x + j], codes))
+                    q = (int32_t)(x + j);
+                v = dt_min(o[x + j], q - (int32_t)(x + j));
+                if (prev)
+                    v = dt_min(v, prev[x + j] + 1);
+                o[x + j] = trunc ? dt_min(v, cap) : v;
+            }
+        }
+    }
+    return 1;
+}
+
+/* a[x] = min(a[x], b[x] + 1); returns nonzero if some a[x] changed. */
+static int32_t dt_up(int32_t *restrict a, const int32_t *restrict b,
+                     size_t w)
+{
+    int32_t acc[DT_CHUNK], changed = 0;
+    size_t x, j;
+    for (j = 0; j < DT_CHUNK; j++)
+        acc[j] = 0;
+    for (x = 0; x + DT_CHUNK <= w; x += DT_CHUNK)
+        for (j = 0; j < DT_CHUNK; j++) {
+            int32_t u = a[x + j], nv = dt_min(u, b[x + j] + 1);
+            acc[j] |= nv ^ u;
+            a[x + j] = nv;
+        }
+    for (j = 0; j < DT_CHUNK; j++)
+        changed |= acc[j];
+    for (; x < w; x++) {
+        int32_t u = a[x], nv = dt_min(u, b[x] + 1);
+        changed |= nv ^ u;
+        a[x] = nv;
+    }
+    return changed;
+}
+
+#define DT_ROW(r) (out + (ptrdiff_t)(r) * pitch)
+
+/* Upward recurrence from row `from` into rows from-1 down to stop, at most
+ * `limit` rows. After the first `force` rows it stops at the first row that
+ * does not change: rows above it already satisfy d[y-1] <= d[y] + 1. */
+enum { DT_SETTLED, DT_TOP, DT_GAVE_UP };
+static int dt_propagate(int32_t *out, ptrdiff_t pitch, size_t w,
+                        size_t from, size_t stop, size_t force, size_t limit)
+{
+    size_t y;
+    for (y = from; y > stop; y--) {
+        if (from - y >= limit)
+            return DT_GAVE_UP;
+        if (!dt_up(DT_ROW(y - 1), DT_ROW(y), w) && from - y >= force)
+            return DT_SETTLED;
+    }
+    return DT_TOP;
+}
+
+/* The transform of the virtual w x h problem into rows out + r * pitch
+ * (|pitch| >= w). Returns 1 if some cell was a target.
+ *
+ * pending[j] means: band j may be inconsistent with the top row of band
+ * j+1. Phase A settles band b-1 from band b while both are in cache, but
+ * gives up after DT_SETTLE rows (sparse maps, where the change would run
+ * through the whole band anyway); phase B then redoes those rows without
+ * stopping and goes on, once per band. */
+#define DT_SETTLE 8
+static int dt_run(const dt_src *src, size_t w, size_t h, dt_par par,
+                  int32_t *out, ptrdiff_t pitch, size_t band_rows,
+                  size_t settle)
+{
+    unsigned char pending[DT_MAX_BANDS];
+    size_t k, nb, b, y, y0, y1;
+    int any = 0, r;
+
+    if (!settle)
+        settle = DT_SETTLE;
+    k = band_rows ? band_rows : DT_BAND_BYTES / (w * sizeof(int32_t));
+    if (k < settle)
+        k = settle;
+    if (!band_rows && k > 1024)
+        k = 1024;
+    if ((h + k - 1) / k > DT_MAX_BANDS)
+        k = (h + DT_MAX_BANDS - 1) / DT_MAX_BANDS;
+    nb = (h + k - 1) / k;
+    memset(pending, 0, nb);
+
+    for (b = 0; b < nb; b++) {
+        y0 = b * k;
+        y1 = y0 + k < h ? y0 + k : h;
+        for (y = y0; y < y1; y++) {
+            const uint8_t *m = dt_fetch(src, y, w);
+            const int32_t *prev = y ? DT_ROW(y - 1) : NULL;
+            if (src->codes)
+                any |= dt_row(m, w, par, prev, DT_ROW(y), 1);
+            else
+                any |= dt_row(m, w, par, prev, DT_ROW(y), 0);
+        }
+        for (y = y1 - 1; y > y0; y--)
+            dt_up(DT_ROW(y - 1), DT_ROW(y), w);
+        if (b == 0)
+            continue;
+        r = dt_propagate(out, pitch, w, y0, y0 - k, 0, settle);
+        if (r == DT_GAVE_UP)
+            pending[b - 1] = 1;
+        else if (r == DT_TOP && b > 1)
+            pending[b - 2] = 1;
+    }
+    for (b = nb; b-- > 0;) {
+        if (!pending[b])
+            continue;
+        r = dt_propagate(out, pitch, w, (b + 1) * k, b * k, settle, k);
+        if (r == DT_TOP && b > 0)
+            pending[b - 1] = 1;
+    }
+    return any;
+}
+
+static void dt_fill(uint32_t *out, ptrdiff_t pitch, size_t w, size_t h,
+                    uint32_t value)
+{
+    size_t x, y;
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++)
+            DT_ROW(y)[x] = value;
+}
+
+static dt_par dt_params(size_t w, size_t h, uint32_t max_dist)
+{
+    dt_par par;
+    size_t e = w + h;
+    par.trunc = (size_t)max_dist < e;
+    par.cap = (int32_t)(par.trunc ? max_dist : e);
+    return par;
+}
+
+void brki_dt_l1_tuned(const uint8_t *mask, size_t w, size_t h,
+                      uint32_t max_dist, uint32_t *out, size_t band_rows,
+                      size_t settle)
+{
+    dt_src src;
+    if (!w || !h)
+        return;
+    src.base = mask;
+    src.rs = (ptrdiff_t)w;
+    src.cs = 1;
+    src.codes = 0;
+    src.scratch = NULL;
+    if (!dt_run(&src, w, h, dt_params(w, h, max_dist), (int32_t *)out,
+                (ptrdiff_t)w, band_rows, settle))
+        dt_fill(out, (ptrdiff_t)w, w, h, max_dist);
+}
+
+void brki_dt_l1(const uint8_t *mask, size_t w, size_t h, uint32_t max_dist,
+                uint32_t *out)
+{
+    brki_dt_l1_tuned(mask, w, h, max_dist, out, 0, 0);
+}
+
+/* Largest element offset (h-1)*rs + (w-1)*cs, or 0 on overflow (with
+ * *ok = 0). Strides are >= 0 here. */
+static size_t dt_extent(size_t w, size_t h, size_t rs, size_t cs, int *ok)
+{
+    size_t a, b;
+    *ok = 1;
+    if (rs && h - 1 > ((size_t)-1) / rs) {
+        *ok = 0;
+        return 0;
+    }
+    a = (h - 1) * rs;
+    if (cs && w - 1 > ((size_t)-1) / cs) {
+        *ok = 0;
+        return 0;
+    }
+    b = (w - 1) * cs;
+    if (a > (size_t)-1 - b) {
+        *ok = 0;
+        return 0;
+    }
+    return a + b;
+}
+
+brk_status brk_dt_manhattan(brk_ctx *ctx, const brk_grid *grid,
+                            uint32_t max_dist, uint32_t *out,
+                            size_t out_count, ptrdiff_t row_stride,
+                            ptrdiff_t col_stride)
+{
+    size_t w, h, vw, vh, last, need;
+    size_t inner, outer, n_in, n_out;
+    ptrdiff_t pitch;
+    uint32_t *tmp = NULL, *dst;
+    dt_src src;
+    int ok, transposed, direct, any;
+
+    if (!ctx)
+        return BRK_E_INVALID_ARGUMENT;
+    if (!grid)
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
+                          "brk_dt_manhattan: grid is NULL");
+    if (!out)
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
+                          "brk_dt_manhattan: out is NULL");
+    w = grid->width;
+    h = grid->height;
+    if (row_stride == 0 && col_stride == 0) {
+        row_stride = (ptrdiff_t)w;
+        col_stride = 1;
+    }
+    /* A stride along a dimension of one cell never matters. */
+    if (w == 1)
+        col_stride = 1;
+    if (h == 1)
+        row_stride = (ptrdiff_t)w * col_stride;
+    if (row_stride < 0 || col_stride < 0)
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
+                          "brk_dt_manhattan: negative strides (%td, %td) "
+                          "are not supported",
+                          row_stride, col_stride);
+    if (w == 0 || h == 0)
+        return BRK_OK;
+    if (w + h > DT_MAX_EXTENT)
+        return brki_error(ctx, BRK_E_TOO_LARGE,
+                          "brk_dt_manhattan: %zu x %zu cells: width + "
+                          "height over 2^30",
+                          w, h);
+    /* The strides must give every cell its own element: the smaller one
+     * must step over the whole of its dimension within the larger. */
+    if (col_stride <= row_stride) {
+        inner = (size_t)col_stride;
+        n_in = w;
+        outer = (size_t)row_stride;
+        n_out = h;
+    } else {
+        inner = (size_t)row_stride;
+        n_in = h;
+        outer = (size_t)col_stride;
+        n_out = w;
+    }
+    if (inner == 0 || (n_out > 1 && (outer / inner < n_in)))
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
+                          "brk_dt_manhattan: strides (%td, %td) make cells "
+                          "of a %zu x %zu grid share elements",
+                          row_stride, col_stride, w, h);
+    last = dt_extent(w, h, (size_t)row_stride, (size_t)col_stride, &ok);
+    if (!ok || last >= out_count) {
+        need = ok ? last + 1 : (size_t)-1;
+        return brki_error(ctx, BRK_E_SIZE_MISMATCH,
+                          "brk_dt_manhattan: out_count %zu is smaller than "
+                          "the %zu elements a %zu x %zu grid with strides "
+                          "(%td, %td) needs",
+                          out_count, need, w, h, row_stride, col_stride);
+    }
+
+    /* Orientation: rows of the virtual problem are contiguous in out when
+     * possible (row-major, or transposed for column-major buffers); else
+     * follow the grid's layout and scatter from a temporary. */
+    if (col_stride == 1) {
+        transposed = 0;
+        direct = 1;
+    } else if (row_stride == 1) {
+        transposed = 1;
+        direct = 1;
+    } else {
+        transposed = grid->row_stride == 1 && grid->col_stride != 1;
+        direct = 0;
+    }
+    if (transposed) {
+        vw = h;
+        vh = w;
+        src.rs = grid->col_stride;
+        src.cs = grid->row_stride;
+    } else {
+        vw = w;
+        vh = h;
+        src.rs = grid->row_stride;
+        src.cs = grid->col_stride;
+    }
+    src.base = grid->data;
+    src.codes = !(grid->flags & BRK_WRAP_NONZERO);
+    src.scratch = NULL;
+    if (src.cs != 1) {
+        src.scratch = brki_malloc(&ctx->alloc, vw);
+        if (!src.scratch)
+            return brki_error(ctx, BRK_E_NO_MEMORY,
+                              "brk_dt_manhattan: out of memory");
+    }
+    if (direct) {
+        dst = out;
+        pitch = transposed ? col_stride : row_stride;
+    } else {
+        tmp = brki_alloc_n(&ctx->alloc, vw * vh, sizeof *tmp);
+        if (!tmp) {
+            brki_free(&ctx->alloc, src.scratch);
+            return brki_error(ctx, BRK_E_NO_MEMORY,
+                              "brk_dt_manhattan: out of memory for %zu x "
+                              "%zu distances",
+                              w, h);
+        }
+        dst = tmp;
+        pitch = (ptrdiff_t)vw;
+    }
+    any = dt_run(&src, vw, vh, dt_params(w, h, max_dist), (int32_t *)dst,
+                 pitch, 0, 0);
+    if (!any)
+        dt_fill(dst, pitch, vw, vh, max_dist);
+    if (!direct) {
+        size_t x, y;
+        for (y = 0; y < h; y++)
+            for (x = 0; x < w; x++)
+                out[y * (size_t)row_stride + x * (size_t)col_stride] =
+                    transposed ? tmp[x * vw + y] : tmp[y * vw + x];
+    }
+    brki_free(&ctx->alloc, tmp);
+    brki_free(&ctx->alloc, src.scratch);
+    brki_clear_error(ctx);
+    return BRK_OK;
+}
