@@ -13,7 +13,7 @@ function test_brk()
 here = fileparts(mfilename('fullpath'));
 addpath(fullfile(here, '..'));
 tests = {@t_read_map_yaml, @t_read_map_pgm_thresholds, ...
-         @t_read_map_repo_fixtures, ...
+         @t_read_map_repo_fixtures, @t_read_map_warning, ...
          @t_dt_brute_force, @t_dt_column_major, @t_dt_classes, ...
          @t_dt_empty_and_max_dist, @t_dt_input_types, @t_dt_file_and_struct, ...
          @t_register_shift, @t_register_rot90_matrix, ...
@@ -254,6 +254,31 @@ end
 if n == 0
   skip = 'no YAML maps in tests/data or examples';
 end
+end
+
+function skip = t_read_map_warning(here)
+% The nav2 trap (grey 205 read as free through free_thresh 0.25) comes as
+% a host warning with the id libbrk:warning.
+skip = '';
+d = scratch_dir();
+cleanup = onCleanup(@() rmdir(d, 's'));
+copyfile(fullfile(here, 'data', 'room.pgm'), fullfile(d, 'room.pgm'));
+fid = fopen(fullfile(d, 'trap.yaml'), 'w');
+fprintf(fid, ['image: room.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n' ...
+              'negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.25\n']);
+fclose(fid);
+lastwarn('');
+txt = evalc('map = brk_read_map(fullfile(d, ''trap.yaml''));');
+[msg, id] = lastwarn();
+assert(strcmp(id, 'libbrk:warning'), 'warning id "%s"', id);
+assert(~isempty(strfind(msg, '205')), 'warning text: %s', msg);
+assert(map.free(25, 5) && ~any(map.unknown(:)), '205 read as free');
+% With the YAML of the fixture there is no warning.
+lastwarn('');
+txt = evalc('map = brk_read_map(fullfile(here, ''data'', ''room.yaml''));'); %#ok<NASGU>
+[msg, id] = lastwarn(); %#ok<ASGLU>
+assert(isempty(id), 'unexpected warning %s', id);
+assert(map.unknown(25, 5));
 end
 
 % ---- brk_dt_manhattan -----------------------------------------------------
