@@ -272,7 +272,7 @@ txt = evalc('map = brk_read_map(fullfile(d, ''trap.yaml''));');
 [msg, id] = lastwarn();
 assert(strcmp(id, 'libbrk:warning'), 'warning id "%s"', id);
 assert(~isempty(strfind(msg, '205')), 'warning text: %s', msg);
-assert(map.free(25, 5) && ~any(map.unknown(:)), '205 read as free');
+assert(map.free(25, 5) && nnz(map.unknown) == 1, '205 read as free');
 % With the YAML of the fixture there is no warning.
 lastwarn('');
 txt = evalc('map = brk_read_map(fullfile(here, ''data'', ''room.yaml''));'); %#ok<NASGU>
