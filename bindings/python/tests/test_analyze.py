@@ -1,0 +1,140 @@
+"""analyze and perturb: partitions, labels, JSON, determinism, bad input."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import libbrk
+
+
+@pytest.fixture(scope="module")
+def report(plan, broken):
+    return libbrk.analyze(plan, broken, seed=1)
+
+
+def test_analyze_finds_the_rotated_room(report, broken):
+    assert report.n_bn >= 1
+    assert report.n_bn == len(report.partitions) - 1
+    assert 0.0 < report.t_global <= 1.0
+    assert report.t_global == pytest.approx(
+        sum(p.norm for p in report.partitions[1:]))
+    p1 = report.partitions[1]
+    assert abs(p1.rel_theta_deg) == pytest.approx(25.0, abs=2.0)
+    assert report.occupied_cells == int(np.count_nonzero(broken))
+    fr = sum(p.fraction for p in report.partitions)
+    assert fr + report.unassigned_fraction == pytest.approx(1.0)
+
+
+def test_analyze_labels(report, broken):
+    lab = report.labels
+    assert lab.dtype == np.uint16 and lab.shape == broken.shape
+    assert ((lab != libbrk.LABEL_NONE) == (broken != 0)).all()
+    for p in report.partitions:
+        assert int((lab == p.label).sum()) == p.cells
+    assert set(np.unique(lab)) <= (
+        {0, libbrk.LABEL_UNASSIGNED} | {p.label for p in report.partitions})
+
+
+def test_analyze_json(report):
+    doc = json.loads(report.to_json())
+    assert doc["n_bn"] == report.n_bn
+    assert doc["t_global"] == pytest.approx(report.t_global)
+    assert len(doc["partitions"]) == len(report.partitions)
+    for d, p in zip(doc["partitions"], report.partitions):
+        assert d["cells"] == p.cells
+        assert d["theta_deg"] == pytest.approx(p.rel_theta_deg)
+    n = libbrk.lib.brk_report_json(report._ptr, 0.0, 0, libbrk.ffi.NULL, 0)
+    assert len(report.to_json().encode()) == n
+    assert report.to_json(with_times=True) != ""
+
+
+def test_analyze_is_deterministic(plan, broken, report):
+    again = libbrk.analyze(plan, broken, seed=1)
+    assert again.to_json() == report.to_json()
+    np.testing.assert_array_equal(again.labels, report.labels)
+    ctx = libbrk.Context(seed=1)
+    assert libbrk.analyze(plan, broken, context=ctx).to_json() == \
+        report.to_json()
+
+
+def test_analyze_layouts_agree(plan, broken, report):
+    r = libbrk.analyze(np.asfortranarray(plan), broken[::-1][::-1].astype(
+        bool), seed=1)
+    assert r.to_json() == report.to_json()
+    big = np.zeros((broken.shape[0] * 2, broken.shape[1] * 2), np.uint8)
+    big[::2, ::2] = broken
+    r = libbrk.analyze(libbrk.Grid.from_array(plan), big[::2, ::2], seed=1)
+    assert r.to_json() == report.to_json()
+
+
+def test_analyze_reference_against_itself(plan):
+    r = libbrk.analyze(plan, plan, seed=1)
+    assert r.n_bn == 0 and r.t_global == 0.0
+    assert len(r.partitions) == 1
+
+
+def test_analyze_paths(tmp_path, plan, broken, report):
+    from conftest import write_pgm
+    a, b = str(tmp_path / "r.pgm"), str(tmp_path / "m.pgm")
+    write_pgm(a, plan)
+    write_pgm(b, broken)
+    assert libbrk.analyze(a, b, seed=1).to_json() == report.to_json()
+
+
+def test_analyze_bad_input_raises(tmp_path, plan):
+    with pytest.raises(libbrk.EmptyGrid):
+        libbrk.analyze(plan, np.zeros_like(plan))
+    with pytest.raises(libbrk.BrkIOError):
+        libbrk.analyze(plan, str(tmp_path / "missing.yaml"))
+    with pytest.raises(ValueError):
+        libbrk.analyze(plan, np.zeros((0, 0)))
+    with pytest.raises(ValueError):
+        libbrk.analyze(plan, plan.astype(float) * np.nan)
+    with pytest.raises(TypeError):
+        libbrk.analyze(plan, plan, bogus=1)
+    with pytest.raises(libbrk.OutOfRange):
+        libbrk.analyze(plan, plan, min_partition=float("nan"))
+    with pytest.raises(TypeError):
+        libbrk.analyze(plan, None)
+
+
+def test_report_write_labels(tmp_path, report):
+    p = str(tmp_path / "labels.pgm")
+    report.write_labels(p)
+    assert open(p, "rb").read(2) == b"P5"
+
+
+def test_perturb_scenario(plan):
+    env = np.pad(plan, 10)
+    s = libbrk.perturb(env, seed=3, bumps=1)
+    assert isinstance(s.reference, libbrk.Grid)
+    assert s.map.shape == s.labels.shape
+    assert s.labels.dtype == np.uint16
+    truth = json.loads(s.to_json())
+    assert truth["n_bn"] == s.n_bn == len(s.partitions) - 1
+    assert s.truth == s.to_json()
+    assert ((s.labels != 0) == s.map.occupied_mask()).all()
+    again = libbrk.perturb(env, seed=3, bumps=1)
+    assert again.to_json() == s.to_json()
+    np.testing.assert_array_equal(again.map.to_array(), s.map.to_array())
+    # the scenario's grids outlive the scenario object
+    ref = s.reference
+    del s, again
+    import gc
+    gc.collect()
+    assert ref.occupied > 0
+    rep = libbrk.analyze(ref, libbrk.perturb(env, seed=3, bumps=1).map,
+                         seed=1)
+    assert rep.n_bn >= 0
+
+
+def test_perturb_bad_input(tmp_path, plan):
+    with pytest.raises(TypeError):
+        libbrk.perturb(plan, nope=1)
+    with pytest.raises(libbrk.BrkIOError):
+        libbrk.perturb_carmen(str(tmp_path / "missing.log"), 0.05)
+    with pytest.raises(ValueError):
+        libbrk.perturb_carmen(str(tmp_path / "missing.log"), 0.0)
