@@ -612,6 +612,13 @@ expect_error(@() brk_register_arw(M, M, 'initial', [1 2]), ...
 expect_error(@() brk_read_map(42), 'libbrk:invalid_argument');
 % No occupied cell to register.
 expect_error(@() brk_analyze(M, false(size(M))), 'libbrk:empty');
+% Over the max_cells limit.
+expect_error(@() brk_dt_manhattan(M, 'max_cells', 100), 'libbrk:too_large');
+% Structs of different resolutions.
+a = struct('occupancy', uint8(M), 'resolution', 0.05, 'origin', [0 0 0]);
+b = a;
+b.resolution = 0.1;
+expect_error(@() brk_analyze(a, b), 'libbrk:resolution');
 end
 
 function skip = t_errors_leave_no_state(~)
