@@ -9,7 +9,7 @@
  * cells no scan has seen yet (a coverage-like walk); poses every `step`
  * cells of path, heading along the path. (2) ray casting: `beams` beams over
  * 180 degrees (-90 .. +90 inclusive) up to `range` cells against the
- * environment's occupied cells. (3) bump noise and map building
+ * environment's occupied and unknown cells. (3) bump noise and map building
  * (brki_perturb_build, shared with brk_perturb_carmen). See brk_perturb(3).
  */
 #include "perturb.h"
@@ -246,8 +246,10 @@ static void trace(acc *A, double sx, double sy, double ex, double ey,
     mark(A, tx, ty, hit, seg);
 }
 
-/* Casts one beam from (px, py) at angle a against the occupied cells of
- * env, at most `range` cells. End point in the middle of the hit cell's
+/* Casts one beam from (px, py) at angle a against env, at most `range`
+ * cells. Occupied and unknown cells both stop it and return it: unknown
+ * space is the environment's frontier, and a simulated world must be
+ * closed (maps with graded walls classify many wall cells unknown). End point in the middle of the hit cell's
  * stretch of the ray, so that rendering it marks that very cell. */
 static int cast(const brk_grid *env, double px, double py, double a,
                 double range, uint8_t *seen, double *ex, double *ey)
@@ -270,7 +272,8 @@ static int cast(const brk_grid *env, double px, double py, double a,
         double t_exit = tmx < tmy ? tmx : tmy;
         if (cx < 0 || cy < 0 || cx >= w || cy >= h)
             break;
-        if (t_enter > 0 && brki_occupied(env, (size_t)cx, (size_t)cy)) {
+        if (t_enter > 0 &&
+            brki_cell(env, (size_t)cx, (size_t)cy) != BRK_CELL_FREE) {
             double t = 0.5 * (t_enter + t_exit);
             if (t > range)
                 t = range;
