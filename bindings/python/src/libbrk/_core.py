@@ -1478,7 +1478,9 @@ def perturb(
     scans the free space of `env`; the reference is built from the true
     poses, the map from poses that suffer bump noise (parameters bumps,
     pb, theta_max, shift_max, range, beams, step, frame_theta, frame_tx,
-    frame_ty, salt)."""
+    frame_ty, salt).  The scenario's grids take the resolution and
+    origin of `env` (``brk perturb`` sets 0.05 m when a file gives no
+    resolution; pass a Grid with ``resolution=0.05`` for the same bytes)."""
     with _Session(context, seed, params) as ctx:
         e = _as_grid(ctx, env, "env")
         out = ffi.new("brk_scenario **")
@@ -1490,7 +1492,7 @@ def perturb(
 
 def perturb_carmen(
     log_path: PathLike,
-    resolution: float = 0.05,
+    resolution: float,
     seed: Optional[int] = None,
     *,
     context: Optional[Context] = None,
@@ -1498,7 +1500,8 @@ def perturb_carmen(
 ) -> Scenario:
     """As :func:`perturb`, with the poses and scans of a CARMEN log
     (FLASER lines) at `resolution` metres per cell
-    (``brk_perturb_carmen``)."""
+    (``brk_perturb_carmen``; ``brk perturb --carmen LOG --resolution R``).
+    The log is read as plain text (decompress ``.gz`` logs first)."""
     p = _path_bytes(log_path)
     res = _real("resolution", resolution)
     if not (math.isfinite(res) and res > 0):

@@ -1,0 +1,111 @@
+"""The binding gives the brk tool's bytes for the same inputs and seed.
+
+Runs the brk tool ($BRK, build/brk of the repository, or PATH); skipped
+without it, and per command while a command is not built.
+"""
+
+from __future__ import annotations
+
+import glob
+import gzip
+import os
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+import libbrk
+from conftest import brk_has
+
+SHARED_LOGS = os.environ.get("BRK_SHARED", "/work/shared") + "/logs"
+
+
+def run(brk, *args, cwd=None):
+    r = subprocess.run([brk, *map(str, args)], capture_output=True,
+                       cwd=cwd)
+    assert r.returncode == 0, r.stderr.decode(errors="replace")
+    return r.stdout
+
+
+def need(brk, command):
+    if not brk_has(brk, command):
+        pytest.skip("brk %s is not built yet" % command)
+
+
+@pytest.fixture(scope="module")
+def map_pair(tmp_path_factory, plan, broken):
+    """ref.yaml and map.yaml (0.05 m) written by the binding."""
+    d = tmp_path_factory.mktemp("pair")
+    ref = libbrk.Grid.from_array(plan, resolution=0.05)
+    m = libbrk.Grid.from_array(broken, resolution=0.05,
+                               origin=(-1.0, 2.0, 0.0))
+    ref.write(str(d / "ref.yaml"), str(d / "ref.pgm"))
+    m.write(str(d / "map.yaml"), str(d / "map.pgm"))
+    return str(d / "ref.yaml"), str(d / "map.yaml")
+
+
+@pytest.mark.parametrize("seed, params", [(1, {}), (4, {"dist_max": 6})])
+def test_cli_analyze_json_bytes(brk_tool, map_pair, seed, params):
+    need(brk_tool, "analyze")
+    ref, m = map_pair
+    argv = ["analyze", "-s", seed]
+    for k, v in params.items():
+        argv += ["-P", "%s=%s" % (k, v)]
+    cli = run(brk_tool, *argv, "--json", "-", ref, m)
+    py = libbrk.analyze(ref, m, seed=seed, **params).to_json()
+    assert cli.decode().rstrip("\n") == py
+    # and the same from numpy arrays with the same resolution
+    a = libbrk.read_map(ref).to_array()
+    b = libbrk.read_map(m).to_array()
+    ga = libbrk.Grid.from_array(a, nonzero=False, resolution=0.05)
+    gb = libbrk.Grid.from_array(b, nonzero=False, resolution=0.05)
+    assert libbrk.analyze(ga, gb, seed=seed, **params).to_json() == py
+
+
+def test_cli_register_json_bytes(brk_tool, map_pair):
+    need(brk_tool, "register")
+    ref, m = map_pair
+    cli = run(brk_tool, "register", "-s", 3, ref, m)
+    py = libbrk.register(ref, m, seed=3, accept_rejected=True).to_json()
+    assert cli.decode().rstrip("\n") == py
+
+
+def test_cli_dt_equal(brk_tool, tmp_path, map_pair):
+    need(brk_tool, "dt")
+    cv2 = pytest.importorskip("cv2")
+    ref, _ = map_pair
+    out = str(tmp_path / "dt.png")
+    run(brk_tool, "dt", "-o", out, ref)
+    img = cv2.imread(out, cv2.IMREAD_UNCHANGED)
+    d = libbrk.dt_manhattan(ref)
+    np.testing.assert_array_equal(img, np.minimum(d, 65535))
+
+
+def test_cli_perturb_truth_bytes(brk_tool, tmp_path, example_map):
+    need(brk_tool, "perturb")
+    out = tmp_path / "out"
+    run(brk_tool, "perturb", "-q", "-s", 3, "-P", "bumps=1", example_map,
+        str(out))
+    s = libbrk.perturb(example_map, seed=3, bumps=1)
+    assert (out / "truth.json").read_text() == s.to_json()
+    for name, grid in (("map.yaml", s.map), ("ref.yaml", s.reference)):
+        cli_grid = libbrk.read_map(str(out / name))
+        np.testing.assert_array_equal(cli_grid.to_array(), grid.to_array())
+        assert cli_grid.resolution == pytest.approx(grid.resolution)
+
+
+def test_cli_perturb_carmen_truth_bytes(brk_tool, tmp_path):
+    need(brk_tool, "perturb")
+    logs = sorted(glob.glob(os.path.join(SHARED_LOGS, "*", "*.log.gz")),
+                  key=os.path.getsize)
+    if not logs:
+        pytest.skip("no CARMEN logs under %s" % SHARED_LOGS)
+    plain = tmp_path / "run.log"
+    with gzip.open(logs[0], "rb") as src, open(plain, "wb") as dst:
+        shutil.copyfileobj(src, dst)
+    out = tmp_path / "out"
+    run(brk_tool, "perturb", "-q", "-s", 2, "--carmen", plain,
+        "--resolution", 0.1, str(out))
+    s = libbrk.perturb_carmen(str(plain), 0.1, seed=2)
+    assert (out / "truth.json").read_text() == s.to_json()
