@@ -36,11 +36,26 @@ if png_dep.found()
 endif
 
 lib_sources = files(
+  'src/analyze.c',
+  'src/carmen.c',
   'src/ctx.c',
+  'src/dt_manhattan.c',
   'src/grid.c',
+  'src/io_pgm.c',
+  'src/io_png.c',
+  'src/io_read.c',
+  'src/io_write.c',
+  'src/io_yaml.c',
   'src/jsonbuf.c',
+  'src/mask.c',
   'src/params.c',
+  'src/perturb.c',
+  'src/register_arw.c',
+  'src/registration.c',
+  'src/report.c',
   'src/rng.c',
+  'src/scenario.c',
+  'src/similarity.c',
   'src/status.c',
   'src/version.c',
 )
@@ -84,6 +99,11 @@ pkg.generate(libbrk,
 
 install_man(
   'man/brk.1',
+  'man/brk_ctx_new.3',
+  'man/brk_param_set.3',
+  'man/brk_strerror.3',
+  'man/brk_version_number.3',
+  'man/libbrk.3',
 )
 
 cli_sources = files(

@@ -10,11 +10,15 @@ test_env.set('BRK_SHARED_MAPS', meson.project_source_root() / '..' / 'shared' / 
 unit_tests = [
   'ctx',
   'grid',
+  'io',
   'params',
+  'perturb',
   'rng',
   'status',
 ]
 slow_tests = [
+  'analyze',
+  'register_arw',
 ]
 
 foreach name : unit_tests + slow_tests
