@@ -279,6 +279,12 @@ static int cast(const brk_grid *env, double px, double py, double a,
                 t = range;
             *ex = px + t * dx;
             *ey = py + t * dy;
+            /* A ray through a cell corner crosses it in no length: end in
+             * the cell's centre instead, so that it is the cell marked. */
+            if (cell_of(*ex) != cx || cell_of(*ey) != cy) {
+                *ex = (double)cx;
+                *ey = (double)cy;
+            }
             return 1;
         }
         if (seen)

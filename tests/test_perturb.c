@@ -187,21 +187,25 @@ static void test_perturb_no_bumps_gives_reference(void **state)
     uint8_t *rc, *mc;
     uint16_t *l;
     size_t i, n, occ = 0;
-    assert_status_ok(ctx, brk_param_set(ctx, BRK_PARAM_PERTURB_BUMPS, 0));
-    sc = run(ctx, env);
-    r = brk_scenario_reference(sc);
-    m = brk_scenario_map(sc);
-    assert_int_equal(brk_grid_width(m), brk_grid_width(r));
-    assert_int_equal(brk_grid_height(m), brk_grid_height(r));
-    assert_int_equal(brk_grid_width(r), brk_grid_width(env));
-    n = brk_grid_width(r) * brk_grid_height(r);
-    rc = cells(r);
-    mc = cells(m);
-    assert_memory_equal(rc, mc, n);
-    l = labels(sc);
-    for (i = 0; i < n; i++) {
-        assert_int_equal(l[i], mc[i] == BRK_CELL_OCCUPIED ? 1 : 0);
-        occ += mc[i] == BRK_CELL_OCCUPIED;
+    uint64_t seed;
+    for (seed = 40; seed < 44; seed++) {
+        occ = 0;
+        brk_ctx_seed(ctx, seed);
+        assert_status_ok(ctx, brk_param_set(ctx, BRK_PARAM_PERTURB_BUMPS, 0));
+        sc = run(ctx, env);
+        r = brk_scenario_reference(sc);
+        m = brk_scenario_map(sc);
+        assert_int_equal(brk_grid_width(m), brk_grid_width(r));
+        assert_int_equal(brk_grid_height(m), brk_grid_height(r));
+        assert_int_equal(brk_grid_width(r), brk_grid_width(env));
+        n = brk_grid_width(r) * brk_grid_height(r);
+        rc = cells(r);
+        mc = cells(m);
+        assert_memory_equal(rc, mc, n);
+        l = labels(sc);
+        for (i = 0; i < n; i++) {
+            assert_int_equal(l[i], mc[i] == BRK_CELL_OCCUPIED ? 1 : 0);
+            occ += mc[i] == BRK_CELL_OCCUPIED;
     }
     /* the scans saw a good part of the walls, and only walls */
     assert_true(occ > 300);
@@ -222,6 +226,7 @@ static void test_perturb_no_bumps_gives_reference(void **state)
     free(mc);
     free(l);
     brk_scenario_free(sc);
+    }
     brk_grid_free(env);
 }
 
