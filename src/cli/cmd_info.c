@@ -1,10 +1,245 @@
-/* cmd_info.c - brk info (placeholder until the command lands). */
+/* cmd_info.c - brk info: size, resolution, origin and cell counts of a map. */
+#define _POSIX_C_SOURCE 200809L
 #include "cli.h"
+
+#include <getopt.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+
+static void info_usage(FILE *f)
+{
+    fprintf(f,
+            "usage: brk info [-h] [--json] [-o file] [-P name=value] map\n"
+            "\n"
+            "Prints the size, resolution, origin and the occupied, free and\n"
+            "unknown cell counts of a map (ROS map_server YAML, PNG or PGM).\n"
+            "\n"
+            "  -j, --json         JSON instead of text\n"
+            "  -o, --output FILE  write to FILE instead of standard output\n"
+            "  -P name=value      set a parameter (occupied_thresh and\n"
+            "                     free_thresh apply to images without YAML)\n"
+            "  -h, --help         this help\n");
+}
+
+/* A text buffer that grows; aborts the command on allocation failure. */
+typedef struct text {
+    char *s;
+    size_t len, cap;
+    int failed;
+} text;
+
+static void add(text *t, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
+static void add(text *t, const char *fmt, ...)
+{
+    va_list ap;
+    int n;
+    if (t->failed)
+        return;
+    for (;;) {
+        size_t room = t->cap - t->len;
+        va_start(ap, fmt);
+        n = vsnprintf(t->s ? t->s + t->len : NULL, t->s ? room : 0, fmt, ap);
+        va_end(ap);
+        if (n < 0) {
+            t->failed = 1;
+            return;
+        }
+        if (t->s && (size_t)n < room) {
+            t->len += (size_t)n;
+            return;
+        }
+        {
+            size_t ncap = t->cap * 2 + (size_t)n + 64;
+            char *ns = realloc(t->s, ncap);
+            if (!ns) {
+                t->failed = 1;
+                return;
+            }
+            t->s = ns;
+            t->cap = ncap;
+        }
+    }
+}
+
+/* The shortest text of v that reads back to v, with '.' whatever the
+ * locale. */
+static void num(char *buf, size_t cap, double v)
+{
+    int prec;
+    char *p;
+    for (prec = 1; prec <= 17; prec++) {
+        snprintf(buf, cap, "%.*g", prec, v);
+        for (p = buf; *p; p++)
+            if (*p == ',')
+                *p = '.';
+        if (strtod(buf, NULL) == v)
+            break;
+    }
+}
+
+static void add_json_string(text *t, const char *s)
+{
+    add(t, "\"");
+    for (; *s; s++) {
+        unsigned char c = (unsigned char)*s;
+        if (c == '"' || c == '\\')
+            add(t, "\\%c", c);
+        else if (c < 0x20)
+            add(t, "\\u%04x", c);
+        else
+            add(t, "%c", c);
+    }
+    add(t, "\"");
+}
+
+static double pct(size_t n, size_t total)
+{
+    return total ? 100.0 * (double)n / (double)total : 0.0;
+}
+
+static void describe(text *t, const char *path, const brk_grid *g, int json)
+{
+    size_t w = brk_grid_width(g), h = brk_grid_height(g), total = w * h;
+    size_t occ = brk_grid_count(g, BRK_CELL_OCCUPIED);
+    size_t fre = brk_grid_count(g, BRK_CELL_FREE);
+    size_t unk = brk_grid_count(g, BRK_CELL_UNKNOWN);
+    double res = brk_grid_resolution(g), ox, oy, oyaw;
+    char a[40], b[40], c[40];
+    brk_grid_origin(g, &ox, &oy, &oyaw);
+    if (json) {
+        add(t, "{\"file\": ");
+        add_json_string(t, path);
+        add(t, ", \"width\": %zu, \"height\": %zu, \"cells\": %zu", w, h,
+            total);
+        if (res > 0) {
+            num(a, sizeof a, res);
+            add(t, ", \"resolution\": %s", a);
+            num(a, sizeof a, (double)w * res);
+            num(b, sizeof b, (double)h * res);
+            add(t, ", \"extent_m\": [%s, %s]", a, b);
+        } else {
+            add(t, ", \"resolution\": null, \"extent_m\": null");
+        }
+        num(a, sizeof a, ox);
+        num(b, sizeof b, oy);
+        num(c, sizeof c, oyaw);
+        add(t, ", \"origin\": {\"x\": %s, \"y\": %s, \"yaw\": %s}", a, b, c);
+        add(t, ", \"occupied\": %zu, \"free\": %zu, \"unknown\": %zu", occ,
+            fre, unk);
+        num(a, sizeof a, total ? (double)occ / (double)total : 0.0);
+        num(b, sizeof b, total ? (double)fre / (double)total : 0.0);
+        num(c, sizeof c, total ? (double)unk / (double)total : 0.0);
+        add(t,
+            ", \"occupied_fraction\": %s, \"free_fraction\": %s, "
+            "\"unknown_fraction\": %s}\n",
+            a, b, c);
+        return;
+    }
+    add(t, "%s\n", path);
+    add(t, "  size        %zu x %zu cells", w, h);
+    if (res > 0)
+        add(t, " (%.2f x %.2f m)", (double)w * res, (double)h * res);
+    add(t, "\n");
+    if (res > 0) {
+        num(a, sizeof a, res);
+        add(t, "  resolution  %s m/cell\n", a);
+        num(a, sizeof a, ox);
+        num(b, sizeof b, oy);
+        add(t, "  origin      x %s m, y %s m, yaw %.2f deg"
+               " (pose of the bottom-left cell)\n",
+            a, b, oyaw * 180.0 / 3.14159265358979323846);
+    } else {
+        add(t, "  resolution  unknown (no YAML)\n");
+    }
+    add(t, "  occupied    %zu (%.2f%%)\n", occ, pct(occ, total));
+    add(t, "  free        %zu (%.2f%%)\n", fre, pct(fre, total));
+    add(t, "  unknown     %zu (%.2f%%)\n", unk, pct(unk, total));
+}
 
 int cmd_info(int argc, char **argv)
 {
-    (void)argc;
-    (void)argv;
-    cli_error(NULL, "info: not built yet");
-    return CLI_FAIL;
+    static const struct option longopts[] = {
+        {"help", no_argument, NULL, 'h'},
+        {"json", no_argument, NULL, 'j'},
+        {"output", required_argument, NULL, 'o'},
+        {NULL, 0, NULL, 0},
+    };
+    const char *output = "-";
+    int json = 0, ch, rc;
+    brk_ctx *ctx;
+    brk_grid *g = NULL;
+    text t = {NULL, 0, 0, 0};
+    /* Parameters are applied after the context exists; collect them. */
+    char **params = calloc((size_t)argc + 1, sizeof *params);
+    size_t np = 0, i;
+    if (!params) {
+        cli_error(NULL, "out of memory");
+        return CLI_FAIL;
+    }
+    while ((ch = getopt_long(argc, argv, ":hjo:P:", longopts, NULL)) != -1) {
+        switch (ch) {
+        case 'h':
+            free(params);
+            info_usage(stdout);
+            return CLI_OK;
+        case 'j':
+            json = 1;
+            break;
+        case 'o':
+            output = optarg;
+            break;
+        case 'P':
+            params[np++] = optarg;
+            break;
+        case ':':
+            free(params);
+            return cli_usage("info", "option -%c needs a value", optopt);
+        default:
+            free(params);
+            if (optopt)
+                return cli_usage("info", "unknown option -%c", optopt);
+            return cli_usage("info", "unknown option '%s'",
+                             argv[optind - 1]);
+        }
+    }
+    if (argc - optind != 1) {
+        free(params);
+        return cli_usage("info", argc == optind ? "needs a map file"
+                                                : "takes one map file");
+    }
+    ctx = cli_context(0);
+    if (!ctx) {
+        free(params);
+        return CLI_FAIL;
+    }
+    for (i = 0; i < np; i++) {
+        rc = cli_param(ctx, "info", params[i]);
+        if (rc != CLI_OK) {
+            free(params);
+            brk_ctx_free(ctx);
+            return rc;
+        }
+    }
+    free(params);
+    rc = cli_read_map(ctx, argv[optind], &g);
+    if (rc == CLI_OK) {
+        describe(&t, argv[optind], g, json);
+        if (t.failed) {
+            cli_error(NULL, "out of memory");
+            rc = CLI_FAIL;
+        } else {
+            rc = cli_write_text(output, t.s, t.len);
+        }
+    }
+    free(t.s);
+    brk_grid_free(g);
+    brk_ctx_free(ctx);
+    return rc;
 }

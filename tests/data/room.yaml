@@ -1,0 +1,8 @@
+# room.yaml - map_server description of room.pgm
+image: room.pgm
+resolution: 0.05
+origin: [-0.3, -0.2, 0.0]
+negate: 0
+occupied_thresh: 0.65
+free_thresh: 0.196
+mode: trinary
