@@ -1,10 +1,146 @@
-/* cmd_dt.c - brk dt (placeholder until the command lands). */
+/* cmd_dt.c - brk dt: the Manhattan distance transform of a map as a 16-bit
+ * grey image. */
+#define _POSIX_C_SOURCE 200809L
 #include "cli.h"
+
+#include <getopt.h>
+#include <stdlib.h>
+#include <string.h>
+
+static void dt_usage(FILE *f)
+{
+    fprintf(f,
+            "usage: brk dt [-h] [-m D] [-P name=value] -o out.png map\n"
+            "\n"
+            "Writes the exact Manhattan (taxicab) distance, in cells, from\n"
+            "every cell of the map to the nearest occupied cell, as a 16-bit\n"
+            "grey PNG (or PGM, by the extension) of the map's size. 65535\n"
+            "means no occupied cell, or a distance of 65535 or more.\n"
+            "\n"
+            "  -o, --output FILE  the image to write (required)\n"
+            "  -m, --max D        truncate: write min(distance, D)\n"
+            "  -P name=value      set a parameter (occupied_thresh and\n"
+            "                     free_thresh apply to images without YAML)\n"
+            "  -h, --help         this help\n");
+}
 
 int cmd_dt(int argc, char **argv)
 {
-    (void)argc;
-    (void)argv;
-    cli_error(NULL, "dt: not built yet");
-    return CLI_FAIL;
+    static const struct option longopts[] = {
+        {"help", no_argument, NULL, 'h'},
+        {"output", required_argument, NULL, 'o'},
+        {"max", required_argument, NULL, 'm'},
+        {NULL, 0, NULL, 0},
+    };
+    const char *output = NULL, *map;
+    uint64_t maxd = BRK_DT_INFINITY;
+    int ch, rc = CLI_OK;
+    brk_ctx *ctx;
+    brk_grid *g = NULL;
+    uint32_t *dist = NULL;
+    uint16_t *img = NULL;
+    size_t w, h, n, i;
+    brk_status st;
+    char **params = calloc((size_t)argc + 1, sizeof *params);
+    size_t np = 0;
+
+    if (!params) {
+        cli_error(NULL, "out of memory");
+        return CLI_FAIL;
+    }
+    while ((ch = getopt_long(argc, argv, ":ho:m:P:", longopts, NULL)) !=
+           -1) {
+        switch (ch) {
+        case 'h':
+            free(params);
+            dt_usage(stdout);
+            return CLI_OK;
+        case 'o':
+            output = optarg;
+            break;
+        case 'm':
+            if (cli_parse_u64(optarg, &maxd) != 0 ||
+                maxd > BRK_DT_INFINITY) {
+                free(params);
+                return cli_usage("dt",
+                                 "--max wants a whole number of cells "
+                                 "from 0 to %lu, not '%s'",
+                                 (unsigned long)BRK_DT_INFINITY, optarg);
+            }
+            break;
+        case 'P':
+            params[np++] = optarg;
+            break;
+        case ':':
+            free(params);
+            return cli_usage("dt", "option -%c needs a value", optopt);
+        default:
+            free(params);
+            if (optopt)
+                return cli_usage("dt", "unknown option -%c", optopt);
+            return cli_usage("dt", "unknown option '%s'", argv[optind - 1]);
+        }
+    }
+    if (argc - optind != 1) {
+        free(params);
+        return cli_usage("dt", argc == optind ? "needs a map file"
+                                              : "takes one map file");
+    }
+    if (!output) {
+        free(params);
+        return cli_usage("dt", "needs -o out.png");
+    }
+    if (strcmp(output, "-") == 0) {
+        free(params);
+        return cli_usage("dt", "writes an image file; -o - is not "
+                               "supported");
+    }
+    map = argv[optind];
+    ctx = cli_context(0);
+    if (!ctx) {
+        free(params);
+        return CLI_FAIL;
+    }
+    for (i = 0; i < np && rc == CLI_OK; i++)
+        rc = cli_param(ctx, "dt", params[i]);
+    free(params);
+    if (rc != CLI_OK) {
+        brk_ctx_free(ctx);
+        return rc;
+    }
+    rc = cli_read_map(ctx, map, &g);
+    if (rc != CLI_OK) {
+        brk_ctx_free(ctx);
+        return rc;
+    }
+    w = brk_grid_width(g);
+    h = brk_grid_height(g);
+    n = w * h;
+    dist = malloc((n ? n : 1) * sizeof *dist);
+    img = malloc((n ? n : 1) * sizeof *img);
+    if (!dist || !img) {
+        cli_error(map, "out of memory for %zu x %zu distances", w, h);
+        rc = CLI_FAIL;
+        goto done;
+    }
+    st = brk_dt_manhattan(ctx, g, (uint32_t)maxd, dist, n, 0, 0);
+    if (st != BRK_OK) {
+        rc = cli_fail(ctx, map, st);
+        goto done;
+    }
+    if (brk_grid_count(g, BRK_CELL_OCCUPIED) == 0)
+        fprintf(stderr, "brk: warning: %s: no occupied cell; every distance "
+                        "is %u\n",
+                map, maxd < 65535 ? (unsigned)maxd : 65535u);
+    for (i = 0; i < n; i++)
+        img[i] = dist[i] < 65535u ? (uint16_t)dist[i] : (uint16_t)65535u;
+    st = brk_image_write(ctx, output, img, w, h, 1, 16, 0);
+    if (st != BRK_OK)
+        rc = cli_fail(ctx, output, st);
+done:
+    free(dist);
+    free(img);
+    brk_grid_free(g);
+    brk_ctx_free(ctx);
+    return rc;
 }
