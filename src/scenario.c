@@ -121,7 +121,14 @@ size_t brk_scenario_json(const brk_scenario *sc, char *buffer,
     brki_buf_printf(&b, "{\n  \"generator\": \"%s\",\n",
                     sc->from_carmen ? "brk_perturb_carmen" : "brk_perturb");
     brki_buf_printf(&b, "  \"seed\": %" PRIu64 ",\n", sc->seed);
-    brki_buf_printf(&b, "  \"n_bn\": %u,\n", brk_scenario_n_bn(sc));
+    brki_buf_printf(&b, "  \"n_bn\": %u,\n  ", brk_scenario_n_bn(sc));
+    {
+        double tg = 0;
+        for (i = 1; i < sc->n_parts; i++)
+            tg += sc->parts[i].norm;
+        key_num(&b, "t_global", tg, 0);
+        brki_buf_printf(&b, ",\n");
+    }
     brki_buf_printf(&b, "  ");
     key_num(&b, "occupied_cells", (double)sc->occupied, 1);
     key_num(&b, "unassigned_cells", (double)sc->unassigned, 1);
@@ -145,7 +152,8 @@ size_t brk_scenario_json(const brk_scenario *sc, char *buffer,
     brki_buf_printf(&b, "},\n  \"partitions\": [");
     for (i = 0; i < sc->n_parts; i++) {
         const brki_part *p = &sc->parts[i];
-        brki_buf_printf(&b, "%s\n    {\"label\": %zu, ", i ? "," : "", i + 1);
+        brki_buf_printf(&b, "%s\n    {\"index\": %zu, \"label\": %zu, ",
+                        i ? "," : "", i, i + 1);
         key_num(&b, "cells", (double)p->cells, 1);
         key_num(&b, "fraction", p->fraction, 1);
         key_num(&b, "theta_deg", deg(p->rel_theta), 1);
