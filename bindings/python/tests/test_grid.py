@@ -248,3 +248,26 @@ def test_write_image_16bit(tmp_path):
     assert data.startswith(b"P5")
     with pytest.raises(TypeError):
         libbrk.write_image(str(tmp_path / "y.pgm"), px.astype(np.float32))
+
+
+def test_warning_points_at_the_caller(tmp_path, plan):
+    img = np.where(plan != 0, 0, 254).astype(np.uint8)
+    img[60:100, 70:100] = 205
+    with open(tmp_path / "m.pgm", "wb") as f:
+        f.write(b"P5\n%d %d\n255\n" % (img.shape[1], img.shape[0]))
+        f.write(img.tobytes())
+    (tmp_path / "m.yaml").write_text(
+        "image: m.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\n"
+        "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.25\n")
+    import warnings
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        libbrk.read_map(str(tmp_path / "m.yaml"))
+        libbrk.analyze(str(tmp_path / "m.yaml"), str(tmp_path / "m.yaml"))
+    trap = [x for x in w if issubclass(x.category, libbrk.BrkWarning)]
+    assert len(trap) == 3                     # one per file read
+    assert all(x.filename == __file__ for x in trap)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", libbrk.BrkWarning)
+        with pytest.raises(libbrk.BrkWarning):
+            libbrk.read_map(str(tmp_path / "m.yaml"))

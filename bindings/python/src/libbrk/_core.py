@@ -1070,8 +1070,26 @@ class Registration:
     ``resolution`` (of the reference, used by :meth:`to_json`).
     """
 
-    __slots__ = ("_ptr", "_ctx", "theta", "tx", "ty", "accepted", "reason",
-                 "hypotheses", "parts", "resolution")
+    __slots__ = {
+        "_ptr": "the brk_registration (cffi, freed by the GC)",
+        "_ctx": "the Context it was made with (kept alive)",
+        "theta": "rotation in radians",
+        "tx": "translation in x, cells",
+        "ty": "translation in y, cells",
+        "accepted": "False when the result was judged unreliable",
+        "reason": "why it was rejected; empty when accepted",
+        "hypotheses": "ranked distinct Hypothesis list; [0] is the result",
+        "parts": "every value of the result by name (dict of floats)",
+        "resolution": "metres per cell of the reference (0: unknown)",
+    }
+    theta: float
+    tx: float
+    ty: float
+    accepted: bool
+    reason: str
+    hypotheses: List[Hypothesis]
+    parts: Dict[str, float]
+    resolution: float
 
     def __init__(self) -> None:
         raise TypeError("registrations are made by libbrk.register")
@@ -1320,9 +1338,28 @@ class Report:
     (of the map, used by :meth:`to_json`).
     """
 
-    __slots__ = ("_ptr", "_ctx", "n_bn", "t_global", "unassigned_fraction",
-                 "occupied_cells", "time", "partitions", "rounds", "labels",
-                 "resolution")
+    __slots__ = {
+        "_ptr": "the brk_report (cffi, freed by the GC)",
+        "_ctx": "the Context it was made with (kept alive)",
+        "n_bn": "degree of brokenness: partitions - 1",
+        "t_global": "T_G, sum of the partitions' norms, a fraction",
+        "unassigned_fraction": "share of occupied cells in no partition",
+        "occupied_cells": "#L^M, occupied cells of the map",
+        "time": "wall-clock seconds of the analysis",
+        "partitions": "list of Partition, in the order found",
+        "rounds": "list of Round, one per registration of the loop",
+        "labels": "uint16 (H, W): 0 free, k partition k-1, 65535 unassigned",
+        "resolution": "metres per cell of the map (0: unknown)",
+    }
+    n_bn: int
+    t_global: float
+    unassigned_fraction: float
+    occupied_cells: int
+    time: float
+    partitions: List[Partition]
+    rounds: List[Round]
+    labels: np.ndarray
+    resolution: float
 
     def __init__(self) -> None:
         raise TypeError("reports are made by libbrk.analyze")
@@ -1429,8 +1466,20 @@ class Scenario:
     truth.json.
     """
 
-    __slots__ = ("_ptr", "_ctx", "reference", "map", "labels", "n_bn",
-                 "partitions")
+    __slots__ = {
+        "_ptr": "the brk_scenario (cffi, freed by the GC)",
+        "_ctx": "the Context it was made with (kept alive)",
+        "reference": "Grid built from the true poses",
+        "map": "Grid built from the poses with bump noise",
+        "labels": "uint16 (H, W): the true segment of each map cell",
+        "n_bn": "the true degree of brokenness",
+        "partitions": "the true partitions (Partition list, largest first)",
+    }
+    reference: Grid
+    map: Grid
+    labels: np.ndarray
+    n_bn: int
+    partitions: List[Partition]
 
     def __init__(self) -> None:
         raise TypeError("scenarios are made by libbrk.perturb")
