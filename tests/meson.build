@@ -9,6 +9,7 @@ test_env.set('BRK_SHARED_MAPS', meson.project_source_root() / '..' / 'shared' / 
 
 unit_tests = [
   'ctx',
+  'dt_manhattan',
   'grid',
   'io',
   'params',
