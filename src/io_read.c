@@ -140,7 +140,7 @@ void brki_classify_row(const brki_classify *c, const uint8_t *row,
 void brki_classify_warn(brk_ctx *ctx, const brki_classify *c,
                         const brki_classify_stats *stats)
 {
-    char ft[40];
+    char ft[64];
     if (c->mode != BRKI_MODE_TRINARY || !stats->eight_bit ||
         stats->grey205 == 0)
         return;

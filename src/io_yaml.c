@@ -79,7 +79,7 @@ int brki_parse_double(const char *s, size_t len, double *out)
 
 void brki_format_double(char *buf, size_t cap, double v)
 {
-    int prec;
+    int prec, fixed;
     char tmp[64];
     if (cap == 0)
         return;
@@ -87,10 +87,12 @@ void brki_format_double(char *buf, size_t cap, double v)
         snprintf(buf, cap, "%s", isnan(v) ? ".nan" : v > 0 ? ".inf" : "-.inf");
         return;
     }
-    for (prec = 1; prec <= 17; prec++) {
+    /* Plain decimals for ordinary magnitudes (-10, not -1e+01). */
+    fixed = v == 0.0 || (fabs(v) >= 1e-5 && fabs(v) < 1e15);
+    for (prec = fixed ? 0 : 1; prec <= (fixed ? 25 : 17); prec++) {
         double back;
         char *p;
-        snprintf(tmp, sizeof tmp, "%.*g", prec, v);
+        snprintf(tmp, sizeof tmp, fixed ? "%.*f" : "%.*g", prec, v);
         for (p = tmp; *p; p++)
             if (*p == ',')
                 *p = '.';
@@ -455,7 +457,7 @@ static brk_status parse_yaml(brk_ctx *ctx, const char *name,
 
 static brk_status check_map(brk_ctx *ctx, const char *name, yaml_map *m)
 {
-    char a[40], b[40];
+    char a[64], b[64];
     if (!m->have_image)
         return brki_error(ctx, BRK_E_FORMAT,
                           "%s: missing 'image' (not a map_server YAML?)",
@@ -605,7 +607,7 @@ brk_status brk_grid_write_yaml(brk_ctx *ctx, const brk_grid *grid,
     brk_status st;
     char *ipath = NULL, *derived = NULL, *px_path = NULL;
     uint8_t *px = NULL;
-    char res[40], ox[40], oy[40], oyaw[40];
+    char res[64], ox[64], oy[64], oyaw[64];
     FILE *f;
     const char *p;
     if (!ctx)

@@ -1172,11 +1172,11 @@ static void test_io_numbers_ignore_locale(void **state)
             break;
         }
     assert_status_ok(s->ctx, brk_grid_set_resolution(g, 0.025));
-    assert_status_ok(s->ctx, brk_grid_set_origin(g, -1.25, 1e-7, 0));
+    assert_status_ok(s->ctx, brk_grid_set_origin(g, -10, 1e-7, 0));
     assert_status_ok(s->ctx, brk_grid_write_yaml(s->ctx, g, y, "loc.pgm"));
     t = read_text(y);
     assert_non_null(strstr(t, "resolution: 0.025\n"));
-    assert_non_null(strstr(t, "origin: [-1.25, 1.0e-07, 0]\n"));
+    assert_non_null(strstr(t, "origin: [-10, 1.0e-07, 0]\n"));
     free(t);
     assert_status_ok(s->ctx, brk_grid_read(s->ctx, y, &r));
     assert_true(brk_grid_resolution(r) == 0.025);

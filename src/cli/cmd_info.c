@@ -69,13 +69,15 @@ static void add(text *t, const char *fmt, ...)
 }
 
 /* The shortest text of v that reads back to v, with '.' whatever the
- * locale. */
+ * locale, without an exponent for ordinary magnitudes. */
 static void num(char *buf, size_t cap, double v)
 {
     int prec;
     char *p;
-    for (prec = 1; prec <= 17; prec++) {
-        snprintf(buf, cap, "%.*g", prec, v);
+    double a = fabs(v);
+    int fixed = a == 0.0 || (a >= 1e-5 && a < 1e15);
+    for (prec = fixed ? 0 : 1; prec <= (fixed ? 25 : 17); prec++) {
+        snprintf(buf, cap, fixed ? "%.*f" : "%.*g", prec, v);
         for (p = buf; *p; p++)
             if (*p == ',')
                 *p = '.';
@@ -111,7 +113,7 @@ static void describe(text *t, const char *path, const brk_grid *g, int json)
     size_t fre = brk_grid_count(g, BRK_CELL_FREE);
     size_t unk = brk_grid_count(g, BRK_CELL_UNKNOWN);
     double res = brk_grid_resolution(g), ox, oy, oyaw;
-    char a[40], b[40], c[40];
+    char a[64], b[64], c[64];
     brk_grid_origin(g, &ox, &oy, &oyaw);
     if (json) {
         add(t, "{\"file\": ");

@@ -51,6 +51,12 @@ has "$t/out" "free        29 (30.21%)"
 has "$t/out" "unknown     36 (37.50%)"
 [ -s "$t/err" ] && fail "room.yaml gave warnings: $(cat "$t/err")"
 
+# plain numbers, not exponents
+printf 'image: %s\nresolution: 0.1\norigin: [-10, 250.5, 1.5707963267948966]\n' "$data/room.pgm" > "$t/ten.yaml"
+expect 0 "$BRK" info "$t/ten.yaml"
+has "$t/out" "x -10 m, y 250.5 m, yaw 90.00 deg"
+has "$t/out" "(1.20 x 0.80 m)"
+
 # the bare image: no resolution, same cells
 expect 0 "$BRK" info "$data/room.pgm"
 has "$t/out" "resolution  unknown"
