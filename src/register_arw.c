@@ -35,6 +35,9 @@
 /* The map spans at least this many blocks (bounding-box diagonal) on the
  * level of the global stage. */
 #define GLOBAL_SPAN 24.0
+/* From this level down only the best KEEP_WALKS walks go on. */
+#define KEEP_LEVEL 3
+#define KEEP_WALKS 2
 
 static double wrap(double a)
 {
@@ -61,6 +64,7 @@ typedef struct search {
     hyp *list;
     size_t nlist, cap;
     double same_th, same_u;
+    double none; /* score of a pose that puts every map block off R */
 } search;
 
 static void to_pose(const brki_sim *s, const hyp *h, brk_pose2 *p)
@@ -131,9 +135,20 @@ static void list_insert(search *S, const hyp *h)
     S->list[pos] = *h;
 }
 
+/* Nodes at or below this bound cannot enter the list or matter: the K-th
+ * best distinct score, or CUTOFF of the way from the score of no overlap
+ * (`none`) to the best, whichever is higher. A hypothesis below the cutoff
+ * leaves the best a margin that the confidence treats as clear anyway. */
+#define CUTOFF 0.6
 static double list_threshold(const search *S)
 {
-    return S->nlist == S->cap ? S->list[S->nlist - 1].score : -DBL_MAX;
+    double t = S->nlist == S->cap ? S->list[S->nlist - 1].score : -DBL_MAX;
+    if (S->nlist && S->list[0].score > S->none) {
+        double c = S->list[0].score - CUTOFF * (S->list[0].score - S->none);
+        if (c > t)
+            t = c;
+    }
+    return t;
 }
 
 /* ---- stage 1: branch and bound over shifts, every rotation ---------- */
@@ -161,7 +176,7 @@ static double bnb_bound(bnb *B, int h, long i, long j)
     for (k = 0; k < n; k++) {
         size_t X = (size_t)(B->ox[k] + i + E);
         size_t Y = (size_t)(B->oy[k] + j + E);
-        sum += w[k] * img[Y * B->pw + X];
+        sum += (w ? w[k] : 1.0) * img[Y * B->pw + X];
     }
     B->S->evals += 1.0;
     if (B->S->evals >= B->S->max_evals)
@@ -373,6 +388,12 @@ static brk_status global_stage(search *S, int g, const hyp *guess,
         goto done;
     }
     bnb_pool(&B);
+    {
+        size_t k;
+        S->none = 0.0;
+        for (k = 0; k < lv->n; k++)
+            S->none += (lv->pw ? lv->pw[k] : 1.0) * lv->vout;
+    }
 
     /* top nodes of every rotation, best first */
     for (k = 0; k < nrot; k++) {
@@ -525,9 +546,8 @@ static void polish(search *S, hyp *x, double su)
 {
     const brki_sim *s = S->s;
     double sth = su / s->radius;
-    brki_sim_terms t;
-    x->score = eval_full(S, x, &t);
-    while (su >= 1.0 / 32.0 && S->evals < S->max_evals) {
+    x->score = eval_level(S, 0, x);
+    while (su >= 1.0 / 16.0 && S->evals < S->max_evals) {
         hyp best = *x;
         int m;
         for (m = 0; m < 6; m++) {
@@ -539,7 +559,7 @@ static void polish(search *S, hyp *x, double su)
                 y.ux += sg * su;
             else
                 y.uy += sg * su;
-            y.score = eval_full(S, &y, NULL);
+            y.score = eval_level(S, 0, &y);
             if (y.score > best.score)
                 best = y;
         }
@@ -551,6 +571,8 @@ static void polish(search *S, hyp *x, double su)
         }
     }
     x->th = wrap(x->th);
+    /* ranked by Psi_1 itself */
+    x->score = eval_full(S, x, NULL);
 }
 
 /* ---- entry points ----------------------------------------------------- */
@@ -609,7 +631,7 @@ brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
     int levels, g, l, nwalks, w;
     size_t K, i, j, nres;
     hyp guess, *res = NULL;
-    walk W;
+    walk W, *walks = NULL;
     brki_sim_terms best_t;
 
     if (out)
@@ -642,8 +664,14 @@ brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
                diag / (double)(1 << levels) >= GLOBAL_SPAN)
             levels++;
     }
+#ifdef BRK_ARW_TIMING
+    double T0 = brki_now(), T1, T2, T3, T4;
+#endif
     st = brki_sim_init(ctx, &sim, reference, ref_weight, map, map_mask,
                        levels);
+#ifdef BRK_ARW_TIMING
+    T1 = brki_now();
+#endif
     if (st != BRK_OK)
         return st;
 
@@ -690,27 +718,71 @@ brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
         guess.score = eval_level(&S, g, &guess);
         list_insert(&S, &guess);
     }
+#ifdef BRK_ARW_TIMING
+    T2 = brki_now(); T3 = 0; T4 = 0;
+#endif
 
-    /* stages 2 and 3 */
+    /* stages 2 and 3: every walk through the coarse levels; from level
+     * KEEP_LEVEL down only the best KEEP_WALKS go on (the runner-up is
+     * kept for the margin of the confidence) */
     if ((size_t)nwalks > S.nlist)
         nwalks = (int)S.nlist;
-    nres = 0;
-    for (w = 0; w < nwalks; w++) {
-        hyp x = S.list[w];
-        long iters = (long)brki_param(ctx, BRKI_P_ARW_ITERATIONS);
-        W.nsteps = W.head = 0;
-        for (l = g - 1; l >= 1; l--) {
-            size_t k;
-            arw_level(&S, &W, l, &x, iters);
-            for (k = 0; k < 3 * W.nsteps; k++)
-                W.steps[k] *= 0.5;
-            iters = iters / 2 > 40 ? iters / 2 : 40;
-        }
-        if (g == 0)
-            arw_level(&S, &W, 0, &x, iters);
-        polish(&S, &x, 1.0);
-        res[nres++] = x;
+    walks = brki_calloc(&ctx->alloc, (size_t)(nwalks ? nwalks : 1),
+                        sizeof *walks);
+    if (!walks) {
+        st = brki_error(ctx, BRK_E_NO_MEMORY,
+                        "brk_register_arw: out of memory");
+        goto done;
     }
+    for (w = 0; w < nwalks; w++) {
+        walks[w].hist = W.hist;
+        walks[w].steps = brki_alloc_n(&ctx->alloc, W.hist,
+                                      3 * sizeof *W.steps);
+        if (!walks[w].steps) {
+            st = brki_error(ctx, BRK_E_NO_MEMORY,
+                            "brk_register_arw: out of memory");
+            goto done;
+        }
+        res[w] = S.list[w];
+    }
+    nres = (size_t)nwalks;
+    {
+        long iters = (long)brki_param(ctx, BRKI_P_ARW_ITERATIONS);
+        int first = g - 1 >= 1 ? g - 1 : 0;
+        for (l = first; l >= 0; l--) {
+            if (l == 0 && first != 0)
+                break;
+            for (i = 0; i < nres; i++) {
+                size_t k;
+                arw_level(&S, &walks[i], l, &res[i], iters);
+                for (k = 0; k < 3 * walks[i].nsteps; k++)
+                    walks[i].steps[k] *= 0.5;
+            }
+            iters = iters / 2 > 40 ? iters / 2 : 40;
+            if (l <= KEEP_LEVEL && nres > KEEP_WALKS) {
+                /* best first (stable), then keep the best distinct ones */
+                for (i = 1; i < nres; i++)
+                    for (j = i; j > 0 && res[j].score > res[j - 1].score;
+                         j--) {
+                        hyp th = res[j];
+                        walk tw = walks[j];
+                        res[j] = res[j - 1];
+                        walks[j] = walks[j - 1];
+                        res[j - 1] = th;
+                        walks[j - 1] = tw;
+                    }
+                nres = KEEP_WALKS;
+            }
+        }
+    }
+#ifdef BRK_ARW_TIMING
+    T3 = brki_now();
+#endif
+    for (i = 0; i < nres; i++)
+        polish(&S, &res[i], 1.0);
+#ifdef BRK_ARW_TIMING
+    T3 = brki_now() - T3;
+#endif
     /* rank by Psi_1, merge near duplicates */
     for (i = 1; i < nres; i++)
         for (j = i; j > 0 && res[j].score > res[j - 1].score; j--) {
@@ -736,6 +808,11 @@ brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
         goto done;
     }
 
+#ifdef BRK_ARW_TIMING
+    T4 = brki_now();
+    fprintf(stderr, "timing: init %.1f ms global %.1f ms (g=%d, n=%zu) arw %.1f ms polish %.1f ms evals %.0f\n",
+            1e3*(T1-T0), 1e3*(T2-T1), g, sim.lv[g].n, 1e3*(T4-T2-T3), 1e3*T3, S.evals);
+#endif
     st = brki_registration_new(ctx, nres, &reg);
     if (st != BRK_OK)
         goto done;
@@ -797,6 +874,10 @@ brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
     *out = reg;
     reg = NULL;
 done:
+    if (walks)
+        for (w = 0; w < nwalks; w++)
+            brki_free(&ctx->alloc, walks[w].steps);
+    brki_free(&ctx->alloc, walks);
     brk_registration_free(reg);
     brki_free(&ctx->alloc, S.list);
     brki_free(&ctx->alloc, W.steps);

@@ -51,6 +51,70 @@ static void wdt_l1(float *c, size_t w, size_t h, float cap)
     }
 }
 
+/* The brk_cell codes of row y: the grid's own bytes when they are
+ * contiguous codes, else decoded into buf (width bytes). */
+static const uint8_t *row_codes(const brk_grid *g, size_t y, uint8_t *buf)
+{
+    size_t x;
+    if (g->col_stride == 1 && !(g->flags & BRK_WRAP_NONZERO))
+        return g->data + (ptrdiff_t)y * g->row_stride;
+    for (x = 0; x < g->width; x++)
+        buf[x] = (uint8_t)brki_cell(g, x, y);
+    return buf;
+}
+
+/* The weighted cost image (see the top of the file) from the weights wv:
+ * one exact L1 transform (brki_dt_l1) per distinct weight when there are
+ * few, combined as min(d + pen(w)); the seeded two-pass transform else. */
+static brk_status ref_cost(brk_ctx *ctx, brki_sim *s, const uint8_t *wv,
+                           uint8_t *scratch)
+{
+    size_t n = s->rw * s->rh, i, nw = 0;
+    unsigned char seen[256];
+    uint32_t *dt;
+    float dm = (float)s->dist_max;
+    int w;
+    memset(seen, 0, sizeof seen);
+    for (i = 0; i < n; i++)
+        if (wv[i] && !seen[wv[i]]) {
+            seen[wv[i]] = 1;
+            nw++;
+        }
+    if (nw > 3) {
+        for (i = 0; i < n; i++)
+            s->cost[i] = wv[i] ? (float)((1.0 - wv[i] / 255.0) * s->dist_max)
+                               : dm;
+        wdt_l1(s->cost, s->rw, s->rh, dm);
+        return BRK_OK;
+    }
+    dt = brki_alloc_n(&ctx->alloc, n, sizeof *dt);
+    if (!dt)
+        return brki_error(ctx, BRK_E_NO_MEMORY,
+                          "brk_register_arw: out of memory");
+    for (i = 0; i < n; i++)
+        s->cost[i] = dm;
+    for (w = 255; w > 0; w--) {
+        float pen;
+        if (!seen[w])
+            continue;
+        pen = (float)((1.0 - w / 255.0) * s->dist_max);
+        if (nw == 1) {
+            brki_dt_l1(wv, s->rw, s->rh, (uint32_t)s->dist_max, dt);
+        } else {
+            for (i = 0; i < n; i++)
+                scratch[i] = wv[i] == w;
+            brki_dt_l1(scratch, s->rw, s->rh, (uint32_t)s->dist_max, dt);
+        }
+        for (i = 0; i < n; i++) {
+            float c = (float)dt[i] + pen;
+            if (c < s->cost[i])
+                s->cost[i] = c;
+        }
+    }
+    brki_free(&ctx->alloc, dt);
+    return BRK_OK;
+}
+
 void brki_sim_free(brki_sim *s)
 {
     int l;
@@ -62,7 +126,7 @@ void brki_sim_free(brki_sim *s)
         brki_sim_level *lv = &s->lv[l];
         if (lv->v != s->cost)
             brki_free(a, lv->v);
-        if (l > 0) {
+        if (lv->px != s->mx) {
             brki_free(a, lv->px);
             brki_free(a, lv->py);
             brki_free(a, lv->pw);
@@ -81,47 +145,28 @@ void brki_sim_free(brki_sim *s)
     memset(s, 0, sizeof *s);
 }
 
-/* Reference-side images of one coarse level from the level-0 weights. */
+/* Reference-side images of coarse level l from the block weights and
+ * flags of that level (bwmax: largest weight in the block; bflag: union of
+ * the cells' flags). */
 static brk_status build_ref_level(brk_ctx *ctx, brki_sim *s, int l,
-                                  const uint8_t *wv)
+                                  const uint8_t *bwmax, const uint8_t *bflag,
+                                  size_t bw, size_t bh)
 {
     brki_sim_level *lv = &s->lv[l];
-    size_t f = (size_t)1 << l, bw, bh, x, y, i, n;
-    uint8_t *bwmax, *bflag;
-    float dmax, pen;
-    const brk_allocator *a = &ctx->alloc;
-    bw = (s->rw + f - 1) / f;
-    bh = (s->rh + f - 1) / f;
-    n = bw * bh;
+    size_t f = (size_t)1 << l, i, n = bw * bh;
+    float dmax;
     lv->f = (int)f;
     lv->w = bw;
     lv->h = bh;
-    lv->v = brki_alloc_n(a, n, sizeof *lv->v);
-    bwmax = brki_calloc(a, n, 2);
-    if (!lv->v || !bwmax) {
-        brki_free(a, bwmax);
+    lv->v = brki_alloc_n(&ctx->alloc, n, sizeof *lv->v);
+    if (!lv->v)
         return brki_error(ctx, BRK_E_NO_MEMORY,
                           "brk_register_arw: out of memory (level %d)", l);
-    }
-    bflag = bwmax + n;
-    for (y = 0; y < s->rh; y++) {
-        const uint8_t *wr = wv + y * s->rw;
-        const uint8_t *fr = s->rflag + y * s->rw;
-        size_t row = (y / f) * bw;
-        for (x = 0; x < s->rw; x++) {
-            size_t b = row + x / f;
-            if (wr[x] > bwmax[b])
-                bwmax[b] = wr[x];
-            bflag[b] |= fr[x];
-        }
-    }
     dmax = (float)(s->dist_max / (double)f);
     if (dmax < 3.0f)
         dmax = 3.0f;
-    for (i = 0; i < n; i++) {
-        pen = (float)(1.0 - bwmax[i] / 255.0) * dmax;
-        lv->v[i] = bwmax[i] ? pen : dmax;
-    }
+    for (i = 0; i < n; i++)
+        lv->v[i] = bwmax[i] ? (float)(1.0 - bwmax[i] / 255.0) * dmax : dmax;
     wdt_l1(lv->v, bw, bh, dmax);
     for (i = 0; i < n; i++) {
         double agree = 0.0;
@@ -132,50 +177,102 @@ static brk_status build_ref_level(brk_ctx *ctx, brki_sim *s, int l,
         lv->v[i] = (float)(-lv->v[i] + s->c_lock * agree);
     }
     lv->vout = -dmax;
-    brki_free(a, bwmax);
     return BRK_OK;
 }
 
-/* Map blocks of one coarse level: centroid and number of cells. */
+/* Halves block weights and flags: (w, h) -> (ceil(w/2), ceil(h/2)), in
+ * place (the output never overtakes the input). */
+static void halve(uint8_t *bw8, uint8_t *bf, size_t w, size_t h, size_t *ow,
+                  size_t *oh)
+{
+    size_t nw = (w + 1) / 2, nh = (h + 1) / 2, x, y;
+    for (y = 0; y < nh; y++)
+        for (x = 0; x < nw; x++) {
+            uint8_t m = 0, fl = 0;
+            size_t a, b;
+            for (b = 2 * y; b < 2 * y + 2 && b < h; b++)
+                for (a = 2 * x; a < 2 * x + 2 && a < w; a++) {
+                    if (bw8[b * w + a] > m)
+                        m = bw8[b * w + a];
+                    fl |= bf[b * w + a];
+                }
+            bw8[y * nw + x] = m;
+            bf[y * nw + x] = fl;
+        }
+    *ow = nw;
+    *oh = nh;
+}
+
+/* Keeps every k-th point of a level so that at most BRKI_SIM_SEARCH_CAP
+ * remain (the search needs the shape, not every cell; Psi_1 itself always
+ * takes every cell). Order, and so the rows, are kept. */
+static void thin_level(brki_sim_level *lv)
+{
+    size_t k, i, j;
+    if (lv->n <= BRKI_SIM_SEARCH_CAP)
+        return;
+    k = (lv->n + BRKI_SIM_SEARCH_CAP - 1) / BRKI_SIM_SEARCH_CAP;
+    for (i = 0, j = 0; i < lv->n; i += k, j++) {
+        lv->px[j] = lv->px[i];
+        lv->py[j] = lv->py[i];
+        if (lv->pw)
+            lv->pw[j] = lv->pw[i] * (double)k;
+    }
+    lv->n = j;
+}
+
+/* Map blocks of level l from the points of level l-1, which come in rows
+ * of blocks (raster order of their rows): weighted centroids and weights. */
 static brk_status build_map_level(brk_ctx *ctx, brki_sim *s, int l)
 {
     brki_sim_level *lv = &s->lv[l];
-    size_t f = (size_t)1 << l, bw, bh, i, n, k;
+    const brki_sim_level *pv = &s->lv[l - 1];
+    size_t f = (size_t)1 << l, bw, i, n = 0, k, ntouch = 0;
     double *acc;
+    size_t *touch;
+    long row = -1;
     const brk_allocator *a = &ctx->alloc;
     bw = (s->mw + f - 1) / f;
-    bh = (s->mh + f - 1) / f;
-    acc = brki_calloc(a, bw * bh, 3 * sizeof *acc);
-    if (!acc)
-        return brki_error(ctx, BRK_E_NO_MEMORY,
-                          "brk_register_arw: out of memory (level %d)", l);
-    for (i = 0; i < s->n0; i++) {
-        size_t b = ((size_t)s->my[i] / f) * bw + (size_t)s->mx[i] / f;
-        acc[3 * b] += 1.0;
-        acc[3 * b + 1] += s->mx[i];
-        acc[3 * b + 2] += s->my[i];
-    }
-    n = 0;
-    for (i = 0; i < bw * bh; i++)
-        n += acc[3 * i] > 0.0;
-    lv->n = n;
-    lv->px = brki_alloc_n(a, n, sizeof *lv->px);
-    lv->py = brki_alloc_n(a, n, sizeof *lv->py);
-    lv->pw = brki_alloc_n(a, n, sizeof *lv->pw);
-    if (!lv->px || !lv->py || !lv->pw) {
+    acc = brki_calloc(a, bw, 3 * sizeof *acc);
+    touch = brki_alloc_n(a, bw, sizeof *touch);
+    lv->px = brki_alloc_n(a, pv->n, sizeof *lv->px);
+    lv->py = brki_alloc_n(a, pv->n, sizeof *lv->py);
+    lv->pw = brki_alloc_n(a, pv->n, sizeof *lv->pw);
+    if (!acc || !touch || !lv->px || !lv->py || !lv->pw) {
         brki_free(a, acc);
+        brki_free(a, touch);
         return brki_error(ctx, BRK_E_NO_MEMORY,
                           "brk_register_arw: out of memory (level %d)", l);
     }
-    for (i = 0, k = 0; i < bw * bh; i++) {
-        if (acc[3 * i] > 0.0) {
-            lv->pw[k] = acc[3 * i];
-            lv->px[k] = acc[3 * i + 1] / acc[3 * i];
-            lv->py[k] = acc[3 * i + 2] / acc[3 * i];
-            k++;
+    for (i = 0; i <= pv->n; i++) {
+        long r = i < pv->n ? (long)(pv->py[i] / (double)f) : -2;
+        double w;
+        size_t b;
+        if (r != row) {
+            for (k = 0; k < ntouch; k++) {
+                double *c = acc + 3 * touch[k];
+                lv->pw[n] = c[0];
+                lv->px[n] = c[1] / c[0];
+                lv->py[n] = c[2] / c[0];
+                n++;
+                c[0] = c[1] = c[2] = 0.0;
+            }
+            ntouch = 0;
+            row = r;
         }
+        if (i == pv->n)
+            break;
+        w = pv->pw ? pv->pw[i] : 1.0;
+        b = (size_t)(pv->px[i] / (double)f);
+        if (acc[3 * b] == 0.0)
+            touch[ntouch++] = b;
+        acc[3 * b] += w;
+        acc[3 * b + 1] += w * pv->px[i];
+        acc[3 * b + 2] += w * pv->py[i];
     }
+    lv->n = n;
     brki_free(a, acc);
+    brki_free(a, touch);
     return BRK_OK;
 }
 
@@ -184,11 +281,12 @@ brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
                          const uint8_t *map_mask, int levels)
 {
     const brk_allocator *a = &ctx->alloc;
-    size_t x, y, i, n, known = 0, kin = 0;
-    uint8_t *wv = NULL;
+    size_t x, y, i, n, known = 0, kin = 0, cw, ch;
+    uint8_t *wv = NULL, *bf = NULL, *rowbuf = NULL;
     uint32_t *dt = NULL;
     brk_status st = BRK_OK;
     double sx = 0, sy = 0, r2 = 0;
+    size_t x0 = (size_t)-1, y0 = (size_t)-1, x1 = 0, y1 = 0, D;
     int l;
 
     memset(s, 0, sizeof *s);
@@ -201,141 +299,63 @@ brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
     s->mh = map->height;
     n = s->rw * s->rh;
 
-    /* ---- reference, level 0 ---- */
-    wv = brki_malloc(a, n ? n : 1);
-    s->rflag = brki_malloc(a, n ? n : 1);
-    s->cost = brki_alloc_n(a, n ? n : 1, sizeof *s->cost);
-    s->agrw = brki_alloc_n(a, n ? n : 1, sizeof *s->agrw);
-    dt = brki_alloc_n(a, n ? n : 1, sizeof *dt);
-    if (!wv || !s->rflag || !s->cost || !s->agrw || !dt) {
-        st = brki_error(ctx, BRK_E_NO_MEMORY,
-                        "brk_register_arw: out of memory (%zu x %zu "
-                        "reference)", s->rw, s->rh);
-        goto done;
-    }
-    for (y = 0; y < s->rh; y++) {
-        for (x = 0; x < s->rw; x++) {
-            int c = brki_cell(ref, x, y);
-            uint8_t w = 0, fl = 0;
-            i = y * s->rw + x;
-            if (c == BRK_CELL_OCCUPIED) {
-                w = ref_weight ? ref_weight[i] : 255;
-                fl = BRKI_SIM_KNOWN;
-            } else if (c == BRK_CELL_FREE) {
-                fl = BRKI_SIM_KNOWN | BRKI_SIM_FREE;
-            }
-            wv[i] = w;
-            s->rflag[i] = fl;
-            s->nref += w > 0;
-        }
-    }
-    if (s->nref == 0) {
-        st = brki_error(ctx, BRK_E_EMPTY,
-                        "brk_register_arw: the reference has no occupied "
-                        "cell%s", ref_weight ? " of nonzero weight" : "");
-        goto done;
-    }
-    brki_dt_l1(wv, s->rw, s->rh, 2u, dt);
-    for (i = 0; i < n; i++) {
-        if (dt[i] <= 1u)
-            s->rflag[i] |= BRKI_SIM_INLIER;
-        if (s->rflag[i] & BRKI_SIM_KNOWN) {
-            known++;
-            kin += dt[i] <= 1u;
-        }
-        s->cost[i] = wv[i] ? (float)((1.0 - wv[i] / 255.0) * s->dist_max)
-                           : (float)s->dist_max;
-        s->agrw[i] = (float)(wv[i] / 255.0);
-    }
-    wdt_l1(s->cost, s->rw, s->rh, (float)s->dist_max);
-    s->chance_inlier = known ? (double)kin / (double)known : 0.0;
-
-    /* reference cells bucketed for the reference-to-map half */
-    s->bw = (s->rw + BRKI_SIM_BUCKET - 1) / BRKI_SIM_BUCKET;
-    s->bh = (s->rh + BRKI_SIM_BUCKET - 1) / BRKI_SIM_BUCKET;
-    s->bstart = brki_calloc(a, s->bw * s->bh + 1, sizeof *s->bstart);
-    s->refx = brki_alloc_n(a, s->nref, sizeof *s->refx);
-    s->refy = brki_alloc_n(a, s->nref, sizeof *s->refy);
-    s->refw = brki_alloc_n(a, s->nref, sizeof *s->refw);
-    if (!s->bstart || !s->refx || !s->refy || !s->refw) {
-        st = brki_error(ctx, BRK_E_NO_MEMORY,
-                        "brk_register_arw: out of memory (reference cells)");
-        goto done;
-    }
-    for (i = 0; i < n; i++)
-        if (wv[i]) {
-            size_t b = (i / s->rw / BRKI_SIM_BUCKET) * s->bw +
-                       (i % s->rw) / BRKI_SIM_BUCKET;
-            s->bstart[b + 1]++;
-        }
-    for (i = 0; i < s->bw * s->bh; i++)
-        s->bstart[i + 1] += s->bstart[i];
-    {
-        size_t *fill = brki_alloc_n(a, s->bw * s->bh + 1, sizeof *fill);
-        if (!fill) {
-            st = brki_error(ctx, BRK_E_NO_MEMORY,
-                            "brk_register_arw: out of memory");
-            goto done;
-        }
-        memcpy(fill, s->bstart, (s->bw * s->bh + 1) * sizeof *fill);
-        for (i = 0; i < n; i++)
-            if (wv[i]) {
-                size_t b = (i / s->rw / BRKI_SIM_BUCKET) * s->bw +
-                           (i % s->rw) / BRKI_SIM_BUCKET;
-                size_t k = fill[b]++;
-                s->refx[k] = (int32_t)(i % s->rw);
-                s->refy[k] = (int32_t)(i / s->rw);
-                s->refw[k] = (float)(wv[i] / 255.0);
-            }
-        brki_free(a, fill);
-    }
-
-    /* ---- map, level 0 ---- */
-    brki_free(a, dt);
-    dt = NULL;
-    brki_free(a, wv);
-    n = s->mw * s->mh;
-    wv = brki_malloc(a, n ? n : 1);
-    if (!wv) {
+    /* ---- map, level 0: the participating cells in raster order ---- */
+    rowbuf = brki_malloc(a, (s->mw > s->rw ? s->mw : s->rw) + 1);
+    if (!rowbuf) {
         st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out of "
-                        "memory (%zu x %zu map)", s->mw, s->mh);
+                        "memory");
         goto done;
     }
-    for (y = 0; y < s->mh; y++)
-        for (x = 0; x < s->mw; x++) {
-            i = y * s->mw + x;
-            wv[i] = brki_occupied(map, x, y) && (!map_mask || map_mask[i]);
-            s->n0 += wv[i];
-        }
+    for (y = 0; y < s->mh; y++) {
+        const uint8_t *row = row_codes(map, y, rowbuf);
+        const uint8_t *mrow = map_mask ? map_mask + y * s->mw : NULL;
+        for (x = 0; x < s->mw; x++)
+            if (row[x] == BRK_CELL_OCCUPIED && (!mrow || mrow[x])) {
+                s->n0++;
+                if (x < x0) x0 = x;
+                if (x > x1) x1 = x;
+                if (y < y0) y0 = y;
+                if (y > y1) y1 = y;
+            }
+    }
     if (s->n0 == 0) {
         st = brki_error(ctx, BRK_E_EMPTY,
                         "brk_register_arw: the map has no occupied cell%s",
                         map_mask ? " inside map_mask" : "");
         goto done;
     }
+    D = (size_t)s->dist_max + 1;
+    s->mdx0 = x0 > D ? x0 - D : 0;
+    s->mdy0 = y0 > D ? y0 - D : 0;
+    s->mdw = (x1 + D < s->mw ? x1 + D + 1 : s->mw) - s->mdx0;
+    s->mdh = (y1 + D < s->mh ? y1 + D + 1 : s->mh) - s->mdy0;
     s->mx = brki_alloc_n(a, s->n0, sizeof *s->mx);
     s->my = brki_alloc_n(a, s->n0, sizeof *s->my);
-    s->mdt = brki_alloc_n(a, n, sizeof *s->mdt);
-    if (!s->mx || !s->my || !s->mdt) {
+    s->mdt = brki_alloc_n(a, s->mdw * s->mdh, sizeof *s->mdt);
+    wv = brki_calloc(a, s->mdw * s->mdh, 1);
+    if (!s->mx || !s->my || !s->mdt || !wv) {
         st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out of "
                         "memory (%zu x %zu map)", s->mw, s->mh);
         goto done;
     }
-    s->bx0 = s->by0 = 1e300;
-    s->bx1 = s->by1 = -1e300;
-    for (i = 0, x = 0; i < n; i++)
-        if (wv[i]) {
-            double px = (double)(i % s->mw), py = (double)(i / s->mw);
-            s->mx[x] = px;
-            s->my[x] = py;
-            x++;
-            sx += px;
-            sy += py;
-            if (px < s->bx0) s->bx0 = px;
-            if (px > s->bx1) s->bx1 = px;
-            if (py < s->by0) s->by0 = py;
-            if (py > s->by1) s->by1 = py;
-        }
+    i = 0;
+    for (y = y0; y <= y1; y++) {
+        const uint8_t *row = row_codes(map, y, rowbuf);
+        const uint8_t *mrow = map_mask ? map_mask + y * s->mw : NULL;
+        for (x = x0; x <= x1; x++)
+            if (row[x] == BRK_CELL_OCCUPIED && (!mrow || mrow[x])) {
+                s->mx[i] = (double)x;
+                s->my[i] = (double)y;
+                i++;
+                sx += (double)x;
+                sy += (double)y;
+                wv[(y - s->mdy0) * s->mdw + (x - s->mdx0)] = 1;
+            }
+    }
+    s->bx0 = (double)x0;
+    s->by0 = (double)y0;
+    s->bx1 = (double)x1;
+    s->by1 = (double)y1;
     s->cx = sx / (double)s->n0;
     s->cy = sy / (double)s->n0;
     for (i = 0; i < s->n0; i++)
@@ -344,7 +364,117 @@ brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
     s->radius = sqrt(r2 / (double)s->n0);
     if (s->radius < 1.0)
         s->radius = 1.0;
-    brki_dt_l1(wv, s->mw, s->mh, (uint32_t)s->dist_max, s->mdt);
+    brki_dt_l1(wv, s->mdw, s->mdh, (uint32_t)s->dist_max, s->mdt);
+    brki_free(a, wv);
+    wv = NULL;
+
+    /* ---- reference, level 0 ---- */
+    wv = brki_malloc(a, n ? n : 1);
+    bf = brki_malloc(a, n ? n : 1);
+    s->rflag = brki_malloc(a, n ? n : 1);
+    s->cost = brki_alloc_n(a, n ? n : 1, sizeof *s->cost);
+    s->agrw = brki_alloc_n(a, n ? n : 1, sizeof *s->agrw);
+    s->lv[0].v = brki_alloc_n(a, n ? n : 1, sizeof *s->lv[0].v);
+    s->bw = (s->rw + BRKI_SIM_BUCKET - 1) / BRKI_SIM_BUCKET;
+    s->bh = (s->rh + BRKI_SIM_BUCKET - 1) / BRKI_SIM_BUCKET;
+    s->bstart = brki_calloc(a, s->bw * s->bh + 1, sizeof *s->bstart);
+    s->nlevels = 1;
+    if (!wv || !bf || !s->rflag || !s->cost || !s->agrw || !s->lv[0].v ||
+        !s->bstart) {
+        st = brki_error(ctx, BRK_E_NO_MEMORY,
+                        "brk_register_arw: out of memory (%zu x %zu "
+                        "reference)", s->rw, s->rh);
+        goto done;
+    }
+    for (y = 0; y < s->rh; y++) {
+        const uint8_t *row = row_codes(ref, y, rowbuf);
+        const uint8_t *wrow = ref_weight ? ref_weight + y * s->rw : NULL;
+        uint8_t *wo = wv + y * s->rw, *fo = s->rflag + y * s->rw;
+        size_t *bcount = s->bstart + (y / BRKI_SIM_BUCKET) * s->bw + 1;
+        for (x = 0; x < s->rw; x++) {
+            int c = row[x];
+            uint8_t w = 0, fl = 0;
+            if (c == BRK_CELL_OCCUPIED) {
+                w = wrow ? wrow[x] : 255;
+                fl = BRKI_SIM_KNOWN;
+                if (w)
+                    bcount[x / BRKI_SIM_BUCKET]++;
+            } else if (c == BRK_CELL_FREE) {
+                fl = BRKI_SIM_KNOWN | BRKI_SIM_FREE;
+            }
+            wo[x] = w;
+            fo[x] = fl;
+        }
+    }
+    for (i = 0; i < s->bw * s->bh; i++)
+        s->bstart[i + 1] += s->bstart[i];
+    s->nref = s->bstart[s->bw * s->bh];
+    if (s->nref == 0) {
+        st = brki_error(ctx, BRK_E_EMPTY,
+                        "brk_register_arw: the reference has no occupied "
+                        "cell%s", ref_weight ? " of nonzero weight" : "");
+        goto done;
+    }
+    st = ref_cost(ctx, s, wv, bf);
+    if (st != BRK_OK)
+        goto done;
+    if (ref_weight) {
+        /* inliers: within 1 cell of any cell of nonzero weight */
+        dt = brki_alloc_n(a, n, sizeof *dt);
+        if (!dt) {
+            st = brki_error(ctx, BRK_E_NO_MEMORY,
+                            "brk_register_arw: out of memory");
+            goto done;
+        }
+        brki_dt_l1(wv, s->rw, s->rh, 2u, dt);
+    }
+    for (i = 0; i < n; i++) {
+        uint8_t fl = s->rflag[i];
+        double agree = wv[i] / 255.0;
+        s->agrw[i] = (float)agree;
+        if (dt ? dt[i] <= 1u : s->cost[i] <= 1.0f)
+            fl |= BRKI_SIM_INLIER;
+        s->rflag[i] = fl;
+        if (fl & BRKI_SIM_KNOWN) {
+            known++;
+            kin += (fl & BRKI_SIM_INLIER) != 0;
+        }
+        if (!wv[i] && (fl & BRKI_SIM_FREE))
+            agree = -1.0;
+        s->lv[0].v[i] = (float)(-s->cost[i] + s->c_lock * agree);
+    }
+    s->chance_inlier = known ? (double)kin / (double)known : 0.0;
+
+    /* reference cells bucketed for the reference-to-map half */
+    s->refx = brki_alloc_n(a, s->nref, sizeof *s->refx);
+    s->refy = brki_alloc_n(a, s->nref, sizeof *s->refy);
+    s->refw = brki_alloc_n(a, s->nref, sizeof *s->refw);
+    if (!s->refx || !s->refy || !s->refw) {
+        st = brki_error(ctx, BRK_E_NO_MEMORY,
+                        "brk_register_arw: out of memory (reference cells)");
+        goto done;
+    }
+    {
+        size_t *fill = brki_alloc_n(a, s->bw * s->bh + 1, sizeof *fill);
+        if (!fill) {
+            st = brki_error(ctx, BRK_E_NO_MEMORY,
+                            "brk_register_arw: out of memory");
+            goto done;
+        }
+        memcpy(fill, s->bstart, (s->bw * s->bh + 1) * sizeof *fill);
+        for (y = 0; y < s->rh; y++) {
+            const uint8_t *wrow = wv + y * s->rw;
+            size_t *frow = fill + (y / BRKI_SIM_BUCKET) * s->bw;
+            for (x = 0; x < s->rw; x++)
+                if (wrow[x]) {
+                    size_t k = frow[x / BRKI_SIM_BUCKET]++;
+                    s->refx[k] = (int32_t)x;
+                    s->refy[k] = (int32_t)y;
+                    s->refw[k] = (float)(wrow[x] / 255.0);
+                }
+        }
+        brki_free(a, fill);
+    }
 
     /* ---- level 0 as the first level ---- */
     s->lv[0].f = 1;
@@ -355,46 +485,43 @@ brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
     s->lv[0].py = s->my;
     s->lv[0].pw = NULL;
     s->lv[0].vout = (float)-s->dist_max;
-    s->lv[0].v = brki_alloc_n(a, s->rw * s->rh, sizeof *s->lv[0].v);
-    s->nlevels = 1;
-    if (!s->lv[0].v) {
-        st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out of "
-                        "memory");
-        goto done;
-    }
-    for (i = 0; i < s->rw * s->rh; i++) {
-        double agree = s->agrw[i];
-        if (agree == 0.0 && (s->rflag[i] & BRKI_SIM_FREE))
-            agree = -1.0;
-        s->lv[0].v[i] = (float)(-s->cost[i] + s->c_lock * agree);
+    if (s->n0 > BRKI_SIM_SEARCH_CAP) {
+        s->lv[0].px = brki_alloc_n(a, s->n0, sizeof *s->lv[0].px);
+        s->lv[0].py = brki_alloc_n(a, s->n0, sizeof *s->lv[0].py);
+        if (!s->lv[0].px || !s->lv[0].py) {
+            st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out "
+                            "of memory");
+            goto done;
+        }
+        memcpy(s->lv[0].px, s->mx, s->n0 * sizeof *s->mx);
+        memcpy(s->lv[0].py, s->my, s->n0 * sizeof *s->my);
     }
 
-    /* ---- coarse levels ---- */
-    brki_free(a, wv);
-    wv = brki_malloc(a, s->rw * s->rh);
-    if (!wv) {
-        st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out of "
-                        "memory");
-        goto done;
-    }
-    for (i = 0; i < s->rw * s->rh; i++)
-        wv[i] = (uint8_t)(s->agrw[i] * 255.0f + 0.5f);
+    /* ---- coarse levels: weights and flags halved level by level ---- */
+    memcpy(bf, s->rflag, n);
+    cw = s->rw;
+    ch = s->rh;
     if (levels > BRKI_SIM_MAX_LEVELS)
         levels = BRKI_SIM_MAX_LEVELS;
     for (l = 1; l < levels; l++) {
-        size_t f = (size_t)1 << l;
-        if (f > 2 * (s->rw > s->rh ? s->rw : s->rh))
+        if (cw == 1 && ch == 1)
             break;
+        halve(wv, bf, cw, ch, &cw, &ch);
         s->nlevels = l + 1;
-        st = build_ref_level(ctx, s, l, wv);
+        st = build_ref_level(ctx, s, l, wv, bf, cw, ch);
         if (st == BRK_OK)
             st = build_map_level(ctx, s, l);
         if (st != BRK_OK)
             goto done;
     }
+    /* thinned only now: each level is built from the full one below */
+    for (l = 0; l < s->nlevels; l++)
+        thin_level(&s->lv[l]);
 done:
     brki_free(a, wv);
+    brki_free(a, bf);
     brki_free(a, dt);
+    brki_free(a, rowbuf);
     if (st != BRK_OK)
         brki_sim_free(s);
     return st;
@@ -479,7 +606,8 @@ void brki_sim_eval(const brki_sim *s, const brk_pose2 *pose,
     maxx += ext;
     maxy += ext;
     if (maxx >= 0 && maxy >= 0 && minx < W && miny < H) {
-        double MW = (double)s->mw, MH = (double)s->mh;
+        double MW = (double)s->mdw, MH = (double)s->mdh;
+        double ox = (double)s->mdx0, oy = (double)s->mdy0;
         uint32_t dmax = (uint32_t)s->dist_max;
         bx0 = minx < 0 ? 0 : (long)(minx / BRKI_SIM_BUCKET);
         by0 = miny < 0 ? 0 : (long)(miny / BRKI_SIM_BUCKET);
@@ -491,10 +619,10 @@ void brki_sim_eval(const brki_sim *s, const brk_pose2 *pose,
                 for (k = s->bstart[b]; k < s->bstart[b + 1]; k++) {
                     double rx = s->refx[k] - pose->tx;
                     double ry = s->refy[k] - pose->ty;
-                    double mx = c * rx + sn * ry + 0.5;
-                    double my = -sn * rx + c * ry + 0.5;
+                    double mx = c * rx + sn * ry + 0.5 - ox;
+                    double my = -sn * rx + c * ry + 0.5 - oy;
                     if (mx >= 0.0 && my >= 0.0 && mx < MW && my < MH) {
-                        uint32_t d = s->mdt[(size_t)my * s->mw + (size_t)mx];
+                        uint32_t d = s->mdt[(size_t)my * s->mdw + (size_t)mx];
                         if (d < dmax)
                             d_ref += s->refw[k] * (double)d;
                     }

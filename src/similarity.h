@@ -54,13 +54,17 @@ typedef struct brki_sim {
     size_t mw, mh;
     size_t n0;      /* participating occupied map cells                   */
     double *mx, *my;
-    uint32_t *mdt;  /* min(dist_max, L1 distance to a participating cell) */
+    uint32_t *mdt;  /* min(dist_max, L1 distance to a participating cell),
+                       on the window mdx0, mdy0, mdw x mdh of the map      */
+    size_t mdx0, mdy0, mdw, mdh;
     double cx, cy;  /* centroid of the participating cells                */
     double radius;  /* their RMS distance from the centroid (>= 1)        */
     double bx0, by0, bx1, by1; /* their bounding box                     */
 } brki_sim;
 
 #define BRKI_SIM_BUCKET 32
+/* Largest number of points a level keeps for the search. */
+#define BRKI_SIM_SEARCH_CAP 6000
 
 /* The parts of Psi_1 at one pose (level 0). */
 typedef struct brki_sim_terms {
