@@ -110,7 +110,13 @@ $(B)/brk: $(CLI_OBJ) $(B)/libbrk.a
 # an empty Requires.private line is dropped.
 PC_LIBDIR = $(patsubst $(PREFIX)/%,$${prefix}/%,$(LIBDIR))
 PC_INCLUDEDIR = $(patsubst $(PREFIX)/%,$${prefix}/%,$(INCLUDEDIR))
-$(B)/libbrk.pc: src/libbrk.pc.in include/brk.h Makefile
+# pc.vars changes whenever PREFIX, LIBDIR, ... do, so that libbrk.pc is
+# remade for `make install PREFIX=...` after a build with another PREFIX.
+PC_VARS = $(PREFIX)|$(PC_LIBDIR)|$(PC_INCLUDEDIR)|$(VERSION)|$(REQUIRES_PRIVATE)
+$(B)/pc.vars: FORCE
+	@mkdir -p $(@D)
+	@echo '$(PC_VARS)' | cmp -s - $@ || echo '$(PC_VARS)' > $@
+$(B)/libbrk.pc: src/libbrk.pc.in $(B)/pc.vars Makefile
 	@mkdir -p $(@D)
 	sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@LIBDIR@|$(PC_LIBDIR)|' \
 	    -e 's|@INCLUDEDIR@|$(PC_INCLUDEDIR)|' -e 's|@VERSION@|$(VERSION)|' \
@@ -219,3 +225,5 @@ uninstall:
 
 clean:
 	rm -rf $(B)
+
+FORCE:
