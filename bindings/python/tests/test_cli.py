@@ -71,15 +71,35 @@ def test_cli_register_json_bytes(brk_tool, map_pair):
     assert cli.decode().rstrip("\n") == py
 
 
-def test_cli_dt_equal(brk_tool, tmp_path, map_pair):
+def read_pgm16(path):
+    """A binary PGM (P5) with maxval > 255: big-endian 16-bit samples."""
+    data = open(path, "rb").read()
+    fields, pos = [], 0
+    while len(fields) < 4:
+        while data[pos:pos + 1].isspace():
+            pos += 1
+        if data[pos:pos + 1] == b"#":
+            pos = data.index(b"\n", pos) + 1
+            continue
+        end = pos
+        while not data[end:end + 1].isspace():
+            end += 1
+        fields.append(data[pos:end])
+        pos = end
+    assert fields[0] == b"P5" and int(fields[3]) > 255
+    w, h = int(fields[1]), int(fields[2])
+    return np.frombuffer(data[pos + 1:], ">u2", count=w * h).reshape(h, w)
+
+
+@pytest.mark.parametrize("max_dist", [None, 5])
+def test_cli_dt_equal(brk_tool, tmp_path, map_pair, max_dist):
     need(brk_tool, "dt")
-    cv2 = pytest.importorskip("cv2")
     ref, _ = map_pair
-    out = str(tmp_path / "dt.png")
-    run(brk_tool, "dt", "-o", out, ref)
-    img = cv2.imread(out, cv2.IMREAD_UNCHANGED)
-    d = libbrk.dt_manhattan(ref)
-    np.testing.assert_array_equal(img, np.minimum(d, 65535))
+    out = str(tmp_path / "dt.pgm")
+    extra = [] if max_dist is None else ["-m", max_dist]
+    run(brk_tool, "dt", *extra, "-o", out, ref)
+    d = libbrk.dt_manhattan(ref, max_dist)
+    np.testing.assert_array_equal(read_pgm16(out), np.minimum(d, 65535))
 
 
 def test_cli_perturb_truth_bytes(brk_tool, tmp_path, example_map):

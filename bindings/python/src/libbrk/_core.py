@@ -148,7 +148,7 @@ class NoMemory(BrkError, MemoryError):
     """BRK_E_NO_MEMORY: an allocation failed (also a ``MemoryError``)."""
 
 
-class BrkIOError(BrkError, OSError):
+class BrkIOError(BrkError, OSError):  # type: ignore[misc]
     """BRK_E_IO: a file could not be opened, read or written (an
     ``OSError``; ``errno`` is not set, the C library reports the cause in
     the message)."""
@@ -620,6 +620,12 @@ class Grid:
     """
 
     __slots__ = ("_ptr", "_ctx", "_keep", "_array", "_copied", "_address")
+    _ptr: Any
+    _ctx: "Context"
+    _keep: Any
+    _array: Optional[np.ndarray]
+    _copied: bool
+    _address: int
 
     def __init__(self) -> None:
         raise TypeError(
@@ -1082,6 +1088,8 @@ class Registration:
         "parts": "every value of the result by name (dict of floats)",
         "resolution": "metres per cell of the reference (0: unknown)",
     }
+    _ptr: Any
+    _ctx: "Context"
     theta: float
     tx: float
     ty: float
@@ -1351,6 +1359,8 @@ class Report:
         "labels": "uint16 (H, W): 0 free, k partition k-1, 65535 unassigned",
         "resolution": "metres per cell of the map (0: unknown)",
     }
+    _ptr: Any
+    _ctx: "Context"
     n_bn: int
     t_global: float
     unassigned_fraction: float
@@ -1475,6 +1485,8 @@ class Scenario:
         "n_bn": "the true degree of brokenness",
         "partitions": "the true partitions (Partition list, largest first)",
     }
+    _ptr: Any
+    _ctx: "Context"
     reference: Grid
     map: Grid
     labels: np.ndarray
