@@ -5,7 +5,7 @@
 #   make check              every tests/test_* and tests/test_cli.sh
 #   make check-all          check + check-python + check-matlab (where present)
 #   make install            PREFIX=/usr/local DESTDIR= (LIBDIR, BINDIR, ... too)
-#   make man-lint bench mex python uninstall clean
+#   make man-lint bench mex python example-maps uninstall clean
 #
 # Private build directory: make B=/tmp/build-me check
 
@@ -75,7 +75,7 @@ TEST_ENV = BRK_TEST_DATA=$(CURDIR)/tests/data BRK_SHARED_MAPS=$(BRK_SHARED_MAPS)
            CMOCKA_MESSAGE_OUTPUT=$(CMOCKA_MESSAGE_OUTPUT)
 
 .PHONY: all lib cli tests check check-python check-matlab \
-        check-all install uninstall clean man-lint bench mex python
+        check-all install uninstall clean man-lint bench mex python example-maps
 .DELETE_ON_ERROR:
 
 all: lib cli $(B)/libbrk.pc
@@ -185,6 +185,13 @@ mex:
 
 python:
 	$(PYTHON) -m pip install ./bindings/python
+
+# The broken example of the README's first command, made by the generator
+# from a shipped map with a fixed seed (same bytes every time).
+EXAMPLE_SEED ?= 7
+example-maps: $(B)/brk
+	$(B)/brk perturb -q -s $(EXAMPLE_SEED) --bumps 2 \
+	  examples/tb3-world/map.yaml examples/tb3-world-broken
 
 $(B)/bench/%: bench/%.c $(B)/libbrk.a
 	@mkdir -p $(@D)
