@@ -271,3 +271,24 @@ def test_warning_points_at_the_caller(tmp_path, plan):
         warnings.simplefilter("error", libbrk.BrkWarning)
         with pytest.raises(libbrk.BrkWarning):
             libbrk.read_map(str(tmp_path / "m.yaml"))
+
+
+def test_grid_from_broadcast_and_bytes_arrays():
+    row = np.array([0, 1, 0, 0, 1], np.uint8)
+    b = np.broadcast_to(row, (4, 5))          # row stride 0
+    g = libbrk.Grid.from_array(b)
+    assert not g.copied and g._address == b.ctypes.data
+    np.testing.assert_array_equal(g.to_array(), np.tile(row, (4, 1)))
+    np.testing.assert_array_equal(libbrk.dt_manhattan(b),
+                                  np.tile([1, 0, 1, 1, 0], (4, 1)))
+    raw = bytes([0, 1, 2, 0, 0, 1])           # read-only memory
+    a = np.frombuffer(raw, np.uint8).reshape(2, 3)
+    g = libbrk.Grid.from_array(a, nonzero=False)
+    assert not g.copied and g.counts == {"free": 3, "occupied": 2,
+                                         "unknown": 1}
+
+
+def test_grid_over_max_cells_raises():
+    ctx = libbrk.Context(max_cells=50)
+    with pytest.raises(libbrk.TooLarge):
+        libbrk.Grid.from_array(np.zeros((10, 10), np.uint8), context=ctx)
