@@ -146,7 +146,7 @@ check: $(TESTS) $(B)/brk
 	  else fail=$$((fail+1)); failed="$$failed $$t"; fi; \
 	done; \
 	echo "== tests/test_cli.sh"; \
-	if BRK=$(CURDIR)/$(B)/brk $(TEST_ENV) sh tests/test_cli.sh; then \
+	if BRK=$(abspath $(B))/brk $(TEST_ENV) sh tests/test_cli.sh; then \
 	  pass=$$((pass+1)); else fail=$$((fail+1)); failed="$$failed cli"; fi; \
 	[ -z "$$failed" ] || echo "failed:$$failed"; \
 	echo "check: $$pass passed, $$fail failed"; \
@@ -160,15 +160,15 @@ check-python: $(B)/brk
 	  set -e; \
 	  $(PYTHON) -m venv --system-site-packages $(B)/venv; \
 	  $(B)/venv/bin/python -m pip install -q ./bindings/python; \
-	  cd bindings/python && BRK=$(CURDIR)/$(B)/brk $(TEST_ENV) \
-	    $(CURDIR)/$(B)/venv/bin/python -m pytest -q tests; \
+	  cd bindings/python && BRK=$(abspath $(B))/brk $(TEST_ENV) \
+	    $(abspath $(B))/venv/bin/python -m pytest -q tests; \
 	else echo "check-python: no bindings/python package yet, nothing to test"; fi
 
 check-matlab: $(B)/brk
 	@if ! command -v octave >/dev/null 2>&1; then \
 	  echo "check-matlab: octave is not installed (scripts/install-deps.sh)" >&2; exit 1; \
 	elif [ -f bindings/matlab/Makefile ]; then \
-	  $(MAKE) -C bindings/matlab check BRK=$(CURDIR)/$(B)/brk; \
+	  $(MAKE) -C bindings/matlab check BRK=$(abspath $(B))/brk; \
 	elif [ -f bindings/matlab/tests/test_brk.m ]; then \
 	  cd bindings/matlab && octave --no-gui --no-window-system --quiet \
 	    --eval "make; cd tests; test_brk"; \
