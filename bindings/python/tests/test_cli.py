@@ -66,9 +66,34 @@ def test_cli_analyze_json_bytes(brk_tool, map_pair, seed, params):
 def test_cli_register_json_bytes(brk_tool, map_pair):
     need(brk_tool, "register")
     ref, m = map_pair
-    cli = run(brk_tool, "register", "-s", 3, ref, m)
-    py = libbrk.register(ref, m, seed=3, accept_rejected=True).to_json()
-    assert cli.decode().rstrip("\n") == py
+    cli = run(brk_tool, "register", "-s", 3, "--json", "-", ref, m)
+    py = libbrk.register(ref, m, seed=3)
+    assert cli.decode() == py.to_json()
+    # with parameters and an initial guess (degrees on the command line)
+    cli = run(brk_tool, "register", "-s", 5, "-P", "dist_max=6", "-P",
+              "angle_range=10", "--initial", "20,3,-2", "--json", "-", ref, m)
+    py = libbrk.register(ref, m, seed=5, dist_max=6, angle_range=10,
+                         initial=(np.radians(20.0), 3.0, -2.0),
+                         accept_rejected=True)
+    assert cli.decode() == py.to_json()
+
+
+def test_cli_register_rejected_json_bytes(brk_tool, map_pair, tmp_path,
+                                          plan):
+    need(brk_tool, "register")
+    ref, _ = map_pair
+    rng = np.random.default_rng(0)
+    noise = (rng.random(plan.shape) < 0.01).astype(np.uint8)
+    m = str(tmp_path / "noise.yaml")
+    libbrk.Grid.from_array(noise, resolution=0.05).write(
+        m, str(tmp_path / "noise.pgm"))
+    r = subprocess.run([brk_tool, "register", "-s", "1", "-P",
+                        "min_confidence=1", "--json", "-", ref, m],
+                       capture_output=True)
+    assert r.returncode == 1
+    with pytest.raises(libbrk.RegistrationRejected) as e:
+        libbrk.register(ref, m, seed=1, min_confidence=1)
+    assert r.stdout.decode() == e.value.registration.to_json()
 
 
 def read_pgm16(path):

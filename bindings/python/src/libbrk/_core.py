@@ -1086,7 +1086,7 @@ class Registration:
         "reason": "why it was rejected; empty when accepted",
         "hypotheses": "ranked distinct Hypothesis list; [0] is the result",
         "parts": "every value of the result by name (dict of floats)",
-        "resolution": "metres per cell of the reference (0: unknown)",
+        "resolution": "metres per cell of the reference, else of the map",
     }
     _ptr: Any
     _ctx: "Context"
@@ -1225,14 +1225,20 @@ def register(
         out = ffi.new("brk_registration **")
         rw_p = ffi.NULL if rw is None else ffi.from_buffer("uint8_t[]", rw)
         mm_p = ffi.NULL if mm is None else ffi.from_buffer("uint8_t[]", mm)
-        st = lib.brk_register_arw_masked(
-            ctx._ptr, r._ptr, rw_p, m._ptr, mm_p,
-            ffi.NULL if init is None else init, out)
+        init_p = ffi.NULL if init is None else init
+        if rw is None and mm is None:
+            st = lib.brk_register_arw(ctx._ptr, r._ptr, m._ptr, init_p, out)
+        else:
+            st = lib.brk_register_arw_masked(ctx._ptr, r._ptr, rw_p, m._ptr,
+                                             mm_p, init_p, out)
         if st != lib.BRK_OK and st != lib.BRK_E_REJECTED:
             raise ctx._failure(st, "register")
         if out[0] == ffi.NULL:
             raise ctx._failure(lib.BRK_E_INTERNAL, "register: no result")
-        reg = Registration._adopt(out[0], ctx, r.resolution)
+        # the resolution of the JSON, as brk register: the reference's,
+        # else the map's
+        reg = Registration._adopt(out[0], ctx,
+                                  r.resolution or m.resolution)
         if st == lib.BRK_E_REJECTED and not accept_rejected:
             detail = _cstr(lib.brk_ctx_last_error(ctx._ptr)) or reg.reason
             raise RegistrationRejected(st, detail, registration=reg)
