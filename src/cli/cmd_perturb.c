@@ -423,9 +423,10 @@ int cmd_perturb(int argc, char **argv)
         if (st != BRK_OK) {
             const char *msg = brk_ctx_last_error(ctx);
             /* Name the log the user gave, not the temporary copy. */
-            if (logtxt && strncmp(msg, logtxt, strlen(logtxt)) == 0)
-                cli_error(carmen, "%s", msg + strlen(logtxt) +
-                                            (msg[strlen(logtxt)] == ':'));
+            if (logtxt && strncmp(msg, logtxt, strlen(logtxt)) == 0 &&
+                msg[strlen(logtxt)] == ':')
+                fprintf(stderr, "brk: %s%s\n", carmen,
+                        msg + strlen(logtxt));
             else
                 cli_fail(ctx, carmen, st);
             goto done;
