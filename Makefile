@@ -174,7 +174,11 @@ check-matlab: $(B)/brk
 	    --eval "make; cd tests; test_brk"; \
 	else echo "check-matlab: no bindings/matlab tests yet, nothing to test"; fi
 
-check-all: check check-python check-matlab
+# One after the other, also under make -j.
+check-all:
+	$(MAKE) B=$(B) check
+	$(MAKE) B=$(B) check-python
+	$(MAKE) B=$(B) check-matlab
 
 # ---- bindings, benchmarks, man pages ------------------------------------
 mex:
