@@ -288,6 +288,50 @@ static void test_grid_transform_rotation_convention(void **state)
     brk_grid_free(g);
 }
 
+static void test_grid_wrap_refuses_overflowing_strides(void **state)
+{
+    brk_ctx *ctx = *state;
+    uint8_t buf[4] = {0, 0, 0, 0};
+    brk_grid *w = (brk_grid *)1;
+    /* 2 * huge is one past PTRDIFF_MAX */
+    ptrdiff_t huge = (ptrdiff_t)(((size_t)-1) >> 2) + 1;
+    assert_status(BRK_E_INVALID_ARGUMENT,
+                  brk_grid_wrap(ctx, buf, 2, 3, huge, 1, BRK_WRAP_NONZERO,
+                                &w));
+    assert_null(w);
+    assert_status(BRK_E_INVALID_ARGUMENT,
+                  brk_grid_wrap(ctx, buf, 3, 2, 1, -huge, BRK_WRAP_NONZERO,
+                                &w));
+    assert_non_null(strstr(brk_ctx_last_error(ctx), "strides"));
+    assert_status(BRK_E_INVALID_ARGUMENT,
+                  brk_grid_wrap(ctx, buf, 0, 2, 1, 1, BRK_WRAP_NONZERO, &w));
+}
+
+static void test_grid_transform_wrapped_equals_copy(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *ref = make_pattern(ctx), *w = NULL, *a = NULL, *b = NULL;
+    uint8_t buf[W * H];
+    brk_pose2 p = {0.3, 1.5, -0.75};
+    size_t x, y;
+    for (y = 0; y < H; y++)
+        for (x = 0; x < W; x++)
+            buf[x * H + y] = pattern(x, y);
+    assert_status_ok(ctx, brk_grid_wrap(ctx, buf, W, H, 1, H,
+                                        BRK_WRAP_CODES, &w));
+    assert_status_ok(ctx, brk_grid_transform(ctx, w, &p, W + 3, H + 2, &a));
+    assert_status_ok(ctx, brk_grid_transform(ctx, ref, &p, W + 3, H + 2, &b));
+    assert_same_cells(a, b);
+    /* Nearest neighbour: every known target cell copies some source cell,
+     * so no state appears that the source lacks. */
+    assert_true(brk_grid_count(a, BRK_CELL_UNKNOWN) >=
+                brk_grid_count(ref, BRK_CELL_UNKNOWN));
+    brk_grid_free(a);
+    brk_grid_free(b);
+    brk_grid_free(w);
+    brk_grid_free(ref);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -304,6 +348,8 @@ int main(void)
         cmocka_unit_test(test_grid_export_strides),
         cmocka_unit_test(test_grid_transform_identity_and_shift),
         cmocka_unit_test(test_grid_transform_rotation_convention),
+        cmocka_unit_test(test_grid_wrap_refuses_overflowing_strides),
+        cmocka_unit_test(test_grid_transform_wrapped_equals_copy),
     };
     return cmocka_run_group_tests_name("grid", tests, brk_test_ctx_setup,
                                        brk_test_ctx_teardown);
