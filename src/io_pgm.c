@@ -113,21 +113,16 @@ brk_status brki_pgm_decode(brk_ctx *ctx, const void *data, size_t size,
     bps = maxval > 255 ? 2 : 1;
     if (!ascii) {
         size_t need, got;
-        /* Exactly one whitespace byte ends the header. */
-        if (s.pos >= s.size)
-            return brki_error(ctx, BRK_E_FORMAT,
-                              "%s: truncated: expected %lu x %lu x %d bytes "
-                              "of pixels, got 0",
-                              c->name, w, h, bps);
-        s.pos++;
         if ((size_t)w * (size_t)h > (size_t)-1 / 2)
             return brki_error(ctx, BRK_E_TOO_LARGE, "%s: too large", c->name);
         need = (size_t)w * (size_t)h * (size_t)bps;
+        /* Exactly one whitespace byte ends the header; then the pixels. */
+        if (s.pos < s.size)
+            s.pos++;
         got = s.size - s.pos;
         if (got < need)
             return brki_error(ctx, BRK_E_FORMAT,
-                              "%s: truncated: expected %zu bytes of pixels, "
-                              "got %zu",
+                              "%s: truncated: expected %zu bytes, got %zu",
                               c->name, need, got);
         st = brki_grid_for_image(ctx, w, h, c->name, &g);
         if (st != BRK_OK)

@@ -700,9 +700,9 @@ static void test_io_pgm_truncated_and_forged(void **state)
     write_text(p, "P5\n4 4\n255\n0123456789");
     assert_status(BRK_E_FORMAT, brk_grid_read(s->ctx, p, &g));
     assert_null(g);
-    snprintf(want, sizeof want, "%s: truncated: expected 16 bytes", p);
-    assert_non_null(strstr(brk_ctx_last_error(s->ctx), want));
-    assert_non_null(strstr(brk_ctx_last_error(s->ctx), "got 10"));
+    snprintf(want, sizeof want, "%s: truncated: expected 16 bytes, got 10",
+             p);
+    assert_string_equal(brk_ctx_last_error(s->ctx), want);
     for (i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         write_text(p, bad[i]);
         g = (brk_grid *)1;
