@@ -149,11 +149,11 @@ void brki_params_init(double *params);
  * allocation. dt_manhattan.c; brk_dt_manhattan() is built on it. */
 void brki_dt_l1(const uint8_t *mask, size_t w, size_t h, uint32_t max_dist,
                 uint32_t *out);
-/* The same with the band height (rows, 0 = automatic) and the number of
- * rows settled in cache before deferring (0 = default) given: for tests. */
+/* The same with the band height (rows) and the strip width (columns) of
+ * the upward corrections given, 0 = automatic: for tests. */
 void brki_dt_l1_tuned(const uint8_t *mask, size_t w, size_t h,
                       uint32_t max_dist, uint32_t *out, size_t band_rows,
-                      size_t settle);
+                      size_t strip_cols);
 
 /* Atomic output (io_write.c): opens a temporary file beside `path`;
  * brki_out_commit() closes it and renames it into place, brki_out_abort()

@@ -17,10 +17,13 @@
  *   B. Bottom to top, each pending band gets the upward recurrence from the
  *      band below, again stopping at the first row that does not change, and
  *      marks the band above it when it reaches its own top row.
- * Every band is corrected at most twice, so the time is linear; on real maps
- * phase B does nothing and the output is written once. Stopping early is
- * exact: when row y does not change, row y-1 already satisfies
- * d[y-1] <= d[y] + 1 from an earlier pass, and so does everything above.
+ * The upward corrections of A and B run per strip of columns (columns are
+ * independent there), so that one long-range change does not drag whole
+ * rows along. Every band is corrected at most twice, so the time is linear;
+ * on real maps phase B does little and the output is written once.
+ * Stopping early is exact: when row y does not change, row y-1 already
+ * satisfies d[y-1] <= d[y] + 1 from an earlier pass, and so does
+ * everything above.
  *
  * Values are capped at cap = min(max_dist, width + height), which is larger
  * than any finite distance, so nothing overflows and min(d, max_dist) is
@@ -34,7 +37,9 @@
 /* Bytes of output per band (about half the L2 of current CPUs: the band
  * and the band above stay in cache), and the number of pending flags. */
 #define DT_BAND_BYTES (512u * 1024u)
-#define DT_MAX_BANDS 4096u
+#define DT_MAX_BANDS 2048u
+/* Columns per strip of the upward corrections (at most 64 strips). */
+#define DT_STRIP 512u
 /* Largest width + height: keeps cap + width + height below 2^31. */
 #define DT_MAX_EXTENT ((size_t)1 << 30)
 /* Inner loops run over fixed chunks so that compilers vectorise them
@@ -211,51 +216,48 @@ static int32_t dt_up(int32_t *restrict a, const int32_t *restrict b,
 
 #define DT_ROW(r) (out + (ptrdiff_t)(r) * pitch)
 
-/* Upward recurrence from row `from` into rows from-1 down to stop, at most
- * `limit` rows. After the first `force` rows it stops at the first row that
- * does not change: rows above it already satisfy d[y-1] <= d[y] + 1. */
-enum { DT_SETTLED, DT_TOP, DT_GAVE_UP };
-static int dt_propagate(int32_t *out, ptrdiff_t pitch, size_t w,
-                        size_t from, size_t stop, size_t force, size_t limit)
+/* Upward recurrence in columns [c0, c1) from row `from` into rows from-1
+ * down to stop, stopping at the first row that does not change: rows above
+ * it already satisfy d[y-1] <= d[y] + 1. Returns 1 if it reached row stop
+ * and changed it. */
+static int dt_propagate(int32_t *out, ptrdiff_t pitch, size_t c0, size_t c1,
+                        size_t from, size_t stop)
 {
     size_t y;
-    for (y = from; y > stop; y--) {
-        if (from - y >= limit)
-            return DT_GAVE_UP;
-        if (!dt_up(DT_ROW(y - 1), DT_ROW(y), w) && from - y >= force)
-            return DT_SETTLED;
-    }
-    return DT_TOP;
+    for (y = from; y > stop; y--)
+        if (!dt_up(DT_ROW(y - 1) + c0, DT_ROW(y) + c0, c1 - c0))
+            return 0;
+    return 1;
 }
 
 /* The transform of the virtual w x h problem into rows out + r * pitch
  * (|pitch| >= w). Returns 1 if some cell was a target.
  *
- * pending[j] means: band j may be inconsistent with the top row of band
- * j+1. Phase A settles band b-1 from band b while both are in cache, but
- * gives up after DT_SETTLE rows (sparse maps, where the change would run
- * through the whole band anyway); phase B then redoes those rows without
- * stopping and goes on, once per band. */
-#define DT_SETTLE 8
+ * The upward corrections run per vertical strip of columns, which are
+ * independent, so that a change in one place does not drag the whole row
+ * along. pending[j] bit s means: strip s of band j may be inconsistent
+ * with the top row of band j+1, which changed after they were reconciled. */
 static int dt_run(const dt_src *src, size_t w, size_t h, dt_par par,
                   int32_t *out, ptrdiff_t pitch, size_t band_rows,
-                  size_t settle)
+                  size_t strip_cols)
 {
-    unsigned char pending[DT_MAX_BANDS];
-    size_t k, nb, b, y, y0, y1;
-    int any = 0, r;
+    uint64_t pending[DT_MAX_BANDS];
+    size_t k, nb, b, y, y0, y1, sw, ns, s;
+    int any = 0;
 
-    if (!settle)
-        settle = DT_SETTLE;
     k = band_rows ? band_rows : DT_BAND_BYTES / (w * sizeof(int32_t));
-    if (k < settle)
-        k = settle;
-    if (!band_rows && k > 1024)
+    if (k < 4 && !band_rows)
+        k = 4;
+    if (k > 1024 && !band_rows)
         k = 1024;
     if ((h + k - 1) / k > DT_MAX_BANDS)
         k = (h + DT_MAX_BANDS - 1) / DT_MAX_BANDS;
     nb = (h + k - 1) / k;
-    memset(pending, 0, nb);
+    sw = strip_cols ? strip_cols : DT_STRIP;
+    if ((w + sw - 1) / sw > 64)
+        sw = (w + 63) / 64;
+    ns = (w + sw - 1) / sw;
+    memset(pending, 0, nb * sizeof pending[0]);
 
     for (b = 0; b < nb; b++) {
         y0 = b * k;
@@ -272,18 +274,23 @@ static int dt_run(const dt_src *src, size_t w, size_t h, dt_par par,
             dt_up(DT_ROW(y - 1), DT_ROW(y), w);
         if (b == 0)
             continue;
-        r = dt_propagate(out, pitch, w, y0, y0 - k, 0, settle);
-        if (r == DT_GAVE_UP)
-            pending[b - 1] = 1;
-        else if (r == DT_TOP && b > 1)
-            pending[b - 2] = 1;
+        for (s = 0; s < ns; s++) {
+            size_t c0 = s * sw, c1 = c0 + sw < w ? c0 + sw : w;
+            if (dt_propagate(out, pitch, c0, c1, y0, y0 - k) && b > 1)
+                pending[b - 2] |= (uint64_t)1 << s;
+        }
     }
     for (b = nb; b-- > 0;) {
         if (!pending[b])
             continue;
-        r = dt_propagate(out, pitch, w, (b + 1) * k, b * k, settle, k);
-        if (r == DT_TOP && b > 0)
-            pending[b - 1] = 1;
+        for (s = 0; s < ns; s++) {
+            size_t c0 = s * sw, c1 = c0 + sw < w ? c0 + sw : w;
+            if (!(pending[b] >> s & 1))
+                continue;
+            if (dt_propagate(out, pitch, c0, c1, (b + 1) * k, b * k) &&
+                b > 0)
+                pending[b - 1] |= (uint64_t)1 << s;
+        }
     }
     return any;
 }
@@ -308,7 +315,7 @@ static dt_par dt_params(size_t w, size_t h, uint32_t max_dist)
 
 void brki_dt_l1_tuned(const uint8_t *mask, size_t w, size_t h,
                       uint32_t max_dist, uint32_t *out, size_t band_rows,
-                      size_t settle)
+                      size_t strip_cols)
 {
     dt_src src;
     if (!w || !h)
@@ -319,7 +326,7 @@ void brki_dt_l1_tuned(const uint8_t *mask, size_t w, size_t h,
     src.codes = 0;
     src.scratch = NULL;
     if (!dt_run(&src, w, h, dt_params(w, h, max_dist), (int32_t *)out,
-                (ptrdiff_t)w, band_rows, settle))
+                (ptrdiff_t)w, band_rows, strip_cols))
         dt_fill(out, (ptrdiff_t)w, w, h, max_dist);
 }
 

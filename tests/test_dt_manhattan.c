@@ -259,8 +259,8 @@ static void test_dt_manhattan_truncation(void **state)
 
 static void test_dt_manhattan_bands(void **state)
 {
-    /* The banded passes with tiny bands, so that every path of the
-     * deferred upward correction runs, against brute force. */
+    /* The banded passes with tiny bands and strips, so that every path of
+     * the deferred upward correction runs, against brute force. */
     brki_rng rng;
     unsigned it;
     (void)state;
@@ -269,7 +269,7 @@ static void test_dt_manhattan_bands(void **state)
         size_t w = 1 + brki_rng_below(&rng, 40);
         size_t h = 1 + brki_rng_below(&rng, 90), n = w * h, i;
         size_t band = 1 + brki_rng_below(&rng, 12);
-        size_t settle = 1 + brki_rng_below(&rng, 6);
+        size_t strip = 1 + brki_rng_below(&rng, 9);
         uint32_t dens = pick_density(&rng, it % 30);
         uint32_t maxd = it % 4 == 0 ? brki_rng_below(&rng, 30) : INF;
         uint8_t *t = malloc(n);
@@ -283,7 +283,7 @@ static void test_dt_manhattan_bands(void **state)
             for (i = 0; i < w; i++)
                 t[(h - 1) * w + i] = (uint8_t)(i % 5 == 0);
         brute(t, w, h, maxd, want);
-        brki_dt_l1_tuned(t, w, h, maxd, got, band, settle);
+        brki_dt_l1_tuned(t, w, h, maxd, got, band, strip);
         assert_same(got, want, w, h, "bands");
         brki_dt_l1(t, w, h, maxd, got);
         assert_same(got, want, w, h, "brki_dt_l1");
