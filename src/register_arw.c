@@ -542,12 +542,27 @@ static void arw_level(search *S, walk *W, int l, hyp *x, long iters)
 
 /* ---- stage 3: polish on Psi_1 ---------------------------------------- */
 
-static void polish(search *S, hyp *x, double su)
+/* Psi_1, interpolated, on thinned cells (at most about BRKI_SIM_SEARCH_CAP
+ * of each). */
+static double eval_thin(search *S, const hyp *h)
 {
+    brk_pose2 p;
     const brki_sim *s = S->s;
-    double sth = su / s->radius;
-    x->score = eval_level(S, 0, x);
-    while (su >= 1.0 / 16.0 && S->evals < S->max_evals) {
+    size_t ms = (s->n0 + BRKI_SIM_SEARCH_CAP - 1) / BRKI_SIM_SEARCH_CAP;
+    size_t rs = (s->nref + BRKI_SIM_SEARCH_CAP - 1) / BRKI_SIM_SEARCH_CAP;
+    to_pose(s, h, &p);
+    S->evals += 1.0;
+    return brki_sim_eval_smooth(s, &p, ms ? ms : 1, rs ? rs : 1);
+}
+
+/* Compass search on (theta, u): the six moves of the current step, the
+ * best improving one taken, the step halved when none improves. */
+static void compass(search *S, hyp *x, double su, double su_min,
+                    double (*f)(search *, const hyp *))
+{
+    double sth = su / S->s->radius;
+    x->score = f(S, x);
+    while (su >= su_min && S->evals < S->max_evals) {
         hyp best = *x;
         int m;
         for (m = 0; m < 6; m++) {
@@ -559,7 +574,7 @@ static void polish(search *S, hyp *x, double su)
                 y.ux += sg * su;
             else
                 y.uy += sg * su;
-            y.score = eval_level(S, 0, &y);
+            y.score = f(S, &y);
             if (y.score > best.score)
                 best = y;
         }
@@ -570,8 +585,21 @@ static void polish(search *S, hyp *x, double su)
             sth *= 0.5;
         }
     }
+}
+
+static double eval_map_side(search *S, const hyp *h)
+{
+    return eval_level(S, 0, h);
+}
+
+/* Level 0: first the map-side DT score, then Psi_1 itself with both halves
+ * of D_psi - the reference-to-map half is what centres a map on thick
+ * walls, where every shift inside the wall scores the same map-side. */
+static void polish(search *S, hyp *x, double su)
+{
+    compass(S, x, su, 0.25, eval_map_side);
+    compass(S, x, 0.5, 1.0 / 16.0, eval_thin);
     x->th = wrap(x->th);
-    /* ranked by Psi_1 itself */
     x->score = eval_full(S, x, NULL);
 }
 

@@ -564,6 +564,12 @@ double brki_sim_eval_level(const brki_sim *s, int l, const brk_pose2 *pose)
 void brki_sim_eval(const brki_sim *s, const brk_pose2 *pose,
                    brki_sim_terms *t)
 {
+    brki_sim_eval_thin(s, pose, 1, 1, t);
+}
+
+void brki_sim_eval_thin(const brki_sim *s, const brk_pose2 *pose,
+                        size_t mstride, size_t rstride, brki_sim_terms *t)
+{
     double c = cos(pose->theta), sn = sin(pose->theta);
     double tx = pose->tx + 0.5, ty = pose->ty + 0.5;
     double W = (double)s->rw, H = (double)s->rh;
@@ -572,7 +578,7 @@ void brki_sim_eval(const brki_sim *s, const brk_pose2 *pose,
     double xs[4], ys[4], minx = 1e300, maxx = -1e300, miny = 1e300,
            maxy = -1e300, ext;
     long bx0, bx1, by0, by1, bx, by;
-    for (i = 0; i < s->n0; i++) {
+    for (i = 0; i < s->n0; i += mstride) {
         double gx = c * s->mx[i] - sn * s->my[i] + tx;
         double gy = sn * s->mx[i] + c * s->my[i] + ty;
         if (gx >= 0.0 && gy >= 0.0 && gx < W && gy < H) {
@@ -616,7 +622,7 @@ void brki_sim_eval(const brki_sim *s, const brk_pose2 *pose,
         for (by = by0; by <= by1; by++)
             for (bx = bx0; bx <= bx1; bx++) {
                 size_t b = (size_t)by * s->bw + (size_t)bx, k;
-                for (k = s->bstart[b]; k < s->bstart[b + 1]; k++) {
+                for (k = s->bstart[b]; k < s->bstart[b + 1]; k += rstride) {
                     double rx = s->refx[k] - pose->tx;
                     double ry = s->refy[k] - pose->ty;
                     double mx = c * rx + sn * ry + 0.5 - ox;
@@ -635,6 +641,120 @@ void brki_sim_eval(const brki_sim *s, const brk_pose2 *pose,
     t->agr = agr;
     t->dis = dis;
     t->score = -t->d_psi + s->c_lock * (agr - dis);
-    t->overlap = (double)ov / (double)s->n0;
-    t->inlier = (double)inl / (double)s->n0;
+    {
+        double nm = (double)((s->n0 + mstride - 1) / mstride);
+        t->overlap = (double)ov / nm;
+        t->inlier = (double)inl / nm;
+    }
+}
+
+/* Bilinear value of img (w x h) at continuous cell coordinates (x, y) -
+ * cell centres at integers - with `out` off the image. */
+static double bilinear(const float *img, size_t w, size_t h, double x,
+                       double y, double out)
+{
+    double fx, fy, v00, v10, v01, v11;
+    long ix, iy;
+    if (!(x >= 0.0 && y >= 0.0 && x <= (double)(w - 1) &&
+          y <= (double)(h - 1)))
+        return out;
+    ix = (long)x;
+    iy = (long)y;
+    fx = x - (double)ix;
+    fy = y - (double)iy;
+    if ((size_t)ix + 1 >= w) {
+        ix = (long)w - 2 < 0 ? 0 : (long)w - 2;
+        fx = x - (double)ix;
+    }
+    if ((size_t)iy + 1 >= h) {
+        iy = (long)h - 2 < 0 ? 0 : (long)h - 2;
+        fy = y - (double)iy;
+    }
+    if (w < 2 || h < 2)
+        return img[(size_t)iy * w + (size_t)ix];
+    v00 = img[(size_t)iy * w + (size_t)ix];
+    v10 = img[(size_t)iy * w + (size_t)ix + 1];
+    v01 = img[((size_t)iy + 1) * w + (size_t)ix];
+    v11 = img[((size_t)iy + 1) * w + (size_t)ix + 1];
+    return (1 - fy) * ((1 - fx) * v00 + fx * v10) +
+           fy * ((1 - fx) * v01 + fx * v11);
+}
+
+static double bilinear_u32(const uint32_t *img, size_t w, size_t h, double x,
+                           double y, double cap)
+{
+    double fx, fy, v[4];
+    size_t ix, iy, k;
+    if (!(x >= 0.0 && y >= 0.0 && x < (double)(w - 1) &&
+          y < (double)(h - 1)))
+        return cap;
+    ix = (size_t)x;
+    iy = (size_t)y;
+    fx = x - (double)ix;
+    fy = y - (double)iy;
+    v[0] = img[iy * w + ix];
+    v[1] = img[iy * w + ix + 1];
+    v[2] = img[(iy + 1) * w + ix];
+    v[3] = img[(iy + 1) * w + ix + 1];
+    for (k = 0; k < 4; k++)
+        if (v[k] > cap)
+            v[k] = cap;
+    return (1 - fy) * ((1 - fx) * v[0] + fx * v[1]) +
+           fy * ((1 - fx) * v[2] + fx * v[3]);
+}
+
+double brki_sim_eval_smooth(const brki_sim *s, const brk_pose2 *pose,
+                            size_t mstride, size_t rstride)
+{
+    double c = cos(pose->theta), sn = sin(pose->theta);
+    double sum = 0.0, dref = 0.0, dm = s->dist_max;
+    double xs[4], ys[4], minx = 1e300, maxx = -1e300, miny = 1e300,
+           maxy = -1e300, ext, W = (double)s->rw, H = (double)s->rh;
+    size_t i;
+    long bx0, bx1, by0, by1, bx, by;
+    const float *v = s->lv[0].v;
+    for (i = 0; i < s->n0; i += mstride) {
+        double gx = c * s->mx[i] - sn * s->my[i] + pose->tx;
+        double gy = sn * s->mx[i] + c * s->my[i] + pose->ty;
+        sum += bilinear(v, s->rw, s->rh, gx, gy, -dm);
+    }
+    xs[0] = s->bx0; ys[0] = s->by0;
+    xs[1] = s->bx1; ys[1] = s->by0;
+    xs[2] = s->bx0; ys[2] = s->by1;
+    xs[3] = s->bx1; ys[3] = s->by1;
+    for (i = 0; i < 4; i++) {
+        double gx = c * xs[i] - sn * ys[i] + pose->tx;
+        double gy = sn * xs[i] + c * ys[i] + pose->ty;
+        if (gx < minx) minx = gx;
+        if (gx > maxx) maxx = gx;
+        if (gy < miny) miny = gy;
+        if (gy > maxy) maxy = gy;
+    }
+    ext = dm * 1.5 + 1.0;
+    minx -= ext;
+    miny -= ext;
+    maxx += ext;
+    maxy += ext;
+    if (maxx >= 0 && maxy >= 0 && minx < W && miny < H) {
+        double ox = (double)s->mdx0, oy = (double)s->mdy0;
+        bx0 = minx < 0 ? 0 : (long)(minx / BRKI_SIM_BUCKET);
+        by0 = miny < 0 ? 0 : (long)(miny / BRKI_SIM_BUCKET);
+        bx1 = maxx >= W ? (long)s->bw - 1 : (long)(maxx / BRKI_SIM_BUCKET);
+        by1 = maxy >= H ? (long)s->bh - 1 : (long)(maxy / BRKI_SIM_BUCKET);
+        for (by = by0; by <= by1; by++)
+            for (bx = bx0; bx <= bx1; bx++) {
+                size_t b = (size_t)by * s->bw + (size_t)bx, k;
+                for (k = s->bstart[b]; k < s->bstart[b + 1]; k += rstride) {
+                    double rx = s->refx[k] - pose->tx;
+                    double ry = s->refy[k] - pose->ty;
+                    double mx = c * rx + sn * ry - ox;
+                    double my = -sn * rx + c * ry - oy;
+                    double d = bilinear_u32(s->mdt, s->mdw, s->mdh, mx, my,
+                                            dm);
+                    if (d < dm)
+                        dref += s->refw[k] * d;
+                }
+            }
+    }
+    return sum * (double)mstride - dref * (double)rstride;
 }

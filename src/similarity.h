@@ -93,6 +93,15 @@ double brki_sim_eval_level(const brki_sim *s, int l, const brk_pose2 *pose);
 /* Psi_1 with its parts at level 0. */
 void brki_sim_eval(const brki_sim *s, const brk_pose2 *pose,
                    brki_sim_terms *t);
+/* The same over every mstride-th map cell and every rstride-th reference
+ * cell (a cheaper, proportionally smaller Psi_1 for the polish). */
+/* Psi_1 with the distance images interpolated bilinearly (cell centres at
+ * integer coordinates): continuous in the pose, for placing a map to a
+ * fraction of a cell. The map side's agr - dis is interpolated with it. */
+double brki_sim_eval_smooth(const brki_sim *s, const brk_pose2 *pose,
+                            size_t mstride, size_t rstride);
+void brki_sim_eval_thin(const brki_sim *s, const brk_pose2 *pose,
+                        size_t mstride, size_t rstride, brki_sim_terms *t);
 
 /* The result object (registration.c). values[] is indexed by
  * brk_reg_value. */

@@ -243,6 +243,34 @@ static void test_register_arw_real_maps(void **state)
     }
 }
 
+/* On thick walls every shift inside the wall lays the map's cells on
+ * occupied cells; the reference-to-map half of D_psi and the interpolated
+ * polish still centre the map: a map against itself gives the identity. */
+static void test_register_arw_self_is_identity(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *ref = building(ctx, 200, 150, 29u);
+    brk_registration *reg = NULL;
+    brk_pose2 p;
+    size_t x, y;
+    /* thicken every wall to 4 cells */
+    brk_grid *thick = NULL;
+    assert_status_ok(ctx, brk_grid_copy(ctx, ref, &thick));
+    for (y = 0; y + 3 < 150; y++)
+        for (x = 0; x + 3 < 200; x++)
+            if (brk_grid_get(ref, x, y) == BRK_CELL_OCCUPIED)
+                fill(thick, (long)x, (long)y, (long)x + 3, (long)y + 3,
+                     BRK_CELL_OCCUPIED);
+    assert_status_ok(ctx, brk_register_arw(ctx, thick, thick, NULL, &reg));
+    brk_registration_pose(reg, &p);
+    assert_true(fabs(p.theta) < 0.1 * PI / 180);
+    assert_true(fabs(p.tx) < 0.3 && fabs(p.ty) < 0.3);
+    assert_true(brk_registration_get(reg, BRK_REG_D_PSI) == 0.0);
+    brk_registration_free(reg);
+    brk_grid_free(thick);
+    brk_grid_free(ref);
+}
+
 static void test_register_arw_same_seed_same_bits(void **state)
 {
     brk_ctx *ctx = *state;
@@ -533,6 +561,7 @@ int main(void)
         cmocka_unit_test(test_register_arw_salt_noise),
         cmocka_unit_test(test_register_arw_partial_overlap),
         cmocka_unit_test(test_register_arw_real_maps),
+        cmocka_unit_test(test_register_arw_self_is_identity),
         cmocka_unit_test(test_register_arw_same_seed_same_bits),
         cmocka_unit_test(test_register_arw_seeds_agree),
         cmocka_unit_test(test_register_arw_rejects_noise),
