@@ -5,7 +5,8 @@ set -u
 : "${BRK:=build/brk}"
 data=$(cd "$(dirname "$0")/../data" && pwd)
 t=$(mktemp -d "${TMPDIR:-/tmp}/brk-cli-perturb.XXXXXX")
-trap 'rm -rf "$t"' EXIT INT TERM
+trap 'rm -rf "$t"' EXIT
+trap 'exit 1' HUP INT PIPE TERM
 fails=0
 fail() { echo "FAIL: $*" >&2; fails=$((fails + 1)); }
 expect() { # expect STATUS command...
@@ -57,6 +58,13 @@ for f in $files; do
     cmp -s "$t/a/$f" "$t/b/$f" || fail "$f differs between two runs"
 done
 grep -q '"n_bn": ' "$t/a/truth.json" || fail "truth.json has no n_bn"
+if command -v python3 >/dev/null 2>&1; then
+    python3 -c 'import json, sys
+t = json.load(open(sys.argv[1]))
+assert t["n_bn"] == len(t["partitions"]) - 1
+assert sum(p["cells"] for p in t["partitions"]) + t["unassigned_cells"] == t["occupied_cells"]
+assert len(t["bumps"]) == 2' "$t/a/truth.json" || fail "truth.json inconsistent"
+fi
 grep -q '"bumps": \[' "$t/a/truth.json" || fail "truth.json has no bumps"
 grep -q '^image: map.pgm$' "$t/a/map.yaml" || fail "map.yaml names no map.pgm"
 head -c 8 "$t/a/labels.png" | od -An -c | grep -q 'P   N   G' ||
