@@ -127,14 +127,194 @@ static brk_status finish_labels(brk_ctx *ctx, brk_report *r,
     return BRK_OK;
 }
 
+/* ---- one registration and its masking ----------------------------------- */
+
+/* The best region of a round over its registrations (region and
+ * best_region are swapped as better ones come). */
+typedef struct attempt {
+    uint32_t *region, *best_region;
+    size_t best_len;
+    brk_pose2 best_pose;
+    double best_score, confidence;
+    size_t windows;
+} attempt;
+
+/* Registers the map cells of `mask` against R and grows, over all of T, the
+ * region of each ranked hypothesis; keeps the largest. */
+static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
+                               const brk_grid *reference,
+                               const uint8_t *ref_weight,
+                               const brk_grid *map, const uint8_t *mask,
+                               const uint16_t *labels, attempt *at)
+{
+    brk_registration *reg = NULL;
+    brk_status st = brk_register_arw_masked(ctx, reference, ref_weight, map,
+                                            mask, NULL, &reg);
+    size_t nh, h;
+    if (st == BRK_E_EMPTY)
+        return BRK_OK; /* nothing of the window takes part */
+    if (st != BRK_OK && st != BRK_E_REJECTED)
+        return st;
+    nh = brk_registration_hypothesis_count(reg);
+    for (h = 0; h < (nh ? nh : 1); h++) {
+        brk_pose2 pose;
+        double score;
+        size_t len;
+        if (nh == 0) {
+            brk_registration_pose(reg, &pose);
+            score = brk_registration_get(reg, BRK_REG_SCORE);
+        } else if (brk_registration_hypothesis(reg, h, &pose, &score) !=
+                   BRK_OK) {
+            continue;
+        }
+        len = brki_mask_grow(mk, labels, &pose, at->region);
+        brki_log(ctx, BRK_LOG_DEBUG,
+                 "  hypothesis %zu: %.2f deg, (%.1f, %.1f), score %g, "
+                 "region %zu cells",
+                 h, pose.theta * 180.0 / PI, pose.tx, pose.ty, score, len);
+        if (len > at->best_len) {
+            uint32_t *tmp = at->region;
+            at->region = at->best_region;
+            at->best_region = tmp;
+            at->best_len = len;
+            at->best_pose = pose;
+            at->best_score = score;
+            at->confidence = brk_registration_get(reg, BRK_REG_CONFIDENCE);
+        }
+    }
+    brk_registration_free(reg);
+    return BRK_OK;
+}
+
+/* ---- windows of T -------------------------------------------------------- */
+
+#ifndef MAX_WINDOWS
+#define MAX_WINDOWS 6   /* windows tried in a round after T as a whole */
+#endif
+#ifndef WINDOW_SHARE
+#define WINDOW_SHARE 8  /* a window holds this share of T (1/n) */
+#endif
+#define SEED_BLOCK 16   /* cells per side of the blocks seeds are counted in */
+
+typedef struct seeder {
+    size_t bw, bh;
+    uint32_t *count; /* cells of T per block                     */
+    uint32_t *taken; /* cells of partitions found so far, per block */
+    uint8_t *used;   /* blocks inside windows tried this round   */
+} seeder;
+
+static size_t block_sum(const uint32_t *count, const seeder *sd, long bx,
+                        long by, long r)
+{
+    long x, y;
+    size_t sum = 0;
+    for (y = by - r; y <= by + r; y++)
+        for (x = bx - r; x <= bx + r; x++)
+            if (x >= 0 && y >= 0 && x < (long)sd->bw && y < (long)sd->bh)
+                sum += count[(size_t)y * sd->bw + (size_t)x];
+    return sum;
+}
+
+/* The next window of T: around the unused block with the most cells of T
+ * near it, grown in rings of blocks until it holds a quarter of T (at least
+ * three minimum partitions). Sets wmask for its cells of T; 0 when no
+ * window is left that would differ from T as a whole. */
+static int next_window(brk_ctx *ctx_of_log, seeder *sd,
+                       const uint16_t *labels,
+                       const uint32_t *occ, size_t n_occ, size_t mw,
+                       int first, size_t remaining, size_t min_cells,
+                       uint8_t *wmask)
+{
+    size_t k, b, best = (size_t)-1, bestv = 0, target, sum = 0;
+    long bx, by, r, x, y, x0, y0, x1, y1;
+    if (first) {
+        memset(sd->count, 0, sd->bw * sd->bh * sizeof *sd->count);
+        memset(sd->taken, 0, sd->bw * sd->bh * sizeof *sd->taken);
+        memset(sd->used, 0, sd->bw * sd->bh);
+        for (k = 0; k < n_occ; k++) {
+            size_t bk = (occ[k] / mw / SEED_BLOCK) * sd->bw +
+                        (occ[k] % mw) / SEED_BLOCK;
+            if (labels[occ[k]] == BRKI_LABEL_REMAINING)
+                sd->count[bk]++;
+            else
+                sd->taken[bk]++;
+        }
+    }
+    target = remaining / WINDOW_SHARE > 2 * min_cells
+                 ? remaining / WINDOW_SHARE
+                 : 2 * min_cells;
+    for (;;) {
+        /* Seeds where T is dense and little has been explained yet: the
+         * cells that earlier rounds left behind around their regions are
+         * not the place to look for a new partition. */
+        best = (size_t)-1;
+        bestv = 0;
+        for (b = 0; b < sd->bw * sd->bh; b++) {
+            size_t v, t;
+            if (sd->used[b] || sd->count[b] == 0)
+                continue;
+            v = block_sum(sd->count, sd, (long)(b % sd->bw),
+                          (long)(b / sd->bw), 1);
+            t = block_sum(sd->taken, sd, (long)(b % sd->bw),
+                          (long)(b / sd->bw), 1);
+            v = v > t ? v - t : 0;
+            if (v > bestv) {
+                bestv = v;
+                best = b;
+            }
+        }
+        if (best == (size_t)-1 || 8 * bestv < min_cells)
+            return 0;
+        bx = (long)(best % sd->bw);
+        by = (long)(best / sd->bw);
+        for (r = 1;; r++) {
+            sum = block_sum(sd->count, sd, bx, by, r);
+            if (sum >= target ||
+                (bx - r <= 0 && by - r <= 0 && bx + r >= (long)sd->bw - 1 &&
+                 by + r >= (long)sd->bh - 1))
+                break;
+        }
+        x0 = bx - r < 0 ? 0 : bx - r;
+        y0 = by - r < 0 ? 0 : by - r;
+        x1 = bx + r >= (long)sd->bw ? (long)sd->bw - 1 : bx + r;
+        y1 = by + r >= (long)sd->bh ? (long)sd->bh - 1 : by + r;
+        for (y = y0; y <= y1; y++)
+            for (x = x0; x <= x1; x++)
+                sd->used[(size_t)y * sd->bw + (size_t)x] = 1;
+        if (sum >= remaining)
+            return 0; /* the window is T as a whole, already tried */
+        if (sum >= min_cells)
+            break;
+    }
+    brki_log(ctx_of_log, BRK_LOG_DEBUG,
+             "  window (%ld, %ld) - (%ld, %ld): %zu cells of T", x0 * SEED_BLOCK,
+             y0 * SEED_BLOCK, (x1 + 1) * SEED_BLOCK - 1,
+             (y1 + 1) * SEED_BLOCK - 1, sum);
+    for (k = 0; k < n_occ; k++) {
+        size_t i = occ[k];
+        long cx = (long)((i % mw) / SEED_BLOCK), cy = (long)(i / mw / SEED_BLOCK);
+        if (labels[i] == BRKI_LABEL_REMAINING && cx >= x0 && cx <= x1 &&
+            cy >= y0 && cy <= y1)
+            wmask[i] = 1;
+    }
+    return 1;
+}
+
+static void clear_window(const uint32_t *occ, size_t n_occ, uint8_t *wmask)
+{
+    size_t k;
+    for (k = 0; k < n_occ; k++)
+        wmask[occ[k]] = 0;
+}
+
 brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
                        const brk_grid *map, brk_report **out)
 {
     brk_status st;
     brki_masker *mk = NULL;
     brk_report *rep = NULL;
-    brk_registration *reg = NULL;
-    uint8_t *tmask = NULL, *ref_weight = NULL;
+    uint8_t *tmask = NULL, *ref_weight = NULL, *wmask = NULL;
+    seeder sd;
     uint32_t *region = NULL, *best_region = NULL;
     brk_pose2 *poses = NULL;
     const uint32_t *occ;
@@ -143,6 +323,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     double t_start, rr, mr, minfrac;
     uint8_t ew;
 
+    memset(&sd, 0, sizeof sd);
     if (!out)
         return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
                           "brk_analyze: out is NULL");
@@ -185,13 +366,20 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         goto done;
     rep->occupied = n_occ;
     rep->resolution = mr > 0.0 ? mr : rr;
+    sd.bw = (map->width + SEED_BLOCK - 1) / SEED_BLOCK;
+    sd.bh = (map->height + SEED_BLOCK - 1) / SEED_BLOCK;
+    sd.count = brki_alloc_n(&ctx->alloc, sd.bw * sd.bh, sizeof *sd.count);
+    sd.taken = brki_alloc_n(&ctx->alloc, sd.bw * sd.bh, sizeof *sd.taken);
+    sd.used = brki_malloc(&ctx->alloc, sd.bw * sd.bh);
+    wmask = brki_calloc(&ctx->alloc, map->width * map->height, 1);
     tmask = brki_calloc(&ctx->alloc, map->width * map->height, 1);
     ref_weight = brki_malloc(&ctx->alloc, reference->width * reference->height);
     region = brki_alloc_n(&ctx->alloc, n_occ, sizeof *region);
     best_region = brki_alloc_n(&ctx->alloc, n_occ, sizeof *best_region);
     max_parts = (size_t)brki_param(ctx, BRKI_P_MAX_PARTITIONS);
     poses = brki_alloc_n(&ctx->alloc, max_parts, sizeof *poses);
-    if (!tmask || !ref_weight || !region || !best_region || !poses) {
+    if (!tmask || !ref_weight || !region || !best_region || !poses ||
+        !wmask || !sd.count || !sd.taken || !sd.used) {
         st = brki_error(ctx, BRK_E_NO_MEMORY,
                         "brk_analyze: out of memory for a %zu x %zu map",
                         map->width, map->height);
@@ -217,89 +405,87 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
 
     for (round_no = 0; round_no < max_rounds; round_no++) {
         brki_report_round rd;
-        brk_pose2 pose, best_pose;
-        double score, best_score = NAN, t0 = brki_now();
-        size_t nh, h, best_len = 0;
+        attempt at;
+        double t0 = brki_now();
         long target;
-        int rejected;
-        uint32_t *tmp;
+        size_t w;
 
         if (remaining < min_cells || rep->n_parts >= max_parts)
             break;
-        st = brk_register_arw_masked(ctx, reference, ref_weight, map, tmask,
-                                     NULL, &reg);
-        if (st != BRK_OK && st != BRK_E_REJECTED)
+        memset(&at, 0, sizeof at);
+        at.region = region;
+        at.best_region = best_region;
+        at.best_score = NAN;
+        at.confidence = NAN;
+        /* T as a whole first; when no hypothesis of that grows a region of
+         * the minimum size, windows of T around its densest parts (a
+         * registration of several partitions at once often locks onto
+         * none; one partition alone registers well). */
+        st = try_register(ctx, mk, reference, ref_weight, map, tmask,
+                          rep->labels, &at);
+        if (st != BRK_OK)
             goto done;
-        rejected = st == BRK_E_REJECTED;
-        st = BRK_OK;
-        nh = brk_registration_hypothesis_count(reg);
-        brk_registration_pose(reg, &best_pose);
-        if (nh == 0) {
-            best_len = brki_mask_grow(mk, rep->labels, &best_pose, best_region);
-            best_score = brk_registration_get(reg, BRK_REG_SCORE);
+        for (w = 0; w < MAX_WINDOWS && at.best_len < min_cells; w++) {
+            if (!next_window(ctx, &sd, rep->labels, occ, n_occ, map->width,
+                             w == 0, remaining, min_cells, wmask))
+                break;
+            st = try_register(ctx, mk, reference, ref_weight, map, wmask,
+                              rep->labels, &at);
+            clear_window(occ, n_occ, wmask);
+            if (st != BRK_OK)
+                goto done;
+            at.windows++;
         }
-        for (h = 0; h < nh; h++) {
-            size_t len;
-            if (brk_registration_hypothesis(reg, h, &pose, &score) != BRK_OK)
-                continue;
-            len = brki_mask_grow(mk, rep->labels, &pose, region);
-            if (len > best_len) {
-                best_len = len;
-                best_pose = pose;
-                best_score = score;
-                tmp = region;
-                region = best_region;
-                best_region = tmp;
-            }
-        }
-        rd.score = best_score;
-        rd.region_cells = (double)best_len;
-        rd.confidence = brk_registration_get(reg, BRK_REG_CONFIDENCE);
+        region = at.region;
+        best_region = at.best_region;
+        rd.score = at.best_score;
+        rd.region_cells = (double)at.best_len;
+        rd.confidence = at.confidence;
         rd.accepted = 0.0;
-        if (rejected || best_len < min_cells) {
+        /* A rejected registration is still masked: rejection often means
+         * that two hypotheses score alike (the leftovers of a partition
+         * found earlier against a new one), and the region decides between
+         * them. The loop ends when no hypothesis grows a region of the
+         * minimum partition size. */
+        if (at.best_len < min_cells) {
             rd.time = brki_now() - t0;
             brki_log(ctx, BRK_LOG_INFO,
-                     "round %zu: %s (largest consistent region %zu cells)",
-                     round_no,
-                     rejected ? brk_registration_reason(reg)
-                              : "region under the minimum partition size",
-                     best_len);
-            brk_registration_free(reg);
-            reg = NULL;
+                     "round %zu: largest consistent region %zu cells, under "
+                     "the minimum partition size (%zu registrations)",
+                     round_no, at.best_len, at.windows + 1);
             st = brki_report_add_round(ctx, rep, &rd);
             goto resolve;
         }
-        target = same_partition(rep, &best_pose, best_region, best_len,
+        target = same_partition(rep, &at.best_pose, best_region, at.best_len,
                                 map->width,
                                 2.0 * brki_masker_dist_tol(mk));
         if (target < 0) {
             brki_report_part part;
-            part.pose = best_pose;
+            part.pose = at.best_pose;
             part.cells = 0;
-            part.score = best_score;
-            part.confidence = rd.confidence;
+            part.score = at.best_score;
+            part.confidence = at.confidence;
             st = brki_report_add_part(ctx, rep, &part);
             if (st != BRK_OK)
                 goto done;
             target = (long)rep->n_parts - 1;
         }
-        for (k = 0; k < best_len; k++) {
+        for (k = 0; k < at.best_len; k++) {
             rep->labels[best_region[k]] = (uint16_t)(target + 1);
             tmask[best_region[k]] = 0;
         }
-        rep->parts[target].cells += best_len;
-        remaining -= best_len;
-        brki_mask_explain(mk, best_region, best_len, &best_pose, ew,
+        rep->parts[target].cells += at.best_len;
+        remaining -= at.best_len;
+        brki_mask_explain(mk, best_region, at.best_len, &at.best_pose, ew,
                           ref_weight);
         rd.accepted = 1.0;
         rd.time = brki_now() - t0;
         brki_log(ctx, BRK_LOG_INFO,
                  "round %zu: %zu cells at %.2f deg, (%.1f, %.1f) -> "
-                 "partition %ld (%.2f s)",
-                 round_no, best_len, best_pose.theta * 180.0 / PI,
-                 best_pose.tx, best_pose.ty, target, rd.time);
-        brk_registration_free(reg);
-        reg = NULL;
+                 "partition %ld (%zu registrations, %.2f s)",
+                 round_no, at.best_len, at.best_pose.theta * 180.0 / PI,
+                 at.best_pose.tx, at.best_pose.ty, target, at.windows + 1,
+                 rd.time);
         st = brki_report_add_round(ctx, rep, &rd);
         if (st != BRK_OK)
             goto done;
@@ -321,8 +507,11 @@ resolve:
              brk_report_n_bn(rep), rep->n_parts,
              100.0 * brk_report_unassigned_fraction(rep), rep->time);
 done:
-    brk_registration_free(reg);
     brki_free(&ctx->alloc, tmask);
+    brki_free(&ctx->alloc, wmask);
+    brki_free(&ctx->alloc, sd.count);
+    brki_free(&ctx->alloc, sd.used);
+    brki_free(&ctx->alloc, sd.taken);
     brki_free(&ctx->alloc, ref_weight);
     brki_free(&ctx->alloc, region);
     brki_free(&ctx->alloc, best_region);

@@ -27,6 +27,7 @@
 #define COHERENCE_MIN 0.5  /* anisotropy below which a direction is none */
 #define SPACING_MAX 12     /* spacing search radius, cells             */
 #define DIST_CAP 255       /* the distance field saturates here        */
+#define RATE_MIN 0.5       /* local agreement rate of a consistent region */
 
 struct brki_masker {
     brk_allocator alloc;
@@ -41,6 +42,9 @@ struct brki_masker {
     uint32_t *cand;  /* n_occ scratch                                    */
     int dist_tol, gap;
     size_t min_island; /* smallest component taken into a region       */
+    int block;       /* side of the blocks agreement rates are taken in  */
+    size_t bw, bh;   /* the map in blocks                               */
+    uint32_t *bt, *ba; /* per block: cells of T, agreeing cells of T     */
     double dir_tol;  /* degrees */
     double spacing_m, spacing_r;
 };
@@ -223,6 +227,8 @@ void brki_masker_free(brki_masker *m)
     brki_free(&a, m->occ);
     brki_free(&a, m->queue);
     brki_free(&a, m->cand);
+    brki_free(&a, m->bt);
+    brki_free(&a, m->ba);
     brki_free(&a, m);
 }
 
@@ -272,6 +278,9 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
     else
         m->dist_tol = clampi((int)ceil(s) + 1, 2, 16);
     m->min_island = (size_t)(2 * m->gap);
+    m->block = clampi(4 * m->gap, 8, 64);
+    m->bw = (m->mw + (size_t)m->block - 1) / (size_t)m->block;
+    m->bh = (m->mh + (size_t)m->block - 1) / (size_t)m->block;
     wr_m = clampi((int)ceil(2.0 * m->spacing_m), 3, 24);
     wr_r = clampi((int)ceil(2.0 * m->spacing_r), 3, 24);
 
@@ -282,8 +291,10 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
     m->occ = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->occ);
     m->queue = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->queue);
     m->cand = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->cand);
+    m->bt = brki_calloc(a, m->bw * m->bh, sizeof *m->bt);
+    m->ba = brki_calloc(a, m->bw * m->bh, sizeof *m->ba);
     if (!m->rdist || !m->rdir || !m->mdir || !m->flag || !m->occ ||
-        !m->queue || !m->cand)
+        !m->queue || !m->cand || !m->bt || !m->ba)
         goto nomem;
     distance_direction(rocc, m->rw, m->rh, wr_r, m->rdist, m->rdir);
     memset(m->mdir, DIR_NONE, m->mw * m->mh);
@@ -400,12 +411,39 @@ size_t brki_mask_grow(brki_masker *m, const uint16_t *labels,
     size_t k, n_cand = 0, tail = 0, best_start = 0, best_len = 0;
     size_t n_region = 0;
     prepare(&p, pose);
+    /* Agreement rate of T in blocks: where a transform is right for a
+     * piece of the map, most of the piece's cells agree; elsewhere only a
+     * chance share does (walls of other partitions that cross R's walls,
+     * clutter). Agreeing cells count only where the rate over the 3 x 3
+     * blocks around theirs reaches RATE_MIN. */
+    memset(m->bt, 0, m->bw * m->bh * sizeof *m->bt);
+    memset(m->ba, 0, m->bw * m->bh * sizeof *m->ba);
     for (k = 0; k < m->n_occ; k++) {
         uint32_t i = m->occ[k];
-        if (labels[i] == BRKI_LABEL_REMAINING && agrees(m, i, &p)) {
-            m->flag[i] = 1;
+        size_t b;
+        if (labels[i] != BRKI_LABEL_REMAINING)
+            continue;
+        b = (i / m->mw / (size_t)m->block) * m->bw +
+            (i % m->mw) / (size_t)m->block;
+        m->bt[b]++;
+        if (agrees(m, i, &p)) {
+            m->ba[b]++;
             m->cand[n_cand++] = i;
         }
+    }
+    for (k = 0; k < n_cand; k++) {
+        uint32_t i = m->cand[k];
+        long bx = (long)((i % m->mw) / (size_t)m->block);
+        long by = (long)(i / m->mw / (size_t)m->block), x, y;
+        size_t nt = 0, na = 0;
+        for (y = by - 1; y <= by + 1; y++)
+            for (x = bx - 1; x <= bx + 1; x++)
+                if (x >= 0 && y >= 0 && x < (long)m->bw && y < (long)m->bh) {
+                    nt += m->bt[(size_t)y * m->bw + (size_t)x];
+                    na += m->ba[(size_t)y * m->bw + (size_t)x];
+                }
+        if ((double)na >= RATE_MIN * (double)nt)
+            m->flag[i] = 1;
     }
     /* Connected components (gaps up to m->gap bridged), in raster order of
      * their first cell. The region is every component of at least
