@@ -270,9 +270,10 @@ brk_status brk_perturb_carmen(brk_ctx *ctx, const char *log_path,
         goto done;
 
     /* A reading is a hit if 0 < r < range (the range parameter in
-     * metres) and below the log's largest reading, which in these logs is
-     * the sensor's "no return" code (81.83, 32.767, ...). Readings at or
-     * past either mark free cells up to the lesser of the two. */
+     * metres). Readings at the log's largest value, which in these logs is
+     * the sensor's "no return" code (81.91, 81.83, 32.767, ...), and
+     * readings <= 0 are skipped; readings past the range mark free cells
+     * up to the range. */
     range_m = brki_param(ctx, BRKI_P_PERTURB_RANGE) * resolution;
     for (i = 0; i < w.n_r; i++)
         if (w.r[i] > max_r)
@@ -290,10 +291,10 @@ brk_status brk_perturb_carmen(brk_ctx *ctx, const char *log_path,
                               : t - 0.5 * M_PI +
                                     M_PI * (double)b / (double)(n - 1);
             double ex, ey;
-            if (!(r > 0))
+            if (!(r > 0) || r >= max_r - 1e-6)
                 continue;
-            if (r >= max_r - 1e-6 || r > range_m)
-                r = r < range_m ? r : range_m;
+            if (r > range_m)
+                r = range_m;
             ex = x + r * cos(a);
             ey = y + r * sin(a);
             if (ex < minx) minx = ex;
@@ -338,11 +339,11 @@ brk_status brk_perturb_carmen(brk_ctx *ctx, const char *log_path,
                               : t - 0.5 * M_PI +
                                     M_PI * (double)b / (double)(n - 1);
             int hit = 1;
-            if (!(r > 0))
+            if (!(r > 0) || r >= max_r - 1e-6)
                 continue;
-            if (r >= max_r - 1e-6 || r >= range_m) {
+            if (r >= range_m) {
                 hit = 0;
-                r = r < range_m ? r : range_m;
+                r = range_m;
             }
             st = brki_scans_beam(ctx, &scans,
                                  (x + r * cos(a) - xmin) / resolution,

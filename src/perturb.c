@@ -28,6 +28,11 @@
 #define MAX_POSES 200000
 #define TARGET_SAMPLES 4
 #define COVERAGE_DONE 0.97
+/* A cell is occupied when a beam ended in it and at most OCC_RATIO beams
+ * passed through it per beam that ended there (as log-odds mappers weigh
+ * a hit against about three passes): noisy real scans keep their walls. */
+#define OCC_RATIO 3
+
 
 double brki_wrap_angle(double a)
 {
@@ -646,12 +651,13 @@ static int acc_init(const brk_allocator *a, acc *A, size_t w, size_t h,
     return 0;
 }
 
-/* Occupied where some beam ended and at least as many ended as passed. */
+/* Occupied where some beam ended and passes are at most OCC_RATIO per
+ * hit; free where beams passed; unknown where none came. */
 static void classify(const acc *A, uint8_t *cells)
 {
     size_t i, n = A->w * A->h;
     for (i = 0; i < n; i++) {
-        if (A->hits[i] && A->hits[i] >= A->frees[i])
+        if (A->hits[i] && (uint32_t)A->hits[i] * OCC_RATIO >= A->frees[i])
             cells[i] = BRK_CELL_OCCUPIED;
         else if (A->frees[i])
             cells[i] = BRK_CELL_FREE;
