@@ -41,6 +41,7 @@ void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
     size_t k, nh, len;
     mxArray *r, *hyp;
     char *json;
+    double res;
 
     if (nin < 2)
         brk_mx_fail(BRK_E_INVALID_ARGUMENT, FN,
@@ -145,10 +146,14 @@ void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
     }
     mxSetField(r, 0, "hypotheses", hyp);
 
-    /* The same JSON as `brk register`, metres when the map has them. */
-    len = brk_registration_json(reg, brk_grid_resolution(map), NULL, 0);
+    /* The same JSON as `brk register`: metres when the reference (or
+     * else the map) has a resolution. */
+    res = brk_grid_resolution(ref);
+    if (!(res > 0))
+        res = brk_grid_resolution(map);
+    len = brk_registration_json(reg, res, NULL, 0);
     json = (char *)mxMalloc(len + 1);
-    brk_registration_json(reg, brk_grid_resolution(map), json, len + 1);
+    brk_registration_json(reg, res, json, len + 1);
     mxSetField(r, 0, "json", mxCreateString(json));
     mxFree(json);
 

@@ -18,6 +18,7 @@ tests = {@t_read_map_yaml, @t_read_map_pgm_thresholds, ...
          @t_dt_empty_and_max_dist, @t_dt_input_types, @t_dt_file_and_struct, ...
          @t_register_shift, @t_register_rot90_matrix, ...
          @t_register_input_types, @t_register_rejected, ...
+         @t_register_matches_cli, ...
          @t_analyze_identical, @t_analyze_broken, @t_analyze_input_types, @t_analyze_struct_input, ...
          @t_analyze_matches_cli, @t_errors, @t_errors_leave_no_state, ...
          @t_help};
@@ -80,23 +81,49 @@ for j = 1:W
 end
 end
 
-function img = read_pgm(file)
-% A binary (P5) 8-bit PGM as an H x W uint8 matrix, rows top to bottom.
+function [img, maxval] = read_pgm(file)
+% A PGM (P5 8 or 16 bit, or P2) as an H x W double matrix, rows top to
+% bottom, read here without the library.
 fid = fopen(file, 'rb');
 assert(fid >= 0, 'cannot open %s', file);
-magic = fgetl(fid);
-assert(strcmp(magic, 'P5'), '%s is not P5', file);
-nums = [];
-while numel(nums) < 3
-  line = fgetl(fid);
-  if isempty(line) || line(1) == '#'
-    continue;
-  end
-  nums = [nums, sscanf(line, '%d')']; %#ok<AGROW>
-end
-data = fread(fid, nums(1) * nums(2), 'uint8=>uint8');
+b = fread(fid, Inf, 'uint8=>uint8')';
 fclose(fid);
-img = reshape(data, nums(1), nums(2))';
+assert(numel(b) > 2 && b(1) == 'P' && any(b(2) == '25'), '%s: not P2/P5', file);
+pos = 3;
+nums = zeros(1, 3);
+for k = 1:3
+  while true  % whitespace and comments
+    if any(b(pos) == [9 10 13 32])
+      pos = pos + 1;
+    elseif b(pos) == '#'
+      while b(pos) ~= 10
+        pos = pos + 1;
+      end
+    else
+      break;
+    end
+  end
+  e = pos;
+  while b(e) >= '0' && b(e) <= '9'
+    e = e + 1;
+  end
+  nums(k) = str2double(char(b(pos:e - 1)));
+  pos = e;
+end
+w = nums(1); h = nums(2); maxval = nums(3);
+if b(2) == '5'
+  pos = pos + 1;  % one whitespace byte
+  if maxval < 256
+    v = double(b(pos:pos + w * h - 1));
+  else
+    r = double(b(pos:pos + 2 * w * h - 1));
+    v = 256 * r(1:2:end) + r(2:2:end);
+  end
+else
+  v = sscanf(char(b(pos:end)), '%d')';
+  v = v(1:w * h);
+end
+img = reshape(v, w, h)';
 end
 
 function write_pgm(file, M)
@@ -178,7 +205,7 @@ skip = '';
 file = fullfile(here, 'data', 'room.yaml');
 map = brk_read_map(file);
 img = read_pgm(fullfile(here, 'data', 'room.pgm'));
-p = (255 - double(img)) / 255;
+p = (255 - img) / 255;
 assert(isequal(size(map.occupancy), [30 40]), 'size is H x W');
 assert(map.width == 40 && map.height == 30, 'width and height');
 assert(isa(map.occupancy, 'uint8') && islogical(map.occupied));
@@ -198,7 +225,7 @@ skip = '';
 file = fullfile(here, 'data', 'room.pgm');
 map = brk_read_map(file);
 img = read_pgm(file);
-p = (255 - double(img)) / 255;
+p = (255 - img) / 255;
 assert(isequal(map.occupied, p > 0.65), 'default thresholds');
 assert(map.resolution == 0, 'no resolution without YAML');
 % The grey pixel (value 100, p = 0.61) is unknown by default and occupied
@@ -238,13 +265,13 @@ for k = 1:numel(dirs)
     fre = str2double(regexp(y, 'free_thresh:\s*([-+0-9.eE]+)', 'tokens', 'once'));
     neg = str2double(regexp(y, 'negate:\s*([0-9]+)', 'tokens', 'once'));
     mode = regexp(y, 'mode:\s*(\w+)', 'tokens', 'once');
-    map = brk_read_map(file);
+    evalc('map = brk_read_map(file);');  % the nav2-trap fixture warns
     assert(abs(map.resolution - res) < 1e-12, '%s: resolution', file);
     assert(max(abs(map.origin - org)) < 1e-12, '%s: origin', file);
-    img = read_pgm(fullfile(dirs{k}, image{1}));
+    [img, maxval] = read_pgm(fullfile(dirs{k}, image{1}));
     assert(isequal(size(map.occupancy), size(img)), '%s: size', file);
     if neg == 0 && (isempty(mode) || strcmp(mode{1}, 'trinary'))
-      p = (255 - double(img)) / 255;
+      p = (maxval - img) / maxval;
       assert(isequal(map.occupied, p > occ), '%s: occupied cells', file);
       assert(isequal(map.free, p < fre), '%s: free cells', file);
     end
@@ -439,6 +466,46 @@ r = brk_register_arw(R, M, args{:}, 'accept_rejected', true);
 assert(~r.accepted && ischar(r.reason) && ~isempty(r.reason));
 end
 
+function skip = t_register_matches_cli(here)
+% The same files and seed give the JSON of `brk register --json`, byte for
+% byte; and the CLI's --initial (degrees) is the MEX's 'initial' (radians).
+skip = '';
+brk = brk_tool(here);
+if isempty(brk)
+  skip = 'no brk tool (build it with make, or set BRK)';
+  return;
+end
+d = scratch_dir();
+cleanup = onCleanup(@() rmdir(d, 's'));
+R = room(50, 64);
+M = break_map(R, 0, 1);
+M = shift_map(rot90(M, 2), 2, -1);
+ref = fullfile(d, 'ref.pgm');
+map = fullfile(d, 'map.pgm');
+out = fullfile(d, 'out.json');
+write_pgm(ref, R);
+write_pgm(map, M);
+for seed = [0 11]
+  cmd = sprintf('"%s" register -s %d --json "%s" "%s" "%s"', brk, seed, ...
+                out, ref, map);
+  [st, msg] = system(cmd);
+  assert(st == 0, '%s failed: %s', cmd, msg);
+  r = brk_register_arw(ref, map, 'seed', seed);
+  assert(strcmp(strtrim(read_text(out)), strtrim(r.json)), ...
+         'seed %d: MEX json differs from the CLI:\n%s\n%s', seed, r.json, ...
+         read_text(out));
+  assert(abs(abs(r.theta_deg) - 180) < 1, 'theta_deg %g', r.theta_deg);
+end
+cmd = sprintf(['"%s" register -s 1 --json "%s" --initial 170,60,50 ' ...
+               '-P angle_range=20 -P shift_range=8 "%s" "%s"'], brk, out, ...
+              ref, map);
+[st, msg] = system(cmd);
+assert(st == 0, '%s failed: %s', cmd, msg);
+r = brk_register_arw(ref, map, 'seed', 1, 'initial', [170 * pi / 180 60 50], ...
+                     'angle_range', 20, 'shift_range', 8);
+assert(strcmp(strtrim(read_text(out)), strtrim(r.json)), 'initial: json differs');
+end
+
 % ---- brk_analyze ----------------------------------------------------------
 
 function skip = t_analyze_identical(~)
@@ -538,6 +605,11 @@ skip = '';
 brk = brk_tool(here);
 if isempty(brk)
   skip = 'no brk tool (build it with make, or set BRK)';
+  return;
+end
+[st, msg] = system(sprintf('"%s" analyze -h', brk));
+if st ~= 0
+  skip = sprintf('%s analyze -h fails: %s', brk, strtrim(msg));
   return;
 end
 d = scratch_dir();
