@@ -486,7 +486,7 @@ out = fullfile(d, 'out.json');
 write_pgm(ref, R);
 write_pgm(map, M);
 for seed = [0 11]
-  cmd = sprintf('"%s" register -s %d --json "%s" "%s" "%s"', brk, seed, ...
+  cmd = sprintf('"%s" register -s %d --json "%s" "%s" "%s" 2>&1', brk, seed, ...
                 out, ref, map);
   [st, msg] = system(cmd);
   assert(st == 0, '%s failed: %s', cmd, msg);
@@ -497,7 +497,7 @@ for seed = [0 11]
   assert(abs(abs(r.theta_deg) - 180) < 1, 'theta_deg %g', r.theta_deg);
 end
 cmd = sprintf(['"%s" register -s 1 --json "%s" --initial 170,60,50 ' ...
-               '-P angle_range=20 -P shift_range=8 "%s" "%s"'], brk, out, ...
+               '-P angle_range=20 -P shift_range=8 "%s" "%s" 2>&1'], brk, out, ...
               ref, map);
 [st, msg] = system(cmd);
 assert(st == 0, '%s failed: %s', cmd, msg);
@@ -607,7 +607,7 @@ if isempty(brk)
   skip = 'no brk tool (build it with make, or set BRK)';
   return;
 end
-[st, msg] = system(sprintf('"%s" analyze -h', brk));
+[st, msg] = system(sprintf('"%s" analyze -h 2>&1', brk));
 if st ~= 0
   skip = sprintf('%s analyze -h fails: %s', brk, strtrim(msg));
   return;
@@ -622,7 +622,7 @@ out = fullfile(d, 'out.json');
 write_pgm(ref, R);
 write_pgm(map, M);
 for seed = [0 7]
-  cmd = sprintf('"%s" analyze --json -s %d -o "%s" "%s" "%s"', brk, seed, ...
+  cmd = sprintf('"%s" analyze --json -s %d -o "%s" "%s" "%s" 2>&1', brk, seed, ...
                 out, ref, map);
   [st, msg] = system(cmd);
   assert(st == 0, '%s failed: %s', cmd, msg);
