@@ -61,6 +61,14 @@ brk_status brki_pgm_decode(brk_ctx *ctx, const void *data, size_t size,
                            const brki_classify *c, brk_grid **out,
                            brki_classify_stats *stats);
 
+/* The map_server YAML reader on text in memory (brk_grid_read_yaml reads
+ * the file and calls it; the fuzz harness calls it directly). `name` names
+ * the YAML in messages; a relative image path is looked up in `dir` (NULL
+ * or "": as given, i.e. from the current directory). */
+brk_status brki_grid_read_yaml_text(brk_ctx *ctx, const char *name,
+                                    const char *text, size_t len,
+                                    const char *dir, brk_grid **out);
+
 /* Whether data starts with the PNG signature / "P2" or "P5". */
 int brki_is_png(const void *data, size_t size);
 int brki_is_pgm(const void *data, size_t size);

@@ -492,66 +492,76 @@ static brk_status check_map(brk_ctx *ctx, const char *name, yaml_map *m)
     return BRK_OK;
 }
 
+/* The image path: `dir` (NULL or "" for none) joined with `image` unless
+ * that is absolute. */
+static char *join_dir(brk_ctx *ctx, const char *dir, const char *image)
+{
+    size_t dl = dir ? strlen(dir) : 0, il = strlen(image);
+    int sep = dl > 0 && dir[dl - 1] != '/';
+    char *p;
+    if (image[0] == '/')
+        dl = 0, sep = 0;
+    p = brki_malloc(&ctx->alloc, dl + (size_t)sep + il + 1);
+    if (!p)
+        return NULL;
+    memcpy(p, dir, dl);
+    if (sep)
+        p[dl] = '/';
+    memcpy(p + dl + (size_t)sep, image, il + 1);
+    return p;
+}
+
 /* The image path, relative to the YAML's directory unless absolute. */
 static char *image_path(brk_ctx *ctx, const char *yaml, const char *image)
 {
     const char *slash = strrchr(yaml, '/');
-    size_t dl = slash ? (size_t)(slash - yaml) + 1 : 0, il = strlen(image);
-    char *p;
-    if (image[0] == '/')
-        dl = 0;
-    p = brki_malloc(&ctx->alloc, dl + il + 1);
-    if (!p)
+    size_t dl = slash ? (size_t)(slash - yaml) + 1 : 0;
+    char *dir, *p;
+    dir = brki_malloc(&ctx->alloc, dl + 1);
+    if (!dir)
         return NULL;
-    memcpy(p, yaml, dl);
-    memcpy(p + dl, image, il + 1);
+    memcpy(dir, yaml, dl);
+    dir[dl] = '\0';
+    p = join_dir(ctx, dir, image);
+    brki_free(&ctx->alloc, dir);
     return p;
 }
 
-brk_status brk_grid_read_yaml(brk_ctx *ctx, const char *path, brk_grid **out)
+brk_status brki_grid_read_yaml_text(brk_ctx *ctx, const char *name,
+                                    const char *text, size_t len,
+                                    const char *dir, brk_grid **out)
 {
-    uint8_t *text = NULL, *img = NULL;
-    size_t size = 0, isize = 0;
+    uint8_t *img = NULL;
+    size_t isize = 0;
     yaml_map m;
     brk_status st;
     char *ipath = NULL;
     brki_classify c;
     brki_classify_stats stats;
-    if (!out)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
-                          "brk_grid_read_yaml: out is NULL");
     *out = NULL;
-    if (!ctx)
-        return BRK_E_INVALID_ARGUMENT;
-    if (!path)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
-                          "brk_grid_read_yaml: path is NULL");
     memset(&m, 0, sizeof m);
+    memset(&stats, 0, sizeof stats);
     m.occupied_thresh = 0.65;
     m.free_thresh = 0.196;
     m.mode = BRKI_MODE_TRINARY;
-    st = brki_read_file(ctx, path, &text, &size);
-    if (st != BRK_OK)
-        return st;
-    if (size == 0)
-        st = brki_error(ctx, BRK_E_FORMAT, "%s: empty file", path);
+    if (len == 0)
+        st = brki_error(ctx, BRK_E_FORMAT, "%s: empty file", name);
     else
-        st = parse_yaml(ctx, path, (const char *)text, size, &m);
-    brki_free(&ctx->alloc, text);
+        st = parse_yaml(ctx, name, text, len, &m);
     if (st == BRK_OK)
-        st = check_map(ctx, path, &m);
+        st = check_map(ctx, name, &m);
     if (st != BRK_OK)
         goto done;
-    ipath = image_path(ctx, path, m.image);
+    ipath = join_dir(ctx, dir, m.image);
     if (!ipath) {
-        st = brki_error(ctx, BRK_E_NO_MEMORY, "%s: out of memory", path);
+        st = brki_error(ctx, BRK_E_NO_MEMORY, "%s: out of memory", name);
         goto done;
     }
     st = brki_read_file(ctx, ipath, &img, &isize);
     if (st != BRK_OK) {
         char why[BRKI_ERR_LEN];
         snprintf(why, sizeof why, "%s", brk_ctx_last_error(ctx));
-        st = brki_error(ctx, st, "%s: its image: %s", path, why);
+        st = brki_error(ctx, st, "%s: its image: %s", name, why);
         goto done;
     }
     c.occupied_thresh = m.occupied_thresh;
@@ -565,10 +575,10 @@ brk_status brk_grid_read_yaml(brk_ctx *ctx, const char *path, brk_grid **out)
         st = brki_pgm_decode(ctx, img, isize, &c, out, &stats);
     else
         st = brki_error(ctx, BRK_E_FORMAT,
-                        "%s: its image %s is neither PNG nor PGM", path,
+                        "%s: its image %s is neither PNG nor PGM", name,
                         ipath);
     if (st == BRK_OK) {
-        c.name = path;
+        c.name = name;
         brki_classify_warn(ctx, &c, &stats);
         (*out)->resolution = m.resolution;
         if (m.have_origin) {
@@ -581,6 +591,40 @@ done:
     brki_free(&ctx->alloc, img);
     brki_free(&ctx->alloc, ipath);
     brki_free(&ctx->alloc, m.image);
+    return st;
+}
+
+brk_status brk_grid_read_yaml(brk_ctx *ctx, const char *path, brk_grid **out)
+{
+    uint8_t *text = NULL;
+    size_t size = 0;
+    brk_status st;
+    char *dir;
+    const char *slash;
+    size_t dl;
+    if (!out)
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
+                          "brk_grid_read_yaml: out is NULL");
+    *out = NULL;
+    if (!ctx)
+        return BRK_E_INVALID_ARGUMENT;
+    if (!path)
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
+                          "brk_grid_read_yaml: path is NULL");
+    /* The image is looked up beside the YAML. */
+    slash = strrchr(path, '/');
+    dl = slash ? (size_t)(slash - path) + 1 : 0;
+    dir = brki_malloc(&ctx->alloc, dl + 1);
+    if (!dir)
+        return brki_error(ctx, BRK_E_NO_MEMORY, "%s: out of memory", path);
+    memcpy(dir, path, dl);
+    dir[dl] = '\0';
+    st = brki_read_file(ctx, path, &text, &size);
+    if (st == BRK_OK)
+        st = brki_grid_read_yaml_text(ctx, path, (const char *)text, size,
+                                      dir, out);
+    brki_free(&ctx->alloc, text);
+    brki_free(&ctx->alloc, dir);
     return st;
 }
 

@@ -1,6 +1,8 @@
 /* fuzz_carmen.c - libFuzzer harness of the CARMEN log reader behind
  * brk_perturb_carmen. Grids are capped small so that forged extents are
  * refused quickly. */
+#define _POSIX_C_SOURCE 200809L /* mkdir, getpid in fuzz_file.h */
+
 #include <brk.h>
 
 #include <stddef.h>
