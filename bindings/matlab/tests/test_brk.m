@@ -581,23 +581,26 @@ function skip = t_analyze_struct_input(here)
 % (metres included) as the file itself; the bare matrix gives the same
 % partitions and labels, without metres.
 skip = '';
-file = fullfile(here, '..', '..', '..', 'examples', 'tb3-world', 'map.yaml');
-if ~exist(file, 'file')
-  skip = 'no examples/tb3-world/map.yaml';
-  return;
+files = {fullfile(here, 'data', 'room.yaml'), ...
+         fullfile(here, '..', '..', '..', 'examples', 'tb3-world', 'map.yaml')};
+for f = 1:numel(files)
+  file = files{f};
+  if ~exist(file, 'file')
+    continue;
+  end
+  R = brk_read_map(file);
+  M = R;
+  M.occupancy = uint8(shift_map(R.occupied, 1, 2));
+  M.occupancy(R.unknown & ~logical(M.occupancy)) = 2;
+  a = brk_analyze(file, M, 'seed', 3);
+  b = brk_analyze(R, M, 'seed', 3);
+  assert(strcmp(a.json, b.json), '%s: file and struct inputs differ', file);
+  assert(~isempty(strfind(a.json, '"resolution": 0.05')), 'metres in the JSON');
+  c = brk_analyze(R.occupancy, M.occupancy, 'seed', 3);
+  assert(isequal(c.labels, a.labels) && c.n_bn == a.n_bn);
+  assert(isempty(strfind(c.json, '"resolution"')), 'no metres without one');
+  check_report(a, M.occupancy == 1);
 end
-R = brk_read_map(file);
-M = R;
-M.occupancy = uint8(shift_map(R.occupied, 1, 2));
-M.occupancy(R.unknown & ~logical(M.occupancy)) = 2;
-a = brk_analyze(file, M, 'seed', 3);
-b = brk_analyze(R, M, 'seed', 3);
-assert(strcmp(a.json, b.json), 'file and struct inputs differ');
-assert(~isempty(strfind(a.json, '"resolution": 0.05')), 'metres in the JSON');
-c = brk_analyze(R.occupancy, M.occupancy, 'seed', 3);
-assert(isequal(c.labels, a.labels) && c.n_bn == a.n_bn);
-assert(isempty(strfind(c.json, '"resolution"')), 'no metres without one');
-check_report(a, M.occupancy == 1);
 end
 
 function skip = t_analyze_matches_cli(here)
