@@ -52,9 +52,12 @@ def test_cli_analyze_json_bytes(brk_tool, map_pair, seed, params):
     argv = ["analyze", "-s", seed]
     for k, v in params.items():
         argv += ["-P", "%s=%s" % (k, v)]
-    cli = run(brk_tool, *argv, "--json", "-", ref, m)
-    py = libbrk.analyze(ref, m, seed=seed, **params).to_json()
-    assert cli.decode().rstrip("\n") == py
+    labels = os.path.join(os.path.dirname(ref), "labels%d.pgm" % seed)
+    cli = run(brk_tool, *argv, "--json", "-", "-l", labels, ref, m)
+    report = libbrk.analyze(ref, m, seed=seed, **params)
+    py = report.to_json()
+    assert cli.decode() == py
+    np.testing.assert_array_equal(read_pgm16(labels), report.labels)
     # and the same from numpy arrays with the same resolution
     a = libbrk.read_map(ref).to_array()
     b = libbrk.read_map(m).to_array()
