@@ -35,8 +35,9 @@
 #include <string.h>
 
 /* Bytes of output per band (about half the L2 of current CPUs: the band
- * and the band above stay in cache), and the number of pending flags. */
-#define DT_BAND_BYTES (512u * 1024u)
+ * and the part of the band above that the corrections reach stay in
+ * cache), and the number of pending flags. */
+#define DT_BAND_BYTES (1024u * 1024u)
 #define DT_MAX_BANDS 2048u
 /* Columns per strip of the upward corrections (at most 64 strips). */
 #define DT_STRIP 512u
@@ -296,19 +297,28 @@ DT_HOT static int dt_row_pos(const uint8_t *restrict m, size_t w, dt_par par,
         size_t end;
         b = i < n ? pos[i] : (int32_t)w + cap;
         end = i < n ? (size_t)b : w;
-        for (; x < end && x + 8 <= w; x += 8) {
-            const int32_t l0 = (int32_t)x - a, r0 = b - (int32_t)x;
-            if (prev) {
-                for (j = 0; j < 8; j++) {
-                    int32_t v = dt_min(dt_min(l0 + j, r0 - j),
-                                       prev[x + (size_t)j] + 1);
-                    o[x + (size_t)j] = trunc ? dt_min(v, cap) : v;
-                }
-            } else {
-                for (j = 0; j < 8; j++) {
-                    int32_t v = dt_min(l0 + j, r0 - j);
-                    o[x + (size_t)j] = trunc ? dt_min(v, cap) : v;
-                }
+        /* The common case first: a row above, no truncation. */
+        if (prev && !trunc) {
+            for (; x < end && x + 8 <= w; x += 8) {
+                const int32_t l0 = (int32_t)x - a, r0 = b - (int32_t)x;
+                for (j = 0; j < 8; j++)
+                    o[x + (size_t)j] = dt_min(dt_min(l0 + j, r0 - j),
+                                              prev[x + (size_t)j] + 1);
+            }
+        } else if (prev) {
+            for (; x < end && x + 8 <= w; x += 8) {
+                const int32_t l0 = (int32_t)x - a, r0 = b - (int32_t)x;
+                for (j = 0; j < 8; j++)
+                    o[x + (size_t)j] = dt_min(
+                        dt_min(dt_min(l0 + j, r0 - j),
+                               prev[x + (size_t)j] + 1),
+                        cap);
+            }
+        } else {
+            for (; x < end && x + 8 <= w; x += 8) {
+                const int32_t l0 = (int32_t)x - a, r0 = b - (int32_t)x;
+                for (j = 0; j < 8; j++)
+                    o[x + (size_t)j] = dt_min(dt_min(l0 + j, r0 - j), cap);
             }
         }
         for (; x < end; x++) {
@@ -324,6 +334,18 @@ DT_HOT static int dt_row_pos(const uint8_t *restrict m, size_t w, dt_par par,
         a = b;
     }
     return 1;
+}
+
+/* a[x] = min(a[x], b[x] + 1). */
+DT_HOT static void dt_up_all(int32_t *restrict a, const int32_t *restrict b,
+                              size_t w)
+{
+    size_t x, j;
+    for (x = 0; x + DT_CHUNK <= w; x += DT_CHUNK)
+        for (j = 0; j < DT_CHUNK; j++)
+            a[x + j] = dt_min(a[x + j], b[x + j] + 1);
+    for (; x < w; x++)
+        a[x] = dt_min(a[x], b[x] + 1);
 }
 
 /* a[x] = min(a[x], b[x] + 1); returns nonzero if some a[x] changed. */
@@ -420,7 +442,7 @@ static int dt_run(const dt_src *src, size_t w, size_t h, dt_par par,
             }
         }
         for (y = y1 - 1; y > y0; y--)
-            dt_up(DT_ROW(y - 1), DT_ROW(y), w);
+            dt_up_all(DT_ROW(y - 1), DT_ROW(y), w);
         if (b == 0)
             continue;
         for (s = 0; s < ns; s++) {
