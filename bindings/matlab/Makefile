@@ -32,7 +32,10 @@ MEXFILES := $(GATEWAYS:%=%.mex)
 
 # mkoctfile adds its own flags (-fPIC, Octave's include path); these come on
 # top through the CFLAGS it honours.
-MEX_CFLAGS ?= -std=c99 -O2 -Wall -Wextra -pedantic
+# -fexceptions: Octave raises errors as C++ exceptions, which unwind through
+# the C frames of the gateway (and of the library, for warnings turned into
+# errors); unwind tables must be there on every target.
+MEX_CFLAGS ?= -std=c99 -O2 -fexceptions -Wall -Wextra -pedantic
 CPPFLAGS_BRK := -I../../include -I../../src $(PNG_CFLAGS)
 
 .PHONY: mex check clean

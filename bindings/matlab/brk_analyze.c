@@ -36,6 +36,7 @@ static const double rad2deg = 57.295779513082320876798154814105;
 void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
 {
     brk_ctx *ctx;
+    brk_mx_log log;
     brk_grid *ref, *map;
     brk_report *rep = NULL;
     brk_status st;
@@ -44,6 +45,7 @@ void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
     size_t k, np, nr, w, h, len;
     mxArray *a, *parts, *rounds, *labels;
     char *json;
+    double res;
 
     if (nin < 2)
         brk_mx_fail(BRK_E_INVALID_ARGUMENT, FN,
@@ -51,16 +53,17 @@ void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
                     "...)");
     if (nout > OUT_END)
         brk_mx_fail(BRK_E_INVALID_ARGUMENT, FN, "at most one output");
-    ctx = brk_mx_context(FN);
+    ctx = brk_mx_context(FN, &log);
     while ((opt = brk_mx_next_option(ctx, FN, options, nin, in, &next,
                                      &value)) != 0) {
         if (opt == OPT_SEED)
             brk_ctx_seed(ctx, brk_mx_seed(value, FN));
     }
-    ref = brk_mx_grid(ctx, IN(REF), FN, "REFERENCE");
-    map = brk_mx_grid(ctx, IN(MAP), FN, "MAP");
+    ref = brk_mx_grid(ctx, &log, IN(REF), FN, "REFERENCE");
+    map = brk_mx_grid(ctx, &log, IN(MAP), FN, "MAP");
 
     st = brk_analyze(ctx, ref, map, &rep);
+    brk_mx_flush(&log, FN);
     if (st != BRK_OK)
         brk_mx_error(ctx, st, FN);
 
@@ -164,11 +167,14 @@ void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
         mxSetField(a, 0, "unassigned_cells", brk_mx_double((double)un));
     }
 
-    /* The same bytes as `brk analyze --json` (no times, metres when the
-     * map has a resolution). */
-    len = brk_report_json(rep, brk_grid_resolution(map), 0, NULL, 0);
+    /* The same bytes as `brk analyze --json`: no times, metres when the
+     * map (or else the reference) has a resolution. */
+    res = brk_grid_resolution(map);
+    if (!(res > 0))
+        res = brk_grid_resolution(ref);
+    len = brk_report_json(rep, res, 0, NULL, 0);
     json = (char *)mxMalloc(len + 1);
-    brk_report_json(rep, brk_grid_resolution(map), 0, json, len + 1);
+    brk_report_json(rep, res, 0, json, len + 1);
     mxSetField(a, 0, "json", mxCreateString(json));
     mxFree(json);
 

@@ -16,6 +16,7 @@ static const brk_mx_option options[] = {
 void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
 {
     brk_ctx *ctx;
+    brk_mx_log log;
     brk_grid *g;
     brk_status st;
     const mxArray *value = NULL;
@@ -28,7 +29,7 @@ void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
                     "usage: D = brk_dt_manhattan(M, 'name', value, ...)");
     if (nout > OUT_END)
         brk_mx_fail(BRK_E_INVALID_ARGUMENT, FN, "at most one output");
-    ctx = brk_mx_context(FN);
+    ctx = brk_mx_context(FN, &log);
     while ((opt = brk_mx_next_option(ctx, FN, options, nin, in, &next,
                                      &value)) != 0) {
         switch (opt) {
@@ -64,7 +65,7 @@ void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
             break;
         }
     }
-    g = brk_mx_grid(ctx, IN(MAP), FN, "M");
+    g = brk_mx_grid(ctx, &log, IN(MAP), FN, "M");
     w = brk_grid_width(g);
     h = brk_grid_height(g);
     n = w * h;

@@ -8,7 +8,7 @@
  *  - IN(x) / OUT(x): named argument slots, as in VLFeat. A gateway declares
  *    `enum { IN_REF, IN_MAP, IN_END }; enum { OUT_RESULT, OUT_END };`.
  *  - brk_mx_context(): a brk_ctx whose allocator is mxMalloc / mxRealloc /
- *    mxFree, so that every library object lives in MX memory. MATLAB and
+ *    mxFree and whose warnings are queued for brk_mx_flush(), so that every library object lives in MX memory. MATLAB and
  *    Octave free such memory themselves when mexErrMsgIdAndTxt unwinds the
  *    gateway, so raising an error in the middle of a call leaks nothing.
  *    The rule that follows: after an error is raised nothing runs, and no
@@ -144,18 +144,63 @@ static inline void brk_mx_free(void *ud, void *p)
 }
 
 /* Library warnings (for example the nav2 unknown-as-free trap) become host
- * warnings with the id libbrk:warning; progress and debug are dropped. */
-static inline void brk_mx_log(void *ud, brk_log_level level, const char *message)
+ * warnings with the id libbrk:warning; progress and debug are dropped. The
+ * callback only queues them: a host warning can be turned into an error
+ * (warning('error', 'libbrk:warning')), and an error must never unwind
+ * through library frames, which may hold a FILE or be half way through an
+ * update. brk_mx_flush() issues the queue from the gateway, after the
+ * library call has returned. */
+#define BRK_MX_MAX_WARN 4
+typedef struct brk_mx_log {
+    int count;   /* queued                       */
+    int dropped; /* beyond BRK_MX_MAX_WARN       */
+    char text[BRK_MX_MAX_WARN][BRK_MX_MSG_LEN];
+} brk_mx_log;
+
+static inline void brk_mx_log_fn(void *ud, brk_log_level level,
+                                 const char *message)
 {
-    (void)ud;
-    if (level == BRK_LOG_WARNING)
-        mexWarnMsgIdAndTxt("libbrk:warning", "%s", message);
+    brk_mx_log *log = (brk_mx_log *)ud;
+    if (level != BRK_LOG_WARNING)
+        return;
+    if (log->count < BRK_MX_MAX_WARN)
+        snprintf(log->text[log->count++], BRK_MX_MSG_LEN, "%s", message);
+    else
+        log->dropped++;
+}
+
+/*! brk_mx_flush() : issues and clears the queued library warnings. Call it
+ *  after every library call that may warn (file reading, registration,
+ *  analysis), before anything else can raise. */
+static inline void brk_mx_flush(brk_mx_log *log, const char *fn)
+{
+    int i, n = log->count, dropped = log->dropped;
+    char text[BRK_MX_MSG_LEN];
+    log->count = 0;
+    log->dropped = 0;
+    for (i = 0; i < n; i++) {
+        /* A copy: the warning may become an error that unwinds. */
+        snprintf(text, sizeof text, "%s", log->text[i]);
+#ifdef HAVE_OCTAVE
+        /* Octave puts "FN: " in front itself, as for errors. */
+        mexWarnMsgIdAndTxt("libbrk:warning", "%s", text);
+#else
+        mexWarnMsgIdAndTxt("libbrk:warning", "%s: %s", fn, text);
+#endif
+    }
+    if (dropped)
+        mexWarnMsgIdAndTxt("libbrk:warning", "%d more library warnings",
+                           dropped);
+#ifdef HAVE_OCTAVE
+    (void)fn;
+#endif
 }
 
 /*! brk_mx_context() : a fresh context on MX memory, seed 0 (the CLI's
- *  default as well), warnings routed to the host. Checks that the library
- *  compiled into this MEX file has the major version of the header. */
-static inline brk_ctx *brk_mx_context(const char *fn)
+ *  default as well), warnings queued in *log (see brk_mx_flush). Checks
+ *  that the library compiled into this MEX file has the major version of
+ *  the header. */
+static inline brk_ctx *brk_mx_context(const char *fn, brk_mx_log *log)
 {
     brk_allocator a;
     brk_ctx *ctx = NULL;
@@ -171,7 +216,9 @@ static inline brk_ctx *brk_mx_context(const char *fn)
     st = brk_ctx_new_with_allocator(&ctx, 0, &a);
     if (st != BRK_OK)
         brk_mx_error(NULL, st, fn);
-    brk_ctx_set_log(ctx, brk_mx_log, NULL);
+    log->count = 0;
+    log->dropped = 0;
+    brk_ctx_set_log(ctx, brk_mx_log_fn, log);
     return ctx;
 }
 
@@ -310,8 +357,9 @@ static inline int brk_mx_next_option(brk_ctx *ctx, const char *fn,
  *     origin.
  *  Rows are y and columns x: C cell (x, y) is the element (y+1, x+1). The
  *  column-major layout is passed as strides (row_stride 1, col_stride H). */
-static inline brk_grid *brk_mx_grid(brk_ctx *ctx, const mxArray *a, const char *fn,
-                             const char *what)
+static inline brk_grid *brk_mx_grid(brk_ctx *ctx, brk_mx_log *log,
+                                    const mxArray *a, const char *fn,
+                                    const char *what)
 {
     brk_grid *g = NULL;
     brk_status st;
@@ -321,9 +369,10 @@ static inline brk_grid *brk_mx_grid(brk_ctx *ctx, const mxArray *a, const char *
     if (a && mxIsChar(a)) {
         char *path = brk_mx_string(a, fn, what);
         st = brk_grid_read(ctx, path, &g);
+        mxFree(path);
+        brk_mx_flush(log, fn);
         if (st != BRK_OK)
             brk_mx_error(ctx, st, fn);
-        mxFree(path);
         return g;
     }
     if (a && mxIsStruct(a) && mxGetNumberOfElements(a) == 1) {

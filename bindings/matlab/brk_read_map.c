@@ -16,6 +16,7 @@ static const char *const fields[] = {"occupancy", "occupied", "free",
 void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
 {
     brk_ctx *ctx;
+    brk_mx_log log;
     brk_grid *g;
     brk_status st;
     char *path;
@@ -32,13 +33,14 @@ void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
                     "usage: MAP = brk_read_map(FILE, 'name', value, ...)");
     if (nout > OUT_END)
         brk_mx_fail(BRK_E_INVALID_ARGUMENT, FN, "at most one output");
-    ctx = brk_mx_context(FN);
+    ctx = brk_mx_context(FN, &log);
     /* Only library parameters (occupied_thresh, free_thresh, max_cells). */
     (void)brk_mx_next_option(ctx, FN, NULL, nin, in, &next, &value);
 
     path = brk_mx_string(IN(FILE), FN, "FILE");
     g = NULL;
     st = brk_grid_read(ctx, path, &g);
+    brk_mx_flush(&log, FN);
     if (st != BRK_OK)
         brk_mx_error(ctx, st, FN);
 

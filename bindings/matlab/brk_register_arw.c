@@ -32,6 +32,7 @@ static const double rad2deg = 57.295779513082320876798154814105;
 void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
 {
     brk_ctx *ctx;
+    brk_mx_log log;
     brk_grid *ref, *map;
     brk_registration *reg = NULL;
     brk_status st;
@@ -49,7 +50,7 @@ void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
                     "value, ...)");
     if (nout > OUT_END)
         brk_mx_fail(BRK_E_INVALID_ARGUMENT, FN, "at most one output");
-    ctx = brk_mx_context(FN);
+    ctx = brk_mx_context(FN, &log);
     while ((opt = brk_mx_next_option(ctx, FN, options, nin, in, &next,
                                      &value)) != 0) {
         switch (opt) {
@@ -80,10 +81,11 @@ void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
             break;
         }
     }
-    ref = brk_mx_grid(ctx, IN(REF), FN, "REFERENCE");
-    map = brk_mx_grid(ctx, IN(MAP), FN, "MAP");
+    ref = brk_mx_grid(ctx, &log, IN(REF), FN, "REFERENCE");
+    map = brk_mx_grid(ctx, &log, IN(MAP), FN, "MAP");
 
     st = brk_register_arw(ctx, ref, map, have_initial ? &initial : NULL, &reg);
+    brk_mx_flush(&log, FN);
     if (st == BRK_E_REJECTED && !accept_rejected) {
         char why[BRK_MX_MSG_LEN];
         snprintf(why, sizeof why, "%s", brk_registration_reason(reg));

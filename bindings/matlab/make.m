@@ -42,7 +42,8 @@ is_octave = exist('OCTAVE_VERSION', 'builtin') ~= 0;
 
 if is_octave
   old = getenv('CFLAGS');
-  setenv('CFLAGS', '-std=c99 -O2');
+  % -fexceptions: Octave's errors are C++ exceptions unwinding through C.
+  setenv('CFLAGS', '-std=c99 -O2 -fexceptions');
   cleanup = onCleanup(@() setenv('CFLAGS', old));
   for k = 1:numel(gateways)
     g = gateways{k};

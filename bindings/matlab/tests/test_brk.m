@@ -300,6 +300,17 @@ txt = evalc('map = brk_read_map(fullfile(d, ''trap.yaml''));');
 assert(strcmp(id, 'libbrk:warning'), 'warning id "%s"', id);
 assert(~isempty(strfind(msg, '205')), 'warning text: %s', msg);
 assert(map.free(25, 5) && nnz(map.unknown) == 1, '205 read as free');
+% Turned into an error, the warning unwinds from the gateway only, after
+% the library has closed the file: no descriptor is left open.
+warning('error', 'libbrk:warning');
+restore = onCleanup(@() warning('on', 'libbrk:warning'));
+fd0 = open_fds();
+for k = 1:50
+  expect_error(@() brk_read_map(fullfile(d, 'trap.yaml')), 'libbrk:warning');
+end
+fd1 = open_fds();
+assert(isnan(fd0) || fd1 - fd0 < 10, '%d descriptors leaked', fd1 - fd0);
+clear restore;
 % With the YAML of the fixture there is no warning.
 lastwarn('');
 txt = evalc('map = brk_read_map(fullfile(here, ''data'', ''room.yaml''));'); %#ok<NASGU>
@@ -622,17 +633,28 @@ M = break_map(R, 15, 40);
 ref = fullfile(d, 'ref.pgm');
 map = fullfile(d, 'map.pgm');
 out = fullfile(d, 'out.json');
+lab = fullfile(d, 'labels.png');
 write_pgm(ref, R);
 write_pgm(map, M);
 for seed = [0 7]
-  cmd = sprintf('"%s" analyze --json -s %d -o "%s" "%s" "%s" 2>&1', brk, seed, ...
-                out, ref, map);
+  cmd = sprintf('"%s" analyze -s %d --json "%s" -l "%s" "%s" "%s" 2>&1', ...
+                brk, seed, out, lab, ref, map);
   [st, msg] = system(cmd);
   assert(st == 0, '%s failed: %s', cmd, msg);
   a = brk_analyze(ref, map, 'seed', seed);
   cli = read_text(out);
   assert(strcmp(strtrim(cli), strtrim(a.json)), ...
          'seed %d: MEX json differs from the CLI:\n%s\n%s', seed, a.json, cli);
+  % The CLI's labels image holds the same labels (when this host reads
+  % 16-bit PNG).
+  L = [];
+  try
+    L = imread(lab);
+  catch err %#ok<NASGU>
+  end
+  if ~isempty(L)
+    assert(isequal(uint16(L), a.labels), 'seed %d: labels differ', seed);
+  end
   % The same maps given as matrices give the same bytes.
   b = brk_analyze(R, M, 'seed', seed);
   assert(strcmp(a.json, b.json), 'file and matrix inputs differ');
@@ -749,6 +771,23 @@ while true
   end
 end
 fclose(fid);
+end
+
+function n = open_fds()
+% Open descriptors of this process (Linux), NaN elsewhere.
+n = NaN;
+if exist('OCTAVE_VERSION', 'builtin')
+  pid = getpid();
+else
+  pid = feature('getpid');
+end
+d = sprintf('/proc/%d/fd', pid);
+if exist(d, 'dir')
+  [st, out] = system(sprintf('ls %s | wc -l', d));
+  if st == 0
+    n = str2double(out);
+  end
+end
 end
 
 function skip = t_help(~)
