@@ -254,8 +254,9 @@ static void trace(acc *A, double sx, double sy, double ex, double ey,
 /* Casts one beam from (px, py) at angle a against env, at most `range`
  * cells. Occupied and unknown cells both stop it and return it: unknown
  * space is the environment's frontier, and a simulated world must be
- * closed (maps with graded walls classify many wall cells unknown). End point in the middle of the hit cell's
- * stretch of the ray, so that rendering it marks that very cell. */
+ * closed (maps with graded walls classify many wall cells unknown). The
+ * end point lies in the middle of the hit cell's stretch of the ray, so
+ * that rendering it marks that very cell. */
 static int cast(const brk_grid *env, double px, double py, double a,
                 double range, uint8_t *seen, double *ex, double *ey)
 {
@@ -749,9 +750,10 @@ brk_status brki_perturb_build(brk_ctx *ctx, brki_rng *rng,
             goto done;
         }
         for (i = 0; i < kk; i++)
-            bpose[i] = slack + 1 > UINT32_MAX
-                           ? (size_t)(brki_rng_uniform(rng) * (double)(slack + 1))
-                           : brki_rng_below(rng, (uint32_t)(slack + 1));
+            bpose[i] =
+                slack + 1 > UINT32_MAX
+                    ? (size_t)(brki_rng_uniform(rng) * (double)(slack + 1))
+                    : brki_rng_below(rng, (uint32_t)(slack + 1));
         qsort(bpose, kk, sizeof *bpose, cmp_size);
         for (i = 0; i < kk; i++)
             bpose[i] += (i + 1) * g;

@@ -609,8 +609,8 @@ static void test_perturb_carmen_real_log(void **state)
         skip();
         return;
     }
-    snprintf(gz, sizeof gz, "%s/../logs/orebro-corrected/orebro-corrected.log.gz",
-             maps);
+    snprintf(gz, sizeof gz,
+             "%s/../logs/orebro-corrected/orebro-corrected.log.gz", maps);
     f = fopen(gz, "rb");
     if (!f) {
         skip();
@@ -647,33 +647,25 @@ static void test_perturb_carmen_real_log(void **state)
     remove(path);
 }
 
+#define T_(f) \
+    cmocka_unit_test_setup_teardown(f, brk_test_ctx_setup, \
+                                    brk_test_ctx_teardown)
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test_setup_teardown(test_perturb_deterministic, brk_test_ctx_setup,
-                                        brk_test_ctx_teardown),
-        cmocka_unit_test_setup_teardown(test_perturb_no_bumps_gives_reference,
-                                        brk_test_ctx_setup, brk_test_ctx_teardown),
-        cmocka_unit_test_setup_teardown(test_perturb_labels_cover_map,
-                                        brk_test_ctx_setup, brk_test_ctx_teardown),
-        cmocka_unit_test_setup_teardown(test_perturb_truth_matches_bump,
-                                        brk_test_ctx_setup, brk_test_ctx_teardown),
-        cmocka_unit_test_setup_teardown(
-            test_perturb_frame_change_is_not_broken, brk_test_ctx_setup, brk_test_ctx_teardown),
-        cmocka_unit_test_setup_teardown(test_perturb_salt_is_unassigned,
-                                        brk_test_ctx_setup, brk_test_ctx_teardown),
-        cmocka_unit_test_setup_teardown(test_perturb_probability_mode,
-                                        brk_test_ctx_setup, brk_test_ctx_teardown),
-        cmocka_unit_test_setup_teardown(test_perturb_errors, brk_test_ctx_setup,
-                                        brk_test_ctx_teardown),
-        cmocka_unit_test_setup_teardown(test_perturb_labels_strides,
-                                        brk_test_ctx_setup, brk_test_ctx_teardown),
-        cmocka_unit_test_setup_teardown(test_perturb_carmen_room, brk_test_ctx_setup,
-                                        brk_test_ctx_teardown),
-        cmocka_unit_test_setup_teardown(test_perturb_carmen_malformed,
-                                        brk_test_ctx_setup, brk_test_ctx_teardown),
-        cmocka_unit_test_setup_teardown(test_perturb_carmen_real_log,
-                                        brk_test_ctx_setup, brk_test_ctx_teardown),
+        T_(test_perturb_deterministic),
+        T_(test_perturb_no_bumps_gives_reference),
+        T_(test_perturb_labels_cover_map),
+        T_(test_perturb_truth_matches_bump),
+        T_(test_perturb_frame_change_is_not_broken),
+        T_(test_perturb_salt_is_unassigned),
+        T_(test_perturb_probability_mode),
+        T_(test_perturb_errors),
+        T_(test_perturb_labels_strides),
+        T_(test_perturb_carmen_room),
+        T_(test_perturb_carmen_malformed),
+        T_(test_perturb_carmen_real_log),
     };
     return cmocka_run_group_tests_name("perturb", tests, NULL, NULL);
 }
