@@ -122,6 +122,13 @@ static brk_status decode_run(png_job *j, const brki_classify *c,
     /* Our own limit (max_cells) decides; libpng's 1e6 default would refuse
      * some legal maps with a less helpful message. */
     png_set_user_limits(j->png, 0x7fffffffU, 0x7fffffffU);
+    /* Decompressed text and profile chunks are bounded (they are not
+     * needed; over the bound libpng drops them with a warning), and few
+     * ancillary chunks are kept. Chunk lengths: see check_chunks(). */
+    png_set_chunk_malloc_max(j->png, j->in_size > ((size_t)1 << 20)
+                                         ? j->in_size
+                                         : ((size_t)1 << 20));
+    png_set_chunk_cache_max(j->png, 256);
     png_read_info(j->png, j->info);
     png_get_IHDR(j->png, j->info, &w, &h, &depth, &color, &interlace, NULL,
                  NULL);
@@ -182,6 +189,45 @@ static brk_status decode_run(png_job *j, const brki_classify *c,
     return BRK_OK;
 }
 
+/* Walks the chunk headers: a chunk (other than IDAT, which libpng reads
+ * piece by piece) whose length runs past the end of the data is refused
+ * before libpng would allocate that length. Without this check a forged
+ * 44-byte PNG made libpng ask for 2 GB for one sPLT chunk (fuzz_png,
+ * tests/fuzz/corpus/png/oom-splt-2gb.png). */
+static brk_status check_chunks(brk_ctx *ctx, const char *name,
+                               const uint8_t *d, size_t size)
+{
+    size_t pos = PNG_SIG_LEN;
+    while (size - pos >= 8) {
+        size_t len = (size_t)d[pos] << 24 | (size_t)d[pos + 1] << 16 |
+                     (size_t)d[pos + 2] << 8 | (size_t)d[pos + 3];
+        const uint8_t *type = d + pos + 4;
+        size_t left = size - pos - 8;
+        int printable = 1, k;
+        if (memcmp(type, "IEND", 4) == 0)
+            break;
+        if (len > left || left - len < 4) {
+            if (memcmp(type, "IDAT", 4) == 0)
+                break; /* libpng reports what is missing */
+            for (k = 0; k < 4; k++)
+                if (!((type[k] >= 'A' && type[k] <= 'Z') ||
+                      (type[k] >= 'a' && type[k] <= 'z')))
+                    printable = 0;
+            if (printable)
+                return brki_error(ctx, BRK_E_FORMAT,
+                                  "%s: truncated: chunk '%.4s' at offset %zu "
+                                  "claims %zu bytes, %zu follow",
+                                  name, (const char *)type, pos, len, left);
+            return brki_error(ctx, BRK_E_FORMAT,
+                              "%s: corrupt chunk at offset %zu (claims %zu "
+                              "bytes, %zu follow)",
+                              name, pos, len, left);
+        }
+        pos += 12 + len;
+    }
+    return BRK_OK;
+}
+
 brk_status brki_png_decode(brk_ctx *ctx, const void *data, size_t size,
                            const brki_classify *c, brk_grid **out,
                            brki_classify_stats *stats)
@@ -196,6 +242,9 @@ brk_status brki_png_decode(brk_ctx *ctx, const void *data, size_t size,
     j.in_size = size;
     if (!brki_is_png(data, size))
         return brki_error(ctx, BRK_E_FORMAT, "%s: not a PNG file", c->name);
+    st = check_chunks(ctx, c->name, data, size);
+    if (st != BRK_OK)
+        return st;
     j.png = png_create_read_struct_2(PNG_LIBPNG_VER_STRING, &j, job_error,
                                      job_warning, &j, job_malloc, job_free);
     if (!j.png)
