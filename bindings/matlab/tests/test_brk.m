@@ -659,6 +659,20 @@ for seed = [0 7]
   b = brk_analyze(R, M, 'seed', seed);
   assert(strcmp(a.json, b.json), 'file and matrix inputs differ');
 end
+% The broken example the README opens with, when it is there, with a
+% parameter given both ways.
+ex = fullfile(here, '..', '..', '..', 'examples', 'tb3-world-broken');
+ref = fullfile(ex, 'ref.yaml');
+map = fullfile(ex, 'map.yaml');
+if exist(ref, 'file') && exist(map, 'file')
+  cmd = sprintf('"%s" analyze -s 3 -P min_partition=0.03 --json "%s" "%s" "%s" 2>&1', ...
+                brk, out, ref, map);
+  [st, msg] = system(cmd);
+  assert(st == 0, '%s failed: %s', cmd, msg);
+  a = brk_analyze(ref, map, 'seed', 3, 'min_partition', 0.03);
+  assert(strcmp(strtrim(read_text(out)), strtrim(a.json)), ...
+         'tb3-world-broken: MEX json differs from the CLI');
+end
 end
 
 % ---- errors ---------------------------------------------------------------
