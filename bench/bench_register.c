@@ -4,11 +4,13 @@
  * full circle, shifted at random, often cropped to part of the building and
  * sprinkled with salt noise.
  *
- *   bench_register [-n PAIRS] [-s SEED] [-w DIR] [-v] [MAP ...]
+ *   bench_register [-n PAIRS] [-s SEED] [-w DIR] [-v] [-p] [MAP ...]
  *
  * -n pairs per map (default 20), -s generator seed, -w DIR writes every pair
  * as PNG (map_server colours) plus DIR/pairs.tsv with the truth and
- * libbrk's answer, for bench_register_peers.py. A registration succeeds when
+ * libbrk's answer, for bench_register_peers.py; -p also registers a part of
+ * every other map - 3% of its occupied cells around a random one, through
+ * map_mask - as brk_analyze does. A registration succeeds when
  * its angle error is at most 1 degree and the mean displacement of the map's
  * occupied cells at most 2 cells. Prints one line per map and a total. */
 #define _POSIX_C_SOURCE 200809L
@@ -78,13 +80,24 @@ static double angle_err(double a, double b)
     return fabs(d) * 180.0 / PI;
 }
 
+static double mean_cell_err_mask(const brk_grid *m, const uint8_t *mask,
+                                 brk_pose2 a, brk_pose2 b);
 static double mean_cell_err(const brk_grid *m, brk_pose2 a, brk_pose2 b)
+{
+    return mean_cell_err_mask(m, NULL, a, b);
+}
+
+/* Mean displacement between the two transforms over the occupied cells of
+ * m (those of mask when given). */
+static double mean_cell_err_mask(const brk_grid *m, const uint8_t *mask,
+                                 brk_pose2 a, brk_pose2 b)
 {
     size_t x, y, n = 0;
     double sum = 0.0;
     for (y = 0; y < brk_grid_height(m); y++)
         for (x = 0; x < brk_grid_width(m); x++)
-            if (brk_grid_get(m, x, y) == BRK_CELL_OCCUPIED) {
+            if (brk_grid_get(m, x, y) == BRK_CELL_OCCUPIED &&
+                (!mask || mask[y * brk_grid_width(m) + x])) {
                 double ax = cos(a.theta) * x - sin(a.theta) * y + a.tx;
                 double ay = sin(a.theta) * x + cos(a.theta) * y + a.ty;
                 double bx = cos(b.theta) * x - sin(b.theta) * y + b.tx;
@@ -156,13 +169,53 @@ static brk_grid *make_pair(brk_ctx *ctx, const brk_grid *ref, gen *g,
     return NULL;
 }
 
+/* A mask that keeps the map's occupied cells nearest to a random occupied
+ * cell, about `share` of them (a disc grown until it holds enough), the way
+ * brk_analyze calls the registration for what is left of a map. */
+static uint8_t *part_mask(const brk_grid *m, gen *g, double share)
+{
+    size_t w = brk_grid_width(m), h = brk_grid_height(m), n = 0, x, y, k;
+    size_t want, pick, cx = 0, cy = 0;
+    uint8_t *mask = calloc(w * h + 1, 1);
+    double r;
+    if (!mask)
+        return NULL;
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++)
+            n += brk_grid_get(m, x, y) == BRK_CELL_OCCUPIED;
+    want = (size_t)(share * (double)n) + 1;
+    pick = (size_t)(gen_uniform(g) * (double)n);
+    for (y = 0, k = 0; y < h; y++)
+        for (x = 0; x < w; x++)
+            if (brk_grid_get(m, x, y) == BRK_CELL_OCCUPIED && k++ == pick) {
+                cx = x;
+                cy = y;
+            }
+    for (r = 4; r < (double)(w + h); r *= 1.15) {
+        size_t c = 0;
+        for (y = 0; y < h; y++)
+            for (x = 0; x < w; x++) {
+                double dx = (double)x - (double)cx, dy = (double)y - (double)cy;
+                int in = dx * dx + dy * dy <= r * r &&
+                         brk_grid_get(m, x, y) == BRK_CELL_OCCUPIED;
+                mask[y * w + x] = (uint8_t)in;
+                c += (size_t)in;
+            }
+        if (c >= want)
+            break;
+    }
+    return mask;
+}
+
 int main(int argc, char **argv)
 {
     const char *maps_dir = getenv("BRK_SHARED_MAPS");
     const char *write_dir = NULL;
     long pairs = 20;
     unsigned long long seed = 1;
-    int verbose = 0, i, nfiles;
+    int verbose = 0, i, nfiles, parts = 0;
+    double *part_t = NULL;
+    long part_n = 0, part_ok = 0;
     const char *const *files;
     char path[4096];
     FILE *tsv = NULL;
@@ -179,6 +232,8 @@ int main(int argc, char **argv)
             write_dir = argv[++i];
         else if (!strcmp(argv[i], "-v"))
             verbose = 1;
+        else if (!strcmp(argv[i], "-p"))
+            parts = 1;
         else {
             fprintf(stderr, "usage: bench_register [-n PAIRS] [-s SEED] "
                             "[-w DIR] [-v] [MAP ...]\n");
@@ -198,7 +253,8 @@ int main(int argc, char **argv)
         return 1;
     all_t = malloc(sizeof *all_t * (size_t)(pairs * nfiles + 1));
     big_t = malloc(sizeof *big_t * (size_t)(pairs * nfiles + 1));
-    if (!all_t || !big_t)
+    part_t = malloc(sizeof *part_t * (size_t)(pairs * nfiles + 1));
+    if (!all_t || !big_t || !part_t)
         return 1;
     if (write_dir) {
         snprintf(path, sizeof path, "%s/pairs.tsv", write_dir);
@@ -291,6 +347,36 @@ int main(int argc, char **argv)
             }
             pair_id++;
             brk_registration_free(reg);
+            if (parts && !(k & 1)) {
+                /* a 3% part of the map, registered through map_mask */
+                uint8_t *mask = part_mask(m, &g, 0.03);
+                reg = NULL;
+                if (mask) {
+                    t0 = now();
+                    st = brk_register_arw_masked(ctx, ref, NULL, m, mask,
+                                                 NULL, &reg);
+                    dt = now() - t0;
+                }
+                if (reg) {
+                    brk_registration_pose(reg, &p);
+                    ae = angle_err(p.theta, truth.theta);
+                    ce = mean_cell_err_mask(m, mask, p, truth);
+                    success = ae <= 1.0 && ce <= 2.0;
+                    part_ok += success;
+                    part_t[part_n++] = dt;
+                    if (verbose || !success)
+                        printf("  %s part of pair %ld: %.0f cells, err %.3f "
+                               "deg %.2f cells conf %.2f %s %.1f ms\n",
+                               success ? "ok  " : "FAIL", k,
+                               brk_registration_get(reg, BRK_REG_MAP_CELLS),
+                               ae, ce,
+                               brk_registration_get(reg, BRK_REG_CONFIDENCE),
+                               st == BRK_OK ? "accepted" : "rejected",
+                               dt * 1e3);
+                    brk_registration_free(reg);
+                }
+                free(mask);
+            }
             brk_grid_free(m);
         }
         qsort(t, (size_t)n, sizeof *t, cmp_double);
@@ -315,8 +401,13 @@ int main(int argc, char **argv)
     if (big_n)
         printf("%-34s %9s %5ld %7.1f%% %6.1fms\n", "maps of >= 0.7 Mcells",
                "", big_n, 100.0 * big_ok / big_n, 1e3 * big_t[big_n / 2]);
+    qsort(part_t, (size_t)part_n, sizeof *part_t, cmp_double);
+    if (part_n)
+        printf("%-34s %9s %5ld %7.1f%% %6.1fms\n", "3% parts (map_mask)", "",
+               part_n, 100.0 * part_ok / part_n, 1e3 * part_t[part_n / 2]);
     if (tsv)
         fclose(tsv);
+    free(part_t);
     free(all_t);
     free(big_t);
     brk_ctx_free(ctx);

@@ -18,7 +18,7 @@
  *     not drop.
  *  3. Polish on level 0 with Psi_1 itself (the truncated DT score, not
  *     point-to-point ICP): a compass search on (theta, u) with halving
- *     steps down to 1/32 cell.
+ *     steps down to 1/8 cell.
  * The polished hypotheses are ranked by Psi_1; near duplicates merge. */
 #include "similarity.h"
 
@@ -34,9 +34,9 @@
 
 /* The map spans at least this many blocks (bounding-box diagonal) on the
  * level of the global stage. */
-#define GLOBAL_SPAN 24.0
-/* From this level down only the best KEEP_WALKS walks go on. */
-#define KEEP_LEVEL 3
+#define GLOBAL_SPAN 16.0
+/* After each level the better half of the walks goes on, at least
+ * KEEP_WALKS (the runner-up gives the margin of the confidence). */
 #define KEEP_WALKS 2
 
 static double wrap(double a)
@@ -139,7 +139,7 @@ static void list_insert(search *S, const hyp *h)
  * best distinct score, or CUTOFF of the way from the score of no overlap
  * (`none`) to the best, whichever is higher. A hypothesis below the cutoff
  * leaves the best a margin that the confidence treats as clear anyway. */
-#define CUTOFF 0.6
+#define CUTOFF 0.3
 static double list_threshold(const search *S)
 {
     double t = S->nlist == S->cap ? S->list[S->nlist - 1].score : -DBL_MAX;
@@ -354,6 +354,23 @@ static brk_status global_stage(search *S, int g, const hyp *guess,
     memset(&B, 0, sizeof B);
     B.S = S;
     B.lv = lv;
+    if (step <= 0.0) {
+        /* automatic: half a step turns the farthest block by half a
+         * block at most */
+        double r = 0.0, f = (double)lv->f;
+        size_t k;
+        for (k = 0; k < lv->n; k++) {
+            double dx = (lv->px[k] - s->cx) / f, dy = (lv->py[k] - s->cy) / f;
+            double d = sqrt(dx * dx + dy * dy);
+            if (d > r)
+                r = d;
+        }
+        step = r > 1.0 ? 1.0 / r : 1.0;
+        if (step < 0.5 * DEG)
+            step = 0.5 * DEG;
+        if (step > 10.0 * DEG)
+            step = 10.0 * DEG;
+    }
     if (angle_range >= 180.0) {
         nrot = (long)floor(2.0 * PI / step + 0.5);
         if (nrot < 1)
@@ -598,7 +615,7 @@ static double eval_map_side(search *S, const hyp *h)
 static void polish(search *S, hyp *x, double su)
 {
     compass(S, x, su, 0.25, eval_map_side);
-    compass(S, x, 0.5, 1.0 / 16.0, eval_thin);
+    compass(S, x, 0.25, 1.0 / 8.0, eval_thin);
     x->th = wrap(x->th);
     x->score = eval_full(S, x, NULL);
 }
@@ -750,9 +767,9 @@ brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
     T2 = brki_now(); T3 = 0; T4 = 0;
 #endif
 
-    /* stages 2 and 3: every walk through the coarse levels; from level
-     * KEEP_LEVEL down only the best KEEP_WALKS go on (the runner-up is
-     * kept for the margin of the confidence) */
+    /* stages 2 and 3: a beam of walks through the levels, halved after
+     * each level down to KEEP_WALKS (the runner-up is kept for the margin
+     * of the confidence) */
     if ((size_t)nwalks > S.nlist)
         nwalks = (int)S.nlist;
     walks = brki_calloc(&ctx->alloc, (size_t)(nwalks ? nwalks : 1),
@@ -787,20 +804,36 @@ brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
                     walks[i].steps[k] *= 0.5;
             }
             iters = iters / 2 > 40 ? iters / 2 : 40;
-            if (l <= KEEP_LEVEL && nres > KEEP_WALKS) {
-                /* best first (stable), then keep the best distinct ones */
-                for (i = 1; i < nres; i++)
-                    for (j = i; j > 0 && res[j].score > res[j - 1].score;
-                         j--) {
-                        hyp th = res[j];
-                        walk tw = walks[j];
-                        res[j] = res[j - 1];
-                        walks[j] = walks[j - 1];
-                        res[j - 1] = th;
-                        walks[j - 1] = tw;
-                    }
-                nres = KEEP_WALKS;
+            /* best first (stable); near duplicates of a better walk go;
+             * then the better half goes on (at least KEEP_WALKS) */
+            for (i = 1; i < nres; i++)
+                for (j = i; j > 0 && res[j].score > res[j - 1].score; j--) {
+                    hyp th = res[j];
+                    walk tw = walks[j];
+                    res[j] = res[j - 1];
+                    walks[j] = walks[j - 1];
+                    res[j - 1] = th;
+                    walks[j - 1] = tw;
+                }
+            S.same_th = 3.0 * DEG;
+            S.same_u = 2.0 * sim.lv[l].f + 2.0;
+            for (i = 0, j = 0; i < nres; i++) {
+                size_t k;
+                int dup = 0;
+                for (k = 0; k < j && !dup; k++)
+                    dup = same_hyp(&S, &res[k], &res[i]);
+                if (!dup) {
+                    walk tw = walks[j];
+                    res[j] = res[i];
+                    walks[j] = walks[i];
+                    walks[i] = tw;
+                    j++;
+                }
             }
+            nres = j;
+            if (nres > KEEP_WALKS)
+                nres = (nres + 1) / 2 > KEEP_WALKS ? (nres + 1) / 2
+                                                   : KEEP_WALKS;
         }
     }
 #ifdef BRK_ARW_TIMING

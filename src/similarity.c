@@ -223,10 +223,10 @@ static void thin_level(brki_sim_level *lv)
 
 /* Map blocks of level l from the points of level l-1, which come in rows
  * of blocks (raster order of their rows): weighted centroids and weights. */
-static brk_status build_map_level(brk_ctx *ctx, brki_sim *s, int l)
+static brk_status build_map_level(brk_ctx *ctx, brki_sim *s, int l,
+                                  const brki_sim_level *pv)
 {
     brki_sim_level *lv = &s->lv[l];
-    const brki_sim_level *pv = &s->lv[l - 1];
     size_t f = (size_t)1 << l, bw, i, n = 0, k, ntouch = 0;
     double *acc;
     size_t *touch;
@@ -282,7 +282,9 @@ brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
 {
     const brk_allocator *a = &ctx->alloc;
     size_t x, y, i, n, known = 0, kin = 0, cw, ch;
-    uint8_t *wv = NULL, *bf = NULL, *rowbuf = NULL;
+    uint8_t *wv = NULL, *bf = NULL, *rowbuf = NULL, *iso = NULL;
+    double *cpx = NULL, *cpy = NULL;
+    brki_sim_level coarse0;
     uint32_t *dt = NULL;
     brk_status st = BRK_OK;
     double sx = 0, sy = 0, r2 = 0;
@@ -365,6 +367,35 @@ brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
     if (s->radius < 1.0)
         s->radius = 1.0;
     brki_dt_l1(wv, s->mdw, s->mdh, (uint32_t)s->dist_max, s->mdt);
+    /* The coarse levels leave out isolated cells (no participating
+     * 8-neighbour: salt noise), unless most cells are isolated (a sparse
+     * map of dots). mdt == 1 marks cells next to a participating one. */
+    iso = brki_alloc_n(a, s->n0, sizeof *iso);
+    if (!iso) {
+        st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out of "
+                        "memory");
+        goto done;
+    }
+    {
+        size_t niso = 0;
+        for (i = 0; i < s->n0; i++) {
+            size_t cx = (size_t)s->mx[i] - s->mdx0, cy = (size_t)s->my[i] - s->mdy0;
+            int alone = 1;
+            long dx, dy;
+            for (dy = -1; dy <= 1 && alone; dy++)
+                for (dx = -1; dx <= 1 && alone; dx++) {
+                    long xx = (long)cx + dx, yy = (long)cy + dy;
+                    if ((dx || dy) && xx >= 0 && yy >= 0 &&
+                        xx < (long)s->mdw && yy < (long)s->mdh &&
+                        wv[(size_t)yy * s->mdw + (size_t)xx])
+                        alone = 0;
+                }
+            iso[i] = (uint8_t)alone;
+            niso += (size_t)alone;
+        }
+        if (2 * niso > s->n0)
+            memset(iso, 0, s->n0);
+    }
     brki_free(a, wv);
     wv = NULL;
 
@@ -498,6 +529,22 @@ brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
     }
 
     /* ---- coarse levels: weights and flags halved level by level ---- */
+    memset(&coarse0, 0, sizeof coarse0);
+    cpx = brki_alloc_n(a, s->n0, sizeof *cpx);
+    cpy = brki_alloc_n(a, s->n0, sizeof *cpy);
+    if (!cpx || !cpy) {
+        st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out of "
+                        "memory");
+        goto done;
+    }
+    for (i = 0; i < s->n0; i++)
+        if (!iso[i]) {
+            cpx[coarse0.n] = s->mx[i];
+            cpy[coarse0.n] = s->my[i];
+            coarse0.n++;
+        }
+    coarse0.px = cpx;
+    coarse0.py = cpy;
     memcpy(bf, s->rflag, n);
     cw = s->rw;
     ch = s->rh;
@@ -510,7 +557,7 @@ brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
         s->nlevels = l + 1;
         st = build_ref_level(ctx, s, l, wv, bf, cw, ch);
         if (st == BRK_OK)
-            st = build_map_level(ctx, s, l);
+            st = build_map_level(ctx, s, l, l == 1 ? &coarse0 : &s->lv[l - 1]);
         if (st != BRK_OK)
             goto done;
     }
@@ -522,6 +569,9 @@ done:
     brki_free(a, bf);
     brki_free(a, dt);
     brki_free(a, rowbuf);
+    brki_free(a, iso);
+    brki_free(a, cpx);
+    brki_free(a, cpy);
     if (st != BRK_OK)
         brki_sim_free(s);
     return st;
