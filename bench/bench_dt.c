@@ -11,7 +11,9 @@
  *   dense   independent random occupied cells, 4% (the worst case for the
  *           row sweeps, which skip empty stretches).
  * Each is wrapped (no copy, BRK_WRAP_CODES) and transformed into a
- * row-major uint32 buffer; the best of --runs runs is printed. --write DIR
+ * row-major uint32 buffer; the best of --runs runs is printed, both in
+ * wall-clock time and in CPU time of the process (which on a busy shared
+ * machine leaves out the time other programs held the core). --write DIR
  * stores every grid as DIR/<kind>_<N>.u8 (N*N bytes, 1 = occupied, row-
  * major) so that bench/bench_dt_opencv.py can time OpenCV on the same
  * cells. Figures are printed, never asserted.
@@ -24,10 +26,12 @@
 #include <string.h>
 #include <time.h>
 
-static double now(void)
+/* Wall-clock time, and the CPU time of the process: on a shared machine
+ * the second leaves out the time other programs had the core. */
+static double clock_s(clockid_t id)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(id, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
@@ -157,9 +161,11 @@ int main(int argc, char **argv)
         return 1;
     if (!tsv)
         printf("libbrk %s brk_dt_manhattan, best of %d runs\n"
-               "%6s %-7s %8s %10s %9s\n",
+               "%6s %-7s %8s %10s %9s %9s\n"
+               "%6s %-7s %8s %10s %9s %9s\n",
                brk_version_string(), runs, "size", "grid", "occupied",
-               "ms", "ns/cell");
+               "wall", "wall", "cpu", "", "", "", "ms", "ns/cell",
+               "ns/cell");
     for (si = 0; si < nsizes; si++) {
         size_t n = sizes[si], cells = n * n, occ, j;
         uint8_t *g = malloc(cells);
@@ -172,7 +178,7 @@ int main(int argc, char **argv)
         memset(out, 0, cells * sizeof *out);
         for (kind = 0; kind < 3; kind++) {
             brk_grid *grid = NULL;
-            double best = 1e30, t;
+            double best = 1e30, best_cpu = 1e30, t, c;
             int r;
             make_grid(g, n, kind, UINT64_C(0x5eed) + (uint64_t)kind);
             for (occ = 0, j = 0; j < cells; j++)
@@ -194,25 +200,31 @@ int main(int argc, char **argv)
                 return 1;
             }
             for (r = 0; r < runs; r++) {
-                t = now();
+                t = clock_s(CLOCK_MONOTONIC);
+                c = clock_s(CLOCK_PROCESS_CPUTIME_ID);
                 if (brk_dt_manhattan(ctx, grid, BRK_DT_INFINITY, out, cells,
                                      0, 0) != BRK_OK) {
                     fprintf(stderr, "bench_dt: %s\n",
                             brk_ctx_last_error(ctx));
                     return 1;
                 }
-                t = now() - t;
+                c = clock_s(CLOCK_PROCESS_CPUTIME_ID) - c;
+                t = clock_s(CLOCK_MONOTONIC) - t;
                 if (t < best)
                     best = t;
+                if (c < best_cpu)
+                    best_cpu = c;
             }
             if (tsv)
-                printf("%zu\t%s\t%.5f\t%.3f\t%.4f\n", n, kinds[kind],
-                       (double)occ / (double)cells, best * 1e3,
-                       best * 1e9 / (double)cells);
+                printf("%zu\t%s\t%.5f\t%.4f\t%.4f\n", n, kinds[kind],
+                       (double)occ / (double)cells,
+                       best * 1e9 / (double)cells,
+                       best_cpu * 1e9 / (double)cells);
             else
-                printf("%6zu %-7s %7.2f%% %10.2f %9.3f\n", n, kinds[kind],
-                       100.0 * (double)occ / (double)cells, best * 1e3,
-                       best * 1e9 / (double)cells);
+                printf("%6zu %-7s %7.2f%% %10.2f %9.3f %9.3f\n", n,
+                       kinds[kind], 100.0 * (double)occ / (double)cells,
+                       best * 1e3, best * 1e9 / (double)cells,
+                       best_cpu * 1e9 / (double)cells);
             fflush(stdout);
             brk_grid_free(grid);
         }
