@@ -647,6 +647,107 @@ static void test_perturb_carmen_real_log(void **state)
     remove(path);
 }
 
+
+/* ---- allocation failures ----------------------------------------------- */
+
+typedef struct budget {
+    long left; /* allocations still granted; < 0 = unlimited */
+    long live;
+} budget;
+
+static void *b_malloc(void *ud, size_t n)
+{
+    budget *b = ud;
+    void *p;
+    if (b->left == 0)
+        return NULL;
+    if (b->left > 0)
+        b->left--;
+    p = malloc(n ? n : 1);
+    if (p)
+        b->live++;
+    return p;
+}
+
+static void *b_realloc(void *ud, void *p, size_t n)
+{
+    budget *b = ud;
+    void *q;
+    if (b->left == 0)
+        return NULL;
+    if (b->left > 0)
+        b->left--;
+    q = realloc(p, n ? n : 1);
+    if (q && !p)
+        b->live++;
+    return q;
+}
+
+static void b_free(void *ud, void *p)
+{
+    budget *b = ud;
+    if (p)
+        b->live--;
+    free(p);
+}
+
+/* Every allocation that can fail fails once: a clean status, no scenario,
+ * nothing left allocated. */
+static void test_perturb_out_of_memory(void **state)
+{
+    budget b;
+    brk_allocator a;
+    brk_ctx *ctx = NULL;
+    brk_grid *env = NULL;
+    brk_scenario *sc = NULL;
+    char path[4096];
+    long k;
+    int pass, done;
+    size_t x, y;
+    (void)state;
+    a.malloc_fn = b_malloc;
+    a.realloc_fn = b_realloc;
+    a.free_fn = b_free;
+    a.userdata = &b;
+    snprintf(path, sizeof path, "%s/perturb_room.log", brk_test_data());
+    for (pass = 0; pass < 2; pass++) {
+        for (k = 0, done = 0; !done && k < 5000; k++) {
+            brk_status st;
+            b.left = -1;
+            b.live = 0;
+            assert_int_equal(brk_ctx_new_with_allocator(&ctx, 3, &a), BRK_OK);
+            assert_int_equal(brk_param_set(ctx, BRK_PARAM_PERTURB_BUMPS, 2),
+                             BRK_OK);
+            assert_int_equal(brk_param_set(ctx, BRK_PARAM_PERTURB_SALT, 0.01),
+                             BRK_OK);
+            assert_int_equal(brk_grid_new(ctx, 48, 36, &env), BRK_OK);
+            for (y = 0; y < 36; y++)
+                for (x = 0; x < 48; x++)
+                    if (x < 2 || y < 2 || x > 45 || y > 33 ||
+                        (x == 20 && y < 24))
+                        brk_grid_set(env, x, y, BRK_CELL_OCCUPIED);
+            b.left = k;
+            sc = (brk_scenario *)&sc;
+            st = pass == 0 ? brk_perturb(ctx, env, &sc)
+                           : brk_perturb_carmen(ctx, path, 0.1, &sc);
+            b.left = -1;
+            if (st == BRK_OK) {
+                assert_non_null(sc);
+                done = 1;
+            } else {
+                assert_int_equal(st, BRK_E_NO_MEMORY);
+                assert_null(sc);
+            }
+            brk_scenario_free(sc == (brk_scenario *)&sc ? NULL : sc);
+            brk_grid_free(env);
+            brk_ctx_free(ctx);
+            assert_int_equal(b.live, 0);
+        }
+        assert_true(done);
+        assert_true(k > 5);
+    }
+}
+
 #define T_(f) \
     cmocka_unit_test_setup_teardown(f, brk_test_ctx_setup, \
                                     brk_test_ctx_teardown)
@@ -666,6 +767,7 @@ int main(void)
         T_(test_perturb_carmen_room),
         T_(test_perturb_carmen_malformed),
         T_(test_perturb_carmen_real_log),
+        T_(test_perturb_out_of_memory),
     };
     return cmocka_run_group_tests_name("perturb", tests, NULL, NULL);
 }
