@@ -155,6 +155,14 @@ static void test_perturb_deterministic(void **state)
     ja = json(a);
     jb = json(b);
     assert_string_equal(ja, jb);
+    { /* snprintf-style: a short buffer gets a terminated prefix */
+        char small[16];
+        memset(small, 'x', sizeof small);
+        assert_int_equal(brk_scenario_json(a, small, sizeof small),
+                         strlen(ja));
+        assert_int_equal(small[15], '\0');
+        assert_memory_equal(small, ja, 15);
+    }
     /* another seed gives another map */
     brk_ctx_seed(ctx2, 43);
     c = run(ctx2, env);

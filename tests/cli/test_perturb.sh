@@ -69,6 +69,9 @@ grep -q '"bumps": \[' "$t/a/truth.json" || fail "truth.json has no bumps"
 grep -q '^image: map.pgm$' "$t/a/map.yaml" || fail "map.yaml names no map.pgm"
 head -c 8 "$t/a/labels.png" | od -An -c | grep -q 'P   N   G' ||
     fail "labels.png is not a PNG"
+# IHDR: bit depth 16, colour type 0 (grey)
+[ "$(od -An -tu1 -j24 -N2 "$t/a/labels.png" | tr -s ' ')" = " 16 0" ] ||
+    fail "labels.png is not 16-bit grey"
 expect 0 "$BRK" perturb --bumps 2 --shift-max 3 -s 6 "$t/env.pgm" "$t/c"
 cmp -s "$t/a/map.pgm" "$t/c/map.pgm" && fail "another seed gave the same map"
 
