@@ -148,7 +148,9 @@ def _configure_vendored() -> None:
     extra_link_args = []
     if os.name == "posix":
         libraries.append("m")
-        extra_compile_args.append("-fvisibility=hidden")
+        # -ffp-contract=off: no fused multiply-add, as in the library's own
+        # -std=c99 build, so that results equal the brk tool's bit for bit.
+        extra_compile_args += ["-fvisibility=hidden", "-ffp-contract=off"]
     png = os.environ.get("LIBBRK_PNG", "auto")
     png_flags = None
     if png != "0":
