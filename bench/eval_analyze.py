@@ -225,7 +225,7 @@ def main():
                     flabels = os.path.join(out, "labels.png")
                     row["analyze_s"] = 0.0
                 elif analyze_ok:
-                    cmd = [a.brk, "analyze", "--json", "-s", str(s)] + pargs
+                    cmd = [a.brk, "analyze", "--json", "-", "-s", str(s)] + pargs
                     if labels_opt:
                         flabels = os.path.join(out, "found.png")
                         cmd += [labels_opt, flabels]
