@@ -219,6 +219,12 @@ def test_write_read_round_trip(tmp_path, plan):
             assert back.origin[:2] == pytest.approx((1.0, 2.0))
     with pytest.raises(ValueError):
         g.write(str(tmp_path / "m.txt"))
+    sub = tmp_path / "sub"
+    sub.mkdir()
+    g.write(str(sub / "n.yaml"))              # image beside the YAML
+    assert sorted(os.listdir(sub))[1] == "n.yaml"
+    np.testing.assert_array_equal(libbrk.read_map(str(sub / "n.yaml"))
+                                  .to_array(), a)
 
 
 def test_nav2_trap_warns(tmp_path):

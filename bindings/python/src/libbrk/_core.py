@@ -878,14 +878,17 @@ class Grid:
               context: Optional[Context] = None) -> None:
         """Writes the grid by the extension of `path`: ``.png``, ``.pgm``
         (occupied 0, free 254, unknown 205) or ``.yaml``/``.yml`` (a
-        map_server YAML naming `image`, by default the same name with
-        ``.png``, or ``.pgm`` without PNG support).  Atomic."""
+        map_server YAML naming `image`, by default the YAML's own name with
+        ``.png``, or ``.pgm`` without PNG support, beside it; a relative
+        `image` is relative to the YAML's directory, as map_server reads
+        it).  Atomic."""
         p = _path_bytes(path)
         lower = p.lower()
         with _Session(context or self._ctx, None, {}) as ctx:
             if lower.endswith((b".yaml", b".yml")):
                 if image is None:
-                    stem = p.rsplit(b".", 1)[0]
+                    # beside the YAML, named relative to it
+                    stem = os.path.basename(p).rsplit(b".", 1)[0]
                     img = stem + (b".png" if has_png() else b".pgm")
                 else:
                     img = _path_bytes(image)
