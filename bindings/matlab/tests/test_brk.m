@@ -752,8 +752,17 @@ for k = 1:300
   end
 end
 assert(isequal(brk_dt_manhattan(M), D0));
+% Raised while the context, both grids and the registration result are
+% alive (libbrk:rejected), and in the option parser.
+rand('seed', 8); %#ok<RAND>
+N = rand(size(M)) < 0.03;
 rss0 = rss_kb();
 for k = 1:300
+  try
+    brk_register_arw(M, N, 'min_confidence', 1, 'arw_iterations', 20);
+  catch err
+    assert(strcmp(err.identifier, 'libbrk:rejected'), err.identifier);
+  end
   try
     brk_analyze(M, false(size(M)));
   catch err %#ok<NASGU>
