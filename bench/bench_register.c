@@ -4,13 +4,16 @@
  * full circle, shifted at random, often cropped to part of the building and
  * sprinkled with salt noise.
  *
- *   bench_register [-n PAIRS] [-s SEED] [-w DIR] [-v] [-p] [MAP ...]
+ *   bench_register [-n PAIRS] [-s SEED] [-w DIR] [-v] [-p] [-S SIDE] [MAP ...]
  *
  * -n pairs per map (default 20), -s generator seed, -w DIR writes every pair
  * as PNG (map_server colours) plus DIR/pairs.tsv with the truth and
  * libbrk's answer, for bench_register_peers.py; -p also registers a part of
  * every other map - 3% of its occupied cells around a random one, through
- * map_mask - as brk_analyze does. A registration succeeds when
+ * map_mask - as brk_analyze does; -S SIDE makes every reference the
+ * SIDE x SIDE square about its map's centre and every map a SIDE x SIDE
+ * window of it (turned, shifted, salted as above) - e.g. -S 1000 for the
+ * 1000 x 1000 timing. A registration succeeds when
  * its angle error is at most 1 degree and the mean displacement of the map's
  * occupied cells at most 2 cells. Prints one line per map and a total. */
 #define _POSIX_C_SOURCE 200809L
@@ -111,7 +114,7 @@ static double mean_cell_err_mask(const brk_grid *m, const uint8_t *mask,
 /* One pair: map = window of ref seen through `truth`, cropped or not,
  * salted or not, by kind = index % 4. */
 static brk_grid *make_pair(brk_ctx *ctx, const brk_grid *ref, gen *g,
-                           int kind, brk_pose2 *truth)
+                           int kind, size_t side, brk_pose2 *truth)
 {
     size_t x, y, x0 = (size_t)-1, y0 = (size_t)-1, x1 = 0, y1 = 0;
     size_t rocc = brk_grid_count(ref, BRK_CELL_OCCUPIED);
@@ -131,7 +134,16 @@ static brk_grid *make_pair(brk_ctx *ctx, const brk_grid *ref, gen *g,
         size_t mw, mh;
         brk_pose2 inv;
         brk_grid *m = NULL;
-        if (kind & 1) {
+        if (side) {
+            /* a side x side window about the reference's centre */
+            mw = mh = side;
+            x0 = y0 = 0;
+            x1 = brk_grid_width(ref) - 1;
+            y1 = brk_grid_height(ref) - 1;
+            bw = (double)brk_grid_width(ref);
+            bh = (double)brk_grid_height(ref);
+            frac = 0.8;
+        } else if (kind & 1) {
             frac = 0.5 + 0.3 * gen_uniform(g);
             mw = (size_t)(frac * bw) + 1;
             mh = (size_t)(frac * bh) + 1;
@@ -140,7 +152,7 @@ static brk_grid *make_pair(brk_ctx *ctx, const brk_grid *ref, gen *g,
         }
         cxr = x0 + bw / 2 + (1 - frac) * bw * (gen_uniform(g) - 0.5);
         cyr = y0 + bh / 2 + (1 - frac) * bh * (gen_uniform(g) - 0.5);
-        if (!(kind & 1)) {
+        if (!(kind & 1) && !side) {
             cxr += 20 * (gen_uniform(g) - 0.5);
             cyr += 20 * (gen_uniform(g) - 0.5);
         }
@@ -214,6 +226,7 @@ int main(int argc, char **argv)
     long pairs = 20;
     unsigned long long seed = 1;
     int verbose = 0, i, nfiles, parts = 0;
+    size_t side = 0;
     double *part_t = NULL;
     long part_n = 0, part_ok = 0;
     const char *const *files;
@@ -234,9 +247,11 @@ int main(int argc, char **argv)
             verbose = 1;
         else if (!strcmp(argv[i], "-p"))
             parts = 1;
+        else if (!strcmp(argv[i], "-S") && i + 1 < argc)
+            side = (size_t)atol(argv[++i]);
         else {
             fprintf(stderr, "usage: bench_register [-n PAIRS] [-s SEED] "
-                            "[-w DIR] [-v] [MAP ...]\n");
+                            "[-w DIR] [-v] [-p] [-S SIDE] [MAP ...]\n");
             return 2;
         }
     }
@@ -286,6 +301,24 @@ int main(int argc, char **argv)
             free(t);
             continue;
         }
+        if (side) {
+            /* the reference becomes the side x side square about the map's
+             * centre (unknown where the map is smaller) */
+            brk_pose2 shift;
+            brk_grid *sq = NULL;
+            shift.theta = 0;
+            shift.tx = -(double)(((long)brk_grid_width(ref) - (long)side) / 2);
+            shift.ty = -(double)(((long)brk_grid_height(ref) - (long)side) / 2);
+            if (brk_grid_transform(ctx, ref, &shift, side, side, &sq) !=
+                BRK_OK) {
+                free(t);
+                brk_grid_free(ref);
+                continue;
+            }
+            brk_grid_set_resolution(sq, brk_grid_resolution(ref));
+            brk_grid_free(ref);
+            ref = sq;
+        }
         big = brk_grid_width(ref) * brk_grid_height(ref) >= 700000;
         g.state = seed * 0x9E3779B97F4A7C15ULL + (uint64_t)i;
         g.inc = ((uint64_t)i << 1) | 1u;
@@ -297,7 +330,7 @@ int main(int argc, char **argv)
         for (k = 0; k < pairs; k++) {
             brk_pose2 truth, p;
             brk_registration *reg = NULL;
-            brk_grid *m = make_pair(ctx, ref, &g, (int)(k % 4), &truth);
+            brk_grid *m = make_pair(ctx, ref, &g, (int)(k % 4), side, &truth);
             double t0, dt, ae, ce;
             brk_status st;
             int success;
