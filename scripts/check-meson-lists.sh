@@ -30,5 +30,10 @@ ls tests/test_*.c | sed 's|tests/test_\(.*\)\.c|\1|' | sort > "$tmp/t"
   grep -q "'test_abi.c'" tests/meson.build && echo abi
 } | sort > "$tmp/m"
 check "unit tests" "$tmp/t" "$tmp/m"
+# meson >= 1.1 reads meson.options, Debian 12's meson 1.0 meson_options.txt.
+if ! cmp -s meson.options meson_options.txt; then
+    echo "check-meson-lists: meson.options and meson_options.txt differ" >&2
+    status=1
+fi
 [ $status -ne 0 ] || echo "check-meson-lists: meson.build lists every source, test and man page"
 exit $status
