@@ -33,6 +33,12 @@ static const char *const round_fields[] = {"score", "region_cells",
 
 static const double rad2deg = 57.295779513082320876798154814105;
 
+/* A per-partition value as a double scalar. */
+static mxArray *part(const brk_report *rep, size_t k, brk_part_value what)
+{
+    return brk_mx_double(brk_report_partition(rep, k, what));
+}
+
 void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
 {
     brk_ctx *ctx;
@@ -67,7 +73,7 @@ void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
     if (st != BRK_OK)
         brk_mx_error(ctx, st, FN);
 
-    a = mxCreateStructMatrix(1, 1, sizeof fields / sizeof fields[0],
+    a = mxCreateStructMatrix(1, 1, BRK_MX_NFIELDS(fields),
                              (const char **)fields);
     mxSetField(a, 0, "n_bn", brk_mx_double((double)brk_report_n_bn(rep)));
     mxSetField(a, 0, "t_global", brk_mx_double(brk_report_t_global(rep)));
@@ -87,7 +93,7 @@ void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
 
     np = brk_report_partition_count(rep);
     parts = mxCreateStructMatrix(1, (mwSize)np,
-                                 sizeof part_fields / sizeof part_fields[0],
+                                 BRK_MX_NFIELDS(part_fields),
                                  (const char **)part_fields);
     for (k = 0; k < np; k++) {
         mwIndex i = (mwIndex)k;
@@ -95,27 +101,26 @@ void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
         mxArray *ab;
         double rel = brk_report_partition(rep, k, BRK_PART_REL_THETA);
         mxSetField(parts, i, "cells",
-                   brk_mx_double(brk_report_partition(rep, k, BRK_PART_CELLS)));
+                   part(rep, k, BRK_PART_CELLS));
         mxSetField(parts, i, "fraction",
-                   brk_mx_double(
-                       brk_report_partition(rep, k, BRK_PART_FRACTION)));
+                   part(rep, k, BRK_PART_FRACTION));
         mxSetField(parts, i, "theta", brk_mx_double(rel));
         mxSetField(parts, i, "theta_deg", brk_mx_double(rel * rad2deg));
         mxSetField(parts, i, "tx",
-                   brk_mx_double(brk_report_partition(rep, k, BRK_PART_REL_TX)));
+                   part(rep, k, BRK_PART_REL_TX));
         mxSetField(parts, i, "ty",
-                   brk_mx_double(brk_report_partition(rep, k, BRK_PART_REL_TY)));
+                   part(rep, k, BRK_PART_REL_TY));
         mxSetField(parts, i, "norm",
-                   brk_mx_double(brk_report_partition(rep, k, BRK_PART_NORM)));
+                   part(rep, k, BRK_PART_NORM));
         mxSetField(parts, i, "score",
-                   brk_mx_double(brk_report_partition(rep, k, BRK_PART_SCORE)));
+                   part(rep, k, BRK_PART_SCORE));
         mxSetField(parts, i, "confidence",
-                   brk_mx_double(
-                       brk_report_partition(rep, k, BRK_PART_CONFIDENCE)));
+                   part(rep, k, BRK_PART_CONFIDENCE));
         p.theta = brk_report_partition(rep, k, BRK_PART_THETA);
         p.tx = brk_report_partition(rep, k, BRK_PART_TX);
         p.ty = brk_report_partition(rep, k, BRK_PART_TY);
-        ab = mxCreateStructMatrix(1, 1, sizeof abs_fields / sizeof abs_fields[0],
+        ab = mxCreateStructMatrix(1, 1,
+                                  BRK_MX_NFIELDS(abs_fields),
                                   (const char **)abs_fields);
         mxSetField(ab, 0, "theta", brk_mx_double(p.theta));
         mxSetField(ab, 0, "theta_deg", brk_mx_double(p.theta * rad2deg));
@@ -128,7 +133,7 @@ void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
 
     nr = brk_report_round_count(rep);
     rounds = mxCreateStructMatrix(1, (mwSize)nr,
-                                  sizeof round_fields / sizeof round_fields[0],
+                                  BRK_MX_NFIELDS(round_fields),
                                   (const char **)round_fields);
     for (k = 0; k < nr; k++) {
         mwIndex i = (mwIndex)k;

@@ -9,6 +9,9 @@
 enum { IN_MAP = 0, IN_END };
 enum { OUT_DIST = 0, OUT_END };
 
+/* The double output is filled in place through uint32 slots (see below). */
+typedef char brk_mx_double_is_two_uint32[sizeof(double) == 8 ? 1 : -1];
+
 enum { OPT_CLASS = 1, OPT_MAX_DIST };
 static const brk_mx_option options[] = {
     {"class", OPT_CLASS}, {"max_dist", OPT_MAX_DIST}, {NULL, 0}};
@@ -72,8 +75,8 @@ void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
 
     if (!as_double) {
         /* uint32 H x W, filled in place: cell (x, y) at element y + x H. */
-        OUT(DIST) =
-            mxCreateNumericMatrix((mwSize)h, (mwSize)w, mxUINT32_CLASS, mxREAL);
+        OUT(DIST) = mxCreateNumericMatrix((mwSize)h, (mwSize)w,
+                                          mxUINT32_CLASS, mxREAL);
         st = brk_dt_manhattan(ctx, g, max_dist,
                               (uint32_t *)mxGetData(OUT(DIST)), n, 1,
                               (ptrdiff_t)h);

@@ -8,23 +8,28 @@
  *  - IN(x) / OUT(x): named argument slots, as in VLFeat. A gateway declares
  *    `enum { IN_REF, IN_MAP, IN_END }; enum { OUT_RESULT, OUT_END };`.
  *  - brk_mx_context(): a brk_ctx whose allocator is mxMalloc / mxRealloc /
- *    mxFree and whose warnings are queued for brk_mx_flush(), so that every library object lives in MX memory. MATLAB and
+ *    mxFree, so that every library object lives in MX memory. MATLAB and
  *    Octave free such memory themselves when mexErrMsgIdAndTxt unwinds the
  *    gateway, so raising an error in the middle of a call leaks nothing.
  *    The rule that follows: after an error is raised nothing runs, and no
  *    library object is ever touched again (each gateway makes its own
- *    context per call; none is cached between calls).
+ *    context per call; none is cached between calls). Errors are raised
+ *    from gateway code only, never from inside a library call: library
+ *    warnings are queued by the log callback and issued by brk_mx_flush()
+ *    once the call has returned (a warning may be turned into an error).
  *  - brk_mx_error(ctx, status, fn): raises "libbrk:<brk_status_name>" with
  *    the context's last error message (copied to the stack first, because
  *    the context itself is MX memory that the unwinding frees).
  *  - brk_mx_fail(status, fn, fmt, ...): the same for errors found by the
  *    gateway itself (wrong argument types, ...).
- *  - brk_mx_options(): the table-driven name/value parser. Names are matched
- *    case-insensitively; a gateway's own options (table) come first, every
- *    other name must be a library parameter (brk_param_from_name, the names
- *    of the CLI's -P and Python's keywords) and is set on the context.
- *  - brk_mx_grid(): an occupancy matrix (logical, uint8 codes, double) or a
- *    map file name as a brk_grid, without copying logical / uint8 data.
+ *  - brk_mx_next_option(): the table-driven name/value parser. Names are
+ *    matched case-insensitively; a gateway's own options (its table) come
+ *    first, every other name must be a library parameter
+ *    (brk_param_from_name: the names of the CLI's -P and Python's keywords)
+ *    and is set on the context.
+ *  - brk_mx_grid(): an occupancy matrix (logical, uint8 codes, double), a
+ *    brk_read_map struct or a map file name as a brk_grid, without copying
+ *    logical / uint8 data.
  *
  * Octave quirks live under #ifdef HAVE_OCTAVE (Octave's mex.h defines it).
  */
@@ -41,16 +46,18 @@
 
 #define IN(x) (in[IN_##x])
 #define OUT(x) (out[OUT_##x])
+/* The number of names in a field-name table, for mxCreateStructMatrix. */
+#define BRK_MX_NFIELDS(names) ((int)(sizeof(names) / sizeof((names)[0])))
 
-/* ---- host differences ---------------------------------------------------- */
+/* ---- host differences --------------------------------------------------- */
 /* Sizes are compared as size_t: Octave's mwSize is a signed 64-bit integer,
  * MATLAB's (with -largeArrayDims) is size_t. BRK_MX_SIZE() converts. */
 #define BRK_MX_SIZE(v) ((size_t)(v))
 #ifdef HAVE_OCTAVE
 /* Octave's mexErrMsgIdAndTxt throws a C++ exception through the C frames of
- * the gateway and the library; gcc and clang emit the unwind tables that
- * needs by default on every target Octave supports. Octave does not declare
- * it noreturn, so code after a raise must stay well defined: it is never
+ * the gateway: the Makefile and make.m compile with -fexceptions so that the
+ * unwind tables are there on every target. Octave does not declare it
+ * noreturn, so code after a raise must stay well defined: it is never
  * reached, but every variable is initialised anyway. */
 #endif
 
@@ -58,7 +65,7 @@
  * lets logical matrices be wrapped without a copy. */
 typedef char brk_mx_logical_is_one_byte[sizeof(mxLogical) == 1 ? 1 : -1];
 
-/* ---- errors --------------------------------------------------------------- */
+/* ---- errors ------------------------------------------------------------- */
 #define BRK_MX_MSG_LEN 768
 
 /* Raises id with the message "FN: text". Octave's mexErrMsgIdAndTxt puts
@@ -121,7 +128,7 @@ static inline void brk_mx_error(const brk_ctx *ctx, brk_status status,
     brk_mx_fail(status, fn, "%s", text);
 }
 
-/* ---- allocator and context ------------------------------------------------ */
+/* ---- allocator and context ---------------------------------------------- */
 static inline void *brk_mx_malloc(void *ud, size_t n)
 {
     (void)ud;
@@ -222,7 +229,7 @@ static inline brk_ctx *brk_mx_context(const char *fn, brk_mx_log *log)
     return ctx;
 }
 
-/* ---- scalar arguments ----------------------------------------------------- */
+/* ---- scalar arguments --------------------------------------------------- */
 static inline int brk_mx_is_real_scalar(const mxArray *a)
 {
     return a && (mxIsNumeric(a) || mxIsLogical(a)) && !mxIsComplex(a) &&
@@ -240,12 +247,13 @@ static inline double brk_mx_scalar(const mxArray *a, const char *fn,
 }
 
 /*! brk_mx_flag() : a logical or numeric scalar as 0 / 1. */
-static inline int brk_mx_flag(const mxArray *a, const char *fn, const char *what)
+static inline int brk_mx_flag(const mxArray *a, const char *fn,
+                              const char *what)
 {
     double v = brk_mx_scalar(a, fn, what);
     if (isnan(v))
-        brk_mx_fail(BRK_E_OUT_OF_RANGE, fn, "%s must be true or false, not NaN",
-                    what);
+        brk_mx_fail(BRK_E_OUT_OF_RANGE, fn,
+                    "%s must be true or false, not NaN", what);
     return v != 0;
 }
 
@@ -268,7 +276,8 @@ static inline uint64_t brk_mx_seed(const mxArray *a, const char *fn)
 
 /*! brk_mx_string() : a char row vector as a NUL-terminated string in MX
  *  memory (mxFree it, or let the host free it). */
-static inline char *brk_mx_string(const mxArray *a, const char *fn, const char *what)
+static inline char *brk_mx_string(const mxArray *a, const char *fn,
+                                  const char *what)
 {
     char *s;
     if (!a || !mxIsChar(a) || mxGetNumberOfDimensions(a) != 2 ||
@@ -281,7 +290,7 @@ static inline char *brk_mx_string(const mxArray *a, const char *fn, const char *
     return s;
 }
 
-/* ---- name/value options --------------------------------------------------- */
+/* ---- name/value options ------------------------------------------------- */
 /* One option of a gateway: its name (lower case) and a nonzero code. */
 typedef struct brk_mx_option {
     const char *name;
@@ -296,9 +305,9 @@ typedef struct brk_mx_option {
  *  libbrk:invalid_argument (not a name, missing value, not a scalar),
  *  libbrk:unknown_param, libbrk:out_of_range (from brk_param_set). */
 static inline int brk_mx_next_option(brk_ctx *ctx, const char *fn,
-                              const brk_mx_option *table, int nin,
-                              const mxArray **in, int *next,
-                              const mxArray **value)
+                                     const brk_mx_option *table, int nin,
+                                     const mxArray **in, int *next,
+                                     const mxArray **value)
 {
     while (*next < nin) {
         char name[64];
@@ -343,7 +352,7 @@ static inline int brk_mx_next_option(brk_ctx *ctx, const char *fn,
     return 0;
 }
 
-/* ---- grids ---------------------------------------------------------------- */
+/* ---- grids -------------------------------------------------------------- */
 /*! brk_mx_grid() : the grid of one map argument, borrowed for the duration
  *  of the gateway call:
  *   - char: a map file name, read with brk_grid_read (YAML, PNG, PGM);
@@ -453,8 +462,11 @@ static inline brk_grid *brk_mx_grid(brk_ctx *ctx, brk_mx_log *log,
     return g;
 }
 
-/* ---- outputs -------------------------------------------------------------- */
-static inline mxArray *brk_mx_double(double v) { return mxCreateDoubleScalar(v); }
+/* ---- outputs ------------------------------------------------------------ */
+static inline mxArray *brk_mx_double(double v)
+{
+    return mxCreateDoubleScalar(v);
+}
 
 
 /* A homogeneous 3 x 3 matrix of (theta, tx, ty) acting on 1-based

@@ -71,7 +71,7 @@ void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
     mxGetPr(org)[1] = oy;
     mxGetPr(org)[2] = oyaw;
 
-    OUT(MAP) = mxCreateStructMatrix(1, 1, sizeof fields / sizeof fields[0],
+    OUT(MAP) = mxCreateStructMatrix(1, 1, BRK_MX_NFIELDS(fields),
                                     (const char **)fields);
     mxSetField(OUT(MAP), 0, "occupancy", codes);
     mxSetField(OUT(MAP), 0, "occupied", occ);

@@ -75,7 +75,8 @@ void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
             break;
         }
         case OPT_ACCEPT_REJECTED:
-            accept_rejected = brk_mx_flag(value, FN, "option 'accept_rejected'");
+            accept_rejected =
+                brk_mx_flag(value, FN, "option 'accept_rejected'");
             break;
         default:
             break;
@@ -98,7 +99,7 @@ void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
         brk_mx_error(ctx, st, FN);
 
     brk_registration_pose(reg, &pose);
-    r = mxCreateStructMatrix(1, 1, sizeof fields / sizeof fields[0],
+    r = mxCreateStructMatrix(1, 1, BRK_MX_NFIELDS(fields),
                              (const char **)fields);
     mxSetField(r, 0, "theta", brk_mx_double(pose.theta));
     mxSetField(r, 0, "theta_deg", brk_mx_double(pose.theta * rad2deg));
@@ -130,7 +131,7 @@ void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
 
     nh = brk_registration_hypothesis_count(reg);
     hyp = mxCreateStructMatrix(1, (mwSize)nh,
-                               sizeof hyp_fields / sizeof hyp_fields[0],
+                               BRK_MX_NFIELDS(hyp_fields),
                                (const char **)hyp_fields);
     for (k = 0; k < nh; k++) {
         brk_pose2 hp = {0, 0, 0};
