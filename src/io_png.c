@@ -6,6 +6,7 @@
  * point still exists and returns BRK_E_NOT_SUPPORTED. */
 #include "io_internal.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -197,7 +198,8 @@ static brk_status decode_run(png_job *j, const brki_classify *c,
 static brk_status check_chunks(brk_ctx *ctx, const char *name,
                                const uint8_t *d, size_t size)
 {
-    size_t pos = PNG_SIG_LEN;
+    size_t pos = PNG_SIG_LEN, idat = 0;
+    double need = 0; /* bytes the image data must inflate to, at least */
     while (size - pos >= 8) {
         size_t len = (size_t)d[pos] << 24 | (size_t)d[pos + 1] << 16 |
                      (size_t)d[pos + 2] << 8 | (size_t)d[pos + 3];
@@ -223,8 +225,33 @@ static brk_status check_chunks(brk_ctx *ctx, const char *name,
                               "bytes, %zu follow)",
                               name, pos, len, left);
         }
+        if (memcmp(type, "IHDR", 4) == 0 && len == 13) {
+            /* Bits per pixel by colour type: grey, -, RGB, palette, grey +
+             * alpha, -, RGBA. */
+            static const int samples[7] = {1, 0, 3, 1, 2, 0, 4};
+            const uint8_t *h = type + 4;
+            double w = (double)((size_t)h[0] << 24 | (size_t)h[1] << 16 |
+                                (size_t)h[2] << 8 | h[3]);
+            double ht = (double)((size_t)h[4] << 24 | (size_t)h[5] << 16 |
+                                 (size_t)h[6] << 8 | h[7]);
+            int bpp = h[9] < 7 ? samples[h[9]] * h[8] : 0;
+            need = ht * floor(w * bpp / 8.0);
+            if (w * ht > brki_param(ctx, BRKI_P_MAX_CELLS))
+                need = 0; /* refused by size later, with that message */
+        }
+        if (memcmp(type, "IDAT", 4) == 0)
+            idat += len;
         pos += 12 + len;
     }
+    /* Deflate expands at most 1032 times: image data far too short for
+     * the size in the header is refused before the grid is allocated
+     * (a 250 MB grid for a 100-byte PNG otherwise). */
+    if (need > 0 && (double)idat * 1032.0 + 4096.0 < need)
+        return brki_error(ctx, BRK_E_FORMAT,
+                          "%s: truncated: %zu bytes of image data cannot "
+                          "hold the %.0f bytes of pixels the header "
+                          "announces",
+                          name, idat, need);
     return BRK_OK;
 }
 
