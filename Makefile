@@ -131,8 +131,8 @@ $(B)/tests/test_abi: tests/test_abi.c include/brk.h $(SHLIB)
 
 $(B)/tests/%: tests/%.c tests/brk_test.h $(B)/libbrk.a
 	@mkdir -p $(@D)
-	$(CC) $(WARN) $(CFLAGS) -Iinclude -Isrc $(PNG_CFLAGS) $(CMOCKA_CFLAGS) \
-	  -o $@ $< $(B)/libbrk.a $(LDFLAGS) $(CMOCKA_LIBS) $(LIBS)
+	$(CC) $(WARN) $(CFLAGS) -pthread -Iinclude -Isrc $(PNG_CFLAGS) $(CMOCKA_CFLAGS) \
+	  -o $@ $< $(B)/libbrk.a $(LDFLAGS) $(CMOCKA_LIBS) $(LIBS) -pthread
 
 tests: $(TESTS)
 

@@ -25,7 +25,7 @@ ls man/*.1 man/*.3 2>/dev/null | sort > "$tmp/t"
 grep -o "'man/[A-Za-z0-9_.]*\.[13]'" meson.build | tr -d "'" | sort > "$tmp/m"
 check "man pages" "$tmp/t" "$tmp/m"
 ls tests/test_*.c | sed 's|tests/test_\(.*\)\.c|\1|' | sort > "$tmp/t"
-{ sed -n '/^unit_tests = \[/,/^\]/p; /^slow_tests = \[/,/^\]/p' tests/meson.build |
+{ sed -n '/^unit_tests = \[/,/^\]/p; /^slow_tests = \[/,/^\]/p; /^thread_tests = \[/,/^\]/p' tests/meson.build |
       grep -o "'[a-z0-9_]*'" | tr -d "'"
   grep -q "'test_abi.c'" tests/meson.build && echo abi
 } | sort > "$tmp/m"

@@ -1,6 +1,7 @@
 # tests/meson.build - one executable per unit (tests/test_<unit>.c).
 # Every test gets BRK_TEST_DATA and CMOCKA_MESSAGE_OUTPUT=TAP and speaks TAP.
-# Suites: unit (fast), slow (randomized searches on real-sized maps), cli.
+# Suites: unit (fast), slow (randomized searches on real-sized maps),
+# threads (contexts used in parallel), cli.
 test_env = environment()
 test_env.set('BRK_TEST_DATA', meson.current_source_dir() / 'data')
 test_env.set('CMOCKA_MESSAGE_OUTPUT', 'TAP')
@@ -22,15 +23,25 @@ slow_tests = [
   'register_arw',
 ]
 
-foreach name : unit_tests + slow_tests
+thread_tests = [
+]
+
+threads_dep = dependency('threads')
+foreach name : unit_tests + slow_tests + thread_tests
   exe = executable('test_' + name, 'test_' + name + '.c',
-    dependencies: [libbrk_internal_dep, cmocka_dep],
+    dependencies: [libbrk_internal_dep, cmocka_dep, threads_dep],
     install: false)
+  suite = 'unit'
+  if slow_tests.contains(name)
+    suite = 'slow'
+  elif thread_tests.contains(name)
+    suite = 'threads'
+  endif
   test(name, exe,
     env: test_env,
     protocol: 'tap',
-    suite: slow_tests.contains(name) ? 'slow' : 'unit',
-    timeout: slow_tests.contains(name) ? 300 : 60)
+    suite: suite,
+    timeout: suite == 'unit' ? 60 : 300)
 endforeach
 
 # test_abi: only <brk.h> and the SHARED library, as a client sees it.
