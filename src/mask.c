@@ -27,7 +27,14 @@
 #define COHERENCE_MIN 0.5  /* anisotropy below which a direction is none */
 #define SPACING_MAX 12     /* spacing search radius, cells             */
 #define DIST_CAP 255       /* the distance field saturates here        */
-#define RATE_MIN 0.5       /* local agreement rate of a consistent region */
+#ifndef RESOLVE_DIRECTIONS
+#define RESOLVE_DIRECTIONS 0
+#endif
+#define SPECK_REACH 4      /* specks join partitions this many gaps away */
+#ifndef RATE_MIN
+#define RATE_MIN 0.5
+#endif
+#define RATE_MIN_UNUSED_       /* local agreement rate of a consistent region */
 
 struct brki_masker {
     brk_allocator alloc;
@@ -338,6 +345,7 @@ double brki_masker_spacing(const brki_masker *m, int of_reference)
 /* A pose prepared for many agreement tests. */
 typedef struct prepared {
     double c, s, tx, ty, deg;
+    int directions; /* 0: the distance test alone */
 } prepared;
 
 static void prepare(prepared *p, const brk_pose2 *pose)
@@ -348,6 +356,7 @@ static void prepare(prepared *p, const brk_pose2 *pose)
     p->tx = pose->tx;
     p->ty = pose->ty;
     p->deg = deg < 0.0 ? deg + 180.0 : deg;
+    p->directions = 1;
 }
 
 static int agrees(const brki_masker *m, size_t cell, const prepared *p)
@@ -365,7 +374,7 @@ static int agrees(const brki_masker *m, size_t cell, const prepared *p)
         return 0;
     dm = m->mdir[cell];
     dr = m->rdir[j];
-    if (dm == DIR_NONE || dr == DIR_NONE)
+    if (!p->directions || dm == DIR_NONE || dr == DIR_NONE)
         return 1;
     diff = fmod((double)dm + p->deg - (double)dr + 360.0, 180.0);
     if (diff > 90.0)
@@ -489,8 +498,15 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
     if (!pp)
         return brki_error(ctx, BRK_E_NO_MEMORY,
                           "brk_analyze: out of memory");
-    for (j = 0; j < n_poses; j++)
+    /* The final labelling tests distance alone: wall directions keep the
+     * growing of one partition's region from running along the crossing
+     * walls of another, but cells are only passed on here next to settled
+     * cells, and the local direction of a map cell where partitions overlap
+     * is the mixture of both, which would leave a third of them out. */
+    for (j = 0; j < n_poses; j++) {
         prepare(&pp[j], &poses[j]);
+        pp[j].directions = RESOLVE_DIRECTIONS;
+    }
     /* flag 2: seed (uncontested member of its partition), 1: candidate
      * (contested, or leftover that agrees under some partition). */
     for (k = 0; k < m->n_occ; k++) {
@@ -536,6 +552,38 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
                 m->queue[tail++] = (uint32_t)q;
             }
         }
+    }
+    /* Specks: leftover cells too small to be a region of their own (far
+     * beams are dots) that agree under a partition whose settled cells lie
+     * within SPECK_REACH gaps go to the nearest such partition. They do not
+     * pass their label on. */
+    for (k = 0; k < m->n_occ; k++) {
+        uint32_t i = m->occ[k];
+        long reach = SPECK_REACH * (long)m->gap, r, x, y, dx, dy;
+        int done = 0;
+        if (m->flag[i] != 1 || labels[i] != BRKI_LABEL_REMAINING)
+            continue;
+        x = (long)(i % m->mw);
+        y = (long)(i / m->mw);
+        for (r = 1; r <= reach && !done; r++)
+            for (dy = -r; dy <= r && !done; dy++) {
+                long yy = y + dy, step = (dy == -r || dy == r) ? 1 : 2 * r;
+                if (yy < 0 || yy >= (long)m->mh)
+                    continue;
+                for (dx = -r; dx <= r; dx += step) {
+                    long xx = x + dx;
+                    size_t q;
+                    if (xx < 0 || xx >= (long)m->mw)
+                        continue;
+                    q = (size_t)yy * m->mw + (size_t)xx;
+                    if (m->flag[q] != 2 || !agrees(m, i, &pp[labels[q] - 1]))
+                        continue;
+                    labels[i] = labels[q];
+                    m->flag[i] = 3;
+                    done = 1;
+                    break;
+                }
+            }
     }
     for (k = 0; k < m->n_occ; k++)
         m->flag[m->occ[k]] = 0;

@@ -1,10 +1,493 @@
-/* cmd_analyze.c - brk analyze (placeholder until the command lands). */
+/* cmd_analyze.c - brk analyze: the degree of brokenness of a map against a
+ * reference, as a table like the paper's Table 1, JSON, a CSV row, a labels
+ * image and an overlay. */
+#define _POSIX_C_SOURCE 200809L
 #include "cli.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <getopt.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#define PI 3.14159265358979323846
+
+static void analyze_usage(FILE *f)
+{
+    fprintf(f,
+            "usage: brk analyze [-ht] [-s N] [-P name=value] [-j FILE]\n"
+            "                   [-c FILE] [-l OUT.png] [-O OUT.png]\n"
+            "                   reference map\n"
+            "\n"
+            "Splits the map into the partitions that are each consistent with\n"
+            "the reference but turned or shifted against each other (Birk's\n"
+            "Algorithm 1) and prints the degree of brokenness n_BN, the global\n"
+            "norm T_G, and for every partition its size ||L_i|| and rotation\n"
+            "norm ||T_i|| in per cent, as the paper's Table 1.\n"
+            "\n"
+            "  -j, --json FILE     write the result as JSON (- = stdout,\n"
+            "                      which replaces the table)\n"
+            "  -t, --times         put wall-clock times into the JSON\n"
+            "  -c, --csv FILE      append one row (header when the file is\n"
+            "                      new or empty), for tables over many maps\n"
+            "  -l, --labels FILE   16-bit grey PNG of the map's size: 0 free\n"
+            "                      or unknown, k partition k-1, 65535\n"
+            "                      occupied but in no partition\n"
+            "  -O, --overlay FILE  colour PNG: the map's partitions over the\n"
+            "                      reference in grey, and beside it the\n"
+            "                      corrected map, every partition moved back\n"
+            "  -s, --seed N        seed of the registrations (default 0)\n"
+            "  -P name=value       set a parameter (brk params lists them)\n"
+            "  -h, --help          this help\n");
+}
+
+/* ---- outputs ------------------------------------------------------------ */
+
+static void print_table(const brk_report *rep, const char *map)
+{
+    size_t n = brk_report_partition_count(rep), i;
+    printf("map: %s\n", map);
+    printf("%-6s %-8s", "n_BN", "T_G (%)");
+    for (i = 1; i < n; i++)
+        printf(" ||T_%zu|| (%%)", i);
+    for (i = 0; i < n; i++)
+        printf(" ||L_%zu|| (%%)", i);
+    printf(" %-8s\n", "t (s)");
+    printf("%-6u %-8.1f", brk_report_n_bn(rep),
+           100.0 * brk_report_t_global(rep));
+    for (i = 1; i < n; i++)
+        printf(" %12.1f",
+               100.0 * brk_report_partition(rep, i, BRK_PART_NORM));
+    for (i = 0; i < n; i++)
+        printf(" %12.1f",
+               100.0 * brk_report_partition(rep, i, BRK_PART_FRACTION));
+    printf(" %-8.2f\n\n", brk_report_time(rep));
+    printf("%-4s %8s %8s %8s %10s %8s %8s %10s %9s %9s %6s\n", "part",
+           "cells", "L (%)", "T (%)", "rel (deg)", "rel tx", "rel ty",
+           "abs (deg)", "abs tx", "abs ty", "conf");
+    for (i = 0; i < n; i++)
+        printf("%-4zu %8.0f %8.1f %8.1f %10.2f %8.1f %8.1f %10.2f %9.1f "
+               "%9.1f %6.2f\n",
+               i, brk_report_partition(rep, i, BRK_PART_CELLS),
+               100.0 * brk_report_partition(rep, i, BRK_PART_FRACTION),
+               100.0 * brk_report_partition(rep, i, BRK_PART_NORM),
+               brk_report_partition(rep, i, BRK_PART_REL_THETA) * 180.0 / PI,
+               brk_report_partition(rep, i, BRK_PART_REL_TX),
+               brk_report_partition(rep, i, BRK_PART_REL_TY),
+               brk_report_partition(rep, i, BRK_PART_THETA) * 180.0 / PI,
+               brk_report_partition(rep, i, BRK_PART_TX),
+               brk_report_partition(rep, i, BRK_PART_TY),
+               brk_report_partition(rep, i, BRK_PART_CONFIDENCE));
+    printf("unassigned: %.0f of %zu occupied cells (%.1f%%)\n",
+           brk_report_unassigned_fraction(rep) *
+               (double)brk_report_occupied_cells(rep),
+           brk_report_occupied_cells(rep),
+           100.0 * brk_report_unassigned_fraction(rep));
+}
+
+/* A growing string for the CSV row. */
+typedef struct text {
+    char *s;
+    size_t len, cap;
+    int failed;
+} text;
+
+static void put(text *t, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+static void put(text *t, const char *fmt, ...)
+{
+    va_list ap;
+    int n;
+    if (t->failed)
+        return;
+    for (;;) {
+        size_t room = t->cap - t->len;
+        va_start(ap, fmt);
+        n = vsnprintf(t->s ? t->s + t->len : NULL, t->s ? room : 0, fmt, ap);
+        va_end(ap);
+        if (n < 0) {
+            t->failed = 1;
+            return;
+        }
+        if (t->s && (size_t)n < room) {
+            t->len += (size_t)n;
+            return;
+        }
+        {
+            size_t ncap = t->cap ? 2 * t->cap : 256;
+            char *p;
+            while (ncap - t->len <= (size_t)n)
+                ncap *= 2;
+            p = realloc(t->s, ncap);
+            if (!p) {
+                t->failed = 1;
+                return;
+            }
+            t->s = p;
+            t->cap = ncap;
+        }
+    }
+}
+
+/* A CSV field (RFC 4180 quoting when needed). */
+static void put_field(text *t, const char *v)
+{
+    const char *c;
+    if (!strpbrk(v, ",\"\r\n")) {
+        put(t, "%s", v);
+        return;
+    }
+    put(t, "\"");
+    for (c = v; *c; c++) {
+        if (*c == '"')
+            put(t, "\"\"");
+        else
+            put(t, "%c", *c);
+    }
+    put(t, "\"");
+}
+
+#define CSV_HEADER                                                        \
+    "reference,map,seed,n_bn,t_global,unassigned_fraction,occupied_cells," \
+    "time_s,fractions,norms\n"
+
+/* Builds the row first and appends it (with the header when the file is
+ * empty) in one write, so that a failure never leaves half a row. */
+static int append_csv(const char *path, const char *reference,
+                      const char *map, uint64_t seed, const brk_report *rep)
+{
+    text t = {NULL, 0, 0, 0};
+    size_t n = brk_report_partition_count(rep), i;
+    struct stat sb;
+    int fd, rc = CLI_OK;
+    ssize_t w;
+    put_field(&t, reference);
+    put(&t, ",");
+    put_field(&t, map);
+    put(&t, ",%llu,%u,%.6f,%.6f,%zu,%.3f,", (unsigned long long)seed,
+        brk_report_n_bn(rep), brk_report_t_global(rep),
+        brk_report_unassigned_fraction(rep), brk_report_occupied_cells(rep),
+        brk_report_time(rep));
+    for (i = 0; i < n; i++)
+        put(&t, "%s%.6f", i ? " " : "",
+            brk_report_partition(rep, i, BRK_PART_FRACTION));
+    put(&t, ",");
+    for (i = 1; i < n; i++)
+        put(&t, "%s%.6f", i > 1 ? " " : "",
+            brk_report_partition(rep, i, BRK_PART_NORM));
+    put(&t, "\n");
+    if (t.failed) {
+        free(t.s);
+        cli_error(path, "out of memory");
+        return CLI_FAIL;
+    }
+    fd = open(path, O_WRONLY | O_APPEND | O_CREAT, 0666);
+    if (fd < 0) {
+        cli_error(path, "cannot open: %s", strerror(errno));
+        free(t.s);
+        return CLI_FAIL;
+    }
+    if (fstat(fd, &sb) == 0 && sb.st_size == 0) {
+        /* a new file: header and row in the same write */
+        text h = {NULL, 0, 0, 0};
+        put(&h, "%s%s", CSV_HEADER, t.s);
+        if (h.failed) {
+            free(h.s);
+            free(t.s);
+            close(fd);
+            cli_error(path, "out of memory");
+            return CLI_FAIL;
+        }
+        free(t.s);
+        t = h;
+    }
+    w = write(fd, t.s, t.len);
+    if (w < 0 || (size_t)w != t.len) {
+        cli_error(path, "cannot append: %s",
+                  w < 0 ? strerror(errno) : "short write");
+        rc = CLI_FAIL;
+    }
+    if (close(fd) != 0 && rc == CLI_OK) {
+        cli_error(path, "cannot append: %s", strerror(errno));
+        rc = CLI_FAIL;
+    }
+    free(t.s);
+    return rc;
+}
+
+static const uint8_t palette[][3] = {
+    {230, 25, 75},  {60, 180, 75},   {0, 130, 200},  {245, 130, 48},
+    {145, 30, 180}, {70, 200, 200},  {240, 50, 230}, {170, 170, 0},
+    {0, 128, 128},  {170, 110, 40},  {128, 0, 0},    {0, 0, 128},
+};
+#define NPALETTE (sizeof palette / sizeof palette[0])
+
+static void plot(uint8_t *img, size_t iw, size_t ih, size_t ox, size_t pw,
+                 size_t ph, double x, double y, const uint8_t *c)
+{
+    double fx = floor(x + 0.5), fy = floor(y + 0.5);
+    uint8_t *p;
+    if (fx < 0 || fy < 0 || fx >= (double)pw || fy >= (double)ph)
+        return;
+    if ((size_t)fy >= ih || ox + (size_t)fx >= iw)
+        return;
+    p = img + 3 * ((size_t)fy * iw + ox + (size_t)fx);
+    p[0] = c[0];
+    p[1] = c[1];
+    p[2] = c[2];
+}
+
+static void apply(const brk_pose2 *t, double x, double y, double *ox,
+                  double *oy)
+{
+    double c = cos(t->theta), s = sin(t->theta);
+    *ox = c * x - s * y + t->tx;
+    *oy = s * x + c * y + t->ty;
+}
+
+static void invert(const brk_pose2 *t, brk_pose2 *inv)
+{
+    double c = cos(t->theta), s = sin(t->theta);
+    inv->theta = -t->theta;
+    inv->tx = -(c * t->tx + s * t->ty);
+    inv->ty = -(-s * t->tx + c * t->ty);
+}
+
+static brk_pose2 part_pose(const brk_report *rep, size_t i)
+{
+    brk_pose2 p;
+    p.theta = brk_report_partition(rep, i, BRK_PART_THETA);
+    p.tx = brk_report_partition(rep, i, BRK_PART_TX);
+    p.ty = brk_report_partition(rep, i, BRK_PART_TY);
+    return p;
+}
+
+/* Left: the map, each partition in its colour, unassigned cells black,
+ * over the reference in grey placed by partition 0. Right: the reference in
+ * grey with every partition moved onto it by its own transform. */
+static int write_overlay(brk_ctx *ctx, const char *path, const brk_grid *ref,
+                         const brk_grid *map, const brk_report *rep,
+                         const uint16_t *labels)
+{
+    static const uint8_t grey[3] = {180, 180, 180}, black[3] = {0, 0, 0};
+    size_t mw = brk_grid_width(map), mh = brk_grid_height(map);
+    size_t rw = brk_grid_width(ref), rh = brk_grid_height(ref);
+    size_t gap = 8, iw = mw + gap + rw, ih = mh > rh ? mh : rh, x, y;
+    size_t n = brk_report_partition_count(rep);
+    brk_pose2 t0, inv0, id = {0.0, 0.0, 0.0};
+    uint8_t *img = malloc(iw * ih * 3);
+    brk_status st;
+    if (!img) {
+        cli_error(path, "out of memory for a %zu x %zu overlay", iw, ih);
+        return CLI_FAIL;
+    }
+    memset(img, 255, iw * ih * 3);
+    for (y = 0; y < ih; y++)
+        for (x = mw; x < mw + gap; x++)
+            memset(img + 3 * (y * iw + x), 96, 3);
+    t0 = n ? part_pose(rep, 0) : id;
+    invert(&t0, &inv0);
+    for (y = 0; y < rh; y++)
+        for (x = 0; x < rw; x++) {
+            double qx, qy;
+            if (brk_grid_get(ref, x, y) != BRK_CELL_OCCUPIED)
+                continue;
+            apply(&inv0, (double)x, (double)y, &qx, &qy);
+            plot(img, iw, ih, 0, mw, mh, qx, qy, grey);
+            plot(img, iw, ih, mw + gap, rw, rh, (double)x, (double)y, grey);
+        }
+    for (y = 0; y < mh; y++)
+        for (x = 0; x < mw; x++) {
+            uint16_t l = labels[y * mw + x];
+            const uint8_t *c;
+            brk_pose2 t;
+            double qx, qy;
+            if (l == BRK_LABEL_NONE)
+                continue;
+            if (l == BRK_LABEL_UNASSIGNED) {
+                c = black;
+                t = t0;
+            } else {
+                c = palette[(l - 1) % NPALETTE];
+                t = part_pose(rep, l - 1);
+            }
+            plot(img, iw, ih, 0, mw, mh, (double)x, (double)y, c);
+            apply(&t, (double)x, (double)y, &qx, &qy);
+            plot(img, iw, ih, mw + gap, rw, rh, qx, qy, c);
+        }
+    st = brk_image_write(ctx, path, img, iw, ih, 3, 8, 0);
+    free(img);
+    if (st != BRK_OK)
+        return cli_fail(ctx, path, st);
+    return CLI_OK;
+}
+
+/* ---- the command -------------------------------------------------------- */
 
 int cmd_analyze(int argc, char **argv)
 {
-    (void)argc;
-    (void)argv;
-    cli_error(NULL, "analyze: not built yet");
-    return CLI_FAIL;
+    static const struct option longopts[] = {
+        {"help", no_argument, NULL, 'h'},
+        {"json", required_argument, NULL, 'j'},
+        {"times", no_argument, NULL, 't'},
+        {"csv", required_argument, NULL, 'c'},
+        {"labels", required_argument, NULL, 'l'},
+        {"overlay", required_argument, NULL, 'O'},
+        {"seed", required_argument, NULL, 's'},
+        {NULL, 0, NULL, 0},
+    };
+    const char *json = NULL, *csv = NULL, *labels_path = NULL,
+               *overlay = NULL, *refpath, *mappath;
+    uint64_t seed = 0;
+    int ch, rc = CLI_OK, times = 0;
+    brk_ctx *ctx;
+    brk_grid *ref = NULL, *map = NULL;
+    brk_report *rep = NULL;
+    uint16_t *labels = NULL;
+    brk_status st;
+    char **params = calloc((size_t)argc + 1, sizeof *params);
+    size_t np = 0, i, w, h;
+
+    if (!params) {
+        cli_error(NULL, "out of memory");
+        return CLI_FAIL;
+    }
+    while ((ch = getopt_long(argc, argv, ":hj:tc:l:O:s:P:", longopts,
+                             NULL)) != -1) {
+        switch (ch) {
+        case 'h':
+            free(params);
+            analyze_usage(stdout);
+            return CLI_OK;
+        case 'j':
+            json = optarg;
+            break;
+        case 't':
+            times = 1;
+            break;
+        case 'c':
+            csv = optarg;
+            break;
+        case 'l':
+            labels_path = optarg;
+            break;
+        case 'O':
+            overlay = optarg;
+            break;
+        case 's':
+            if (cli_parse_u64(optarg, &seed) != 0) {
+                free(params);
+                return cli_usage("analyze",
+                                 "--seed wants a whole number, not '%s'",
+                                 optarg);
+            }
+            break;
+        case 'P':
+            params[np++] = optarg;
+            break;
+        case ':':
+            free(params);
+            return cli_usage("analyze", "option -%c needs a value", optopt);
+        default:
+            free(params);
+            if (optopt)
+                return cli_usage("analyze", "unknown option -%c", optopt);
+            return cli_usage("analyze", "unknown option '%s'",
+                             argv[optind - 1]);
+        }
+    }
+    if (argc - optind != 2) {
+        free(params);
+        return cli_usage("analyze", "needs two files: reference map");
+    }
+    if ((labels_path && strcmp(labels_path, "-") == 0) ||
+        (overlay && strcmp(overlay, "-") == 0) ||
+        (csv && strcmp(csv, "-") == 0)) {
+        free(params);
+        return cli_usage("analyze", "--labels, --overlay and --csv write "
+                                    "files; - is not supported");
+    }
+    refpath = argv[optind];
+    mappath = argv[optind + 1];
+    ctx = cli_context(seed);
+    if (!ctx) {
+        free(params);
+        return CLI_FAIL;
+    }
+    for (i = 0; i < np && rc == CLI_OK; i++)
+        rc = cli_param(ctx, "analyze", params[i]);
+    free(params);
+    if (rc == CLI_OK)
+        rc = cli_read_map(ctx, refpath, &ref);
+    if (rc == CLI_OK)
+        rc = cli_read_map(ctx, mappath, &map);
+    if (rc != CLI_OK)
+        goto done;
+    st = brk_analyze(ctx, ref, map, &rep);
+    if (st != BRK_OK) {
+        /* name the file the problem is about */
+        const char *what = st == BRK_E_EMPTY &&
+                                   brk_grid_count(ref, BRK_CELL_OCCUPIED) == 0
+                               ? refpath
+                               : mappath;
+        rc = cli_fail(ctx, what, st);
+        goto done;
+    }
+    if (!json || strcmp(json, "-") != 0)
+        print_table(rep, mappath);
+    if (json) {
+        double res = brk_grid_resolution(map) > 0 ? brk_grid_resolution(map)
+                                                  : brk_grid_resolution(ref);
+        size_t len = brk_report_json(rep, res, times, NULL, 0);
+        char *text = malloc(len + 1);
+        if (!text) {
+            cli_error(json, "out of memory");
+            rc = CLI_FAIL;
+            goto done;
+        }
+        brk_report_json(rep, res, times, text, len + 1);
+        rc = cli_write_text(json, text, len);
+        free(text);
+        if (rc != CLI_OK)
+            goto done;
+    }
+    w = brk_report_width(rep);
+    h = brk_report_height(rep);
+    if (labels_path || overlay) {
+        labels = malloc(w * h * sizeof *labels);
+        if (!labels) {
+            cli_error(mappath, "out of memory for the labels");
+            rc = CLI_FAIL;
+            goto done;
+        }
+        brk_report_labels(rep, labels, w * h, 0, 0);
+    }
+    if (labels_path) {
+        st = brk_image_write(ctx, labels_path, labels, w, h, 1, 16, 0);
+        if (st != BRK_OK) {
+            rc = cli_fail(ctx, labels_path, st);
+            goto done;
+        }
+    }
+    if (overlay) {
+        rc = write_overlay(ctx, overlay, ref, map, rep, labels);
+        if (rc != CLI_OK)
+            goto done;
+    }
+    if (csv)
+        rc = append_csv(csv, refpath, mappath, seed, rep);
+done:
+    free(labels);
+    brk_report_free(rep);
+    brk_grid_free(ref);
+    brk_grid_free(map);
+    brk_ctx_free(ctx);
+    return rc;
 }
