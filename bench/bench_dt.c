@@ -11,7 +11,10 @@
  *   dense   independent random occupied cells, 4% (the worst case for the
  *           row sweeps, which skip empty stretches).
  * Each is wrapped (no copy, BRK_WRAP_CODES) and transformed into a
- * row-major uint32 buffer; the best of --runs runs is printed, both in
+ * row-major uint32 buffer. The floor plan is also timed in MATLAB's layout
+ * (a column-major copy of the grid into a column-major buffer: "map-cm")
+ * and from the row-major grid into a column-major buffer ("map-rc", which
+ * reads the grid across its rows); the best of --runs runs is printed, both in
  * wall-clock time and in CPU time of the process (which on a busy shared
  * machine leaves out the time other programs held the core). --write DIR
  * stores every grid as DIR/<kind>_<N>.u8 (N*N bytes, 1 = occupied, row-
@@ -122,6 +125,46 @@ static void make_grid(uint8_t *g, size_t n, int kind, uint64_t seed)
 
 static const char *kinds[] = {"sparse", "map", "dense"};
 
+/* Best wall-clock and CPU seconds of `runs` transforms of g into out with
+ * the given output strides. */
+static int time_dt(brk_ctx *ctx, const brk_grid *g, uint32_t *out,
+                   size_t cells, ptrdiff_t rs, ptrdiff_t cs, int runs,
+                   double *wall, double *cpu)
+{
+    int r;
+    *wall = *cpu = 1e30;
+    for (r = 0; r < runs; r++) {
+        double t = clock_s(CLOCK_MONOTONIC);
+        double c = clock_s(CLOCK_PROCESS_CPUTIME_ID);
+        if (brk_dt_manhattan(ctx, g, BRK_DT_INFINITY, out, cells, rs, cs) !=
+            BRK_OK) {
+            fprintf(stderr, "bench_dt: %s\n", brk_ctx_last_error(ctx));
+            return -1;
+        }
+        c = clock_s(CLOCK_PROCESS_CPUTIME_ID) - c;
+        t = clock_s(CLOCK_MONOTONIC) - t;
+        if (t < *wall)
+            *wall = t;
+        if (c < *cpu)
+            *cpu = c;
+    }
+    return 0;
+}
+
+static void report(int tsv, size_t n, const char *name, double dens,
+                   double wall, double cpu)
+{
+    double cells = (double)n * (double)n;
+    if (tsv)
+        printf("%zu\t%s\t%.5f\t%.4f\t%.4f\n", n, name, dens,
+               wall * 1e9 / cells, cpu * 1e9 / cells);
+    else
+        printf("%6zu %-7s %7.2f%% %10.2f %9.3f %9.3f\n", n, name,
+               100.0 * dens, wall * 1e3, wall * 1e9 / cells,
+               cpu * 1e9 / cells);
+    fflush(stdout);
+}
+
 int main(int argc, char **argv)
 {
     size_t sizes[16] = {1024, 2048, 4096, 8192}, nsizes = 4, si;
@@ -178,8 +221,7 @@ int main(int argc, char **argv)
         memset(out, 0, cells * sizeof *out);
         for (kind = 0; kind < 3; kind++) {
             brk_grid *grid = NULL;
-            double best = 1e30, best_cpu = 1e30, t, c;
-            int r;
+            double best, best_cpu;
             make_grid(g, n, kind, UINT64_C(0x5eed) + (uint64_t)kind);
             for (occ = 0, j = 0; j < cells; j++)
                 occ += g[j];
@@ -199,33 +241,36 @@ int main(int argc, char **argv)
                 fprintf(stderr, "bench_dt: %s\n", brk_ctx_last_error(ctx));
                 return 1;
             }
-            for (r = 0; r < runs; r++) {
-                t = clock_s(CLOCK_MONOTONIC);
-                c = clock_s(CLOCK_PROCESS_CPUTIME_ID);
-                if (brk_dt_manhattan(ctx, grid, BRK_DT_INFINITY, out, cells,
-                                     0, 0) != BRK_OK) {
-                    fprintf(stderr, "bench_dt: %s\n",
-                            brk_ctx_last_error(ctx));
+            if (time_dt(ctx, grid, out, cells, 0, 0, runs, &best,
+                        &best_cpu) != 0)
+                return 1;
+            report(tsv, n, kinds[kind], (double)occ / (double)cells, best,
+                   best_cpu);
+            if (kind == 1 && !tsv) {
+                /* MATLAB: column-major grid, column-major distances. */
+                uint8_t *cm = malloc(cells);
+                brk_grid *cg = NULL;
+                size_t x, y;
+                if (!cm)
                     return 1;
-                }
-                c = clock_s(CLOCK_PROCESS_CPUTIME_ID) - c;
-                t = clock_s(CLOCK_MONOTONIC) - t;
-                if (t < best)
-                    best = t;
-                if (c < best_cpu)
-                    best_cpu = c;
+                for (y = 0; y < n; y++)
+                    for (x = 0; x < n; x++)
+                        cm[x * n + y] = g[y * n + x];
+                if (brk_grid_wrap(ctx, cm, n, n, 1, (ptrdiff_t)n,
+                                  BRK_WRAP_CODES, &cg) != BRK_OK ||
+                    time_dt(ctx, cg, out, cells, 1, (ptrdiff_t)n, runs,
+                            &best, &best_cpu) != 0)
+                    return 1;
+                report(tsv, n, "map-cm", (double)occ / (double)cells, best,
+                       best_cpu);
+                brk_grid_free(cg);
+                free(cm);
+                if (time_dt(ctx, grid, out, cells, 1, (ptrdiff_t)n, runs,
+                            &best, &best_cpu) != 0)
+                    return 1;
+                report(tsv, n, "map-rc", (double)occ / (double)cells, best,
+                       best_cpu);
             }
-            if (tsv)
-                printf("%zu\t%s\t%.5f\t%.4f\t%.4f\n", n, kinds[kind],
-                       (double)occ / (double)cells,
-                       best * 1e9 / (double)cells,
-                       best_cpu * 1e9 / (double)cells);
-            else
-                printf("%6zu %-7s %7.2f%% %10.2f %9.3f %9.3f\n", n,
-                       kinds[kind], 100.0 * (double)occ / (double)cells,
-                       best * 1e3, best * 1e9 / (double)cells,
-                       best_cpu * 1e9 / (double)cells);
-            fflush(stdout);
             brk_grid_free(grid);
         }
         free(g);

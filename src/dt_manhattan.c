@@ -47,24 +47,37 @@
  * without runtime checks (gcc -O2 "very cheap" model). */
 #define DT_CHUNK 16
 
-/* Where the rows of the (possibly transposed) problem come from: byte
- * (x, r) of virtual row r is base[r * rs + x * cs]. */
+/* Where the rows of the (possibly transposed) problem come from: byte x
+ * of virtual row r is base[r * rs + x]; rows are contiguous (grids whose
+ * layout does not give that are gathered first, see dt_gather()). */
 typedef struct dt_src {
     const uint8_t *base;
-    ptrdiff_t rs, cs;
-    int codes;        /* 1: target is byte == 1; 0: target is byte != 0 */
-    uint8_t *scratch; /* w bytes, used when cs != 1                      */
+    ptrdiff_t rs;
+    int codes; /* 1: target is byte == 1; 0: target is byte != 0 */
 } dt_src;
 
-static const uint8_t *dt_fetch(const dt_src *s, size_t r, size_t w)
+static const uint8_t *dt_fetch(const dt_src *s, size_t r)
 {
-    const uint8_t *p = s->base + (ptrdiff_t)r * s->rs;
-    size_t x;
-    if (s->cs == 1)
-        return p;
-    for (x = 0; x < w; x++)
-        s->scratch[x] = p[(ptrdiff_t)x * s->cs];
-    return s->scratch;
+    return s->base + (ptrdiff_t)r * s->rs;
+}
+
+/* dst[r * vw + x] = base[r * rs + x * cs], in 64 x 64 tiles so that a
+ * strided walk through a large grid stays within a few cache lines and
+ * pages at a time. */
+static void dt_gather(uint8_t *dst, const uint8_t *base, ptrdiff_t rs,
+                      ptrdiff_t cs, size_t vw, size_t vh)
+{
+    size_t r0, x0, r, x;
+    for (r0 = 0; r0 < vh; r0 += 64)
+        for (x0 = 0; x0 < vw; x0 += 64) {
+            size_t r1 = r0 + 64 < vh ? r0 + 64 : vh;
+            size_t x1 = x0 + 64 < vw ? x0 + 64 : vw;
+            for (r = r0; r < r1; r++) {
+                const uint8_t *p = base + (ptrdiff_t)r * rs;
+                for (x = x0; x < x1; x++)
+                    dst[r * vw + x] = p[(ptrdiff_t)x * cs];
+            }
+        }
 }
 
 /* Eight bytes with no target, judged conservatively: for codes the low bit
@@ -423,7 +436,7 @@ static int dt_run(const dt_src *src, size_t w, size_t h, dt_par par,
         y0 = b * k;
         y1 = y0 + k < h ? y0 + k : h;
         for (y = y0; y < y1; y++) {
-            const uint8_t *m = dt_fetch(src, y, w);
+            const uint8_t *m = dt_fetch(src, y);
             const int32_t *prev = y ? DT_ROW(y - 1) : NULL;
             /* The next row, not written yet, is the scratch of the
              * position-based pass; the last row has none. */
@@ -493,9 +506,7 @@ void brki_dt_l1_tuned(const uint8_t *mask, size_t w, size_t h,
         return;
     src.base = mask;
     src.rs = (ptrdiff_t)w;
-    src.cs = 1;
     src.codes = 0;
-    src.scratch = NULL;
     if (!dt_run(&src, w, h, dt_params(w, h, max_dist), (int32_t *)out,
                 (ptrdiff_t)w, band_rows, strip_cols))
         dt_fill(out, (ptrdiff_t)w, w, h, max_dist);
@@ -539,6 +550,8 @@ brk_status brk_dt_manhattan(brk_ctx *ctx, const brk_grid *grid,
     size_t inner, outer, n_in, n_out;
     ptrdiff_t pitch;
     uint32_t *tmp = NULL, *dst;
+    uint8_t *gathered = NULL;
+    ptrdiff_t src_rs, src_cs;
     dt_src src;
     int ok, transposed, direct, any;
 
@@ -617,22 +630,30 @@ brk_status brk_dt_manhattan(brk_ctx *ctx, const brk_grid *grid,
     if (transposed) {
         vw = h;
         vh = w;
-        src.rs = grid->col_stride;
-        src.cs = grid->row_stride;
+        src_rs = grid->col_stride;
+        src_cs = grid->row_stride;
     } else {
         vw = w;
         vh = h;
-        src.rs = grid->row_stride;
-        src.cs = grid->col_stride;
+        src_rs = grid->row_stride;
+        src_cs = grid->col_stride;
     }
     src.base = grid->data;
+    src.rs = src_rs;
     src.codes = !(grid->flags & BRK_WRAP_NONZERO);
-    src.scratch = NULL;
-    if (src.cs != 1) {
-        src.scratch = brki_malloc(&ctx->alloc, vw);
-        if (!src.scratch)
+    if (src_cs != 1) {
+        /* The grid runs across the rows of the problem (a row-major grid
+         * into a column-major buffer, or the reverse): copy it over once,
+         * one byte a cell, rather than striding through it row by row. */
+        gathered = brki_alloc_n(&ctx->alloc, vw, vh);
+        if (!gathered)
             return brki_error(ctx, BRK_E_NO_MEMORY,
-                              "brk_dt_manhattan: out of memory");
+                              "brk_dt_manhattan: out of memory for a %zu x "
+                              "%zu copy of the grid",
+                              w, h);
+        dt_gather(gathered, grid->data, src_rs, src_cs, vw, vh);
+        src.base = gathered;
+        src.rs = (ptrdiff_t)vw;
     }
     if (direct) {
         dst = out;
@@ -640,7 +661,7 @@ brk_status brk_dt_manhattan(brk_ctx *ctx, const brk_grid *grid,
     } else {
         tmp = brki_alloc_n(&ctx->alloc, vw * vh, sizeof *tmp);
         if (!tmp) {
-            brki_free(&ctx->alloc, src.scratch);
+            brki_free(&ctx->alloc, gathered);
             return brki_error(ctx, BRK_E_NO_MEMORY,
                               "brk_dt_manhattan: out of memory for %zu x "
                               "%zu distances",
@@ -654,14 +675,22 @@ brk_status brk_dt_manhattan(brk_ctx *ctx, const brk_grid *grid,
     if (!any)
         dt_fill(dst, pitch, vw, vh, max_dist);
     if (!direct) {
+        /* Scatter in the order of the temporary. */
         size_t x, y;
-        for (y = 0; y < h; y++)
+        if (transposed) {
             for (x = 0; x < w; x++)
-                out[y * (size_t)row_stride + x * (size_t)col_stride] =
-                    transposed ? tmp[x * vw + y] : tmp[y * vw + x];
+                for (y = 0; y < h; y++)
+                    out[y * (size_t)row_stride + x * (size_t)col_stride] =
+                        tmp[x * vw + y];
+        } else {
+            for (y = 0; y < h; y++)
+                for (x = 0; x < w; x++)
+                    out[y * (size_t)row_stride + x * (size_t)col_stride] =
+                        tmp[y * vw + x];
+        }
     }
     brki_free(&ctx->alloc, tmp);
-    brki_free(&ctx->alloc, src.scratch);
+    brki_free(&ctx->alloc, gathered);
     brki_clear_error(ctx);
     return BRK_OK;
 }
