@@ -1,5 +1,4 @@
 % libbrk - map brokenness of 2-D occupancy grid maps (MATLAB and Octave).
-% Version 1.0.0
 %
 % Maps
 %   brk_read_map      - Read a ROS map_server YAML, PNG or PGM map.
