@@ -225,6 +225,8 @@ install: all
 	$(INSTALL) -m 644 $(B)/libbrk.pc $(DESTDIR)$(PKGCONFIGDIR)/libbrk.pc
 	$(INSTALL) -m 644 $(MAN1) $(DESTDIR)$(MANDIR)/man1
 	$(INSTALL) -m 644 $(MAN3) $(DESTDIR)$(MANDIR)/man3
+	sh scripts/man-links.sh | while read -r link page; do \
+	  ln -sf $$page $(DESTDIR)$(MANDIR)/man3/$$link; done
 
 uninstall:
 	rm -f $(DESTDIR)$(BINDIR)/brk $(DESTDIR)$(LIBDIR)/libbrk.so.$(VERSION) \
@@ -233,6 +235,8 @@ uninstall:
 	  $(DESTDIR)$(PKGCONFIGDIR)/libbrk.pc
 	rm -f $(MAN1:man/%=$(DESTDIR)$(MANDIR)/man1/%) \
 	  $(MAN3:man/%=$(DESTDIR)$(MANDIR)/man3/%)
+	sh scripts/man-links.sh | while read -r link page; do \
+	  rm -f $(DESTDIR)$(MANDIR)/man3/$$link; done
 
 clean:
 	rm -rf $(B)

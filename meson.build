@@ -111,6 +111,16 @@ install_man(
   'man/libbrk.3',
 )
 
+# man3 links: brk_ctx_free.3 -> brk_ctx_new.3 and so on, for every function
+# a page names besides itself (the Makefile installs the same).
+foreach l : run_command('sh', 'scripts/man-links.sh', check: true).stdout().strip().split('\n')
+  if l != ''
+    link = l.split(' ')
+    install_symlink(link[0], pointing_to: link[1],
+      install_dir: get_option('mandir') / 'man3')
+  endif
+endforeach
+
 cli_sources = files(
   'src/cli/cmd_analyze.c',
   'src/cli/cmd_dt.c',

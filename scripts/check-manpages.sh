@@ -5,8 +5,8 @@
 #     section of a page man/*.3;
 #   - every function a page names with .Nm, .Fn or .Fo, and every BRK_*
 #     identifier a page mentions, exists in include/brk.h;
-#   - every .Xr NAME 3 / NAME 1 names a page of man/ (or a system page
-#     outside libbrk: anything not starting with brk or libbrk);
+#   - every .Xr NAME 3 / NAME 1 names a page of man/ or a link to one
+#     (scripts/man-links.sh), or a system page outside libbrk;
 #   - mandoc -Tlint reports no warning or error on man/*.1 man/*.3.
 # Exits 1 on any problem, 2 if mandoc is missing.
 set -eu
@@ -34,6 +34,9 @@ for f in $(comm -23 "$tmp/api" "$tmp/named"); do
     fail "$f has no man page (no .Nm $f in the NAME section of man/*.3)"
 done
 
+# Functions named besides a page's own name get a link page (man-links.sh).
+sh scripts/man-links.sh > "$tmp/links"
+
 # Names used by the pages must exist.
 for p in man/*.1 $pages; do
     sed -n 's/^\.\(Nm\|Fn\|Fo\) \(brk_[a-z0-9_]*\).*/\2/p' "$p" | sort -u > "$tmp/used"
@@ -48,7 +51,9 @@ for p in man/*.1 $pages; do
     sed -n 's/^\.Xr \([A-Za-z0-9_.-]*\) \([0-9]\).*/\1 \2/p' "$p" |
     while read -r name sec; do
         case $name in
-        brk*|libbrk*) [ -f "man/$name.$sec" ] || echo "$name($sec)" ;;
+        brk*|libbrk*)
+            [ -f "man/$name.$sec" ] || grep -q "^$name.$sec " "$tmp/links" ||
+                echo "$name($sec)" ;;
         esac
     done | sort -u > "$tmp/dangling"
     if [ -s "$tmp/dangling" ]; then
