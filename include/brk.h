@@ -489,7 +489,8 @@ BRK_API brk_status brk_scenario_labels(const brk_scenario *scenario,
                                        ptrdiff_t row_stride,
                                        ptrdiff_t col_stride);
 /*! The true partitions, in the order of brk_report (largest first): n_bn,
- *  count, and per partition BRK_PART_CELLS, _FRACTION, _REL_THETA, _REL_TX,
+ *  count, and per partition BRK_PART_CELLS, _FRACTION, _THETA, _TX, _TY
+ *  (absolute: map cells onto reference cells), _REL_THETA, _REL_TX,
  *  _REL_TY, _NORM (others NaN). */
 BRK_API unsigned brk_scenario_n_bn(const brk_scenario *scenario);
 BRK_API size_t brk_scenario_partition_count(const brk_scenario *scenario);

@@ -85,6 +85,9 @@ double brk_scenario_partition(const brk_scenario *sc, size_t index,
     switch (what) {
     case BRK_PART_CELLS: return (double)p->cells;
     case BRK_PART_FRACTION: return p->fraction;
+    case BRK_PART_THETA: return p->theta;
+    case BRK_PART_TX: return p->tx;
+    case BRK_PART_TY: return p->ty;
     case BRK_PART_REL_THETA: return p->rel_theta;
     case BRK_PART_REL_TX: return p->rel_tx;
     case BRK_PART_REL_TY: return p->rel_ty;
