@@ -709,14 +709,8 @@ brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
                diag / (double)(1 << levels) >= GLOBAL_SPAN)
             levels++;
     }
-#ifdef BRK_ARW_TIMING
-    double T0 = brki_now(), T1, T2, T3, T4;
-#endif
     st = brki_sim_init(ctx, &sim, reference, ref_weight, map, map_mask,
                        levels);
-#ifdef BRK_ARW_TIMING
-    T1 = brki_now();
-#endif
     if (st != BRK_OK)
         return st;
 
@@ -763,9 +757,6 @@ brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
         guess.score = eval_level(&S, g, &guess);
         list_insert(&S, &guess);
     }
-#ifdef BRK_ARW_TIMING
-    T2 = brki_now(); T3 = 0; T4 = 0;
-#endif
 
     /* stages 2 and 3: a beam of walks through the levels, halved after
      * each level down to KEEP_WALKS (the runner-up is kept for the margin
@@ -836,14 +827,8 @@ brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
                                                    : KEEP_WALKS;
         }
     }
-#ifdef BRK_ARW_TIMING
-    T3 = brki_now();
-#endif
     for (i = 0; i < nres; i++)
         polish(&S, &res[i], 1.0);
-#ifdef BRK_ARW_TIMING
-    T3 = brki_now() - T3;
-#endif
     /* rank by Psi_1, merge near duplicates */
     for (i = 1; i < nres; i++)
         for (j = i; j > 0 && res[j].score > res[j - 1].score; j--) {
@@ -869,11 +854,6 @@ brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
         goto done;
     }
 
-#ifdef BRK_ARW_TIMING
-    T4 = brki_now();
-    fprintf(stderr, "timing: init %.1f ms global %.1f ms (g=%d, n=%zu) arw %.1f ms polish %.1f ms evals %.0f\n",
-            1e3*(T1-T0), 1e3*(T2-T1), g, sim.lv[g].n, 1e3*(T4-T2-T3), 1e3*T3, S.evals);
-#endif
     st = brki_registration_new(ctx, nres, &reg);
     if (st != BRK_OK)
         goto done;
