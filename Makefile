@@ -57,7 +57,6 @@ CLI_OBJ := $(CLI_SRC:src/cli/%.c=$(B)/cli/%.o)
 # static library, which also carries the internal brki_* functions.
 TEST_SRC := $(sort $(wildcard tests/test_*.c))
 TESTS := $(TEST_SRC:tests/%.c=$(B)/tests/%)
-UNIT_TESTS := $(filter-out $(B)/tests/test_abi,$(TESTS))
 BENCH_SRC := $(sort $(wildcard bench/*.c))
 BENCHES := $(BENCH_SRC:bench/%.c=$(B)/bench/%)
 MAN1 := $(sort $(wildcard man/*.1))
