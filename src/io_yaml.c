@@ -569,7 +569,10 @@ brk_status brki_grid_read_yaml_text(brk_ctx *ctx, const char *name,
     c.negate = m.negate;
     c.mode = m.mode;
     c.name = ipath;
-    if (brki_is_png(img, isize))
+    if (isize == 0)
+        st = brki_error(ctx, BRK_E_FORMAT, "%s: its image %s is empty", name,
+                        ipath);
+    else if (brki_is_png(img, isize))
         st = brki_png_decode(ctx, img, isize, &c, out, &stats);
     else if (brki_is_pgm(img, isize))
         st = brki_pgm_decode(ctx, img, isize, &c, out, &stats);
