@@ -85,8 +85,8 @@ def main(argv=None) -> int:
               platform.python_version(), platform.machine()))
     if cv2 is not None:
         cv2.setNumThreads(1)  # one core each, as libbrk uses
-    print("best of %d runs, milliseconds; ratio = other / libbrk"
-          % args.repeat)
+    print("best of %d runs, milliseconds; ratio = other / libbrk; one "
+          "thread each (cv2.setNumThreads(1))" % args.repeat)
     print("%-6s %10s %9s %11s %9s %11s %9s" % (
         "size", "occupied", "libbrk", "cv2 L1", "ratio", "scipy cdt",
         "ratio"))
