@@ -146,7 +146,8 @@ void brki_params_init(double *params);
 /* Exact L1 distance transform on a raw row-major byte mask (nonzero =
  * target) of w x h, min(d, max_dist), into out[w*h]; BRK_DT_INFINITY
  * everywhere when no byte is set and max_dist is BRK_DT_INFINITY. No
- * allocation. dt_manhattan.c; brk_dt_manhattan() is built on it. */
+ * allocation; w + h <= 2^29. dt_manhattan.c; brk_dt_manhattan() is built
+ * on it. */
 void brki_dt_l1(const uint8_t *mask, size_t w, size_t h, uint32_t max_dist,
                 uint32_t *out);
 /* The same with the band height (rows) and the strip width (columns) of

@@ -41,8 +41,9 @@
 #define DT_MAX_BANDS 2048u
 /* Columns per strip of the upward corrections (at most 64 strips). */
 #define DT_STRIP 512u
-/* Largest width + height: keeps cap + width + height below 2^31. */
-#define DT_MAX_EXTENT ((size_t)1 << 30)
+/* Largest width + height: every intermediate value, at most
+ * cap + 2 (width + height), stays below 2^31. */
+#define DT_MAX_EXTENT ((size_t)1 << 29)
 /* Inner loops run over fixed chunks so that compilers vectorise them
  * without runtime checks (gcc -O2 "very cheap" model). */
 #define DT_CHUNK 16
@@ -584,7 +585,7 @@ brk_status brk_dt_manhattan(brk_ctx *ctx, const brk_grid *grid,
     if (w + h > DT_MAX_EXTENT)
         return brki_error(ctx, BRK_E_TOO_LARGE,
                           "brk_dt_manhattan: %zu x %zu cells: width + "
-                          "height over 2^30",
+                          "height over 2^29",
                           w, h);
     /* The strides must give every cell its own element: the smaller one
      * must step over the whole of its dimension within the larger. */
