@@ -138,3 +138,22 @@ def test_perturb_bad_input(tmp_path, plan):
         libbrk.perturb_carmen(str(tmp_path / "missing.log"), 0.05)
     with pytest.raises(ValueError):
         libbrk.perturb_carmen(str(tmp_path / "missing.log"), 0.0)
+
+
+@pytest.mark.parametrize("shape, cells", [
+    ((20, 30), [(0, x) for x in range(30)]),   # one wall along the edge
+    ((1, 1), [(0, 0)]),                        # one cell
+    ((5, 5), [(2, 2)]),
+    ((3, 40), [(1, x) for x in range(0, 40, 3)]),   # a dotted line
+])
+def test_analyze_degenerate_maps_do_not_crash(shape, cells):
+    a = np.zeros(shape, np.uint8)
+    for y, x in cells:
+        a[y, x] = 1
+    try:
+        r = libbrk.analyze(a, a, seed=1)
+    except libbrk.BrkError as e:
+        assert e.detail
+    else:
+        assert r.labels.shape == shape
+        assert r.n_bn == len(r.partitions) - 1 or not r.partitions
