@@ -29,7 +29,12 @@ void brki_buf_number(brki_buf *b, double v)
     }
     if (v == 0.0)
         v = 0.0; /* no "-0" */
-    /* The shortest %.*g that reads back to the same double. */
+    /* Integers as integers (90, not 9e+01); otherwise the shortest %.*g
+     * that reads back to the same double. */
+    if (fabs(v) < 1e15 && v == floor(v)) {
+        brki_buf_printf(b, "%.0f", v);
+        return;
+    }
     for (prec = 1; prec <= 17; prec++) {
         snprintf(s, sizeof s, "%.*g", prec, v);
         if (strtod(s, NULL) == v)

@@ -13,6 +13,7 @@ unit_tests = [
   'dt_manhattan',
   'grid',
   'io',
+  'jsonbuf',
   'params',
   'perturb',
   'rng',
