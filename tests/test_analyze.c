@@ -567,12 +567,13 @@ static void test_analyze_labels_strided(void **state)
 static void test_analyze_real_maps_self(void **state)
 {
     static const char *maps[] = {"tb3-world/map.yaml",
-                                 "aws-bookstore/map.yaml"};
+                                 "aws-bookstore/map.yaml",
+                                 "nav2-depot/depot.yaml"};
     brk_ctx *ctx = *state;
     const char *dir = brk_test_shared_maps();
     size_t i;
     if (!dir)
-        skip();
+        dir = "examples"; /* two of them are in the repository */
     for (i = 0; i < sizeof maps / sizeof *maps; i++) {
         char path[4200];
         brk_grid *g = NULL;
@@ -593,6 +594,77 @@ static void test_analyze_real_maps_self(void **state)
         brk_report_free(rep);
         brk_grid_free(g);
     }
+}
+
+/* Broken maps of the paper's kind from brk_perturb (a simulated lidar
+ * robot with bump noise through a real building, in the repository's
+ * examples/): n_BN exactly, partition sizes within 3 points of the truth. */
+static void perturbed(brk_ctx *ctx, const char *env_path, unsigned bumps,
+                      uint64_t seed)
+{
+    brk_grid *env = NULL;
+    brk_scenario *sc = NULL;
+    brk_report *rep = NULL;
+    double found[64], truth[64];
+    size_t n, i;
+    if (brk_grid_read(ctx, env_path, &env) != BRK_OK) {
+        print_message("skipping %s: %s\n", env_path, brk_ctx_last_error(ctx));
+        return;
+    }
+    brk_ctx_seed(ctx, seed);
+    /* the generator's parameters as this test was written against */
+    assert_status_ok(ctx, brk_param_set(ctx, BRK_PARAM_PERTURB_BUMPS, bumps));
+    assert_status_ok(ctx, brk_param_set(ctx, BRK_PARAM_PERTURB_RANGE, 160));
+    assert_status_ok(ctx, brk_param_set(ctx, BRK_PARAM_PERTURB_BEAMS, 181));
+    assert_status_ok(ctx, brk_param_set(ctx, BRK_PARAM_PERTURB_STEP, 4));
+    assert_status_ok(ctx,
+                     brk_param_set(ctx, BRK_PARAM_PERTURB_SHIFT_MAX, 2));
+    assert_status_ok(ctx,
+                     brk_param_set(ctx, BRK_PARAM_PERTURB_THETA_MAX, 360));
+    assert_status_ok(ctx, brk_perturb(ctx, env, &sc));
+    assert_status_ok(ctx, brk_analyze(ctx, brk_scenario_reference(sc),
+                                      brk_scenario_map(sc), &rep));
+    n = brk_report_partition_count(rep);
+    if (brk_report_n_bn(rep) != brk_scenario_n_bn(sc))
+        fail_msg("%s, %u bumps, seed %llu: n_bn %u found, %u true", env_path,
+                 bumps, (unsigned long long)seed, brk_report_n_bn(rep),
+                 brk_scenario_n_bn(sc));
+    assert_true(n < 64);
+    for (i = 0; i < n; i++) {
+        found[i] = brk_report_partition(rep, i, BRK_PART_FRACTION);
+        truth[i] = brk_scenario_partition(sc, i, BRK_PART_FRACTION);
+    }
+    qsort(found, n, sizeof *found, cmp_desc);
+    qsort(truth, n, sizeof *truth, cmp_desc);
+    for (i = 0; i < n; i++)
+        if (fabs(found[i] - truth[i]) > 0.03)
+            fail_msg("%s, %u bumps, seed %llu: partition %zu of %.3f, true "
+                     "%.3f",
+                     env_path, bumps, (unsigned long long)seed, i, found[i],
+                     truth[i]);
+    check_labels(rep, brk_scenario_map(sc));
+    brk_report_free(rep);
+    brk_scenario_free(sc);
+    brk_grid_free(env);
+}
+
+static void test_analyze_perturbed_one_bump(void **state)
+{
+    perturbed(*state, "examples/aws-small-house/map.yaml", 1, 1);
+}
+
+static void test_analyze_perturbed_two_bumps(void **state)
+{
+    perturbed(*state, "examples/willow-2010-turtlebot/"
+                      "willow-2010-02-18-0.10.yaml",
+              2, 1);
+}
+
+static void test_analyze_perturbed_three_bumps(void **state)
+{
+    perturbed(*state, "examples/willow-2010-turtlebot/"
+                      "willow-2010-02-18-0.10.yaml",
+              3, 2);
 }
 
 int main(void)
@@ -630,6 +702,15 @@ int main(void)
                                         brk_test_ctx_setup,
                                         brk_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_analyze_real_maps_self,
+                                        brk_test_ctx_setup,
+                                        brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_analyze_perturbed_one_bump,
+                                        brk_test_ctx_setup,
+                                        brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_analyze_perturbed_two_bumps,
+                                        brk_test_ctx_setup,
+                                        brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_analyze_perturbed_three_bumps,
                                         brk_test_ctx_setup,
                                         brk_test_ctx_teardown),
     };
