@@ -342,6 +342,51 @@ static void test_dt_manhattan_large(void **state)
         }
 }
 
+static void test_dt_manhattan_every_byte_pattern(void **state)
+{
+    /* Rows holding every pattern of eight target bytes, at every
+     * alignment, as codes (with unknown cells) and as nonzero masks. */
+    brk_ctx *ctx = *state;
+    const size_t w = 8 * 256 + 13, h = 5, n = w * h;
+    uint8_t *codes = calloc(n, 1), *t = calloc(n, 1), *bytes = calloc(n, 1);
+    uint32_t *got = malloc(n * 4), *want = malloc(n * 4);
+    size_t shift, m, b, i;
+    for (shift = 0; shift < 8; shift += 3) {
+        brk_grid *g = NULL;
+        memset(codes, 0, n);
+        memset(t, 0, n);
+        memset(bytes, 0, n);
+        for (m = 0; m < 256; m++)
+            for (b = 0; b < 8; b++) {
+                size_t x = shift + 8 * m + b, y = 1 + (m % 3);
+                int on = (int)(m >> b & 1);
+                codes[y * w + x] = on ? BRK_CELL_OCCUPIED
+                                      : (b % 3 == 0 ? BRK_CELL_UNKNOWN
+                                                    : BRK_CELL_FREE);
+                bytes[y * w + x] = on ? (uint8_t)(1 + (m + b) % 255) : 0;
+                t[y * w + x] = (uint8_t)on;
+            }
+        raster(t, w, h, INF, want);
+        assert_status_ok(ctx, brk_grid_wrap(ctx, codes, w, h, (ptrdiff_t)w,
+                                            1, BRK_WRAP_CODES, &g));
+        assert_status_ok(ctx, brk_dt_manhattan(ctx, g, INF, got, n, 0, 0));
+        assert_same(got, want, w, h, "codes");
+        brk_grid_free(g);
+        assert_status_ok(ctx, brk_grid_wrap(ctx, bytes, w, h, (ptrdiff_t)w,
+                                            1, BRK_WRAP_NONZERO, &g));
+        assert_status_ok(ctx, brk_dt_manhattan(ctx, g, INF, got, n, 0, 0));
+        assert_same(got, want, w, h, "nonzero");
+        brk_grid_free(g);
+        for (i = 0; i < n; i++)
+            assert_true(got[i] <= w + h);
+    }
+    free(codes);
+    free(t);
+    free(bytes);
+    free(got);
+    free(want);
+}
+
 /* Every combination of grid layout (row-major, column-major, both
  * wrapped) and output layout (row-major, column-major, padded rows,
  * interleaved) gives the same distances. */
@@ -600,6 +645,7 @@ int main(void)
         cmocka_unit_test(test_dt_manhattan_truncation),
         cmocka_unit_test(test_dt_manhattan_bands),
         cmocka_unit_test(test_dt_manhattan_large),
+        cmocka_unit_test(test_dt_manhattan_every_byte_pattern),
         cmocka_unit_test(test_dt_manhattan_strides),
         cmocka_unit_test(test_dt_manhattan_column_major_is_transpose),
         cmocka_unit_test(test_dt_manhattan_wrap_nonzero),
