@@ -609,6 +609,12 @@ static double eval_map_side(search *S, const hyp *h)
     return eval_level(S, 0, h);
 }
 
+/* Level 2 where there is one (blocks of 4 cells), for alternatives. */
+static double eval_level1(search *S, const hyp *h)
+{
+    return eval_level(S, S->s->nlevels > 2 ? 2 : S->s->nlevels - 1, h);
+}
+
 /* Level 0: first the map-side DT score, then Psi_1 itself with both halves
  * of D_psi - the reference-to-map half is what centres a map on thick
  * walls, where every shift inside the wall scores the same map-side. */
@@ -677,6 +683,9 @@ brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
     size_t K, i, j, nres;
     hyp guess, *res = NULL;
     walk W, *walks = NULL;
+    hyp *drop = NULL;
+    double *drop_f = NULL;
+    size_t ndrop = 0, nhyp_max = (size_t)brki_param(ctx, BRKI_P_HYPOTHESES);
     brki_sim_terms best_t;
 
     if (out)
@@ -733,7 +742,9 @@ brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
     W.hist = (size_t)brki_param(ctx, BRKI_P_ARW_HISTORY);
     W.steps = brki_alloc_n(&ctx->alloc, W.hist, 3 * sizeof *W.steps);
     res = brki_alloc_n(&ctx->alloc, K, sizeof *res);
-    if (!S.list || !W.steps || !res) {
+    drop = brki_alloc_n(&ctx->alloc, K, sizeof *drop);
+    drop_f = brki_alloc_n(&ctx->alloc, K, sizeof *drop_f);
+    if (!S.list || !W.steps || !res || !drop || !drop_f) {
         st = brki_error(ctx, BRK_E_NO_MEMORY,
                         "brk_register_arw: out of memory");
         goto done;
@@ -822,13 +833,43 @@ brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
                 }
             }
             nres = j;
-            if (nres > KEEP_WALKS)
-                nres = (nres + 1) / 2 > KEEP_WALKS ? (nres + 1) / 2
-                                                   : KEEP_WALKS;
+            if (nres > KEEP_WALKS) {
+                size_t keep = (nres + 1) / 2 > KEEP_WALKS ? (nres + 1) / 2
+                                                          : KEEP_WALKS;
+                /* the walks that stop here stay alternatives */
+                for (i = keep; i < nres; i++)
+                    if (ndrop < K) {
+                        drop[ndrop] = res[i];
+                        drop_f[ndrop] = (double)sim.lv[l].f;
+                        ndrop++;
+                    }
+                nres = keep;
+            }
         }
     }
     for (i = 0; i < nres; i++)
         polish(&S, &res[i], 1.0);
+    /* alternatives - those that went furthest first, then by score - get
+     * the map-side polish only; they fill the list of hypotheses */
+    for (i = 1; i < ndrop; i++)
+        for (j = i; j > 0 && (drop_f[j] < drop_f[j - 1] ||
+                              (drop_f[j] == drop_f[j - 1] &&
+                               drop[j].score > drop[j - 1].score));
+             j--) {
+            hyp th = drop[j];
+            double tf = drop_f[j];
+            drop[j] = drop[j - 1];
+            drop_f[j] = drop_f[j - 1];
+            drop[j - 1] = th;
+            drop_f[j - 1] = tf;
+        }
+    for (i = 0; i < ndrop && nres < K && nres < nhyp_max; i++) {
+        hyp x = drop[i];
+        compass(&S, &x, drop_f[i], 1.0, eval_level1);
+        x.th = wrap(x.th);
+        x.score = eval_full(&S, &x, NULL);
+        res[nres++] = x;
+    }
     /* rank by Psi_1, merge near duplicates */
     for (i = 1; i < nres; i++)
         for (j = i; j > 0 && res[j].score > res[j - 1].score; j--) {
@@ -923,6 +964,8 @@ done:
     brki_free(&ctx->alloc, S.list);
     brki_free(&ctx->alloc, W.steps);
     brki_free(&ctx->alloc, res);
+    brki_free(&ctx->alloc, drop);
+    brki_free(&ctx->alloc, drop_f);
     brki_sim_free(&sim);
     return st;
 }

@@ -150,7 +150,7 @@ void brki_sim_free(brki_sim *s)
  * the cells' flags). */
 static brk_status build_ref_level(brk_ctx *ctx, brki_sim *s, int l,
                                   const uint8_t *bwmax, const uint8_t *bflag,
-                                  size_t bw, size_t bh)
+                                  size_t bw, size_t bh, int all_full)
 {
     brki_sim_level *lv = &s->lv[l];
     size_t f = (size_t)1 << l, i, n = bw * bh;
@@ -165,9 +165,24 @@ static brk_status build_ref_level(brk_ctx *ctx, brki_sim *s, int l,
     dmax = (float)(s->dist_max / (double)f);
     if (dmax < 3.0f)
         dmax = 3.0f;
-    for (i = 0; i < n; i++)
-        lv->v[i] = bwmax[i] ? (float)(1.0 - bwmax[i] / 255.0) * dmax : dmax;
-    wdt_l1(lv->v, bw, bh, dmax);
+    if (all_full) {
+        /* every weight 255: the plain transform, truncated */
+        uint32_t *dt = brki_alloc_n(&ctx->alloc, n, sizeof *dt);
+        uint32_t cap = (uint32_t)ceil(dmax);
+        if (!dt)
+            return brki_error(ctx, BRK_E_NO_MEMORY,
+                              "brk_register_arw: out of memory (level %d)",
+                              l);
+        brki_dt_l1(bwmax, bw, bh, cap, dt);
+        for (i = 0; i < n; i++)
+            lv->v[i] = (float)dt[i] < dmax ? (float)dt[i] : dmax;
+        brki_free(&ctx->alloc, dt);
+    } else {
+        for (i = 0; i < n; i++)
+            lv->v[i] = bwmax[i] ? (float)(1.0 - bwmax[i] / 255.0) * dmax
+                                : dmax;
+        wdt_l1(lv->v, bw, bh, dmax);
+    }
     for (i = 0; i < n; i++) {
         double agree = 0.0;
         if (bwmax[i])
@@ -555,7 +570,7 @@ brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
             break;
         halve(wv, bf, cw, ch, &cw, &ch);
         s->nlevels = l + 1;
-        st = build_ref_level(ctx, s, l, wv, bf, cw, ch);
+        st = build_ref_level(ctx, s, l, wv, bf, cw, ch, !ref_weight);
         if (st == BRK_OK)
             st = build_map_level(ctx, s, l, l == 1 ? &coarse0 : &s->lv[l - 1]);
         if (st != BRK_OK)
