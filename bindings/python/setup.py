@@ -3,6 +3,8 @@
 - ``cffi_modules`` builds ``libbrk._brk`` (see src/libbrk/_build.py for the
   system/vendored choice and LIBBRK_USE_SYSTEM).
 - The version is read from include/brk.h, the single source of truth.
+- Wheels are tagged abi3 (cp38): cffi builds the extension against the
+  limited C API of CPython, so one wheel serves every CPython >= 3.8.
 - ``sdist`` copies the C sources (include/brk.h, src/*.c, src/*.h) into
   ``_vendor/`` of the archive, so that an sdist builds away from the
   repository.
@@ -10,8 +12,10 @@
 
 import glob
 import os
+import platform
 import re
 import shutil
+import sys
 
 from setuptools import setup
 from setuptools.command.sdist import sdist
@@ -63,8 +67,14 @@ class sdist_with_sources(sdist):
                 shutil.copy2(os.path.join(root, name), dst)
 
 
+options = {}
+if platform.python_implementation() == "CPython" and not hasattr(
+        sys, "gettotalrefcount"):
+    options["bdist_wheel"] = {"py_limited_api": "cp38"}
+
 setup(
     version=_version(),
+    options=options,
     cffi_modules=["src/libbrk/_build.py:ffibuilder"],
     cmdclass={"sdist": sdist_with_sources},
 )
