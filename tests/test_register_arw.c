@@ -413,32 +413,63 @@ static void test_register_arw_map_mask(void **state)
     brk_grid_free(ref);
 }
 
-/* Reference cells of weight 0 are not there for the search: a map of the
- * whole building registered against a reference where only the pieces
- * that the map does not show keep their weight is rejected or misplaced,
- * while full weight finds it. Here: weight only on one wing; a map of that
- * wing registers onto it. */
+/* A reference with two identical copies of a building side by side: a map
+ * of the building fits both. Weight 0 on the left copy leaves only the
+ * right one; a low weight (what brk_analyze gives explained cells) makes
+ * the right one win; full weight everywhere finds one of the two. */
 static void test_register_arw_ref_weight(void **state)
 {
     brk_ctx *ctx = *state;
-    brk_grid *ref = building(ctx, 240, 160, 41u);
-    brk_pose2 truth, p;
-    brk_grid *map = make_map(ctx, ref, 2.8, 0.0, 0.0, 300, 300, &truth);
+    brk_grid *one = building(ctx, 160, 120, 41u), *ref = NULL, *map;
+    brk_pose2 truth, right, p;
     brk_registration *reg = NULL;
-    uint8_t *wt = malloc(240 * 160);
-    size_t i;
+    size_t W = 2 * 160 + 12, x, y;
+    uint8_t *wt = malloc(W * 120);
+    static const uint8_t low[2] = {0, 64};
+    int k;
     assert_non_null(wt);
-    for (i = 0; i < 240 * 160; i++)
-        wt[i] = 255;
-    assert_status_ok(ctx, brk_register_arw_masked(ctx, ref, wt, map, NULL,
-                                                  NULL, &reg));
+    assert_status_ok(ctx, brk_grid_new(ctx, W, 120, &ref));
+    for (y = 0; y < 120; y++)
+        for (x = 0; x < W; x++) {
+            int c = BRK_CELL_UNKNOWN;
+            if (x < 160)
+                c = brk_grid_get(one, x, y);
+            else if (x >= 172)
+                c = brk_grid_get(one, x - 172, y);
+            brk_grid_set(ref, x, y, (brk_cell)c);
+        }
+    map = make_map(ctx, one, 2.8, 0.0, 0.0, 210, 210, &truth);
+    right = truth;
+    right.tx += 172;
+    for (k = 0; k < 2; k++) {
+        for (y = 0; y < 120; y++)
+            for (x = 0; x < W; x++)
+                wt[y * W + x] = x < 166 ? low[k] : 255;
+        assert_status_ok(ctx, brk_register_arw_masked(ctx, ref, wt, map,
+                                                      NULL, NULL, &reg));
+        brk_registration_pose(reg, &p);
+        if (angle_error_deg(p.theta, right.theta) > 0.5 ||
+            cell_error(map, p, right) > 1.5)
+            fail_msg("weight %d on the left copy: pose (%.2f deg, %.1f, "
+                     "%.1f), want the right copy (%.2f deg, %.1f, %.1f)",
+                     low[k], p.theta * 180 / PI, p.tx, p.ty,
+                     right.theta * 180 / PI, right.tx, right.ty);
+        brk_registration_free(reg);
+        reg = NULL;
+    }
+    /* full weight: either copy, and the other one is the runner-up */
+    assert_int_equal(brk_register_arw(ctx, ref, map, NULL, &reg),
+                     brk_registration_accepted(reg) ? BRK_OK
+                                                    : BRK_E_REJECTED);
     brk_registration_pose(reg, &p);
-    assert_true(angle_error_deg(p.theta, truth.theta) <= 0.5);
-    assert_true(cell_error(map, p, truth) <= 1.5);
+    assert_true(cell_error(map, p, right) <= 1.5 ||
+                cell_error(map, p, truth) <= 1.5);
+    assert_true(brk_registration_hypothesis_count(reg) >= 2);
     brk_registration_free(reg);
     free(wt);
     brk_grid_free(map);
     brk_grid_free(ref);
+    brk_grid_free(one);
 }
 
 static void test_register_arw_resolution_mismatch(void **state)
