@@ -389,7 +389,7 @@ static void test_dt_manhattan_every_byte_pattern(void **state)
 
 /* Every combination of grid layout (row-major, column-major, both
  * wrapped) and output layout (row-major, column-major, padded rows,
- * interleaved) gives the same distances. */
+ * padded columns, interleaved) gives the same distances. */
 static void test_dt_manhattan_strides(void **state)
 {
     brk_ctx *ctx = *state;
@@ -419,13 +419,14 @@ static void test_dt_manhattan_strides(void **state)
                 assert_status_ok(ctx, brk_grid_wrap(ctx, cm, w, h, 1,
                                                     (ptrdiff_t)h,
                                                     BRK_WRAP_CODES, &g));
-            for (ol = 0; ol < 4; ol++) {
+            for (ol = 0; ol < 5; ol++) {
                 ptrdiff_t rs, cs;
                 size_t need;
                 switch (ol) {
                 case 0: rs = (ptrdiff_t)w; cs = 1; break;      /* numpy  */
                 case 1: rs = 1; cs = (ptrdiff_t)h; break;      /* MATLAB */
                 case 2: rs = (ptrdiff_t)w + 3; cs = 1; break;  /* padded */
+                case 3: rs = 1; cs = (ptrdiff_t)h + 2; break;  /* padded */
                 default: rs = 2; cs = (ptrdiff_t)(2 * h + 1); break;
                 }
                 need = (h - 1) * (size_t)rs + (w - 1) * (size_t)cs + 1;
