@@ -585,6 +585,80 @@ static void test_register_arw_bad_arguments(void **state)
     brk_grid_free(ref);
 }
 
+/* An allocator that fails the n-th allocation and counts live blocks. */
+typedef struct failing {
+    long countdown, live;
+} failing;
+static void *f_malloc(void *ud, size_t size)
+{
+    failing *f = ud;
+    void *p;
+    if (f->countdown-- == 0)
+        return NULL;
+    p = malloc(size ? size : 1);
+    if (p)
+        f->live++;
+    return p;
+}
+static void *f_realloc(void *ud, void *ptr, size_t size)
+{
+    failing *f = ud;
+    void *p;
+    if (f->countdown-- == 0)
+        return NULL;
+    p = realloc(ptr, size ? size : 1);
+    if (p && !ptr)
+        f->live++;
+    return p;
+}
+static void f_free(void *ud, void *ptr)
+{
+    failing *f = ud;
+    if (ptr)
+        f->live--;
+    free(ptr);
+}
+
+/* Every allocation of a registration may fail: the call then returns
+ * BRK_E_NO_MEMORY with *out NULL and leaks nothing. */
+static void test_register_arw_out_of_memory(void **state)
+{
+    brk_ctx *ctx = *state, *fctx = NULL;
+    brk_grid *ref = building(ctx, 90, 70, 3u), *map;
+    brk_pose2 truth;
+    long k;
+    int succeeded = 0;
+    map = make_map(ctx, ref, 1.0, 0.0, 0.0, 110, 110, &truth);
+    for (k = 0; k < 400 && !succeeded; k++) {
+        failing f;
+        brk_allocator a;
+        brk_registration *reg = (brk_registration *)1;
+        brk_status st;
+        f.countdown = -1;
+        f.live = 0;
+        a.malloc_fn = f_malloc;
+        a.realloc_fn = f_realloc;
+        a.free_fn = f_free;
+        a.userdata = &f;
+        assert_status_ok(ctx, brk_ctx_new_with_allocator(&fctx, 42, &a));
+        f.countdown = k;
+        st = brk_register_arw(fctx, ref, map, NULL, &reg);
+        if (st == BRK_E_NO_MEMORY) {
+            assert_null(reg);
+        } else {
+            assert_true(st == BRK_OK || st == BRK_E_REJECTED);
+            assert_non_null(reg);
+            brk_registration_free(reg);
+            succeeded = 1;
+        }
+        brk_ctx_free(fctx);
+        assert_int_equal(f.live, 0);
+    }
+    assert_true(succeeded);
+    brk_grid_free(map);
+    brk_grid_free(ref);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -603,6 +677,7 @@ int main(void)
         cmocka_unit_test(test_register_arw_initial_guess_limits),
         cmocka_unit_test(test_register_arw_result_object),
         cmocka_unit_test(test_register_arw_bad_arguments),
+        cmocka_unit_test(test_register_arw_out_of_memory),
     };
     return cmocka_run_group_tests_name("register_arw", tests,
                                        brk_test_ctx_setup,
