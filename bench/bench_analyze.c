@@ -1,0 +1,265 @@
+/* bench_analyze.c - time and accuracy of brk_analyze on generated broken
+ * maps of the paper's kind: a simulated lidar robot with bump noise
+ * (brk_perturb) through synthetic buildings of 500^2 to 2000^2 cells, with
+ * n = 0..5 bumps; plus the target case of a 2000 x 2700 building.
+ *
+ *   bench_analyze [-s SEEDS] [-z SIZES] [-n MAXBUMPS] [-q]
+ *     -s 3          seeds per case (default 2)
+ *     -z 500,1000   building sides in cells (default 500,1000,1500,2000)
+ *     -n 5          largest number of bumps (default 5)
+ *     -q            no row per case, only the summaries
+ *
+ * Prints one row per case (size, bumps, true and found n_BN, largest error
+ * of a partition size in points, unassigned share, occupied cells, seconds
+ * of brk_analyze), then the mean time by n and by size, seconds per
+ * thousand occupied cells, and the share of cases with n_BN exact. */
+#define _POSIX_C_SOURCE 200809L
+#include <brk.h>
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+static double now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static uint32_t lcg(uint32_t *s)
+{
+    *s = *s * 1664525u + 1013904223u;
+    return *s >> 8;
+}
+
+static void fill(brk_grid *g, long x0, long y0, long x1, long y1, brk_cell c)
+{
+    long x, y, w = (long)brk_grid_width(g), h = (long)brk_grid_height(g);
+    for (y = y0 < 0 ? 0 : y0; y <= y1 && y < h; y++)
+        for (x = x0 < 0 ? 0 : x0; x <= x1 && x < w; x++)
+            brk_grid_set(g, (size_t)x, (size_t)y, c);
+}
+
+/* A building of w x h cells (0.05 m): rooms of 80..200 cells along
+ * corridors, walls 2 cells thick, doors, furniture; unknown outside. */
+static brk_grid *building(brk_ctx *ctx, size_t w, size_t h, uint32_t seed)
+{
+    brk_grid *g = NULL;
+    long W = (long)w, H = (long)h, x, y, i;
+    uint32_t s = seed;
+    if (brk_grid_new(ctx, w, h, &g) != BRK_OK)
+        return NULL;
+    brk_grid_set_resolution(g, 0.05);
+    fill(g, 0, 0, W - 1, 1, BRK_CELL_OCCUPIED);
+    fill(g, 0, H - 2, W - 1, H - 1, BRK_CELL_OCCUPIED);
+    fill(g, 0, 0, 1, H - 1, BRK_CELL_OCCUPIED);
+    fill(g, W - 2, 0, W - 1, H - 1, BRK_CELL_OCCUPIED);
+    /* blocks of rooms between corridors of 30 cells */
+    for (y = 2; y < H - 2;) {
+        long bh = 80 + (long)(lcg(&s) % 120);
+        if (y + bh > H - 40)
+            bh = H - 2 - y;
+        for (x = 2; x < W - 2;) {
+            long bw = 80 + (long)(lcg(&s) % 120);
+            if (x + bw > W - 40)
+                bw = W - 2 - x;
+            /* a room [x, x+bw) x [y, y+bh) with walls, two doors */
+            fill(g, x, y, x + bw, y + 1, BRK_CELL_OCCUPIED);
+            fill(g, x, y + bh - 1, x + bw, y + bh, BRK_CELL_OCCUPIED);
+            fill(g, x, y, x + 1, y + bh, BRK_CELL_OCCUPIED);
+            fill(g, x + bw - 1, y, x + bw, y + bh, BRK_CELL_OCCUPIED);
+            {
+                long d = x + 10 + (long)(lcg(&s) % (uint32_t)(bw - 30));
+                long e = y + 10 + (long)(lcg(&s) % (uint32_t)(bh - 30));
+                fill(g, d, y + bh - 1, d + 14, y + bh, BRK_CELL_FREE);
+                fill(g, x + bw - 1, e, x + bw, e + 14, BRK_CELL_FREE);
+                if (lcg(&s) % 2)
+                    fill(g, d, y, d + 14, y + 1, BRK_CELL_FREE);
+            }
+            for (i = 0; i < 3; i++) { /* furniture */
+                long fx = x + 8 + (long)(lcg(&s) % (uint32_t)(bw - 30));
+                long fy = y + 8 + (long)(lcg(&s) % (uint32_t)(bh - 30));
+                long fw = 4 + (long)(lcg(&s) % 16), fh = 4 + (long)(lcg(&s) % 12);
+                fill(g, fx, fy, fx + fw, fy + fh, BRK_CELL_OCCUPIED);
+            }
+            x += bw + (lcg(&s) % 3 == 0 ? 30 : 0);
+        }
+        y += bh + 30;
+    }
+    return g;
+}
+
+typedef struct row {
+    size_t side, bumps;
+    unsigned true_n, found_n;
+    double maxerr, unassigned, seconds;
+    size_t occupied;
+} row;
+
+static int cmp_desc(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? 1 : x > y ? -1 : 0;
+}
+
+static int run_case(brk_ctx *ctx, const brk_grid *env, size_t bumps,
+                    uint64_t seed, row *r)
+{
+    brk_scenario *sc = NULL;
+    brk_report *rep = NULL;
+    double t0, f[64], tr[64];
+    size_t n, nt, i;
+    brk_ctx_seed(ctx, seed);
+    brk_param_set(ctx, BRK_PARAM_PERTURB_BUMPS, (double)bumps);
+    if (brk_perturb(ctx, env, &sc) != BRK_OK) {
+        fprintf(stderr, "perturb: %s\n", brk_ctx_last_error(ctx));
+        return -1;
+    }
+    t0 = now();
+    if (brk_analyze(ctx, brk_scenario_reference(sc), brk_scenario_map(sc),
+                    &rep) != BRK_OK) {
+        fprintf(stderr, "analyze: %s\n", brk_ctx_last_error(ctx));
+        brk_scenario_free(sc);
+        return -1;
+    }
+    r->seconds = now() - t0;
+    r->bumps = bumps;
+    r->true_n = brk_scenario_n_bn(sc);
+    r->found_n = brk_report_n_bn(rep);
+    r->unassigned = brk_report_unassigned_fraction(rep);
+    r->occupied = brk_report_occupied_cells(rep);
+    n = brk_report_partition_count(rep);
+    nt = brk_scenario_partition_count(sc);
+    for (i = 0; i < n && i < 64; i++)
+        f[i] = brk_report_partition(rep, i, BRK_PART_FRACTION);
+    for (i = 0; i < nt && i < 64; i++)
+        tr[i] = brk_scenario_partition(sc, i, BRK_PART_FRACTION);
+    qsort(f, n < 64 ? n : 64, sizeof *f, cmp_desc);
+    qsort(tr, nt < 64 ? nt : 64, sizeof *tr, cmp_desc);
+    r->maxerr = 0.0;
+    for (i = 0; i < 64 && (i < n || i < nt); i++) {
+        double e = fabs((i < n ? f[i] : 0.0) - (i < nt ? tr[i] : 0.0));
+        if (e > r->maxerr)
+            r->maxerr = e;
+    }
+    brk_report_free(rep);
+    brk_scenario_free(sc);
+    return 0;
+}
+
+static void print_row(const row *r, const char *what)
+{
+    printf("%-10s %5zu %5zu %6u %6u %7.1f %7.1f %9zu %8.3f %s\n", what,
+           r->side, r->bumps, r->true_n, r->found_n, 100.0 * r->maxerr,
+           100.0 * r->unassigned, r->occupied, r->seconds,
+           r->true_n == r->found_n ? "" : "  <- n_BN wrong");
+}
+
+int main(int argc, char **argv)
+{
+    size_t sides[16] = {500, 1000, 1500, 2000}, nsides = 4, maxb = 5;
+    size_t seeds = 2, i, b, k, nrows = 0, exact = 0;
+    int quiet = 0;
+    brk_ctx *ctx;
+    row *rows;
+    double by_n[16] = {0}, cnt_n[16] = {0}, sum_cells = 0, sum_t = 0;
+    for (i = 1; i < (size_t)argc; i++) {
+        if (strcmp(argv[i], "-s") == 0 && i + 1 < (size_t)argc)
+            seeds = (size_t)atoi(argv[++i]);
+        else if (strcmp(argv[i], "-n") == 0 && i + 1 < (size_t)argc)
+            maxb = (size_t)atoi(argv[++i]);
+        else if (strcmp(argv[i], "-q") == 0)
+            quiet = 1;
+        else if (strcmp(argv[i], "-z") == 0 && i + 1 < (size_t)argc) {
+            char *p = argv[++i];
+            nsides = 0;
+            while (*p && nsides < 16) {
+                sides[nsides++] = (size_t)strtoul(p, &p, 10);
+                if (*p == ',')
+                    p++;
+            }
+        } else {
+            fprintf(stderr, "usage: bench_analyze [-s SEEDS] [-z SIDES] "
+                            "[-n MAXBUMPS] [-q]\n");
+            return 2;
+        }
+    }
+    if (maxb > 15)
+        maxb = 15;
+    if (brk_ctx_new(&ctx, 1) != BRK_OK)
+        return 1;
+    rows = calloc((nsides + 1) * (maxb + 1) * seeds + 8, sizeof *rows);
+    if (!rows)
+        return 1;
+    printf("libbrk %s: brk_analyze on brk_perturb maps of synthetic "
+           "buildings\n",
+           brk_version_string());
+    printf("%-10s %5s %5s %6s %6s %7s %7s %9s %8s\n", "case", "side", "bumps",
+           "true_n", "found", "err_pt", "unas_%", "occupied", "seconds");
+    for (i = 0; i < nsides; i++) {
+        brk_grid *env = building(ctx, sides[i], sides[i], 7u + (uint32_t)i);
+        if (!env)
+            return 1;
+        for (b = 0; b <= maxb; b++)
+            for (k = 0; k < seeds; k++) {
+                row *r = &rows[nrows];
+                char what[32];
+                r->side = sides[i];
+                if (run_case(ctx, env, b, 1 + k, r) != 0)
+                    continue;
+                snprintf(what, sizeof what, "s%zu", k + 1);
+                if (!quiet)
+                    print_row(r, what);
+                fflush(stdout);
+                nrows++;
+            }
+        brk_grid_free(env);
+    }
+    /* the target case: 2000 x 2700 with n = 3 */
+    {
+        brk_grid *env = building(ctx, 2000, 2700, 99);
+        for (k = 0; env && k < seeds; k++) {
+            row *r = &rows[nrows];
+            r->side = 2700;
+            if (run_case(ctx, env, 3, 1 + k, r) != 0)
+                continue;
+            print_row(r, "2000x2700");
+            nrows++;
+        }
+        brk_grid_free(env);
+    }
+    for (i = 0; i < nrows; i++) {
+        exact += rows[i].true_n == rows[i].found_n;
+        if (rows[i].bumps < 16) {
+            by_n[rows[i].bumps] += rows[i].seconds;
+            cnt_n[rows[i].bumps] += 1;
+        }
+        sum_cells += (double)rows[i].occupied;
+        sum_t += rows[i].seconds;
+    }
+    printf("\nmean seconds by bumps:");
+    for (b = 0; b <= maxb; b++)
+        if (cnt_n[b] > 0)
+            printf("  n=%zu %.3f", b, by_n[b] / cnt_n[b]);
+    printf("\nmean seconds by side:");
+    for (i = 0; i < nsides; i++) {
+        double t = 0, c = 0, cells = 0;
+        for (k = 0; k < nrows; k++)
+            if (rows[k].side == sides[i]) {
+                t += rows[k].seconds;
+                c += 1;
+                cells += (double)rows[k].occupied;
+            }
+        if (c > 0)
+            printf("  %zu^2 %.3f (%.0f occupied)", sides[i], t / c, cells / c);
+    }
+    printf("\nseconds per 1000 occupied cells: %.4f\n",
+           sum_cells > 0 ? 1000.0 * sum_t / sum_cells : 0.0);
+    printf("n_BN exact: %zu of %zu cases\n", exact, nrows);
+    free(rows);
+    brk_ctx_free(ctx);
+    return 0;
+}
