@@ -228,12 +228,14 @@ int main(int argc, char **argv)
     int verbose = 0, i, nfiles, parts = 0;
     size_t side = 0;
     double *part_t = NULL;
-    long part_n = 0, part_ok = 0;
+    long part_n = 0, part_ok = 0, part_big_n = 0, part_big_ok = 0;
+    long part_wrong_acc = 0;
     const char *const *files;
     char path[4096];
     FILE *tsv = NULL;
     double *all_t = NULL, *big_t = NULL;
     long all_n = 0, all_ok = 0, big_n = 0, big_ok = 0, pair_id = 0;
+    long wrong_acc = 0;
     brk_ctx *ctx = NULL;
 
     for (i = 1; i < argc && argv[i][0] == '-'; i++) {
@@ -354,6 +356,7 @@ int main(int argc, char **argv)
             t[n++] = dt;
             all_t[all_n++] = dt;
             all_ok += success;
+            wrong_acc += !success && st == BRK_OK;
             if (big) {
                 big_t[big_n++] = dt;
                 big_ok += success;
@@ -397,6 +400,11 @@ int main(int argc, char **argv)
                     success = ae <= 1.0 && ce <= 2.0;
                     part_ok += success;
                     part_t[part_n++] = dt;
+                    if (brk_registration_get(reg, BRK_REG_MAP_CELLS) >= 100) {
+                        part_big_n++;
+                        part_big_ok += success;
+                    }
+                    part_wrong_acc += !success && st == BRK_OK;
                     if (verbose || !success)
                         printf("  %s part of pair %ld: %.0f cells, err %.3f "
                                "deg %.2f cells conf %.2f %s %.1f ms\n",
@@ -429,15 +437,21 @@ int main(int argc, char **argv)
     qsort(all_t, (size_t)all_n, sizeof *all_t, cmp_double);
     qsort(big_t, (size_t)big_n, sizeof *big_t, cmp_double);
     if (all_n)
-        printf("%-34s %9s %5ld %7.1f%% %6.1fms\n", "all", "", all_n,
-               100.0 * all_ok / all_n, 1e3 * all_t[all_n / 2]);
+        printf("%-34s %9s %5ld %7.1f%% %6.1fms   (%ld wrong but accepted)\n",
+               "all", "", all_n, 100.0 * all_ok / all_n,
+               1e3 * all_t[all_n / 2], wrong_acc);
     if (big_n)
         printf("%-34s %9s %5ld %7.1f%% %6.1fms\n", "maps of >= 0.7 Mcells",
                "", big_n, 100.0 * big_ok / big_n, 1e3 * big_t[big_n / 2]);
     qsort(part_t, (size_t)part_n, sizeof *part_t, cmp_double);
-    if (part_n)
-        printf("%-34s %9s %5ld %7.1f%% %6.1fms\n", "3% parts (map_mask)", "",
-               part_n, 100.0 * part_ok / part_n, 1e3 * part_t[part_n / 2]);
+    if (part_n) {
+        printf("%-34s %9s %5ld %7.1f%% %6.1fms   (%ld wrong but accepted)\n",
+               "3% parts (map_mask)", "", part_n, 100.0 * part_ok / part_n,
+               1e3 * part_t[part_n / 2], part_wrong_acc);
+        if (part_big_n)
+            printf("%-34s %9s %5ld %7.1f%%\n", "  of them >= 100 cells", "",
+                   part_big_n, 100.0 * part_big_ok / part_big_n);
+    }
     if (tsv)
         fclose(tsv);
     free(part_t);
