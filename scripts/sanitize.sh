@@ -14,8 +14,9 @@
 #                 valgrind --error-exitcode=1 --leak-check=full
 #   tsan          -fsanitize=thread build of tests/test_threads (two
 #                 threads on two contexts == a serial run), run clean
-#   fuzz-regress  tests/fuzz: replays every seed and kept finding with a
-#                 plain build (make -C tests/fuzz regress)
+#   fuzz-regress  tests/fuzz: replays every seed and kept finding
+#                 (make -C tests/fuzz regress), the replay drivers built
+#                 with ASan + UBSan
 #   all           the four above, in that order
 #
 # Build trees go to $SANITIZE_DIR (default: a new directory under
@@ -121,7 +122,13 @@ part_tsan() {
 part_fuzz_regress() {
     start=$(now)
     st=passed
-    make -s -C tests/fuzz B="$W/fuzz" CC="$CC" regress || st=failed
+    # The replay drivers are built with ASan + UBSan too, so that a kept
+    # input that corrupts memory without crashing still fails.
+    ASAN_OPTIONS="detect_leaks=1:exitcode=99" \
+    UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:exitcode=99" \
+        make -s -C tests/fuzz B="$W/fuzz" CC="$CC" \
+        REPLAY_FLAGS="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer" \
+        regress || st=failed
     report fuzz-regress "$start" "$st"
 }
 

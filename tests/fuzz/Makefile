@@ -10,29 +10,57 @@ B ?= $(TOP)/build/fuzz
 PNG_FLAGS := $(shell pkg-config --exists libpng && echo "-DBRK_HAVE_PNG $$(pkg-config --cflags libpng)")
 PNG_LIBS := $(shell pkg-config --exists libpng && pkg-config --libs libpng)
 LIB_SRC := $(sort $(wildcard $(TOP)/src/*.c))
+LIB_HDR := $(wildcard $(TOP)/src/*.h) $(TOP)/include/brk.h
 FLAGS := -std=c99 -g -O1 -I$(TOP)/include -I$(TOP)/src $(PNG_FLAGS)
 
-.PHONY: all fuzz regress clean
+.PHONY: all fuzz merge regress clean
 all: $(HARNESSES:%=$(B)/fuzz_%)
 
-$(B)/fuzz_%: fuzz_%.c $(LIB_SRC) fuzz_file.h
+$(B)/fuzz_%: fuzz_%.c $(LIB_SRC) $(LIB_HDR) fuzz_file.h
 	@mkdir -p $(B)
 	$(CLANG) $(FLAGS) -fsanitize=fuzzer,address,undefined \
 	  -fno-sanitize-recover=undefined -o $@ $< $(LIB_SRC) $(PNG_LIBS) -lm
 
-$(B)/replay_%: fuzz_%.c standalone.c $(LIB_SRC) fuzz_file.h
+# REPLAY_FLAGS: e.g. -fsanitize=address,undefined (scripts/sanitize.sh).
+REPLAY_FLAGS ?=
+$(B)/replay_%: fuzz_%.c standalone.c $(LIB_SRC) $(LIB_HDR) fuzz_file.h
 	@mkdir -p $(B)
-	$(CC) $(FLAGS) -o $@ $< standalone.c $(LIB_SRC) $(PNG_LIBS) -lm
+	$(CC) $(FLAGS) $(REPLAY_FLAGS) -o $@ $< standalone.c $(LIB_SRC) $(PNG_LIBS) -lm
 
-# Each harness runs FUZZ_RUNS executions from its seed corpus; new inputs
-# go to a scratch corpus, crashes to $(B)/crash-*.
+# Each harness runs FUZZ_RUNS executions from its seed corpus, one after
+# the other; new inputs go to a scratch corpus $(B)/corpus-<harness>,
+# crashes to $(B)/crash-<harness>-*, the log to $(B)/fuzz-<harness>.log.
+# Prints executions and exec/s per harness; fails on the first crash.
+# Files of the path-based harness (carmen) go to FUZZ_TMPDIR (memory).
+FUZZ_TMPDIR ?= $(shell [ -d /dev/shm ] && echo /dev/shm || echo /tmp)
+FUZZ_ASAN_OPTIONS ?= quarantine_size_mb=8:max_malloc_fill_size=0
+FUZZ_FLAGS ?= -timeout=10 -rss_limit_mb=2048 -print_final_stats=1
+max_len_carmen := 4096
+max_len_analyze := 2050
 fuzz: all
-	@set -e; for h in $(HARNESSES); do \
+	@for h in $(HARNESSES); do \
 	  mkdir -p $(B)/corpus-$$h; \
-	  echo "== fuzz_$$h: $(FUZZ_RUNS) runs"; \
-	  $(B)/fuzz_$$h -runs=$(FUZZ_RUNS) -max_len=65536 -timeout=10 \
-	    -rss_limit_mb=2048 -artifact_prefix=$(B)/crash-$$h- -print_final_stats=1 \
-	    $(B)/corpus-$$h corpus/$$h 2>&1 | grep -E "stat::number_of_executed_units|ERROR|SUMMARY|Done" ; \
+	  case $$h in carmen) ml=$(max_len_carmen);; analyze) ml=$(max_len_analyze);; *) ml=65536;; esac; \
+	  TMPDIR=$(FUZZ_TMPDIR) ASAN_OPTIONS=$(FUZZ_ASAN_OPTIONS) \
+	  $(B)/fuzz_$$h -runs=$(FUZZ_RUNS) -max_len=$$ml $(FUZZ_FLAGS) \
+	    -artifact_prefix=$(B)/crash-$$h- $(B)/corpus-$$h corpus/$$h \
+	    > $(B)/fuzz-$$h.log 2>&1; rc=$$?; \
+	  runs=$$(sed -n 's/^stat::number_of_executed_units: *//p' $(B)/fuzz-$$h.log); \
+	  rate=$$(sed -n 's/^stat::average_exec_per_sec: *//p' $(B)/fuzz-$$h.log); \
+	  echo "fuzz_$$h: $${runs:-?} executions, $${rate:-?} exec/s, exit $$rc"; \
+	  if [ $$rc -ne 0 ]; then grep -E "ERROR|SUMMARY|Test unit written" $(B)/fuzz-$$h.log; exit 1; fi; \
+	done
+
+# Folds what a fuzz run found into the seed corpora (libFuzzer -merge=1:
+# only inputs that add coverage, up to 4 kB each).
+merge: all
+	@for h in $(HARNESSES); do \
+	  [ -d $(B)/corpus-$$h ] || continue; \
+	  rm -rf $(B)/merge-$$h; mkdir -p $(B)/merge-$$h; \
+	  TMPDIR=$(FUZZ_TMPDIR) $(B)/fuzz_$$h -merge=1 -max_len=4096 \
+	    $(B)/merge-$$h corpus/$$h $(B)/corpus-$$h > $(B)/merge-$$h.log 2>&1 || exit 1; \
+	  cp -n $(B)/merge-$$h/* corpus/$$h/ 2>/dev/null; \
+	  echo "corpus/$$h: $$(ls corpus/$$h | wc -l) inputs"; \
 	done
 
 # Replays every seed and every kept finding with ASan-free plain builds.
