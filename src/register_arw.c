@@ -38,6 +38,7 @@
 /* After each level the better half of the walks goes on, at least
  * KEEP_WALKS (the runner-up gives the margin of the confidence). */
 #define KEEP_WALKS 2
+#define SMALL_CELLS 4000
 
 static double wrap(double a)
 {
@@ -633,11 +634,13 @@ static int choose_level(const brki_sim *s, int levels_param, int have)
     double diag = sqrt((s->bx1 - s->bx0) * (s->bx1 - s->bx0) +
                        (s->by1 - s->by0) * (s->by1 - s->by0)) + 1.0;
     int g = 0;
+    /* small maps can afford a finer global level */
+    double span = s->n0 < SMALL_CELLS ? 1.5 * GLOBAL_SPAN : GLOBAL_SPAN;
     if (levels_param > 0) {
         g = levels_param - 1;
     } else {
         while (g + 1 < BRKI_SIM_MAX_LEVELS &&
-               diag / (double)(1 << (g + 1)) >= GLOBAL_SPAN)
+               diag / (double)(1 << (g + 1)) >= span)
             g++;
     }
     if (g >= have)
@@ -733,6 +736,13 @@ brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
                      sim.nlevels);
     K = (size_t)brki_param(ctx, BRKI_P_HYPOTHESES);
     nwalks = (int)brki_param(ctx, BRKI_P_ARW_RESTARTS);
+    /* small maps (a part of a map, through map_mask) are cheap and
+     * ambiguous: up to four times the walks, as many as a map of
+     * SMALL_CELLS cells would cost */
+    if (sim.n0 < SMALL_CELLS) {
+        double more = (double)SMALL_CELLS / (double)sim.n0;
+        nwalks = (int)((double)nwalks * (more < 4.0 ? more : 4.0));
+    }
     if ((size_t)nwalks > K)
         K = (size_t)nwalks;
     if (K < 2)
