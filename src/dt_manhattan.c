@@ -354,14 +354,25 @@ DT_HOT static int dt_row_pos(const uint8_t *restrict m, size_t w, dt_par par,
     int32_t a, b;
     int j;
 
-    for (x = 0; x + 8 <= w; x += 8) {
-        unsigned mk = dt_mask8(m + x, codes);
+    x = 0;
+    while (x + 8 <= w) {
+        unsigned mk;
+        /* Skip 32 bytes without a target at a time (the common case). */
+        if (x + 32 <= w && dt_word_empty(m + x, codes) &&
+            dt_word_empty(m + x + 8, codes) &&
+            dt_word_empty(m + x + 16, codes) &&
+            dt_word_empty(m + x + 24, codes)) {
+            x += 32;
+            continue;
+        }
+        mk = dt_mask8(m + x, codes);
         if (mk) {
             const uint8_t *ix = dt_idx[mk];
             for (k = 0; k < 8; k++)
                 pos[n + k] = (int32_t)x + ix[k];
             n += dt_cnt[mk];
         }
+        x += 8;
     }
     for (; x < w; x++) {
         pos[n] = (int32_t)x;
