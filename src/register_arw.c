@@ -3,11 +3,12 @@
  *
  * Three stages, each on the objective of similarity.c (brk_register_arw(3)):
  *  1. Global: on a coarse level g (blocks of 2^g cells, chosen so that the
- *     map spans a few dozen blocks), every rotation at angle_step degrees and
- *     every shift on the block lattice, by branch and bound over the shifts
- *     with max-pooled copies of the level's value image (the bound of a
- *     node is the score of its points on the max-pooled image, an upper
- *     bound of every shift inside the node). The best `hypotheses` distinct
+ *     map spans GLOBAL_SPAN blocks or more), every rotation at angle_step
+ *     degrees (automatic: a step that moves the farthest block by one
+ *     block) and every shift on the block lattice, by branch and bound over
+ *     the shifts with max-pooled copies of the level's value image (the
+ *     bound of a node is the score of its points on the max-pooled image,
+ *     an upper bound of every shift inside the node). The best distinct
  *     (rotation, shift) leaves are kept.
  *  2. Adaptive Random Walk (Carpin and Pillonetto) from each of the best
  *     arw_restarts hypotheses, through the levels g-1 .. 1: Gaussian steps
@@ -15,10 +16,11 @@
  *     does not also shift - whose covariance is the second moment of the
  *     last arw_history accepted steps (scaled by 2.38^2 / 3, with a floor
  *     from the level's cell size); a step is accepted when the score does
- *     not drop.
+ *     not drop. The walks form a beam: after each level the better half
+ *     goes on, down to KEEP_WALKS; those that stop stay alternatives.
  *  3. Polish on level 0 with Psi_1 itself (the truncated DT score, not
- *     point-to-point ICP): a compass search on (theta, u) with halving
- *     steps down to 1/8 cell.
+ *     point-to-point ICP): a compass search on (theta, u) on the map-side
+ *     score, then on Psi_1 with interpolated distances, down to 1/8 cell.
  * The polished hypotheses are ranked by Psi_1; near duplicates merge. */
 #include "similarity.h"
 
