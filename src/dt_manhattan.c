@@ -25,10 +25,20 @@
  * satisfies d[y-1] <= d[y] + 1 from an earlier pass, and so does
  * everything above.
  *
- * Values are capped at cap = min(max_dist, width + height), which is larger
- * than any finite distance, so nothing overflows and min(d, max_dist) is
- * exact; a grid without targets is filled with max_dist at the end.
- * Integer arithmetic only: the result is the same bits on every platform.
+ * The row pass (dt_row_pos) first collects the positions of the row's
+ * targets, eight mask bytes at a time, and then fills each stretch between
+ * two targets a < b with min(x - a, b - x, above + 1) in straight-line,
+ * vectorisable code; the positions live in the next output row, not yet
+ * written, so nothing is allocated. The last row, which has no next row,
+ * takes two sweeps instead (dt_row). Both give the same values.
+ *
+ * Values are clamped to cap = min(max_dist, width + height) when that
+ * truncates; otherwise cap, larger than any finite distance, only stands
+ * for "no target yet", and rows above the first target may hold up to
+ * cap + height until the upward passes repair them. Nothing overflows (see
+ * DT_MAX_EXTENT), min(d, max_dist) is exact, and a grid without targets is
+ * filled with max_dist at the end. Integer arithmetic only: the result is
+ * the same bits on every platform.
  */
 #include "brk_internal.h"
 
