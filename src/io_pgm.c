@@ -148,7 +148,23 @@ brk_status brki_pgm_decode(brk_ctx *ctx, const void *data, size_t size,
         }
     } else {
         uint8_t *row;
-        size_t got = 0;
+        size_t got = 0, n = (size_t)w * (size_t)h;
+        /* n samples need 2n - 1 bytes at least (a digit each and a blank
+         * between): a shorter file is counted out, for the message, before
+         * the grid's memory is taken (a 30-byte P2 claiming 10000 x 10000
+         * took 100 MB). */
+        if (n > 0 && s.size - s.pos < 2 * n - 1) {
+            pgm_scan t = s;
+            unsigned long v;
+            size_t k = 0;
+            while ((r = read_uint(&t, &v)) == 1 && v <= maxval)
+                k++;
+            if (r == 0)
+                return brki_error(ctx, BRK_E_FORMAT,
+                                  "%s: truncated: expected %zu samples, got "
+                                  "%zu",
+                                  c->name, n, k);
+        }
         st = brki_grid_for_image(ctx, w, h, c->name, &g);
         if (st != BRK_OK)
             return st;

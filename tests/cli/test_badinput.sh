@@ -138,6 +138,7 @@ printf 'P5\n4 4\n70000\n' > forged_maxval16.pgm
 printf 'P7\n4 4\n255\n' > forged_magic.pgm
 printf 'P5\n100000 100000\n255\n' > huge.pgm
 printf 'P5\n10000 10000\n255\nabc' > huge_trunc.pgm
+printf 'P2\n10000 10000\n255\n1 2 3\n' > huge_trunc_ascii.pgm
 # a valid 4x4 PNG whose IHDR CRC is wrong
 printf '\211\120\116\107\015\012\032\012\000\000\000\015\111\110\104\122\000\000\000\004\000\000\000\004\010\000\000\000\000\163\232\301\242\000\000\000\013\111\104\101\124\170\234\143\140\300\004\000\000\024\000\001\175\376\036\356\000\000\000\000\111\105\116\104\256\102\140\202' > forged_crc.png
 # a PNG of 70000 x 70000 pixels in 57 bytes
@@ -200,7 +201,8 @@ for f in nosuch.pgm:'cannot open' $unreadable${unreadable:+:'cannot open'} \
          trunc.png:'' forged_width.pgm:'' forged_maxval.pgm:'maxval' \
          forged_maxval16.pgm:'maxval' forged_magic.pgm:'' \
          forged_crc.png:'' forged_chunk.png:'sPLT' huge.pgm:'max_cells' \
-         huge.png:'max_cells' huge_trunc.pgm:'truncated'; do
+         huge.png:'max_cells' huge_trunc.pgm:'truncated' \
+         huge_trunc_ascii.pgm:'truncated'; do
     file=${f%%:*} why=${f#*:}
     expect_why 1 "brk: $file: " "$why" "$BRK" info "$file"
     expect_why 1 "brk: $file: " "$why" "$BRK" dt -o dt.png "$file"
