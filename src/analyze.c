@@ -26,6 +26,9 @@
 #include <string.h>
 
 #define PI 3.14159265358979323846
+#ifndef MERGE_SHARE
+#define MERGE_SHARE 0.6 /* share of a partition that another's transform  */
+#endif                  /* must explain for the two to be one piece       */
 
 /* Largest displacement, over the corners of the region's bounding box,
  * between placing it with pose a and with pose b (cells). */
@@ -307,6 +310,72 @@ static void clear_window(const uint32_t *occ, size_t n_occ, uint8_t *wmask)
         wmask[occ[k]] = 0;
 }
 
+/* One partition is one rigid piece: a partition whose cells mostly lie on R
+ * under another partition's transform as well is the same piece, found
+ * under a second transform that also fits part of it (symmetric structure:
+ * a corridor turned by 180 degrees fits its own reference walls). Merges
+ * such pairs, the smallest partition first. The union keeps the transform
+ * of the two that lays more of its cells on R, and the place of the one
+ * found first. */
+static void merge_alike(brki_masker *mk, brk_report *r, const uint32_t *occ,
+                        size_t n_occ)
+{
+    for (;;) {
+        size_t j, i, k, cj = 0, ci = 0, keep, drop;
+        double ca = 0.0, b, nj, ni;
+        int found = 0;
+        for (j = 0; j < r->n_parts; j++)
+            for (i = 0; i < r->n_parts; i++) {
+                double a;
+                if (i == j ||
+                    (found && r->parts[j].cells > r->parts[cj].cells))
+                    continue;
+                a = brki_mask_share(mk, r->labels, (uint16_t)(j + 1),
+                                    &r->parts[i].pose);
+                if (a < MERGE_SHARE)
+                    continue;
+                if (found && r->parts[j].cells == r->parts[cj].cells &&
+                    a <= ca)
+                    continue;
+                cj = j;
+                ci = i;
+                ca = a;
+                found = 1;
+            }
+        if (!found)
+            return;
+        b = brki_mask_share(mk, r->labels, (uint16_t)(ci + 1),
+                            &r->parts[cj].pose);
+        nj = (double)r->parts[cj].cells;
+        ni = (double)r->parts[ci].cells;
+        keep = ci < cj ? ci : cj;
+        drop = ci < cj ? cj : ci;
+        if (ni + nj * ca < ni * b + nj) {
+            /* cj's transform explains the union better */
+            r->parts[keep].pose = r->parts[cj].pose;
+            r->parts[keep].score = r->parts[cj].score;
+            r->parts[keep].confidence = r->parts[cj].confidence;
+        } else {
+            r->parts[keep].pose = r->parts[ci].pose;
+            r->parts[keep].score = r->parts[ci].score;
+            r->parts[keep].confidence = r->parts[ci].confidence;
+        }
+        r->parts[keep].cells = r->parts[ci].cells + r->parts[cj].cells;
+        for (k = 0; k < n_occ; k++) {
+            uint16_t *l = &r->labels[occ[k]];
+            if (*l == BRK_LABEL_UNASSIGNED || *l == BRK_LABEL_NONE)
+                continue;
+            if (*l == drop + 1)
+                *l = (uint16_t)(keep + 1);
+            else if (*l > drop + 1)
+                (*l)--;
+        }
+        for (k = drop; k + 1 < r->n_parts; k++)
+            r->parts[k] = r->parts[k + 1];
+        r->n_parts--;
+    }
+}
+
 brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
                        const brk_grid *map, brk_report **out)
 {
@@ -493,6 +562,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
 resolve:
     if (st != BRK_OK)
         goto done;
+    merge_alike(mk, rep, occ, n_occ);
     for (k = 0; k < rep->n_parts; k++)
         poses[k] = rep->parts[k].pose;
     st = brki_mask_resolve(ctx, mk, poses, rep->n_parts, rep->labels);

@@ -91,6 +91,11 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
                              const brk_pose2 *poses, size_t n_poses,
                              uint16_t *labels);
 
+/* The share of the cells labelled `label` that lie on R under `pose`
+ * (distance test alone). */
+double brki_mask_share(const brki_masker *m, const uint16_t *labels,
+                       uint16_t label, const brk_pose2 *pose);
+
 /* Marks the reference cells that `region` explains under `pose` in
  * ref_weight (one byte per reference cell) with `weight`, never raising a
  * weight. */

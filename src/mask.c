@@ -626,3 +626,20 @@ void brki_mask_explain(const brki_masker *m, const uint32_t *region,
         }
     }
 }
+
+double brki_mask_share(const brki_masker *m, const uint16_t *labels,
+                       uint16_t label, const brk_pose2 *pose)
+{
+    prepared p;
+    size_t k, n = 0, a = 0;
+    prepare(&p, pose);
+    p.directions = 0;
+    for (k = 0; k < m->n_occ; k++) {
+        uint32_t i = m->occ[k];
+        if (labels[i] != label)
+            continue;
+        n++;
+        a += (size_t)agrees(m, i, &p);
+    }
+    return n ? (double)a / (double)n : 0.0;
+}
