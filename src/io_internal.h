@@ -48,9 +48,17 @@ brk_status brki_grid_for_image(brk_ctx *ctx, size_t width, size_t height,
 /* The owned cells of a grid made by brki_grid_for_image / brk_grid_new. */
 uint8_t *brki_grid_cells(brk_grid *grid);
 
-/* Reads a whole file into memory from the context allocator. */
+/* Reads a whole file into memory from the context allocator.
+ * brki_read_file_max() refuses (BRK_E_TOO_LARGE) a file of more than max
+ * bytes, without reading past max + 1 (a device such as /dev/zero, or a
+ * forged size); brki_image_file_max() is the bound for images of
+ * max_cells cells, BRKI_YAML_MAX the one for map_server YAML text. */
 brk_status brki_read_file(brk_ctx *ctx, const char *path, uint8_t **data,
                           size_t *size);
+brk_status brki_read_file_max(brk_ctx *ctx, const char *path, size_t max,
+                              uint8_t **data, size_t *size);
+size_t brki_image_file_max(const brk_ctx *ctx);
+#define BRKI_YAML_MAX ((size_t)16 << 20)
 
 /* Image decoders: memory in, classified grid out. `c->name` names the
  * data in messages. Sizes are checked before any pixel memory is taken. */

@@ -251,7 +251,8 @@ brk_status brk_grid_read_pgm(brk_ctx *ctx, const char *path, brk_grid **out)
     if (!path)
         return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
                           "brk_grid_read_pgm: path is NULL");
-    st = brki_read_file(ctx, path, &data, &size);
+    st = brki_read_file_max(ctx, path, brki_image_file_max(ctx), &data,
+                            &size);
     if (st != BRK_OK)
         return st;
     brki_classify_default(ctx, &c, path);

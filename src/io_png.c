@@ -431,7 +431,8 @@ brk_status brk_grid_read_png(brk_ctx *ctx, const char *path, brk_grid **out)
 #if !defined(BRK_HAVE_PNG)
     return no_png(ctx, path);
 #endif
-    st = brki_read_file(ctx, path, &data, &size);
+    st = brki_read_file_max(ctx, path, brki_image_file_max(ctx), &data,
+                            &size);
     if (st != BRK_OK)
         return st;
     brki_classify_default(ctx, &c, path);

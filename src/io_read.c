@@ -10,6 +10,20 @@
 brk_status brki_read_file(brk_ctx *ctx, const char *path, uint8_t **data,
                           size_t *size)
 {
+    return brki_read_file_max(ctx, path, (size_t)-1, data, size);
+}
+
+size_t brki_image_file_max(const brk_ctx *ctx)
+{
+    /* 8 bytes a cell (16-bit RGBA, uncompressed) and 1 MiB of chunks,
+     * comments and header: no image of max_cells cells is larger. */
+    double m = brki_param(ctx, BRKI_P_MAX_CELLS) * 8.0 + 1048576.0;
+    return m < (double)((size_t)-1 / 2) ? (size_t)m : (size_t)-1 / 2;
+}
+
+brk_status brki_read_file_max(brk_ctx *ctx, const char *path, size_t max,
+                              uint8_t **data, size_t *size)
+{
     FILE *f;
     uint8_t *buf = NULL;
     size_t cap = 0, len = 0;
@@ -24,6 +38,8 @@ brk_status brki_read_file(brk_ctx *ctx, const char *path, uint8_t **data,
         if (len == cap) {
             size_t ncap = cap ? cap * 2 : 65536;
             uint8_t *nbuf;
+            if (max < (size_t)-1 && ncap > max + 1 && max + 1 > len)
+                ncap = max + 1; /* one byte over max tells it is too large */
             if (ncap < cap) {
                 fclose(f);
                 brki_free(&ctx->alloc, buf);
@@ -43,6 +59,15 @@ brk_status brki_read_file(brk_ctx *ctx, const char *path, uint8_t **data,
         }
         got = fread(buf + len, 1, cap - len, f);
         len += got;
+        if (len > max) {
+            /* /dev/zero, or a file no map of max_cells cells needs */
+            fclose(f);
+            brki_free(&ctx->alloc, buf);
+            return brki_error(ctx, BRK_E_TOO_LARGE,
+                              "%s: larger than %zu bytes, which no map file "
+                              "of this kind needs",
+                              path, max);
+        }
         if (got == 0 || len < cap) {
             if (ferror(f)) {
                 int e = errno;

@@ -557,7 +557,8 @@ brk_status brki_grid_read_yaml_text(brk_ctx *ctx, const char *name,
         st = brki_error(ctx, BRK_E_NO_MEMORY, "%s: out of memory", name);
         goto done;
     }
-    st = brki_read_file(ctx, ipath, &img, &isize);
+    st = brki_read_file_max(ctx, ipath, brki_image_file_max(ctx), &img,
+                            &isize);
     if (st != BRK_OK) {
         char why[BRKI_ERR_LEN];
         snprintf(why, sizeof why, "%s", brk_ctx_last_error(ctx));
@@ -622,7 +623,7 @@ brk_status brk_grid_read_yaml(brk_ctx *ctx, const char *path, brk_grid **out)
         return brki_error(ctx, BRK_E_NO_MEMORY, "%s: out of memory", path);
     memcpy(dir, path, dl);
     dir[dl] = '\0';
-    st = brki_read_file(ctx, path, &text, &size);
+    st = brki_read_file_max(ctx, path, BRKI_YAML_MAX, &text, &size);
     if (st == BRK_OK)
         st = brki_grid_read_yaml_text(ctx, path, (const char *)text, size,
                                       dir, out);

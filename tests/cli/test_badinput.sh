@@ -213,6 +213,15 @@ for f in nosuch.pgm:'cannot open' $unreadable${unreadable:+:'cannot open'} \
     absent "$file" dt.png
 done
 
+# a device that never ends, as a map and as the image of a YAML: refused
+# by size, without reading it all into memory
+if [ -r /dev/zero ]; then
+    expect 1 "brk: /dev/zero: larger than" "$BRK" info /dev/zero
+    y zeroimg.yaml 'image: /dev/zero' 'resolution: 0.1'
+    expect 1 "brk: zeroimg.yaml: its image: /dev/zero: larger than" \
+        "$BRK" info -P max_cells=1000 zeroimg.yaml
+fi
+
 # max_cells smaller than the map: refused by size, naming the file
 expect 1 "brk: room.yaml: " "$BRK" info -P max_cells=50 room.yaml
 expect 1 "brk: room.pgm: " "$BRK" dt -P max_cells=50 -o dt.png room.pgm
