@@ -99,6 +99,7 @@ pkg.generate(libbrk,
 
 install_man(
   'man/brk.1',
+  'man/brk_analyze.3',
   'man/brk_ctx_new.3',
   'man/brk_dt_manhattan.3',
   'man/brk_grid_new.3',

@@ -25,6 +25,7 @@ slow_tests = [
 ]
 
 thread_tests = [
+  'threads',
 ]
 
 threads_dep = dependency('threads')
@@ -38,8 +39,10 @@ foreach name : unit_tests + slow_tests + thread_tests
   elif thread_tests.contains(name)
     suite = 'threads'
   endif
+  # Run from the source root, as `make check` does (examples/, tests/data).
   test(name, exe,
     env: test_env,
+    workdir: meson.project_source_root(),
     protocol: 'tap',
     suite: suite,
     timeout: suite == 'unit' ? 60 : 300)
@@ -53,7 +56,8 @@ if get_option('default_library') != 'static'
     link_with: libbrk_shared,
     dependencies: [cmocka_dep, m_dep],
     install: false)
-  test('abi', test_abi, env: test_env, protocol: 'tap', suite: 'unit')
+  test('abi', test_abi, env: test_env, workdir: meson.project_source_root(),
+    protocol: 'tap', suite: 'unit')
 endif
 
 if get_option('cli')
@@ -63,6 +67,7 @@ if get_option('cli')
   test('cli', find_program('sh'),
     args: [files('test_cli.sh')],
     env: cli_env,
+    workdir: meson.project_source_root(),
     depends: brk_exe,
     suite: 'cli',
     timeout: 600)
