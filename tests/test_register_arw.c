@@ -413,6 +413,56 @@ static void test_register_arw_map_mask(void **state)
     brk_grid_free(ref);
 }
 
+/* A small part - the occupied cells within a disc, about 6% of the map -
+ * registers through map_mask (what brk_analyze does with what is left). */
+static void test_register_arw_small_part(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *ref = building(ctx, 240, 180, 37u);
+    brk_pose2 truth, p;
+    brk_grid *map = make_map(ctx, ref, -2.2, 3.0, 2.0, 300, 300, &truth);
+    brk_registration *reg = NULL;
+    uint8_t *mask = calloc(300 * 300, 1);
+    size_t x, y, part = 0, all = 0;
+    double worst = 0.0;
+    assert_non_null(mask);
+    for (y = 0; y < 300; y++)
+        for (x = 0; x < 300; x++)
+            if (brk_grid_get(map, x, y) == BRK_CELL_OCCUPIED) {
+                double dx = (double)x - 120.0, dy = (double)y - 170.0;
+                all++;
+                if (dx * dx + dy * dy <= 45.0 * 45.0) {
+                    mask[y * 300 + x] = 1;
+                    part++;
+                }
+            }
+    assert_true(part > 0 && part < all / 8);
+    assert_status_ok(ctx, brk_register_arw_masked(ctx, ref, NULL, map, mask,
+                                                  NULL, &reg));
+    brk_registration_pose(reg, &p);
+    assert_true(brk_registration_get(reg, BRK_REG_MAP_CELLS) == (double)part);
+    for (y = 0; y < 300; y++)
+        for (x = 0; x < 300; x++)
+            if (mask[y * 300 + x]) {
+                double ax = cos(p.theta) * x - sin(p.theta) * y + p.tx;
+                double ay = sin(p.theta) * x + cos(p.theta) * y + p.ty;
+                double bx = cos(truth.theta) * x - sin(truth.theta) * y +
+                            truth.tx;
+                double by = sin(truth.theta) * x + cos(truth.theta) * y +
+                            truth.ty;
+                double d = hypot(ax - bx, ay - by);
+                if (d > worst)
+                    worst = d;
+            }
+    if (angle_error_deg(p.theta, truth.theta) > 1.0 || worst > 1.5)
+        fail_msg("part of %zu cells: angle error %.3f deg, worst cell %.2f",
+                 part, angle_error_deg(p.theta, truth.theta), worst);
+    brk_registration_free(reg);
+    free(mask);
+    brk_grid_free(map);
+    brk_grid_free(ref);
+}
+
 /* A reference with two identical copies of a building side by side: a map
  * of the building fits both. Weight 0 on the left copy leaves only the
  * right one; a low weight (what brk_analyze gives explained cells) makes
@@ -672,6 +722,7 @@ int main(void)
         cmocka_unit_test(test_register_arw_rejects_noise),
         cmocka_unit_test(test_register_arw_rejects_empty),
         cmocka_unit_test(test_register_arw_map_mask),
+        cmocka_unit_test(test_register_arw_small_part),
         cmocka_unit_test(test_register_arw_ref_weight),
         cmocka_unit_test(test_register_arw_resolution_mismatch),
         cmocka_unit_test(test_register_arw_initial_guess_limits),
