@@ -23,7 +23,7 @@ awk '/^\.It Cm / {name = $3; next}
     man/brk_param_set.3 | sort > "$tmp/man"
 awk '{printf "%s %.6g %.6g %.6g\n", $1, $2, $3, $4}' "$tmp/lib" > "$tmp/lib6"
 if ! cmp -s "$tmp/lib6" "$tmp/man"; then
-    echo "check-params-docs: man/brk_param_set.3 differs from 'brk params':" >&2
+    echo "check-params-docs: man/brk_param_set.3 differs from 'brk params' (scripts/update-param-docs.sh rewrites it):" >&2
     diff "$tmp/lib6" "$tmp/man" | sed 's/^/  /' >&2
     status=1
 fi
