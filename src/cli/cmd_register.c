@@ -157,7 +157,8 @@ int cmd_register(int argc, char **argv)
     brk_registration *reg = NULL;
     brk_status st;
     double res;
-    size_t np = 0, i;
+    size_t np = 0, i, nwritten = 0;
+    const char *written[2];
     char **params = calloc((size_t)argc + 1, sizeof *params);
 
     if (!params) {
@@ -244,7 +245,21 @@ int cmd_register(int argc, char **argv)
     st = brk_register_arw(ctx, ref, map, have_initial ? &initial : NULL,
                           &reg);
     if (!reg) {
-        rc = cli_fail(ctx, st == BRK_E_RESOLUTION ? NULL : mappath, st);
+        if (st == BRK_E_RESOLUTION) {
+            cli_error(mappath, "resolution %g m per cell differs from %g m "
+                      "per cell of %s; resample one of them first",
+                      brk_grid_resolution(map), brk_grid_resolution(ref),
+                      refpath);
+            rc = CLI_FAIL;
+        } else if (st == BRK_E_EMPTY) {
+            int ref_empty = brk_grid_count(ref, BRK_CELL_OCCUPIED) == 0;
+            cli_error(ref_empty ? refpath : mappath,
+                      "no occupied cell to register (the %s is empty)",
+                      ref_empty ? "reference" : "map");
+            rc = CLI_FAIL;
+        } else {
+            rc = cli_fail(ctx, mappath, st);
+        }
         goto done;
     }
     brk_registration_pose(reg, &pose);
@@ -252,6 +267,18 @@ int cmd_register(int argc, char **argv)
     if (res <= 0)
         res = brk_grid_resolution(map);
 
+    /* Images first, the JSON last: when one output cannot be written the
+     * run fails and the outputs written before it are removed. */
+    if (aligned && (rc = write_aligned(ctx, ref, map, &pose, aligned)) !=
+                       CLI_OK)
+        goto done;
+    if (aligned)
+        written[nwritten++] = aligned;
+    if (overlay && (rc = write_overlay(ctx, ref, map, &pose, overlay)) !=
+                       CLI_OK)
+        goto done;
+    if (overlay)
+        written[nwritten++] = overlay;
     if (json) {
         size_t n = brk_registration_json(reg, res, NULL, 0);
         char *text = malloc(n + 1);
@@ -291,18 +318,15 @@ int cmd_register(int argc, char **argv)
                                                                  : "no");
         fflush(stdout);
     }
-    if (aligned && (rc = write_aligned(ctx, ref, map, &pose, aligned)) !=
-                       CLI_OK)
-        goto done;
-    if (overlay && (rc = write_overlay(ctx, ref, map, &pose, overlay)) !=
-                       CLI_OK)
-        goto done;
+    nwritten = 0; /* all written: they stay */
     if (!brk_registration_accepted(reg)) {
         cli_error(mappath, "registration rejected: %s",
                   brk_registration_reason(reg));
         rc = CLI_FAIL;
     }
 done:
+    while (nwritten > 0)
+        remove(written[--nwritten]);
     brk_registration_free(reg);
     brk_grid_free(ref);
     brk_grid_free(map);
