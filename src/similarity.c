@@ -382,9 +382,9 @@ brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
     if (s->radius < 1.0)
         s->radius = 1.0;
     brki_dt_l1(wv, s->mdw, s->mdh, (uint32_t)s->dist_max, s->mdt);
-    /* The coarse levels leave out isolated cells (no participating
-     * 8-neighbour: salt noise), unless most cells are isolated (a sparse
-     * map of dots). mdt == 1 marks cells next to a participating one. */
+    /* The coarse levels leave out isolated cells (no other participating
+     * cell in the 5 x 5 square about them: salt noise; the dots of a sparse
+     * map's walls lie closer together), unless most cells are isolated. */
     iso = brki_alloc_n(a, s->n0, sizeof *iso);
     if (!iso) {
         st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out of "
@@ -397,8 +397,8 @@ brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
             size_t cx = (size_t)s->mx[i] - s->mdx0, cy = (size_t)s->my[i] - s->mdy0;
             int alone = 1;
             long dx, dy;
-            for (dy = -1; dy <= 1 && alone; dy++)
-                for (dx = -1; dx <= 1 && alone; dx++) {
+            for (dy = -2; dy <= 2 && alone; dy++)
+                for (dx = -2; dx <= 2 && alone; dx++) {
                     long xx = (long)cx + dx, yy = (long)cy + dy;
                     if ((dx || dy) && xx >= 0 && yy >= 0 &&
                         xx < (long)s->mdw && yy < (long)s->mdh &&
