@@ -139,8 +139,26 @@ typedef struct attempt {
     size_t best_len;
     brk_pose2 best_pose;
     double best_score, confidence;
+    int best_rejected; /* the best region came from a rejected registration */
     size_t windows;
+    double *reg_time; /* seconds spent registering, whole run */
+    size_t *reg_calls;
 } attempt;
+
+/* Whether a region of len cells from a registration that was (not)
+ * rejected beats the best so far: the larger region, but an accepted
+ * registration wins over a rejected one unless it is much smaller. */
+static int better(size_t len, int rejected, const attempt *at)
+{
+    double l = (double)len, b = (double)at->best_len;
+    if (at->best_len == 0)
+        return len > 0;
+    if (at->best_rejected && !rejected)
+        return l >= 0.8 * b;
+    if (!at->best_rejected && rejected)
+        return l > 1.25 * b;
+    return len > at->best_len;
+}
 
 /* Registers the map cells of `mask` against R and grows, over all of T, the
  * region of each ranked hypothesis; keeps the largest. */
@@ -151,9 +169,12 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
                                const uint16_t *labels, attempt *at)
 {
     brk_registration *reg = NULL;
+    double t0 = brki_now();
     brk_status st = brk_register_arw_masked(ctx, reference, ref_weight, map,
                                             mask, NULL, &reg);
     size_t nh, h;
+    *at->reg_time += brki_now() - t0;
+    (*at->reg_calls)++;
     if (st == BRK_E_EMPTY)
         return BRK_OK; /* nothing of the window takes part */
     if (st != BRK_OK && st != BRK_E_REJECTED)
@@ -175,7 +196,7 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
                  "  hypothesis %zu: %.2f deg, (%.1f, %.1f), score %g, "
                  "region %zu cells",
                  h, pose.theta * 180.0 / PI, pose.tx, pose.ty, score, len);
-        if (len > at->best_len) {
+        if (better(len, st == BRK_E_REJECTED, at)) {
             uint32_t *tmp = at->region;
             at->region = at->best_region;
             at->best_region = tmp;
@@ -183,6 +204,7 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
             at->best_pose = pose;
             at->best_score = score;
             at->confidence = brk_registration_get(reg, BRK_REG_CONFIDENCE);
+            at->best_rejected = st == BRK_E_REJECTED;
         }
     }
     brk_registration_free(reg);
@@ -193,6 +215,12 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
 
 #ifndef MAX_WINDOWS
 #define MAX_WINDOWS 6   /* windows tried in a round after T as a whole */
+#endif
+#ifndef WINDOW_WEIGHT
+#define WINDOW_WEIGHT 64 /* weight (of 255) of explained reference cells  */
+#endif                   /* in the last-resort window registration         */
+#ifndef SMALL_SHARE
+#define SMALL_SHARE 0.1 /* a region under this share of T is a sliver   */
 #endif
 #ifndef WINDOW_SHARE
 #define WINDOW_SHARE 8  /* a window holds this share of T (1/n) */
@@ -383,13 +411,15 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     brki_masker *mk = NULL;
     brk_report *rep = NULL;
     uint8_t *tmask = NULL, *ref_weight = NULL, *wmask = NULL;
+    uint8_t *win_weight = NULL; /* for windows: explained cells lowered */
     seeder sd;
     uint32_t *region = NULL, *best_region = NULL;
     brk_pose2 *poses = NULL;
     const uint32_t *occ;
     size_t n_occ, n_ref, remaining, min_cells, k;
     size_t max_parts, max_rounds, round_no;
-    double t_start, rr, mr, minfrac;
+    double t_start, rr, mr, minfrac, reg_time = 0.0;
+    size_t reg_calls = 0;
     uint8_t ew;
 
     memset(&sd, 0, sizeof sd);
@@ -443,11 +473,13 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     wmask = brki_calloc(&ctx->alloc, map->width * map->height, 1);
     tmask = brki_calloc(&ctx->alloc, map->width * map->height, 1);
     ref_weight = brki_malloc(&ctx->alloc, reference->width * reference->height);
+    win_weight = brki_malloc(&ctx->alloc, reference->width * reference->height);
     region = brki_alloc_n(&ctx->alloc, n_occ, sizeof *region);
     best_region = brki_alloc_n(&ctx->alloc, n_occ, sizeof *best_region);
     max_parts = (size_t)brki_param(ctx, BRKI_P_MAX_PARTITIONS);
     poses = brki_alloc_n(&ctx->alloc, max_parts, sizeof *poses);
-    if (!tmask || !ref_weight || !region || !best_region || !poses ||
+    if (!tmask || !ref_weight || !win_weight || !region || !best_region ||
+        !poses ||
         !wmask || !sd.count || !sd.taken || !sd.used) {
         st = brki_error(ctx, BRK_E_NO_MEMORY,
                         "brk_analyze: out of memory for a %zu x %zu map",
@@ -455,6 +487,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         goto done;
     }
     memset(ref_weight, 255, reference->width * reference->height);
+    memset(win_weight, 255, reference->width * reference->height);
     for (k = 0; k < n_occ; k++) {
         rep->labels[occ[k]] = BRKI_LABEL_REMAINING;
         tmask[occ[k]] = 1;
@@ -477,11 +510,13 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         attempt at;
         double t0 = brki_now();
         long target;
-        size_t w;
+        size_t w, enough;
 
         if (remaining < min_cells || rep->n_parts >= max_parts)
             break;
         memset(&at, 0, sizeof at);
+        at.reg_time = &reg_time;
+        at.reg_calls = &reg_calls;
         at.region = region;
         at.best_region = best_region;
         at.best_score = NAN;
@@ -494,11 +529,37 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
                           rep->labels, &at);
         if (st != BRK_OK)
             goto done;
-        for (w = 0; w < MAX_WINDOWS && at.best_len < min_cells; w++) {
+        /* Windows also when T as a whole gave only a sliver of what is
+         * left (the registration then locked onto a small piece while a
+         * larger one waits, and partitions should come largest first), or
+         * when the best region so far comes from a registration that was
+         * rejected (its transform may fit by chance). */
+        enough = (size_t)(SMALL_SHARE * (double)remaining);
+        if (enough < min_cells)
+            enough = min_cells;
+        for (w = 0; w < MAX_WINDOWS &&
+                    (at.best_len < enough || at.best_rejected);
+             w++) {
             if (!next_window(ctx, &sd, rep->labels, occ, n_occ, map->width,
                              w == 0, remaining, min_cells, wmask))
                 break;
             st = try_register(ctx, mk, reference, ref_weight, map, wmask,
+                              rep->labels, &at);
+            clear_window(occ, n_occ, wmask);
+            if (st != BRK_OK)
+                goto done;
+            at.windows++;
+        }
+        /* Still nothing but rejected registrations: once more the densest
+         * window with the explained reference cells weighted down, which
+         * prefers structure no partition explains yet (a small piece such
+         * as a wall junction fits many places of the reference, and the
+         * one it came from is the unexplained one). */
+        if (at.best_rejected && at.windows > 0 &&
+            ew > WINDOW_WEIGHT &&
+            next_window(ctx, &sd, rep->labels, occ, n_occ, map->width, 1,
+                        remaining, min_cells, wmask)) {
+            st = try_register(ctx, mk, reference, win_weight, map, wmask,
                               rep->labels, &at);
             clear_window(occ, n_occ, wmask);
             if (st != BRK_OK)
@@ -547,6 +608,9 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         remaining -= at.best_len;
         brki_mask_explain(mk, best_region, at.best_len, &at.best_pose, ew,
                           ref_weight);
+        brki_mask_explain(mk, best_region, at.best_len, &at.best_pose,
+                          ew < WINDOW_WEIGHT ? ew : WINDOW_WEIGHT,
+                          win_weight);
         rd.accepted = 1.0;
         rd.time = brki_now() - t0;
         brki_log(ctx, BRK_LOG_INFO,
@@ -572,6 +636,9 @@ resolve:
     if (st != BRK_OK)
         goto done;
     rep->time = brki_now() - t_start;
+    brki_log(ctx, BRK_LOG_DEBUG,
+             "analyze: %zu registrations took %.3f s of %.3f s", reg_calls,
+             reg_time, rep->time);
     brki_log(ctx, BRK_LOG_INFO,
              "analyze: n_BN = %u, %zu partitions, %.1f%% unassigned, %.2f s",
              brk_report_n_bn(rep), rep->n_parts,
@@ -583,6 +650,7 @@ done:
     brki_free(&ctx->alloc, sd.used);
     brki_free(&ctx->alloc, sd.taken);
     brki_free(&ctx->alloc, ref_weight);
+    brki_free(&ctx->alloc, win_weight);
     brki_free(&ctx->alloc, region);
     brki_free(&ctx->alloc, best_region);
     brki_free(&ctx->alloc, poses);

@@ -52,8 +52,9 @@ static const param_def table[BRKI_P_COUNT] = {
      "smallest partition, in cells"},
     {BRK_PARAM_MAX_PARTITIONS, "max_partitions", 1, 1000, 16, 1,
      "stop after this many partitions"},
-    {BRK_PARAM_EXPLAINED_WEIGHT, "explained_weight", 0, 1, 0.25, 0,
-     "weight of already explained reference cells in later searches"},
+    {BRK_PARAM_EXPLAINED_WEIGHT, "explained_weight", 0, 1, 1.0, 0,
+     "weight of already explained reference cells in later searches "
+     "(1 = kept whole: later partitions often see the same walls)"},
     {BRK_PARAM_MASK_DIST, "mask_dist", 0, 1000, 0, 0,
      "cells within this distance of R agree (0 = from the map's spacing)"},
     {BRK_PARAM_DIRECTION_TOL, "direction_tol", 0, 90, 12, 0,
