@@ -137,6 +137,9 @@ tests: $(TESTS)
 
 # Runs every test even after a failure, then one closing line
 # "check: N passed, N failed" and a non-zero status on any failure.
+# CHECK_CLI=no leaves out the brk command tests (they read PNG files, so a
+# PNG=no build runs the C unit tests only).
+CHECK_CLI ?= yes
 check: $(TESTS) $(B)/brk
 	@pass=0; fail=0; failed=; \
 	for t in $(TESTS); do \
@@ -144,9 +147,11 @@ check: $(TESTS) $(B)/brk
 	  if $(TEST_ENV) $$t; then pass=$$((pass+1)); \
 	  else fail=$$((fail+1)); failed="$$failed $$t"; fi; \
 	done; \
-	echo "== tests/test_cli.sh"; \
-	if BRK=$(abspath $(B))/brk $(TEST_ENV) sh tests/test_cli.sh; then \
-	  pass=$$((pass+1)); else fail=$$((fail+1)); failed="$$failed cli"; fi; \
+	if [ "$(CHECK_CLI)" = yes ]; then \
+	  echo "== tests/test_cli.sh"; \
+	  if BRK=$(abspath $(B))/brk $(TEST_ENV) sh tests/test_cli.sh; then \
+	    pass=$$((pass+1)); else fail=$$((fail+1)); failed="$$failed cli"; fi; \
+	fi; \
 	[ -z "$$failed" ] || echo "failed:$$failed"; \
 	echo "check: $$pass passed, $$fail failed"; \
 	[ $$fail -eq 0 ]
