@@ -3,7 +3,8 @@
 #   1. the BRK_API functions declared in include/brk.h,
 #   2. the names in the version script src/libbrk.map,
 #   3. the dynamic symbols each given shared library defines
-#      (nm -D --defined-only), all in a LIBBRK_* version node.
+#      (nm -D --defined-only), all in a LIBBRK_* version node;
+# and tests/test_abi.c calls each of them.
 # Usage: scripts/check-exports.sh LIBRARY.so [LIBRARY.so ...]
 # With no argument, checks 1 against 2 only. Exits 1 on any difference.
 set -eu
@@ -35,6 +36,11 @@ if [ "$(uniq -d "$tmp/map")" ]; then
     status=1
 fi
 compare include/brk.h "$tmp/header" src/libbrk.map "$tmp/map"
+# tests/test_abi.c calls every exported function through the shared library.
+for f in $(cat "$tmp/header"); do
+    grep -q "\<$f(" "$top/tests/test_abi.c" ||
+        { echo "check-exports: tests/test_abi.c never calls $f" >&2; status=1; }
+done
 
 for lib in "$@"; do
     if [ ! -f "$lib" ]; then
