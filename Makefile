@@ -74,7 +74,8 @@ TEST_ENV = BRK_TEST_DATA=$(CURDIR)/tests/data BRK_SHARED_MAPS=$(BRK_SHARED_MAPS)
            CMOCKA_MESSAGE_OUTPUT=$(CMOCKA_MESSAGE_OUTPUT)
 
 .PHONY: all lib cli tests check check-python check-matlab \
-        check-all install uninstall clean man-lint bench mex python example-maps
+        check-all install uninstall clean man-lint bench mex mex-octave python \
+        example-maps
 .DELETE_ON_ERROR:
 
 all: lib cli $(B)/libbrk.pc
@@ -190,6 +191,8 @@ mex:
 	elif [ -f bindings/matlab/make.m ]; then \
 	  cd bindings/matlab && octave --no-gui --no-window-system --quiet --eval make; \
 	else echo "mex: bindings/matlab has no Makefile or make.m yet" >&2; exit 1; fi
+
+mex-octave: mex
 
 python:
 	$(PYTHON) -m pip install ./bindings/python
