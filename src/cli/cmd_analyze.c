@@ -272,9 +272,9 @@ static brk_pose2 part_pose(const brk_report *rep, size_t i)
 /* Left: the map, each partition in its colour, unassigned cells black,
  * over the reference in grey placed by partition 0. Right: the reference in
  * grey with every partition moved onto it by its own transform. */
-static int write_overlay(brk_ctx *ctx, const char *path, const brk_grid *ref,
-                         const brk_grid *map, const brk_report *rep,
-                         const uint16_t *labels)
+static int write_overlay(brk_ctx *ctx, const char *tmp, const char *path,
+                         const brk_grid *ref, const brk_grid *map,
+                         const brk_report *rep, const uint16_t *labels)
 {
     static const uint8_t grey[3] = {180, 180, 180}, black[3] = {0, 0, 0};
     size_t mw = brk_grid_width(map), mh = brk_grid_height(map);
@@ -322,10 +322,84 @@ static int write_overlay(brk_ctx *ctx, const char *path, const brk_grid *ref,
             apply(&t, (double)x, (double)y, &qx, &qy);
             plot(img, iw, ih, mw + gap, rw, rh, qx, qy, c);
         }
-    st = brk_image_write(ctx, path, img, iw, ih, 3, 8, 0);
+    st = brk_image_write(ctx, tmp, img, iw, ih, 3, 8, 0);
     free(img);
     if (st != BRK_OK)
         return cli_fail(ctx, path, st);
+    return CLI_OK;
+}
+
+/* ---- all outputs or none ----------------------------------------------- */
+
+typedef struct staged {
+    const char *path; /* where it goes                   */
+    char *tmp;        /* where it is written first       */
+} staged;
+
+/* Whether an output can go to PATH: its directory exists and is writable
+ * (and the file itself, when it exists). Says why not. */
+static int writable(const char *path)
+{
+    const char *slash = strrchr(path, '/');
+    char *dir;
+    int ok;
+    if (access(path, F_OK) == 0 && access(path, W_OK) != 0) {
+        cli_error(path, "cannot write: %s", strerror(errno));
+        return 0;
+    }
+    if (!slash)
+        return access(".", W_OK) == 0 ||
+               (cli_error(path, "cannot write here: %s", strerror(errno)),
+                0);
+    dir = malloc((size_t)(slash - path) + 2);
+    if (!dir) {
+        cli_error(path, "out of memory");
+        return 0;
+    }
+    memcpy(dir, path, (size_t)(slash - path));
+    dir[slash - path] = '\0';
+    if (slash == path)
+        strcpy(dir, "/");
+    ok = access(dir, W_OK) == 0;
+    if (!ok)
+        cli_error(path, "cannot write into %s: %s", dir, strerror(errno));
+    free(dir);
+    return ok;
+}
+
+/* A temporary name beside PATH that keeps its extension (the image
+ * writers choose the format by it). */
+static int stage(staged *s, const char *path)
+{
+    const char *dot = strrchr(path, '.'), *slash = strrchr(path, '/');
+    size_t n = strlen(path) + 48;
+    if (!dot || (slash && dot < slash))
+        dot = "";
+    s->path = path;
+    s->tmp = malloc(n);
+    if (!s->tmp) {
+        cli_error(path, "out of memory");
+        return CLI_FAIL;
+    }
+    snprintf(s->tmp, n, "%s.tmp%ld%s", path, (long)getpid(), dot);
+    return CLI_OK;
+}
+
+static int write_file(const char *tmp, const char *path, const char *text,
+                      size_t len)
+{
+    FILE *f = fopen(tmp, "wb");
+    int ok;
+    if (!f) {
+        cli_error(path, "cannot create: %s", strerror(errno));
+        return CLI_FAIL;
+    }
+    ok = fwrite(text, 1, len, f) == len;
+    ok = (fclose(f) == 0) && ok;
+    if (!ok) {
+        cli_error(path, "cannot write: %s", strerror(errno));
+        return CLI_FAIL;
+    }
     return CLI_OK;
 }
 
@@ -353,7 +427,9 @@ int cmd_analyze(int argc, char **argv)
     uint16_t *labels = NULL;
     brk_status st;
     char **params = calloc((size_t)argc + 1, sizeof *params);
-    size_t np = 0, i, w, h;
+    size_t np = 0, i, w, h, nout = 0, json_len = 0;
+    staged out[3];
+    char *json_text = NULL;
 
     if (!params) {
         cli_error(NULL, "out of memory");
@@ -431,6 +507,12 @@ int cmd_analyze(int argc, char **argv)
     if (rc != CLI_OK)
         goto done;
     st = brk_analyze(ctx, ref, map, &rep);
+    if (st == BRK_E_RESOLUTION) {
+        cli_error(NULL, "%s, %s: %s", refpath, mappath,
+                  brk_ctx_last_error(ctx));
+        rc = CLI_FAIL;
+        goto done;
+    }
     if (st != BRK_OK) {
         /* name the file the problem is about */
         const char *what = st == BRK_E_EMPTY &&
@@ -440,23 +522,36 @@ int cmd_analyze(int argc, char **argv)
         rc = cli_fail(ctx, what, st);
         goto done;
     }
-    if (!json || strcmp(json, "-") != 0)
-        print_table(rep, mappath);
+    /* Every output or none: check where they go, write them beside their
+     * targets under temporary names, then rename them all into place and
+     * append the CSV row last. */
+    if ((json && strcmp(json, "-") != 0 && !writable(json)) ||
+        (labels_path && !writable(labels_path)) ||
+        (overlay && !writable(overlay)) || (csv && !writable(csv))) {
+        rc = CLI_FAIL;
+        goto done;
+    }
     if (json) {
         double res = brk_grid_resolution(map) > 0 ? brk_grid_resolution(map)
                                                   : brk_grid_resolution(ref);
         size_t len = brk_report_json(rep, res, times, NULL, 0);
-        char *text = malloc(len + 1);
-        if (!text) {
+        json_text = malloc(len + 1);
+        if (!json_text) {
             cli_error(json, "out of memory");
             rc = CLI_FAIL;
             goto done;
         }
-        brk_report_json(rep, res, times, text, len + 1);
-        rc = cli_write_text(json, text, len);
-        free(text);
-        if (rc != CLI_OK)
-            goto done;
+        brk_report_json(rep, res, times, json_text, len + 1);
+        json_len = len;
+        if (strcmp(json, "-") != 0) {
+            rc = stage(&out[nout], json);
+            if (rc == CLI_OK)
+                nout++;
+            if (rc == CLI_OK)
+                rc = write_file(out[nout - 1].tmp, json, json_text, json_len);
+            if (rc != CLI_OK)
+                goto done;
+        }
     }
     w = brk_report_width(rep);
     h = brk_report_height(rep);
@@ -470,20 +565,51 @@ int cmd_analyze(int argc, char **argv)
         brk_report_labels(rep, labels, w * h, 0, 0);
     }
     if (labels_path) {
-        st = brk_image_write(ctx, labels_path, labels, w, h, 1, 16, 0);
+        rc = stage(&out[nout], labels_path);
+        if (rc != CLI_OK)
+            goto done;
+        nout++;
+        st = brk_image_write(ctx, out[nout - 1].tmp, labels, w, h, 1, 16, 0);
         if (st != BRK_OK) {
             rc = cli_fail(ctx, labels_path, st);
             goto done;
         }
     }
     if (overlay) {
-        rc = write_overlay(ctx, overlay, ref, map, rep, labels);
+        rc = stage(&out[nout], overlay);
+        if (rc != CLI_OK)
+            goto done;
+        nout++;
+        rc = write_overlay(ctx, out[nout - 1].tmp, overlay, ref, map, rep,
+                           labels);
         if (rc != CLI_OK)
             goto done;
     }
-    if (csv)
+    for (i = 0; i < nout; i++) {
+        if (rename(out[i].tmp, out[i].path) != 0) {
+            cli_error(out[i].path, "cannot write: %s", strerror(errno));
+            rc = CLI_FAIL;
+            goto done;
+        }
+        free(out[i].tmp);
+        out[i].tmp = NULL;
+    }
+    if (csv) {
         rc = append_csv(csv, refpath, mappath, seed, rep);
+        if (rc != CLI_OK)
+            goto done;
+    }
+    if (json && strcmp(json, "-") == 0)
+        rc = cli_write_text("-", json_text, json_len);
+    else
+        print_table(rep, mappath);
 done:
+    for (i = 0; i < nout; i++)
+        if (out[i].tmp) {
+            remove(out[i].tmp);
+            free(out[i].tmp);
+        }
+    free(json_text);
     free(labels);
     brk_report_free(rep);
     brk_grid_free(ref);
