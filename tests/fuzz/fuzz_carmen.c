@@ -1,6 +1,7 @@
 /* fuzz_carmen.c - libFuzzer harness of the CARMEN log reader behind
- * brk_perturb_carmen. Grids are capped small so that forged extents are
- * refused quickly. */
+ * brk_perturb_carmen. Grids are capped at 4096 cells so that forged extents
+ * are refused quickly and the simulation stays short (about 9000 exec/s;
+ * run with TMPDIR=/dev/shm so that the log file stays in memory). */
 #define _POSIX_C_SOURCE 200809L /* mkdir, getpid in fuzz_file.h */
 
 #include <brk.h>
@@ -21,7 +22,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         return 0;
     if (brk_ctx_new(&ctx, 1) != BRK_OK)
         return 0;
-    brk_param_set(ctx, BRK_PARAM_MAX_CELLS, 1 << 16);
+    brk_param_set(ctx, BRK_PARAM_MAX_CELLS, 1 << 12);
     if (brk_perturb_carmen(ctx, path, 0.5, &s) == BRK_OK)
         brk_scenario_free(s);
     else if (s)
