@@ -1,10 +1,13 @@
 # tests/fuzz/Makefile - libFuzzer harnesses of every reader and of
-# brk_analyze. Run from the top level: `make fuzz FUZZ_RUNS=100000`, or
+# brk_analyze. Run from the top level: `make fuzz FUZZ_RUNS=100000`
+# (FUZZ_RUNS_ANALYZE=... for the slow analysis harness), or
 # `make -C tests/fuzz regress` (no libFuzzer needed: replays the corpora).
 TOP := ../..
 CLANG ?= clang
 CC ?= cc
 FUZZ_RUNS ?= 100000
+# brk_analyze runs 20 to 50 inputs a second: its own count.
+FUZZ_RUNS_ANALYZE ?= $(FUZZ_RUNS)
 HARNESSES := png pgm yaml carmen analyze
 B ?= $(TOP)/build/fuzz
 PNG_FLAGS := $(shell pkg-config --exists libpng && echo "-DBRK_HAVE_PNG $$(pkg-config --cflags libpng)")
@@ -40,9 +43,10 @@ max_len_analyze := 2050
 fuzz: all
 	@for h in $(HARNESSES); do \
 	  mkdir -p $(B)/corpus-$$h; \
-	  case $$h in carmen) ml=$(max_len_carmen);; analyze) ml=$(max_len_analyze);; *) ml=65536;; esac; \
+	  runs=$(FUZZ_RUNS); \
+	  case $$h in carmen) ml=$(max_len_carmen);; analyze) ml=$(max_len_analyze); runs=$(FUZZ_RUNS_ANALYZE);; *) ml=65536;; esac; \
 	  TMPDIR=$(FUZZ_TMPDIR) ASAN_OPTIONS=$(FUZZ_ASAN_OPTIONS) \
-	  $(B)/fuzz_$$h -runs=$(FUZZ_RUNS) -max_len=$$ml $(FUZZ_FLAGS) \
+	  $(B)/fuzz_$$h -runs=$$runs -max_len=$$ml $(FUZZ_FLAGS) \
 	    -artifact_prefix=$(B)/crash-$$h- $(B)/corpus-$$h corpus/$$h \
 	    > $(B)/fuzz-$$h.log 2>&1; rc=$$?; \
 	  runs=$$(sed -n 's/^stat::number_of_executed_units: *//p' $(B)/fuzz-$$h.log); \
