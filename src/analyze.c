@@ -226,6 +226,7 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
 #define WINDOW_SHARE 8  /* a window holds this share of T (1/n) */
 #endif
 #define SEED_BLOCK 16   /* cells per side of the blocks seeds are counted in */
+#define SEED_MIN 8      /* unexplained cells of T around a seed, at least */
 
 typedef struct seeder {
     size_t bw, bh;
@@ -243,6 +244,22 @@ static size_t block_sum(const uint32_t *count, const seeder *sd, long bx,
         for (x = bx - r; x <= bx + r; x++)
             if (x >= 0 && y >= 0 && x < (long)sd->bw && y < (long)sd->bh)
                 sum += count[(size_t)y * sd->bw + (size_t)x];
+    return sum;
+}
+
+/* Cells of T in the blocks [x0, x1] x [y0, y1] where T outnumbers the
+ * cells of partitions found so far. */
+static size_t dominant_sum(const seeder *sd, long x0, long y0, long x1,
+                           long y1)
+{
+    long x, y;
+    size_t sum = 0;
+    for (y = y0; y <= y1; y++)
+        for (x = x0; x <= x1; x++) {
+            size_t b = (size_t)y * sd->bw + (size_t)x;
+            if (sd->count[b] > sd->taken[b])
+                sum += sd->count[b];
+        }
     return sum;
 }
 
@@ -294,7 +311,7 @@ static int next_window(brk_ctx *ctx_of_log, seeder *sd,
                 best = b;
             }
         }
-        if (best == (size_t)-1 || 8 * bestv < min_cells)
+        if (best == (size_t)-1 || bestv < SEED_MIN)
             return 0;
         bx = (long)(best % sd->bw);
         by = (long)(best / sd->bw);
@@ -314,7 +331,11 @@ static int next_window(brk_ctx *ctx_of_log, seeder *sd,
                 sd->used[(size_t)y * sd->bw + (size_t)x] = 1;
         if (sum >= remaining)
             return 0; /* the window is T as a whole, already tried */
-        if (sum >= min_cells)
+        /* Enough of the window's T must lie in blocks that T dominates:
+         * what earlier rounds left behind around their regions (the last
+         * round's usual content) is not worth a registration. */
+        if (sum >= min_cells &&
+            dominant_sum(sd, x0, y0, x1, y1) >= min_cells)
             break;
     }
     brki_log(ctx_of_log, BRK_LOG_DEBUG,
