@@ -15,8 +15,9 @@
 #   tsan          -fsanitize=thread build of tests/test_threads (two
 #                 threads on two contexts == a serial run), run clean
 #   fuzz-regress  tests/fuzz: replays every seed and kept finding
-#                 (make -C tests/fuzz regress), the replay drivers built
-#                 with ASan + UBSan
+#                 (make -C tests/fuzz regress), and fails every allocation
+#                 of the readers, DT, registration and analysis in turn
+#                 (alloc-fail); built with ASan + UBSan
 #   all           the four above, in that order
 #
 # Build trees go to $SANITIZE_DIR (default: a new directory under
@@ -128,7 +129,7 @@ part_fuzz_regress() {
     UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:exitcode=99" \
         make -s -C tests/fuzz B="$W/fuzz" CC="$CC" \
         REPLAY_FLAGS="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer" \
-        regress || st=failed
+        regress alloc-fail || st=failed
     report fuzz-regress "$start" "$st"
 }
 

@@ -16,7 +16,7 @@ LIB_SRC := $(sort $(wildcard $(TOP)/src/*.c))
 LIB_HDR := $(wildcard $(TOP)/src/*.h) $(TOP)/include/brk.h
 FLAGS := -std=c99 -g -O1 -I$(TOP)/include -I$(TOP)/src $(PNG_FLAGS)
 
-.PHONY: all fuzz merge regress clean
+.PHONY: all fuzz merge regress alloc-fail clean
 all: $(HARNESSES:%=$(B)/fuzz_%)
 
 $(B)/fuzz_%: fuzz_%.c $(LIB_SRC) $(LIB_HDR) fuzz_file.h
@@ -71,6 +71,15 @@ merge: all
 regress: $(HARNESSES:%=$(B)/replay_%)
 	@set -e; for h in $(HARNESSES); do \
 	  printf "fuzz_%s: " $$h; $(B)/replay_$$h corpus/$$h/*; done
+
+# Every allocation of the readers, the DT, a registration and an analysis
+# fails in turn (alloc_fail.c): errors, no leak, no crash. Build it with
+# REPLAY_FLAGS=-fsanitize=address,undefined to see leaks.
+$(B)/alloc_fail: alloc_fail.c $(LIB_SRC) $(LIB_HDR)
+	@mkdir -p $(B)
+	$(CC) $(FLAGS) $(REPLAY_FLAGS) -o $@ $< $(LIB_SRC) $(PNG_LIBS) -lm
+alloc-fail: $(B)/alloc_fail
+	$(B)/alloc_fail $(TOP)/tests/data
 
 clean:
 	rm -rf $(B)
