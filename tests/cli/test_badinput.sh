@@ -347,5 +347,22 @@ expect 1 "brk: adir: " "$BRK" dt -o adir room.yaml
 expect 1 "brk: nodir/i.txt: " "$BRK" info -o nodir/i.txt room.yaml
 [ -d adir ] && ok || bad "dt -o adir removed the directory"
 
+# A full standard output is a failure, not a silent loss of the result.
+if [ -w /dev/full ]; then
+    for cmd in "info room.yaml" "info --json room.yaml" \
+               "analyze room.yaml room.yaml" "analyze --json - room.yaml room.yaml"; do
+        # shellcheck disable=SC2086
+        "$BRK" $cmd > /dev/full 2> err.txt
+        rc=$?
+        if [ "$rc" -ne 1 ]; then
+            bad "$cmd > /dev/full: exit $rc, want 1 (the output was lost)"
+        elif ! grep -q 'brk: stdout: ' err.txt; then
+            bad "$cmd > /dev/full: no 'brk: stdout: ' message: $(head -c 200 err.txt)"
+        else
+            ok
+        fi
+    done
+fi
+
 echo "# test_badinput: $pass checks passed, $fail failed"
 [ "$fail" -eq 0 ]
