@@ -4,6 +4,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "cli.h"
 
+#include <errno.h>
 #include <getopt.h>
 #include <math.h>
 #include <stdlib.h>
@@ -316,7 +317,11 @@ int cmd_register(int argc, char **argv)
                brk_registration_get(reg, BRK_REG_OVERLAP));
         printf("accepted   %s\n", brk_registration_accepted(reg) ? "yes"
                                                                  : "no");
-        fflush(stdout);
+        if (fflush(stdout) != 0 || ferror(stdout)) {
+            cli_error("stdout", "%s", strerror(errno ? errno : EIO));
+            rc = CLI_FAIL;
+            goto done;
+        }
     }
     nwritten = 0; /* all written: they stay */
     if (!brk_registration_accepted(reg)) {

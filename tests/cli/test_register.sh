@@ -144,4 +144,13 @@ expect 1 "$BRK" register "$t/ref.yaml" "$t/map10.yaml"
 has "$t/err" "0.05"
 has "$t/err" "0.1"
 
+# a full standard output is a failure, not a silent loss of the result
+if [ -w /dev/full ]; then
+    "$BRK" register "$t/ref.yaml" "$t/map.yaml" > /dev/full 2> "$t/err"
+    [ $? -eq 1 ] || fail "register > /dev/full did not fail"
+    has "$t/err" "brk: stdout: "
+    "$BRK" register --json - "$t/ref.yaml" "$t/map.yaml" > /dev/full 2> "$t/err"
+    [ $? -eq 1 ] || fail "register --json - > /dev/full did not fail"
+fi
+
 [ "$fails" -eq 0 ]
