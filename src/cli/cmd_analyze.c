@@ -599,10 +599,15 @@ int cmd_analyze(int argc, char **argv)
         if (rc != CLI_OK)
             goto done;
     }
-    if (json && strcmp(json, "-") == 0)
+    if (json && strcmp(json, "-") == 0) {
         rc = cli_write_text("-", json_text, json_len);
-    else
+    } else {
         print_table(rep, mappath);
+        if (fflush(stdout) != 0 || ferror(stdout)) {
+            cli_error("stdout", "cannot write: %s", strerror(errno));
+            rc = CLI_FAIL;
+        }
+    }
 done:
     for (i = 0; i < nout; i++)
         if (out[i].tmp) {
