@@ -5,20 +5,25 @@
  *   repeat
  *     register T against R      (brk_register_arw_masked: map_mask = T,
  *                                ref_weight: explained reference cells
- *                                down-weighted by explained_weight, never
- *                                deleted, DESIGN decision 9)
+ *                                weighted by explained_weight, never
+ *                                deleted, DESIGN decision 9); when that
+ *                                gives no region worth taking, windows of T
+ *                                around its densest unexplained parts
  *     mask: grow the cells of T that agree with R under the transform into
- *           the largest consistent region (mask.c); of the registration's
+ *           the largest consistent region (mask.c); of the registrations'
  *           ranked hypotheses the one with the largest region is taken
  *     the region leaves T and becomes partition k (or joins the partition
  *     found earlier under the same transform: one rigid piece may take
  *     more than one round when it is cut by gaps)
- *   until the region is smaller than the minimum partition size, the
- *   registration is rejected, or max_partitions are found.
+ *   until the largest region is smaller than the minimum partition size or
+ *   max_partitions are found. A rejected registration is still masked; its
+ *   region has to win on size (see brk_analyze(3)).
  *
- * Afterwards cells that lie on R under two partitions' transforms are
- * labelled by connectivity (brki_mask_resolve), partitions that fall under
- * the minimum size are dissolved, and whatever is left is "unassigned".
+ * Afterwards partitions found twice (the second time under a transform that
+ * fits by symmetry) are merged, cells that lie on R under two partitions'
+ * transforms are labelled by connectivity (brki_mask_resolve), partitions
+ * that fall under the minimum size are dissolved, and whatever is left is
+ * "unassigned".
  */
 #include "analyze_internal.h"
 

@@ -27,14 +27,15 @@
 #define COHERENCE_MIN 0.5  /* anisotropy below which a direction is none */
 #define SPACING_MAX 12     /* spacing search radius, cells             */
 #define DIST_CAP 255       /* the distance field saturates here        */
-#ifndef RESOLVE_DIRECTIONS
+#define SPECK_REACH 4      /* specks join partitions this many gaps away */
+/* The constants below can be set at build time to measure alternatives
+ * (bench/README.md lists what was measured). */
+#ifndef RESOLVE_DIRECTIONS /* wall directions in the final labelling     */
 #define RESOLVE_DIRECTIONS 0
 #endif
-#define SPECK_REACH 4      /* specks join partitions this many gaps away */
-#ifndef RATE_MIN
+#ifndef RATE_MIN           /* local agreement rate of a consistent region */
 #define RATE_MIN 0.5
 #endif
-#define RATE_MIN_UNUSED_       /* local agreement rate of a consistent region */
 
 struct brki_masker {
     brk_allocator alloc;
