@@ -26,6 +26,7 @@
  * "unassigned".
  */
 #include "analyze_internal.h"
+#include "similarity.h"
 
 #include <math.h>
 #include <string.h>
@@ -146,6 +147,8 @@ typedef struct attempt {
     double best_score, confidence;
     int best_rejected; /* the best region came from a rejected registration */
     size_t windows;
+    brki_sim_cache *cache;     /* reference side, for ref_weight        */
+    brki_sim_cache *win_cache; /* the same for the windows' win_weight  */
     double *reg_time; /* seconds spent registering, whole run */
     size_t *reg_calls;
 } attempt;
@@ -171,12 +174,13 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
                                const brk_grid *reference,
                                const uint8_t *ref_weight,
                                const brk_grid *map, const uint8_t *mask,
-                               const uint16_t *labels, attempt *at)
+                               const uint16_t *labels,
+                               brki_sim_cache *cache, attempt *at)
 {
     brk_registration *reg = NULL;
     double t0 = brki_now();
-    brk_status st = brk_register_arw_masked(ctx, reference, ref_weight, map,
-                                            mask, NULL, &reg);
+    brk_status st = brki_register_arw_cached(ctx, reference, ref_weight, map,
+                                             mask, NULL, cache, &reg);
     size_t nh, h;
     *at->reg_time += brki_now() - t0;
     (*at->reg_calls)++;
@@ -439,6 +443,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     uint8_t *tmask = NULL, *ref_weight = NULL, *wmask = NULL;
     uint8_t *win_weight = NULL; /* for windows: explained cells lowered */
     seeder sd;
+    brki_sim_cache cache, win_cache;
     uint32_t *region = NULL, *best_region = NULL;
     brk_pose2 *poses = NULL;
     const uint32_t *occ;
@@ -449,6 +454,8 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     uint8_t ew;
 
     memset(&sd, 0, sizeof sd);
+    memset(&cache, 0, sizeof cache);
+    memset(&win_cache, 0, sizeof win_cache);
     if (!out)
         return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
                           "brk_analyze: out is NULL");
@@ -541,6 +548,8 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         if (remaining < min_cells || rep->n_parts >= max_parts)
             break;
         memset(&at, 0, sizeof at);
+        at.cache = &cache;
+        at.win_cache = &win_cache;
         at.reg_time = &reg_time;
         at.reg_calls = &reg_calls;
         at.region = region;
@@ -552,7 +561,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
          * registration of several partitions at once often locks onto
          * none; one partition alone registers well). */
         st = try_register(ctx, mk, reference, ref_weight, map, tmask,
-                          rep->labels, &at);
+                          rep->labels, at.cache, &at);
         if (st != BRK_OK)
             goto done;
         /* Windows also when T as a whole gave only a sliver of what is
@@ -570,7 +579,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
                              w == 0, remaining, min_cells, wmask))
                 break;
             st = try_register(ctx, mk, reference, ref_weight, map, wmask,
-                              rep->labels, &at);
+                              rep->labels, at.cache, &at);
             clear_window(occ, n_occ, wmask);
             if (st != BRK_OK)
                 goto done;
@@ -586,7 +595,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
             next_window(ctx, &sd, rep->labels, occ, n_occ, map->width, 1,
                         remaining, min_cells, wmask)) {
             st = try_register(ctx, mk, reference, win_weight, map, wmask,
-                              rep->labels, &at);
+                              rep->labels, at.win_cache, &at);
             clear_window(occ, n_occ, wmask);
             if (st != BRK_OK)
                 goto done;
@@ -681,6 +690,8 @@ done:
     brki_free(&ctx->alloc, best_region);
     brki_free(&ctx->alloc, poses);
     brki_masker_free(mk);
+    brki_sim_cache_free(&cache);
+    brki_sim_cache_free(&win_cache);
     if (st != BRK_OK) {
         brk_report_free(rep);
         return st;

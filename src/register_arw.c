@@ -678,6 +678,18 @@ brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
                                    const brk_pose2 *initial,
                                    brk_registration **out)
 {
+    return brki_register_arw_cached(ctx, reference, ref_weight, map,
+                                    map_mask, initial, NULL, out);
+}
+
+brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
+                                    const uint8_t *ref_weight,
+                                    const brk_grid *map,
+                                    const uint8_t *map_mask,
+                                    const brk_pose2 *initial,
+                                    brki_sim_cache *cache,
+                                    brk_registration **out)
+{
     brki_sim sim;
     search S;
     brk_status st;
@@ -723,8 +735,8 @@ brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
                diag / (double)(1 << levels) >= GLOBAL_SPAN)
             levels++;
     }
-    st = brki_sim_init(ctx, &sim, reference, ref_weight, map, map_mask,
-                       levels);
+    st = brki_sim_init_cached(ctx, &sim, cache, reference, ref_weight, map,
+                              map_mask, levels);
     if (st != BRK_OK)
         return st;
 

@@ -122,9 +122,9 @@ void brki_sim_free(brki_sim *s)
     if (!s || !s->alloc)
         return;
     a = s->alloc;
-    for (l = 0; l < s->nlevels; l++) {
+    for (l = 0; l < BRKI_SIM_MAX_LEVELS; l++) {
         brki_sim_level *lv = &s->lv[l];
-        if (lv->v != s->cost)
+        if (!s->ref_borrowed)
             brki_free(a, lv->v);
         if (lv->px != s->mx) {
             brki_free(a, lv->px);
@@ -132,13 +132,15 @@ void brki_sim_free(brki_sim *s)
             brki_free(a, lv->pw);
         }
     }
-    brki_free(a, s->cost);
-    brki_free(a, s->agrw);
-    brki_free(a, s->rflag);
-    brki_free(a, s->refx);
-    brki_free(a, s->refy);
-    brki_free(a, s->refw);
-    brki_free(a, s->bstart);
+    if (!s->ref_borrowed) {
+        brki_free(a, s->cost);
+        brki_free(a, s->agrw);
+        brki_free(a, s->rflag);
+        brki_free(a, s->refx);
+        brki_free(a, s->refy);
+        brki_free(a, s->refw);
+        brki_free(a, s->bstart);
+    }
     brki_free(a, s->mx);
     brki_free(a, s->my);
     brki_free(a, s->mdt);
@@ -291,129 +293,23 @@ static brk_status build_map_level(brk_ctx *ctx, brki_sim *s, int l,
     return BRK_OK;
 }
 
-brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
-                         const uint8_t *ref_weight, const brk_grid *map,
-                         const uint8_t *map_mask, int levels)
+/* The reference side (level 0 and coarse levels 1..levels-1 as far as the
+ * grid halves): s->rw .. s->bstart, s->lv[l].f, w, h, v, vout, s->nlevels.
+ * Depends on the reference, ref_weight, dist_max and c_lock only. */
+static brk_status ref_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
+                           const uint8_t *ref_weight, int levels)
 {
     const brk_allocator *a = &ctx->alloc;
     size_t x, y, i, n, known = 0, kin = 0, cw, ch;
-    uint8_t *wv = NULL, *bf = NULL, *rowbuf = NULL, *iso = NULL;
-    double *cpx = NULL, *cpy = NULL;
-    brki_sim_level coarse0;
+    uint8_t *wv = NULL, *bf = NULL, *rowbuf = NULL;
     uint32_t *dt = NULL;
     brk_status st = BRK_OK;
-    double sx = 0, sy = 0, r2 = 0;
-    size_t x0 = (size_t)-1, y0 = (size_t)-1, x1 = 0, y1 = 0, D;
     int l;
 
-    memset(s, 0, sizeof *s);
-    s->alloc = a;
-    s->dist_max = brki_param(ctx, BRKI_P_DIST_MAX);
-    s->c_lock = brki_param(ctx, BRKI_P_C_LOCK);
     s->rw = ref->width;
     s->rh = ref->height;
-    s->mw = map->width;
-    s->mh = map->height;
     n = s->rw * s->rh;
-
-    /* ---- map, level 0: the participating cells in raster order ---- */
-    rowbuf = brki_malloc(a, (s->mw > s->rw ? s->mw : s->rw) + 1);
-    if (!rowbuf) {
-        st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out of "
-                        "memory");
-        goto done;
-    }
-    for (y = 0; y < s->mh; y++) {
-        const uint8_t *row = row_codes(map, y, rowbuf);
-        const uint8_t *mrow = map_mask ? map_mask + y * s->mw : NULL;
-        for (x = 0; x < s->mw; x++)
-            if (row[x] == BRK_CELL_OCCUPIED && (!mrow || mrow[x])) {
-                s->n0++;
-                if (x < x0) x0 = x;
-                if (x > x1) x1 = x;
-                if (y < y0) y0 = y;
-                if (y > y1) y1 = y;
-            }
-    }
-    if (s->n0 == 0) {
-        st = brki_error(ctx, BRK_E_EMPTY,
-                        "brk_register_arw: the map has no occupied cell%s",
-                        map_mask ? " inside map_mask" : "");
-        goto done;
-    }
-    D = (size_t)s->dist_max + 1;
-    s->mdx0 = x0 > D ? x0 - D : 0;
-    s->mdy0 = y0 > D ? y0 - D : 0;
-    s->mdw = (x1 + D < s->mw ? x1 + D + 1 : s->mw) - s->mdx0;
-    s->mdh = (y1 + D < s->mh ? y1 + D + 1 : s->mh) - s->mdy0;
-    s->mx = brki_alloc_n(a, s->n0, sizeof *s->mx);
-    s->my = brki_alloc_n(a, s->n0, sizeof *s->my);
-    s->mdt = brki_alloc_n(a, s->mdw * s->mdh, sizeof *s->mdt);
-    wv = brki_calloc(a, s->mdw * s->mdh, 1);
-    if (!s->mx || !s->my || !s->mdt || !wv) {
-        st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out of "
-                        "memory (%zu x %zu map)", s->mw, s->mh);
-        goto done;
-    }
-    i = 0;
-    for (y = y0; y <= y1; y++) {
-        const uint8_t *row = row_codes(map, y, rowbuf);
-        const uint8_t *mrow = map_mask ? map_mask + y * s->mw : NULL;
-        for (x = x0; x <= x1; x++)
-            if (row[x] == BRK_CELL_OCCUPIED && (!mrow || mrow[x])) {
-                s->mx[i] = (double)x;
-                s->my[i] = (double)y;
-                i++;
-                sx += (double)x;
-                sy += (double)y;
-                wv[(y - s->mdy0) * s->mdw + (x - s->mdx0)] = 1;
-            }
-    }
-    s->bx0 = (double)x0;
-    s->by0 = (double)y0;
-    s->bx1 = (double)x1;
-    s->by1 = (double)y1;
-    s->cx = sx / (double)s->n0;
-    s->cy = sy / (double)s->n0;
-    for (i = 0; i < s->n0; i++)
-        r2 += (s->mx[i] - s->cx) * (s->mx[i] - s->cx) +
-              (s->my[i] - s->cy) * (s->my[i] - s->cy);
-    s->radius = sqrt(r2 / (double)s->n0);
-    if (s->radius < 1.0)
-        s->radius = 1.0;
-    brki_dt_l1(wv, s->mdw, s->mdh, (uint32_t)s->dist_max, s->mdt);
-    /* The coarse levels leave out isolated cells (no other participating
-     * cell in the 5 x 5 square about them: salt noise; the dots of a sparse
-     * map's walls lie closer together), unless most cells are isolated. */
-    iso = brki_alloc_n(a, s->n0, sizeof *iso);
-    if (!iso) {
-        st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out of "
-                        "memory");
-        goto done;
-    }
-    {
-        size_t niso = 0;
-        for (i = 0; i < s->n0; i++) {
-            size_t cx = (size_t)s->mx[i] - s->mdx0, cy = (size_t)s->my[i] - s->mdy0;
-            int alone = 1;
-            long dx, dy;
-            for (dy = -2; dy <= 2 && alone; dy++)
-                for (dx = -2; dx <= 2 && alone; dx++) {
-                    long xx = (long)cx + dx, yy = (long)cy + dy;
-                    if ((dx || dy) && xx >= 0 && yy >= 0 &&
-                        xx < (long)s->mdw && yy < (long)s->mdh &&
-                        wv[(size_t)yy * s->mdw + (size_t)xx])
-                        alone = 0;
-                }
-            iso[i] = (uint8_t)alone;
-            niso += (size_t)alone;
-        }
-        if (2 * niso > s->n0)
-            memset(iso, 0, s->n0);
-    }
-    brki_free(a, wv);
-    wv = NULL;
-
+    rowbuf = brki_malloc(a, s->rw + 1);
     /* ---- reference, level 0 ---- */
     wv = brki_malloc(a, n ? n : 1);
     bf = brki_malloc(a, n ? n : 1);
@@ -425,7 +321,7 @@ brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
     s->bh = (s->rh + BRKI_SIM_BUCKET - 1) / BRKI_SIM_BUCKET;
     s->bstart = brki_calloc(a, s->bw * s->bh + 1, sizeof *s->bstart);
     s->nlevels = 1;
-    if (!wv || !bf || !s->rflag || !s->cost || !s->agrw || !s->lv[0].v ||
+    if (!rowbuf || !wv || !bf || !s->rflag || !s->cost || !s->agrw || !s->lv[0].v ||
         !s->bstart) {
         st = brki_error(ctx, BRK_E_NO_MEMORY,
                         "brk_register_arw: out of memory (%zu x %zu "
@@ -522,15 +418,266 @@ brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
         brki_free(a, fill);
     }
 
-    /* ---- level 0 as the first level ---- */
+    /* ---- coarse levels: weights and flags halved level by level ---- */
     s->lv[0].f = 1;
     s->lv[0].w = s->rw;
     s->lv[0].h = s->rh;
+    s->lv[0].vout = (float)-s->dist_max;
+    memcpy(bf, s->rflag, n);
+    cw = s->rw;
+    ch = s->rh;
+    if (levels > BRKI_SIM_MAX_LEVELS)
+        levels = BRKI_SIM_MAX_LEVELS;
+    for (l = 1; l < levels; l++) {
+        if (cw == 1 && ch == 1)
+            break;
+        halve(wv, bf, cw, ch, &cw, &ch);
+        s->nlevels = l + 1;
+        st = build_ref_level(ctx, s, l, wv, bf, cw, ch, !ref_weight);
+        if (st != BRK_OK)
+            goto done;
+    }
+done:
+    brki_free(a, wv);
+    brki_free(a, bf);
+    brki_free(a, dt);
+    brki_free(a, rowbuf);
+    return st;
+}
+
+void brki_sim_cache_free(brki_sim_cache *c)
+{
+    if (!c)
+        return;
+    if (c->alloc)
+        brki_free(c->alloc, c->weight);
+    brki_sim_free(&c->ref);
+    memset(c, 0, sizeof *c);
+}
+
+/* Whether the cache holds the reference side for these inputs. */
+static int cache_fits(const brki_sim_cache *c, const brk_ctx *ctx,
+                      const brk_grid *ref, const uint8_t *ref_weight)
+{
+    if (!c->valid || c->grid != ref || c->ref.rw != ref->width ||
+        c->ref.rh != ref->height ||
+        c->ref.dist_max != brki_param(ctx, BRKI_P_DIST_MAX) ||
+        c->ref.c_lock != brki_param(ctx, BRKI_P_C_LOCK) ||
+        (c->weight != NULL) != (ref_weight != NULL))
+        return 0;
+    return !ref_weight ||
+           memcmp(c->weight, ref_weight, ref->width * ref->height) == 0;
+}
+
+/* (Re)builds the cache for these inputs, every level. */
+static brk_status cache_build(brk_ctx *ctx, brki_sim_cache *c,
+                              const brk_grid *ref, const uint8_t *ref_weight)
+{
+    brk_status st;
+    size_t n = ref->width * ref->height;
+    brki_sim_cache_free(c);
+    c->alloc = &ctx->alloc;
+    c->ref.alloc = &ctx->alloc;
+    c->ref.dist_max = brki_param(ctx, BRKI_P_DIST_MAX);
+    c->ref.c_lock = brki_param(ctx, BRKI_P_C_LOCK);
+    if (ref_weight) {
+        c->weight = brki_malloc(&ctx->alloc, n ? n : 1);
+        if (!c->weight)
+            return brki_error(ctx, BRK_E_NO_MEMORY,
+                              "brk_register_arw: out of memory");
+        memcpy(c->weight, ref_weight, n);
+    }
+    st = ref_init(ctx, &c->ref, ref, ref_weight, BRKI_SIM_MAX_LEVELS);
+    if (st != BRK_OK) {
+        brki_sim_cache_free(c);
+        return st;
+    }
+    c->grid = ref;
+    c->valid = 1;
+    return BRK_OK;
+}
+
+/* Points s at the cache's reference side, levels 0..levels-1. */
+static void borrow_ref(brki_sim *s, const brki_sim_cache *c, int levels)
+{
+    const brki_sim *r = &c->ref;
+    int l;
+    s->ref_borrowed = 1;
+    s->rw = r->rw;
+    s->rh = r->rh;
+    s->cost = r->cost;
+    s->agrw = r->agrw;
+    s->rflag = r->rflag;
+    s->chance_inlier = r->chance_inlier;
+    s->nref = r->nref;
+    s->refx = r->refx;
+    s->refy = r->refy;
+    s->refw = r->refw;
+    s->bw = r->bw;
+    s->bh = r->bh;
+    s->bstart = r->bstart;
+    if (levels > BRKI_SIM_MAX_LEVELS)
+        levels = BRKI_SIM_MAX_LEVELS;
+    s->nlevels = levels < r->nlevels ? levels : r->nlevels;
+    if (s->nlevels < 1)
+        s->nlevels = 1;
+    for (l = 0; l < s->nlevels; l++) {
+        s->lv[l].f = r->lv[l].f;
+        s->lv[l].w = r->lv[l].w;
+        s->lv[l].h = r->lv[l].h;
+        s->lv[l].v = r->lv[l].v;
+        s->lv[l].vout = r->lv[l].vout;
+    }
+}
+
+brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
+                         const uint8_t *ref_weight, const brk_grid *map,
+                         const uint8_t *map_mask, int levels)
+{
+    return brki_sim_init_cached(ctx, s, NULL, ref, ref_weight, map, map_mask,
+                                levels);
+}
+
+brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
+                                brki_sim_cache *cache, const brk_grid *ref,
+                                const uint8_t *ref_weight,
+                                const brk_grid *map,
+                                const uint8_t *map_mask, int levels)
+{
+    const brk_allocator *a = &ctx->alloc;
+    size_t x, y, i;
+    uint8_t *wv = NULL, *rowbuf = NULL, *iso = NULL;
+    double *cpx = NULL, *cpy = NULL;
+    brki_sim_level coarse0;
+    brk_status st = BRK_OK;
+    double sx = 0, sy = 0, r2 = 0;
+    size_t x0 = (size_t)-1, y0 = (size_t)-1, x1 = 0, y1 = 0, D;
+    int l;
+
+    memset(s, 0, sizeof *s);
+    s->alloc = a;
+    s->dist_max = brki_param(ctx, BRKI_P_DIST_MAX);
+    s->c_lock = brki_param(ctx, BRKI_P_C_LOCK);
+    s->mw = map->width;
+    s->mh = map->height;
+
+    /* ---- map, level 0: the participating cells in raster order ---- */
+    rowbuf = brki_malloc(a, s->mw + 1);
+    if (!rowbuf) {
+        st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out of "
+                        "memory");
+        goto done;
+    }
+    for (y = 0; y < s->mh; y++) {
+        const uint8_t *row = row_codes(map, y, rowbuf);
+        const uint8_t *mrow = map_mask ? map_mask + y * s->mw : NULL;
+        for (x = 0; x < s->mw; x++)
+            if (row[x] == BRK_CELL_OCCUPIED && (!mrow || mrow[x])) {
+                s->n0++;
+                if (x < x0) x0 = x;
+                if (x > x1) x1 = x;
+                if (y < y0) y0 = y;
+                if (y > y1) y1 = y;
+            }
+    }
+    if (s->n0 == 0) {
+        st = brki_error(ctx, BRK_E_EMPTY,
+                        "brk_register_arw: the map has no occupied cell%s",
+                        map_mask ? " inside map_mask" : "");
+        goto done;
+    }
+    D = (size_t)s->dist_max + 1;
+    s->mdx0 = x0 > D ? x0 - D : 0;
+    s->mdy0 = y0 > D ? y0 - D : 0;
+    s->mdw = (x1 + D < s->mw ? x1 + D + 1 : s->mw) - s->mdx0;
+    s->mdh = (y1 + D < s->mh ? y1 + D + 1 : s->mh) - s->mdy0;
+    s->mx = brki_alloc_n(a, s->n0, sizeof *s->mx);
+    s->my = brki_alloc_n(a, s->n0, sizeof *s->my);
+    s->mdt = brki_alloc_n(a, s->mdw * s->mdh, sizeof *s->mdt);
+    wv = brki_calloc(a, s->mdw * s->mdh, 1);
+    if (!s->mx || !s->my || !s->mdt || !wv) {
+        st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out of "
+                        "memory (%zu x %zu map)", s->mw, s->mh);
+        goto done;
+    }
+    i = 0;
+    for (y = y0; y <= y1; y++) {
+        const uint8_t *row = row_codes(map, y, rowbuf);
+        const uint8_t *mrow = map_mask ? map_mask + y * s->mw : NULL;
+        for (x = x0; x <= x1; x++)
+            if (row[x] == BRK_CELL_OCCUPIED && (!mrow || mrow[x])) {
+                s->mx[i] = (double)x;
+                s->my[i] = (double)y;
+                i++;
+                sx += (double)x;
+                sy += (double)y;
+                wv[(y - s->mdy0) * s->mdw + (x - s->mdx0)] = 1;
+            }
+    }
+    s->bx0 = (double)x0;
+    s->by0 = (double)y0;
+    s->bx1 = (double)x1;
+    s->by1 = (double)y1;
+    s->cx = sx / (double)s->n0;
+    s->cy = sy / (double)s->n0;
+    for (i = 0; i < s->n0; i++)
+        r2 += (s->mx[i] - s->cx) * (s->mx[i] - s->cx) +
+              (s->my[i] - s->cy) * (s->my[i] - s->cy);
+    s->radius = sqrt(r2 / (double)s->n0);
+    if (s->radius < 1.0)
+        s->radius = 1.0;
+    brki_dt_l1(wv, s->mdw, s->mdh, (uint32_t)s->dist_max, s->mdt);
+    /* The coarse levels leave out isolated cells (no other participating
+     * cell in the 5 x 5 square about them: salt noise; the dots of a sparse
+     * map's walls lie closer together), unless most cells are isolated. */
+    iso = brki_alloc_n(a, s->n0, sizeof *iso);
+    if (!iso) {
+        st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out of "
+                        "memory");
+        goto done;
+    }
+    {
+        size_t niso = 0;
+        for (i = 0; i < s->n0; i++) {
+            size_t cx = (size_t)s->mx[i] - s->mdx0, cy = (size_t)s->my[i] - s->mdy0;
+            int alone = 1;
+            long dx, dy;
+            for (dy = -2; dy <= 2 && alone; dy++)
+                for (dx = -2; dx <= 2 && alone; dx++) {
+                    long xx = (long)cx + dx, yy = (long)cy + dy;
+                    if ((dx || dy) && xx >= 0 && yy >= 0 &&
+                        xx < (long)s->mdw && yy < (long)s->mdh &&
+                        wv[(size_t)yy * s->mdw + (size_t)xx])
+                        alone = 0;
+                }
+            iso[i] = (uint8_t)alone;
+            niso += (size_t)alone;
+        }
+        if (2 * niso > s->n0)
+            memset(iso, 0, s->n0);
+    }
+    brki_free(a, wv);
+    wv = NULL;
+
+    /* ---- reference: prepared here, or the cache's ---- */
+    if (cache) {
+        if (!cache_fits(cache, ctx, ref, ref_weight)) {
+            st = cache_build(ctx, cache, ref, ref_weight);
+            if (st != BRK_OK)
+                goto done;
+        }
+        borrow_ref(s, cache, levels);
+    } else {
+        st = ref_init(ctx, s, ref, ref_weight, levels);
+        if (st != BRK_OK)
+            goto done;
+    }
+
+    /* ---- level 0 as the first level ---- */
     s->lv[0].n = s->n0;
     s->lv[0].px = s->mx;
     s->lv[0].py = s->my;
     s->lv[0].pw = NULL;
-    s->lv[0].vout = (float)-s->dist_max;
     if (s->n0 > BRKI_SIM_SEARCH_CAP) {
         s->lv[0].px = brki_alloc_n(a, s->n0, sizeof *s->lv[0].px);
         s->lv[0].py = brki_alloc_n(a, s->n0, sizeof *s->lv[0].py);
@@ -543,7 +690,7 @@ brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
         memcpy(s->lv[0].py, s->my, s->n0 * sizeof *s->my);
     }
 
-    /* ---- coarse levels: weights and flags halved level by level ---- */
+    /* ---- coarse map levels, as many as the reference has ---- */
     memset(&coarse0, 0, sizeof coarse0);
     cpx = brki_alloc_n(a, s->n0, sizeof *cpx);
     cpy = brki_alloc_n(a, s->n0, sizeof *cpy);
@@ -560,19 +707,8 @@ brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
         }
     coarse0.px = cpx;
     coarse0.py = cpy;
-    memcpy(bf, s->rflag, n);
-    cw = s->rw;
-    ch = s->rh;
-    if (levels > BRKI_SIM_MAX_LEVELS)
-        levels = BRKI_SIM_MAX_LEVELS;
-    for (l = 1; l < levels; l++) {
-        if (cw == 1 && ch == 1)
-            break;
-        halve(wv, bf, cw, ch, &cw, &ch);
-        s->nlevels = l + 1;
-        st = build_ref_level(ctx, s, l, wv, bf, cw, ch, !ref_weight);
-        if (st == BRK_OK)
-            st = build_map_level(ctx, s, l, l == 1 ? &coarse0 : &s->lv[l - 1]);
+    for (l = 1; l < s->nlevels; l++) {
+        st = build_map_level(ctx, s, l, l == 1 ? &coarse0 : &s->lv[l - 1]);
         if (st != BRK_OK)
             goto done;
     }
@@ -581,8 +717,6 @@ brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
         thin_level(&s->lv[l]);
 done:
     brki_free(a, wv);
-    brki_free(a, bf);
-    brki_free(a, dt);
     brki_free(a, rowbuf);
     brki_free(a, iso);
     brki_free(a, cpx);

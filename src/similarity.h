@@ -60,7 +60,25 @@ typedef struct brki_sim {
     double cx, cy;  /* centroid of the participating cells                */
     double radius;  /* their RMS distance from the centroid (>= 1)        */
     double bx0, by0, bx1, by1; /* their bounding box                     */
+    int ref_borrowed; /* the reference side belongs to a brki_sim_cache  */
 } brki_sim;
+
+/* The reference side of a brki_sim (cost, agreement weights, flags,
+ * bucketed cells, the value images of every level), kept between
+ * registrations against the same reference: brk_analyze registers T and
+ * its windows against one reference whose weights change only when a
+ * round explains reference cells (never with explained_weight = 1). The
+ * cache is rebuilt when the reference, its weights (compared byte by
+ * byte), dist_max or c_lock differ from the last build. Zero it before
+ * first use. */
+typedef struct brki_sim_cache {
+    const brk_allocator *alloc;
+    brki_sim ref;        /* reference fields only                        */
+    const brk_grid *grid;/* the reference it was built for               */
+    uint8_t *weight;     /* copy of the ref_weight it was built with     */
+    int valid;
+} brki_sim_cache;
+void brki_sim_cache_free(brki_sim_cache *c);
 
 #define BRKI_SIM_BUCKET 32
 /* Largest number of points a level keeps for the search. */
@@ -83,6 +101,14 @@ typedef struct brki_sim_terms {
 brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
                          const uint8_t *ref_weight, const brk_grid *map,
                          const uint8_t *map_mask, int levels);
+/* The same with the reference side taken from (and, when it does not fit,
+ * first built into) cache; cache NULL prepares it here. The results are
+ * the same either way; s must be freed before the cache. */
+brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
+                                brki_sim_cache *cache, const brk_grid *ref,
+                                const uint8_t *ref_weight,
+                                const brk_grid *map,
+                                const uint8_t *map_mask, int levels);
 void brki_sim_free(brki_sim *s);
 
 /* Map-side part of the objective at level l (sum over map blocks of the
@@ -102,6 +128,16 @@ double brki_sim_eval_smooth(const brki_sim *s, const brk_pose2 *pose,
                             size_t mstride, size_t rstride);
 void brki_sim_eval_thin(const brki_sim *s, const brk_pose2 *pose,
                         size_t mstride, size_t rstride, brki_sim_terms *t);
+
+/* brk_register_arw_masked() with the reference side of Psi_1 kept in
+ * cache between calls (register_arw.c); cache NULL: none. */
+brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
+                                    const uint8_t *ref_weight,
+                                    const brk_grid *map,
+                                    const uint8_t *map_mask,
+                                    const brk_pose2 *initial,
+                                    brki_sim_cache *cache,
+                                    brk_registration **out);
 
 /* The result object (registration.c). values[] is indexed by
  * brk_reg_value. */
