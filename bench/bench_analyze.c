@@ -8,10 +8,12 @@
  *     -z 500,1000   building sides in cells (default 500,1000,1500,2000)
  *     -n 5          largest number of bumps (default 5)
  *     -q            no row per case, only the summaries
+ *     -T            only the targets: the 1000^2 building of the default
+ *                   table with n = 5, and 2000 x 2700 with n = 3
  *
  * Prints one row per case (size, bumps, true and found n_BN, largest error
  * of a partition size in points, unassigned share, occupied cells, seconds
- * of brk_analyze), then the mean time by n and by size, seconds per
+ * of brk_analyze, wall and CPU), then the mean time by n and by size, seconds per
  * thousand occupied cells, and the share of cases with n_BN exact. */
 #define _POSIX_C_SOURCE 200809L
 #include <brk.h>
@@ -26,6 +28,15 @@ static double now(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* CPU seconds of this process (brk_analyze runs on one thread): the
+ * figure that a shared machine does not inflate. */
+static double cpu_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
@@ -95,7 +106,7 @@ static brk_grid *building(brk_ctx *ctx, size_t w, size_t h, uint32_t seed)
 typedef struct row {
     size_t side, bumps;
     unsigned true_n, found_n;
-    double maxerr, unassigned, seconds;
+    double maxerr, unassigned, seconds, cpu;
     size_t occupied;
 } row;
 
@@ -110,7 +121,7 @@ static int run_case(brk_ctx *ctx, const brk_grid *env, size_t bumps,
 {
     brk_scenario *sc = NULL;
     brk_report *rep = NULL;
-    double t0, f[64], tr[64];
+    double t0, c0, f[64], tr[64];
     size_t n, nt, i;
     brk_ctx_seed(ctx, seed);
     brk_param_set(ctx, BRK_PARAM_PERTURB_BUMPS, (double)bumps);
@@ -119,6 +130,7 @@ static int run_case(brk_ctx *ctx, const brk_grid *env, size_t bumps,
         return -1;
     }
     t0 = now();
+    c0 = cpu_now();
     if (brk_analyze(ctx, brk_scenario_reference(sc), brk_scenario_map(sc),
                     &rep) != BRK_OK) {
         fprintf(stderr, "analyze: %s\n", brk_ctx_last_error(ctx));
@@ -126,6 +138,7 @@ static int run_case(brk_ctx *ctx, const brk_grid *env, size_t bumps,
         return -1;
     }
     r->seconds = now() - t0;
+    r->cpu = cpu_now() - c0;
     r->bumps = bumps;
     r->true_n = brk_scenario_n_bn(sc);
     r->found_n = brk_report_n_bn(rep);
@@ -152,9 +165,9 @@ static int run_case(brk_ctx *ctx, const brk_grid *env, size_t bumps,
 
 static void print_row(const row *r, const char *what)
 {
-    printf("%-10s %5zu %5zu %6u %6u %7.1f %7.1f %9zu %8.3f %s\n", what,
+    printf("%-10s %5zu %5zu %6u %6u %7.1f %7.1f %9zu %8.3f %8.3f %s\n", what,
            r->side, r->bumps, r->true_n, r->found_n, 100.0 * r->maxerr,
-           100.0 * r->unassigned, r->occupied, r->seconds,
+           100.0 * r->unassigned, r->occupied, r->seconds, r->cpu,
            r->true_n == r->found_n ? "" : "  <- n_BN wrong");
 }
 
@@ -162,7 +175,7 @@ int main(int argc, char **argv)
 {
     size_t sides[16] = {500, 1000, 1500, 2000}, nsides = 4, maxb = 5;
     size_t seeds = 2, i, b, k, nrows = 0, exact = 0;
-    int quiet = 0;
+    int quiet = 0, targets = 0;
     brk_ctx *ctx;
     row *rows;
     double by_n[16] = {0}, cnt_n[16] = {0}, sum_cells = 0, sum_t = 0;
@@ -173,6 +186,8 @@ int main(int argc, char **argv)
             maxb = (size_t)atoi(argv[++i]);
         else if (strcmp(argv[i], "-q") == 0)
             quiet = 1;
+        else if (strcmp(argv[i], "-T") == 0)
+            targets = 1;
         else if (strcmp(argv[i], "-z") == 0 && i + 1 < (size_t)argc) {
             char *p = argv[++i];
             nsides = 0;
@@ -183,7 +198,7 @@ int main(int argc, char **argv)
             }
         } else {
             fprintf(stderr, "usage: bench_analyze [-s SEEDS] [-z SIDES] "
-                            "[-n MAXBUMPS] [-q]\n");
+                            "[-n MAXBUMPS] [-q] [-T]\n");
             return 2;
         }
     }
@@ -197,8 +212,23 @@ int main(int argc, char **argv)
     printf("libbrk %s: brk_analyze on brk_perturb maps of synthetic "
            "buildings\n",
            brk_version_string());
-    printf("%-10s %5s %5s %6s %6s %7s %7s %9s %8s\n", "case", "side", "bumps",
-           "true_n", "found", "err_pt", "unas_%", "occupied", "seconds");
+    printf("%-10s %5s %5s %6s %6s %7s %7s %9s %8s %8s\n", "case", "side",
+           "bumps", "true_n", "found", "err_pt", "unas_%", "occupied",
+           "seconds", "cpu_s");
+    if (targets) {
+        /* the 1000^2 building of the default table, n = 5 only */
+        brk_grid *env = building(ctx, 1000, 1000, 8);
+        for (k = 0; env && k < seeds; k++) {
+            row *r = &rows[nrows];
+            r->side = 1000;
+            if (run_case(ctx, env, 5, 1 + k, r) != 0)
+                continue;
+            print_row(r, "1000^2");
+            nrows++;
+        }
+        brk_grid_free(env);
+        nsides = 0;
+    }
     for (i = 0; i < nsides; i++) {
         brk_grid *env = building(ctx, sides[i], sides[i], 7u + (uint32_t)i);
         if (!env)
