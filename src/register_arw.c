@@ -164,6 +164,7 @@ typedef struct bnb {
     size_t pw, ph;     /* padded size                                   */
     float *pool;       /* H+1 images of pw*ph                           */
     int *ox, *oy;      /* offsets of the rotated points (current θ)     */
+    ptrdiff_t *off;    /* the same in the padded images: (oy+E) pw + ox+E */
     double th;         /* current rotation                              */
     long ilo, ihi, jlo, jhi;
     int stop;
@@ -173,14 +174,17 @@ static double bnb_bound(bnb *B, int h, long i, long j)
 {
     const float *img = B->pool + (size_t)h * B->pw * B->ph;
     const double *w = B->lv->pw;
+    const ptrdiff_t *off = B->off;
+    ptrdiff_t base = (ptrdiff_t)j * (ptrdiff_t)B->pw + (ptrdiff_t)i;
     size_t k, n = B->lv->n;
     double sum = 0.0;
-    long E = B->E;
-    for (k = 0; k < n; k++) {
-        size_t X = (size_t)(B->ox[k] + i + E);
-        size_t Y = (size_t)(B->oy[k] + j + E);
-        sum += (w ? w[k] : 1.0) * img[Y * B->pw + X];
-    }
+    /* off[k] + base = (oy[k] + j + E) pw + ox[k] + i + E */
+    if (w)
+        for (k = 0; k < n; k++)
+            sum += w[k] * img[off[k] + base];
+    else
+        for (k = 0; k < n; k++)
+            sum += img[off[k] + base];
     B->S->evals += 1.0;
     if (B->S->evals >= B->S->max_evals)
         B->stop = 1;
@@ -263,6 +267,8 @@ static void bnb_rotate(bnb *B, double th)
         double y = (sn * lv->px[k] + c * lv->py[k] + 0.5) * inv;
         B->ox[k] = (int)floor(x);
         B->oy[k] = (int)floor(y);
+        B->off[k] = ((ptrdiff_t)B->oy[k] + B->E) * (ptrdiff_t)B->pw +
+                    (ptrdiff_t)B->ox[k] + B->E;
     }
 }
 
@@ -402,7 +408,8 @@ static brk_status global_stage(search *S, int g, const hyp *guess,
                           sizeof *B.pool);
     B.ox = brki_alloc_n(&ctx->alloc, lv->n ? lv->n : 1, sizeof *B.ox);
     B.oy = brki_alloc_n(&ctx->alloc, lv->n ? lv->n : 1, sizeof *B.oy);
-    if (!B.pool || !B.ox || !B.oy) {
+    B.off = brki_alloc_n(&ctx->alloc, lv->n ? lv->n : 1, sizeof *B.off);
+    if (!B.pool || !B.ox || !B.oy || !B.off) {
         st = brki_error(ctx, BRK_E_NO_MEMORY,
                         "brk_register_arw: out of memory (global stage)");
         goto done;
@@ -457,6 +464,7 @@ done:
     brki_free(&ctx->alloc, B.pool);
     brki_free(&ctx->alloc, B.ox);
     brki_free(&ctx->alloc, B.oy);
+    brki_free(&ctx->alloc, B.off);
     return st;
 }
 
