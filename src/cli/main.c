@@ -209,12 +209,23 @@ int cmd_params(int argc, char **argv)
         double def;
         char bounds[64];
         brk_param_bounds(p, &b, &def);
-        snprintf(bounds, sizeof bounds, "[%g, %g]", b.lower, b.upper);
-        printf("%-20s %-10g %-22s %s%s\n", brk_param_name(p), def, bounds,
+        snprintf(bounds, sizeof bounds, "[%.15g, %.15g]", b.lower, b.upper);
+        printf("%-20s %-10.10g %-22s %s%s\n", brk_param_name(p), def, bounds,
                brk_param_description(p),
                brk_param_is_integer(p) ? " (integer)" : "");
     }
     return CLI_OK;
+}
+
+/* Output lost on a full disk or a closed pipe is a failure, whatever the
+ * command printed. */
+static int finish(int status)
+{
+    if (fflush(stdout) != 0 || ferror(stdout)) {
+        cli_error("stdout", "%s", strerror(errno ? errno : EIO));
+        return status == CLI_OK ? CLI_FAIL : status;
+    }
+    return status;
 }
 
 int main(int argc, char **argv)
@@ -228,12 +239,12 @@ int main(int argc, char **argv)
     cmd = argv[1];
     if (strcmp(cmd, "-h") == 0 || strcmp(cmd, "--help") == 0) {
         usage(stdout);
-        return CLI_OK;
+        return finish(CLI_OK);
     }
     if (strcmp(cmd, "-V") == 0 || strcmp(cmd, "--version") == 0) {
         printf("brk %s (libbrk %s)\n", BRK_VERSION_STRING,
                brk_version_string());
-        return CLI_OK;
+        return finish(CLI_OK);
     }
     if (cmd[0] == '-') {
         fprintf(stderr, "brk: unknown option '%s'\n", cmd);
@@ -244,7 +255,7 @@ int main(int argc, char **argv)
         if (strcmp(cmd, commands[i].name) == 0) {
             optind = 1;
             opterr = 0;
-            return commands[i].fn(argc - 1, argv + 1);
+            return finish(commands[i].fn(argc - 1, argv + 1));
         }
     fprintf(stderr, "brk: unknown command '%s'\n", cmd);
     usage(stderr);
