@@ -663,16 +663,21 @@ static int occupied_bbox(const brk_grid *map, const uint8_t *mask,
 {
     size_t x, y, x0 = (size_t)-1, y0 = (size_t)-1, x1 = 0, y1 = 0;
     int any = 0;
-    for (y = 0; y < map->height; y++)
-        for (x = 0; x < map->width; x++)
-            if (brki_occupied(map, x, y) &&
-                (!mask || mask[y * map->width + x])) {
+    for (y = 0; y < map->height; y++) {
+        const uint8_t *mrow = mask ? mask + y * map->width : NULL;
+        for (x = 0; x < map->width; x++) {
+            if (mrow && !mrow[x] &&
+                (x = brki_next_set(mrow, x, map->width)) == map->width)
+                break;
+            if (brki_occupied(map, x, y)) {
                 any = 1;
                 if (x < x0) x0 = x;
                 if (x > x1) x1 = x;
                 if (y < y0) y0 = y;
                 if (y > y1) y1 = y;
             }
+        }
+    }
     if (any)
         *diag = sqrt((double)(x1 - x0) * (double)(x1 - x0) +
                      (double)(y1 - y0) * (double)(y1 - y0)) + 1.0;

@@ -569,16 +569,24 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
         goto done;
     }
     for (y = 0; y < s->mh; y++) {
-        const uint8_t *row = row_codes(map, y, rowbuf);
         const uint8_t *mrow = map_mask ? map_mask + y * s->mw : NULL;
-        for (x = 0; x < s->mw; x++)
-            if (row[x] == BRK_CELL_OCCUPIED && (!mrow || mrow[x])) {
+        const uint8_t *row;
+        size_t xs = mrow ? brki_next_set(mrow, 0, s->mw) : 0;
+        if (xs == s->mw)
+            continue;
+        row = row_codes(map, y, rowbuf);
+        for (x = xs; x < s->mw; x++) {
+            if (mrow && !mrow[x] &&
+                (x = brki_next_set(mrow, x, s->mw)) == s->mw)
+                break;
+            if (row[x] == BRK_CELL_OCCUPIED) {
                 s->n0++;
                 if (x < x0) x0 = x;
                 if (x > x1) x1 = x;
                 if (y < y0) y0 = y;
                 if (y > y1) y1 = y;
             }
+        }
     }
     if (s->n0 == 0) {
         st = brki_error(ctx, BRK_E_EMPTY,
@@ -602,10 +610,17 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
     }
     i = 0;
     for (y = y0; y <= y1; y++) {
-        const uint8_t *row = row_codes(map, y, rowbuf);
         const uint8_t *mrow = map_mask ? map_mask + y * s->mw : NULL;
-        for (x = x0; x <= x1; x++)
-            if (row[x] == BRK_CELL_OCCUPIED && (!mrow || mrow[x])) {
+        const uint8_t *row;
+        size_t xs = mrow ? brki_next_set(mrow, x0, x1 + 1) : x0;
+        if (xs > x1)
+            continue;
+        row = row_codes(map, y, rowbuf);
+        for (x = xs; x <= x1; x++) {
+            if (mrow && !mrow[x] &&
+                (x = brki_next_set(mrow, x, x1 + 1)) > x1)
+                break;
+            if (row[x] == BRK_CELL_OCCUPIED) {
                 s->mx[i] = (double)x;
                 s->my[i] = (double)y;
                 i++;
@@ -613,6 +628,7 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
                 sy += (double)y;
                 wv[(y - s->mdy0) * s->mdw + (x - s->mdx0)] = 1;
             }
+        }
     }
     s->bx0 = (double)x0;
     s->by0 = (double)y0;

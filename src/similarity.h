@@ -16,7 +16,26 @@
 
 #include "brk_internal.h"
 
+#include <string.h>
+
 #define BRKI_SIM_MAX_LEVELS 9
+
+/* The first x in [x, end) with p[x] != 0, else end: a map_mask is mostly
+ * zeros (T, or a window of it), skipped eight bytes at a time. */
+static inline size_t brki_next_set(const uint8_t *p, size_t x, size_t end)
+{
+    while (x < end && (x & 7u) && !p[x])
+        x++;
+    for (; x + 8 <= end; x += 8) {
+        uint64_t v;
+        memcpy(&v, p + x, 8);
+        if (v)
+            break;
+    }
+    while (x < end && !p[x])
+        x++;
+    return x;
+}
 
 /* Flags of brki_sim.rflag (level 0 reference cells). */
 #define BRKI_SIM_KNOWN 1u   /* free or occupied                           */
