@@ -10,6 +10,7 @@
  *     -q            no row per case, only the summaries
  *     -T            only the targets: the 1000^2 building of the default
  *                   table with n = 5, and 2000 x 2700 with n = 3
+ *     -v            the library's log (debug included) on stderr
  *
  * Prints one row per case (size, bumps, true and found n_BN, largest error
  * of a partition size in points, unassigned share, occupied cells, seconds
@@ -38,6 +39,13 @@ static double cpu_now(void)
     struct timespec ts;
     clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static void log_stderr(void *ud, brk_log_level level, const char *msg)
+{
+    (void)ud;
+    (void)level;
+    fprintf(stderr, "%s\n", msg);
 }
 
 static uint32_t lcg(uint32_t *s)
@@ -175,7 +183,7 @@ int main(int argc, char **argv)
 {
     size_t sides[16] = {500, 1000, 1500, 2000}, nsides = 4, maxb = 5;
     size_t seeds = 2, i, b, k, nrows = 0, exact = 0;
-    int quiet = 0, targets = 0;
+    int quiet = 0, targets = 0, verbose = 0;
     brk_ctx *ctx;
     row *rows;
     double by_n[16] = {0}, cnt_n[16] = {0}, sum_cells = 0, sum_t = 0;
@@ -188,6 +196,8 @@ int main(int argc, char **argv)
             quiet = 1;
         else if (strcmp(argv[i], "-T") == 0)
             targets = 1;
+        else if (strcmp(argv[i], "-v") == 0)
+            verbose = 1;
         else if (strcmp(argv[i], "-z") == 0 && i + 1 < (size_t)argc) {
             char *p = argv[++i];
             nsides = 0;
@@ -198,7 +208,7 @@ int main(int argc, char **argv)
             }
         } else {
             fprintf(stderr, "usage: bench_analyze [-s SEEDS] [-z SIDES] "
-                            "[-n MAXBUMPS] [-q] [-T]\n");
+                            "[-n MAXBUMPS] [-q] [-T] [-v]\n");
             return 2;
         }
     }
@@ -206,6 +216,8 @@ int main(int argc, char **argv)
         maxb = 15;
     if (brk_ctx_new(&ctx, 1) != BRK_OK)
         return 1;
+    if (verbose)
+        brk_ctx_set_log(ctx, log_stderr, NULL);
     rows = calloc((nsides + 1) * (maxb + 1) * seeds + 8, sizeof *rows);
     if (!rows)
         return 1;
