@@ -304,7 +304,7 @@ static brk_status ref_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
     uint8_t *wv = NULL, *bf = NULL, *rowbuf = NULL;
     uint32_t *dt = NULL;
     brk_status st = BRK_OK;
-    int l;
+    int l, full;
 
     s->rw = ref->width;
     s->rh = ref->height;
@@ -360,7 +360,16 @@ static brk_status ref_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
     st = ref_cost(ctx, s, wv, bf);
     if (st != BRK_OK)
         goto done;
-    if (ref_weight) {
+    /* Every weight 255 (brk_analyze's default ref_weight) is the same as
+     * no ref_weight: cost <= 1 tells the inliers, and the coarse levels
+     * take the plain transform. */
+    full = 1;
+    if (ref_weight)
+        for (i = 0; i < n && full; i++)
+            full = wv[i] == 0 || wv[i] == 255;
+    if (s->dist_max < 2.0)
+        full = !ref_weight;
+    if (!full) {
         /* inliers: within 1 cell of any cell of nonzero weight */
         dt = brki_alloc_n(a, n, sizeof *dt);
         if (!dt) {
@@ -433,7 +442,7 @@ static brk_status ref_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
             break;
         halve(wv, bf, cw, ch, &cw, &ch);
         s->nlevels = l + 1;
-        st = build_ref_level(ctx, s, l, wv, bf, cw, ch, !ref_weight);
+        st = build_ref_level(ctx, s, l, wv, bf, cw, ch, full);
         if (st != BRK_OK)
             goto done;
     }
