@@ -40,6 +40,12 @@ int cli_fail(brk_ctx *ctx, const char *file, brk_status st);
  * terminal. NULL (after a message) if it cannot be made. */
 brk_ctx *cli_context(uint64_t seed);
 
+/* cli_context() and then every "name=value" of params[0..np-1] through
+ * cli_param(); frees params in every case. CLI_OK with *ctx set, or
+ * CLI_FAIL / CLI_USAGE (after the message) with *ctx NULL. */
+int cli_open(const char *command, uint64_t seed, char **params, size_t np,
+             brk_ctx **ctx);
+
 /* Parses "name=value" and sets the parameter; CLI_OK or CLI_USAGE. */
 int cli_param(brk_ctx *ctx, const char *command, const char *assignment);
 /* Number parsing with full checks; 0 on success, -1 otherwise. */
@@ -52,6 +58,20 @@ int cli_read_map(brk_ctx *ctx, const char *path, brk_grid **out);
 /* Writes text to PATH ("-" = stdout) through a temporary file renamed into
  * place; CLI_OK or CLI_FAIL after the message. */
 int cli_write_text(const char *path, const char *text, size_t len);
+
+/* A string that grows as it is printed to. After an allocation failure
+ * `failed` is set and further additions are ignored; free `s` with free(). */
+typedef struct cli_text {
+    char *s;
+    size_t len, cap;
+    int failed;
+} cli_text;
+#define CLI_TEXT_INIT {NULL, 0, 0, 0}
+void cli_text_add(cli_text *t, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
 
 /* Whether stderr is a terminal (progress output). */
 int cli_stderr_is_tty(void);

@@ -89,69 +89,22 @@ static void print_table(const brk_report *rep, const char *map)
            100.0 * brk_report_unassigned_fraction(rep));
 }
 
-/* A growing string for the CSV row. */
-typedef struct text {
-    char *s;
-    size_t len, cap;
-    int failed;
-} text;
-
-static void put(text *t, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 2, 3)))
-#endif
-    ;
-static void put(text *t, const char *fmt, ...)
-{
-    va_list ap;
-    int n;
-    if (t->failed)
-        return;
-    for (;;) {
-        size_t room = t->cap - t->len;
-        va_start(ap, fmt);
-        n = vsnprintf(t->s ? t->s + t->len : NULL, t->s ? room : 0, fmt, ap);
-        va_end(ap);
-        if (n < 0) {
-            t->failed = 1;
-            return;
-        }
-        if (t->s && (size_t)n < room) {
-            t->len += (size_t)n;
-            return;
-        }
-        {
-            size_t ncap = t->cap ? 2 * t->cap : 256;
-            char *p;
-            while (ncap - t->len <= (size_t)n)
-                ncap *= 2;
-            p = realloc(t->s, ncap);
-            if (!p) {
-                t->failed = 1;
-                return;
-            }
-            t->s = p;
-            t->cap = ncap;
-        }
-    }
-}
-
 /* A CSV field (RFC 4180 quoting when needed). */
-static void put_field(text *t, const char *v)
+static void put_field(cli_text *t, const char *v)
 {
     const char *c;
     if (!strpbrk(v, ",\"\r\n")) {
-        put(t, "%s", v);
+        cli_text_add(t, "%s", v);
         return;
     }
-    put(t, "\"");
+    cli_text_add(t, "\"");
     for (c = v; *c; c++) {
         if (*c == '"')
-            put(t, "\"\"");
+            cli_text_add(t, "\"\"");
         else
-            put(t, "%c", *c);
+            cli_text_add(t, "%c", *c);
     }
-    put(t, "\"");
+    cli_text_add(t, "\"");
 }
 
 #define CSV_HEADER                                                        \
@@ -163,26 +116,26 @@ static void put_field(text *t, const char *v)
 static int append_csv(const char *path, const char *reference,
                       const char *map, uint64_t seed, const brk_report *rep)
 {
-    text t = {NULL, 0, 0, 0};
+    cli_text t = CLI_TEXT_INIT;
     size_t n = brk_report_partition_count(rep), i;
     struct stat sb;
     int fd, rc = CLI_OK;
     ssize_t w;
     put_field(&t, reference);
-    put(&t, ",");
+    cli_text_add(&t, ",");
     put_field(&t, map);
-    put(&t, ",%llu,%u,%.6f,%.6f,%zu,%.3f,", (unsigned long long)seed,
+    cli_text_add(&t, ",%llu,%u,%.6f,%.6f,%zu,%.3f,", (unsigned long long)seed,
         brk_report_n_bn(rep), brk_report_t_global(rep),
         brk_report_unassigned_fraction(rep), brk_report_occupied_cells(rep),
         brk_report_time(rep));
     for (i = 0; i < n; i++)
-        put(&t, "%s%.6f", i ? " " : "",
+        cli_text_add(&t, "%s%.6f", i ? " " : "",
             brk_report_partition(rep, i, BRK_PART_FRACTION));
-    put(&t, ",");
+    cli_text_add(&t, ",");
     for (i = 1; i < n; i++)
-        put(&t, "%s%.6f", i > 1 ? " " : "",
+        cli_text_add(&t, "%s%.6f", i > 1 ? " " : "",
             brk_report_partition(rep, i, BRK_PART_NORM));
-    put(&t, "\n");
+    cli_text_add(&t, "\n");
     if (t.failed) {
         free(t.s);
         cli_error(path, "out of memory");
@@ -196,8 +149,8 @@ static int append_csv(const char *path, const char *reference,
     }
     if (fstat(fd, &sb) == 0 && sb.st_size == 0) {
         /* a new file: header and row in the same write */
-        text h = {NULL, 0, 0, 0};
-        put(&h, "%s%s", CSV_HEADER, t.s);
+        cli_text h = CLI_TEXT_INIT;
+        cli_text_add(&h, "%s%s", CSV_HEADER, t.s);
         if (h.failed) {
             free(h.s);
             free(t.s);
@@ -492,14 +445,7 @@ int cmd_analyze(int argc, char **argv)
     }
     refpath = argv[optind];
     mappath = argv[optind + 1];
-    ctx = cli_context(seed);
-    if (!ctx) {
-        free(params);
-        return CLI_FAIL;
-    }
-    for (i = 0; i < np && rc == CLI_OK; i++)
-        rc = cli_param(ctx, "analyze", params[i]);
-    free(params);
+    rc = cli_open("analyze", seed, params, np, &ctx);
     if (rc == CLI_OK)
         rc = cli_read_map(ctx, refpath, &ref);
     if (rc == CLI_OK)

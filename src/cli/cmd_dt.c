@@ -96,18 +96,9 @@ int cmd_dt(int argc, char **argv)
                                "supported");
     }
     map = argv[optind];
-    ctx = cli_context(0);
-    if (!ctx) {
-        free(params);
-        return CLI_FAIL;
-    }
-    for (i = 0; i < np && rc == CLI_OK; i++)
-        rc = cli_param(ctx, "dt", params[i]);
-    free(params);
-    if (rc != CLI_OK) {
-        brk_ctx_free(ctx);
+    rc = cli_open("dt", 0, params, np, &ctx);
+    if (rc != CLI_OK)
         return rc;
-    }
     rc = cli_read_map(ctx, map, &g);
     if (rc != CLI_OK) {
         brk_ctx_free(ctx);

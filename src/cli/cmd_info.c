@@ -23,51 +23,6 @@ static void info_usage(FILE *f)
             "  -h, --help         this help\n");
 }
 
-/* A text buffer that grows; aborts the command on allocation failure. */
-typedef struct text {
-    char *s;
-    size_t len, cap;
-    int failed;
-} text;
-
-static void add(text *t, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 2, 3)))
-#endif
-    ;
-
-static void add(text *t, const char *fmt, ...)
-{
-    va_list ap;
-    int n;
-    if (t->failed)
-        return;
-    for (;;) {
-        size_t room = t->cap - t->len;
-        va_start(ap, fmt);
-        n = vsnprintf(t->s ? t->s + t->len : NULL, t->s ? room : 0, fmt, ap);
-        va_end(ap);
-        if (n < 0) {
-            t->failed = 1;
-            return;
-        }
-        if (t->s && (size_t)n < room) {
-            t->len += (size_t)n;
-            return;
-        }
-        {
-            size_t ncap = t->cap * 2 + (size_t)n + 64;
-            char *ns = realloc(t->s, ncap);
-            if (!ns) {
-                t->failed = 1;
-                return;
-            }
-            t->s = ns;
-            t->cap = ncap;
-        }
-    }
-}
-
 /* The shortest text of v that reads back to v, with '.' whatever the
  * locale, without an exponent for ordinary magnitudes. */
 static void num(char *buf, size_t cap, double v)
@@ -86,19 +41,19 @@ static void num(char *buf, size_t cap, double v)
     }
 }
 
-static void add_json_string(text *t, const char *s)
+static void add_json_string(cli_text *t, const char *s)
 {
-    add(t, "\"");
+    cli_text_add(t, "\"");
     for (; *s; s++) {
         unsigned char c = (unsigned char)*s;
         if (c == '"' || c == '\\')
-            add(t, "\\%c", c);
+            cli_text_add(t, "\\%c", c);
         else if (c < 0x20)
-            add(t, "\\u%04x", c);
+            cli_text_add(t, "\\u%04x", c);
         else
-            add(t, "%c", c);
+            cli_text_add(t, "%c", c);
     }
-    add(t, "\"");
+    cli_text_add(t, "\"");
 }
 
 static double pct(size_t n, size_t total)
@@ -106,7 +61,7 @@ static double pct(size_t n, size_t total)
     return total ? 100.0 * (double)n / (double)total : 0.0;
 }
 
-static void describe(text *t, const char *path, const brk_grid *g, int json)
+static void describe(cli_text *t, const char *path, const brk_grid *g, int json)
 {
     size_t w = brk_grid_width(g), h = brk_grid_height(g), total = w * h;
     size_t occ = brk_grid_count(g, BRK_CELL_OCCUPIED);
@@ -116,53 +71,53 @@ static void describe(text *t, const char *path, const brk_grid *g, int json)
     char a[64], b[64], c[64];
     brk_grid_origin(g, &ox, &oy, &oyaw);
     if (json) {
-        add(t, "{\"file\": ");
+        cli_text_add(t, "{\"file\": ");
         add_json_string(t, path);
-        add(t, ", \"width\": %zu, \"height\": %zu, \"cells\": %zu", w, h,
+        cli_text_add(t, ", \"width\": %zu, \"height\": %zu, \"cells\": %zu", w, h,
             total);
         if (res > 0) {
             num(a, sizeof a, res);
-            add(t, ", \"resolution\": %s", a);
+            cli_text_add(t, ", \"resolution\": %s", a);
             num(a, sizeof a, (double)w * res);
             num(b, sizeof b, (double)h * res);
-            add(t, ", \"extent_m\": [%s, %s]", a, b);
+            cli_text_add(t, ", \"extent_m\": [%s, %s]", a, b);
         } else {
-            add(t, ", \"resolution\": null, \"extent_m\": null");
+            cli_text_add(t, ", \"resolution\": null, \"extent_m\": null");
         }
         num(a, sizeof a, ox);
         num(b, sizeof b, oy);
         num(c, sizeof c, oyaw);
-        add(t, ", \"origin\": {\"x\": %s, \"y\": %s, \"yaw\": %s}", a, b, c);
-        add(t, ", \"occupied\": %zu, \"free\": %zu, \"unknown\": %zu", occ,
+        cli_text_add(t, ", \"origin\": {\"x\": %s, \"y\": %s, \"yaw\": %s}", a, b, c);
+        cli_text_add(t, ", \"occupied\": %zu, \"free\": %zu, \"unknown\": %zu", occ,
             fre, unk);
         num(a, sizeof a, total ? (double)occ / (double)total : 0.0);
         num(b, sizeof b, total ? (double)fre / (double)total : 0.0);
         num(c, sizeof c, total ? (double)unk / (double)total : 0.0);
-        add(t,
+        cli_text_add(t,
             ", \"occupied_fraction\": %s, \"free_fraction\": %s, "
             "\"unknown_fraction\": %s}\n",
             a, b, c);
         return;
     }
-    add(t, "%s\n", path);
-    add(t, "  size        %zu x %zu cells", w, h);
+    cli_text_add(t, "%s\n", path);
+    cli_text_add(t, "  size        %zu x %zu cells", w, h);
     if (res > 0)
-        add(t, " (%.2f x %.2f m)", (double)w * res, (double)h * res);
-    add(t, "\n");
+        cli_text_add(t, " (%.2f x %.2f m)", (double)w * res, (double)h * res);
+    cli_text_add(t, "\n");
     if (res > 0) {
         num(a, sizeof a, res);
-        add(t, "  resolution  %s m/cell\n", a);
+        cli_text_add(t, "  resolution  %s m/cell\n", a);
         num(a, sizeof a, ox);
         num(b, sizeof b, oy);
-        add(t, "  origin      x %s m, y %s m, yaw %.2f deg"
+        cli_text_add(t, "  origin      x %s m, y %s m, yaw %.2f deg"
                " (pose of the bottom-left cell)\n",
             a, b, oyaw * 180.0 / 3.14159265358979323846);
     } else {
-        add(t, "  resolution  unknown (no YAML)\n");
+        cli_text_add(t, "  resolution  unknown (no YAML)\n");
     }
-    add(t, "  occupied    %zu (%.2f%%)\n", occ, pct(occ, total));
-    add(t, "  free        %zu (%.2f%%)\n", fre, pct(fre, total));
-    add(t, "  unknown     %zu (%.2f%%)\n", unk, pct(unk, total));
+    cli_text_add(t, "  occupied    %zu (%.2f%%)\n", occ, pct(occ, total));
+    cli_text_add(t, "  free        %zu (%.2f%%)\n", fre, pct(fre, total));
+    cli_text_add(t, "  unknown     %zu (%.2f%%)\n", unk, pct(unk, total));
 }
 
 int cmd_info(int argc, char **argv)
@@ -177,10 +132,10 @@ int cmd_info(int argc, char **argv)
     int json = 0, ch, rc;
     brk_ctx *ctx;
     brk_grid *g = NULL;
-    text t = {NULL, 0, 0, 0};
+    cli_text t = CLI_TEXT_INIT;
     /* Parameters are applied after the context exists; collect them. */
     char **params = calloc((size_t)argc + 1, sizeof *params);
-    size_t np = 0, i;
+    size_t np = 0;
     if (!params) {
         cli_error(NULL, "out of memory");
         return CLI_FAIL;
@@ -216,20 +171,9 @@ int cmd_info(int argc, char **argv)
         return cli_usage("info", argc == optind ? "needs a map file"
                                                 : "takes one map file");
     }
-    ctx = cli_context(0);
-    if (!ctx) {
-        free(params);
-        return CLI_FAIL;
-    }
-    for (i = 0; i < np; i++) {
-        rc = cli_param(ctx, "info", params[i]);
-        if (rc != CLI_OK) {
-            free(params);
-            brk_ctx_free(ctx);
-            return rc;
-        }
-    }
-    free(params);
+    rc = cli_open("info", 0, params, np, &ctx);
+    if (rc != CLI_OK)
+        return rc;
     rc = cli_read_map(ctx, argv[optind], &g);
     if (rc == CLI_OK) {
         describe(&t, argv[optind], g, json);

@@ -158,7 +158,7 @@ int cmd_register(int argc, char **argv)
     brk_registration *reg = NULL;
     brk_status st;
     double res;
-    size_t np = 0, i, nwritten = 0;
+    size_t np = 0, nwritten = 0;
     const char *written[2];
     char **params = calloc((size_t)argc + 1, sizeof *params);
 
@@ -228,14 +228,7 @@ int cmd_register(int argc, char **argv)
     }
     refpath = argv[optind];
     mappath = argv[optind + 1];
-    ctx = cli_context(seed);
-    if (!ctx) {
-        free(params);
-        return CLI_FAIL;
-    }
-    for (i = 0; i < np && rc == CLI_OK; i++)
-        rc = cli_param(ctx, "register", params[i]);
-    free(params);
+    rc = cli_open("register", seed, params, np, &ctx);
     if (rc == CLI_OK)
         rc = cli_read_map(ctx, refpath, &ref);
     if (rc == CLI_OK)

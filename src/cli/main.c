@@ -71,6 +71,38 @@ int cli_fail(brk_ctx *ctx, const char *file, brk_status st)
 
 int cli_stderr_is_tty(void) { return isatty(2); }
 
+void cli_text_add(cli_text *t, const char *fmt, ...)
+{
+    va_list ap;
+    int n;
+    if (t->failed)
+        return;
+    for (;;) {
+        size_t room = t->cap - t->len;
+        va_start(ap, fmt);
+        n = vsnprintf(t->s ? t->s + t->len : NULL, t->s ? room : 0, fmt, ap);
+        va_end(ap);
+        if (n < 0) {
+            t->failed = 1;
+            return;
+        }
+        if (t->s && (size_t)n < room) {
+            t->len += (size_t)n;
+            return;
+        }
+        {
+            size_t ncap = t->cap * 2 + (size_t)n + 64;
+            char *ns = realloc(t->s, ncap);
+            if (!ns) {
+                t->failed = 1;
+                return;
+            }
+            t->s = ns;
+            t->cap = ncap;
+        }
+    }
+}
+
 static void log_to_stderr(void *ud, brk_log_level level, const char *msg)
 {
     (void)ud;
@@ -90,6 +122,24 @@ brk_ctx *cli_context(uint64_t seed)
     }
     brk_ctx_set_log(ctx, log_to_stderr, NULL);
     return ctx;
+}
+
+int cli_open(const char *command, uint64_t seed, char **params, size_t np,
+             brk_ctx **ctx)
+{
+    size_t i;
+    int rc = CLI_OK;
+    *ctx = cli_context(seed);
+    if (!*ctx)
+        rc = CLI_FAIL;
+    for (i = 0; i < np && rc == CLI_OK; i++)
+        rc = cli_param(*ctx, command, params[i]);
+    free(params);
+    if (rc != CLI_OK) {
+        brk_ctx_free(*ctx);
+        *ctx = NULL;
+    }
+    return rc;
 }
 
 int cli_parse_u64(const char *s, uint64_t *out)
