@@ -46,6 +46,7 @@ struct brki_masker {
     uint8_t *flag;   /* mw*mh scratch, all zero between calls             */
     size_t n_occ;
     uint32_t *occ;   /* the occupied map cells, raster order             */
+    uint32_t *occx, *occy, *occb; /* their column, row and block (bt, ba) */
     uint32_t *queue; /* n_occ scratch                                    */
     uint32_t *cand;  /* n_occ scratch                                    */
     int dist_tol, gap;
@@ -233,6 +234,9 @@ void brki_masker_free(brki_masker *m)
     brki_free(&a, m->mdir);
     brki_free(&a, m->flag);
     brki_free(&a, m->occ);
+    brki_free(&a, m->occx);
+    brki_free(&a, m->occy);
+    brki_free(&a, m->occb);
     brki_free(&a, m->queue);
     brki_free(&a, m->cand);
     brki_free(&a, m->bt);
@@ -297,11 +301,15 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
     m->mdir = brki_malloc(a, m->mw * m->mh);
     m->flag = brki_calloc(a, m->mw * m->mh, 1);
     m->occ = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->occ);
+    m->occx = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->occx);
+    m->occy = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->occy);
+    m->occb = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->occb);
     m->queue = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->queue);
     m->cand = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->cand);
     m->bt = brki_calloc(a, m->bw * m->bh, sizeof *m->bt);
     m->ba = brki_calloc(a, m->bw * m->bh, sizeof *m->ba);
     if (!m->rdist || !m->rdir || !m->mdir || !m->flag || !m->occ ||
+        !m->occx || !m->occy || !m->occb ||
         !m->queue || !m->cand || !m->bt || !m->ba)
         goto nomem;
     distance_direction(rocc, m->rw, m->rh, wr_r, m->rdist, m->rdir);
@@ -312,6 +320,10 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
             size_t i = y * m->mw + x;
             if (!mocc[i])
                 continue;
+            m->occx[k] = (uint32_t)x;
+            m->occy[k] = (uint32_t)y;
+            m->occb[k] = (uint32_t)((y / (size_t)m->block) * m->bw +
+                                    x / (size_t)m->block);
             m->occ[k++] = (uint32_t)i;
             m->mdir[i] = direction(mocc, m->mw, m->mh, x, y, wr_m);
         }
@@ -360,9 +372,10 @@ static void prepare(prepared *p, const brk_pose2 *pose)
     p->directions = 1;
 }
 
-static int agrees(const brki_masker *m, size_t cell, const prepared *p)
+/* Whether map cell `cell` at column x, row y agrees under p. */
+static int agrees_xy(const brki_masker *m, size_t cell, double x, double y,
+                     const prepared *p)
 {
-    double x = (double)(cell % m->mw), y = (double)(cell / m->mw);
     double xr = floor(p->c * x - p->s * y + p->tx + 0.5);
     double yr = floor(p->s * x + p->c * y + p->ty + 0.5);
     size_t j;
@@ -381,6 +394,12 @@ static int agrees(const brki_masker *m, size_t cell, const prepared *p)
     if (diff > 90.0)
         diff = 180.0 - diff;
     return diff <= m->dir_tol;
+}
+
+static int agrees(const brki_masker *m, size_t cell, const prepared *p)
+{
+    return agrees_xy(m, cell, (double)(cell % m->mw),
+                     (double)(cell / m->mw), p);
 }
 
 int brki_mask_agrees(const brki_masker *m, size_t cell,
@@ -429,14 +448,12 @@ size_t brki_mask_grow(brki_masker *m, const uint16_t *labels,
     memset(m->bt, 0, m->bw * m->bh * sizeof *m->bt);
     memset(m->ba, 0, m->bw * m->bh * sizeof *m->ba);
     for (k = 0; k < m->n_occ; k++) {
-        uint32_t i = m->occ[k];
-        size_t b;
+        uint32_t i = m->occ[k], b;
         if (labels[i] != BRKI_LABEL_REMAINING)
             continue;
-        b = (i / m->mw / (size_t)m->block) * m->bw +
-            (i % m->mw) / (size_t)m->block;
+        b = m->occb[k];
         m->bt[b]++;
-        if (agrees(m, i, &p)) {
+        if (agrees_xy(m, i, (double)m->occx[k], (double)m->occy[k], &p)) {
             m->ba[b]++;
             m->cand[n_cand++] = i;
         }
