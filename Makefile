@@ -197,11 +197,13 @@ mex-octave: mex
 python:
 	$(PYTHON) -m pip install ./bindings/python
 
-# The broken example of the README's first command, made by the generator
-# from a shipped map with a fixed seed (same bytes every time).
-EXAMPLE_SEED ?= 7
+# The broken examples, made by the generator from shipped maps with fixed
+# seeds (same bytes every time): house-broken is the README's first command;
+# tb3-world-broken is a hard case (two partitions only 4.6 degrees apart).
 example-maps: $(B)/brk
-	$(B)/brk perturb -q -s $(EXAMPLE_SEED) --bumps 2 \
+	$(B)/brk perturb -q -s 1 --bumps 3 \
+	  examples/aws-small-house/map.yaml examples/house-broken
+	$(B)/brk perturb -q -s 7 --bumps 2 \
 	  examples/tb3-world/map.yaml examples/tb3-world-broken
 
 $(B)/bench/%: bench/%.c $(B)/libbrk.a
