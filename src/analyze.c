@@ -589,9 +589,11 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
          * window with the explained reference cells weighted down, which
          * prefers structure no partition explains yet (a small piece such
          * as a wall junction fits many places of the reference, and the
-         * one it came from is the unexplained one). */
+         * one it came from is the unexplained one). Not when no region
+         * reaches the minimum size: that is the last round, and there
+         * this registration never found one (bench/README.md). */
         if (at.best_rejected && at.windows > 0 &&
-            ew > WINDOW_WEIGHT &&
+            at.best_len >= min_cells && ew > WINDOW_WEIGHT &&
             next_window(ctx, &sd, rep->labels, occ, n_occ, map->width, 1,
                         remaining, min_cells, wmask)) {
             st = try_register(ctx, mk, reference, win_weight, map, wmask,
