@@ -75,7 +75,7 @@ TEST_ENV = BRK_TEST_DATA=$(CURDIR)/tests/data BRK_SHARED_MAPS=$(BRK_SHARED_MAPS)
 
 .PHONY: all lib cli tests check check-python check-matlab \
         check-all install uninstall clean man-lint bench mex mex-octave python \
-        example-maps
+        example-maps fuzz fuzz-regress sanitize
 .DELETE_ON_ERROR:
 
 all: lib cli $(B)/libbrk.pc
@@ -196,6 +196,20 @@ mex-octave: mex
 
 python:
 	$(PYTHON) -m pip install ./bindings/python
+
+# ---- hardening (HARDENING.md) ----
+# fuzz: libFuzzer runs of every harness (clang); fuzz-regress: the corpora
+# and the allocation-failure sweep replayed under ASan + UBSan; sanitize:
+# ASan + UBSan, valgrind and TSan runs of the suites (scripts/sanitize.sh).
+FUZZ_RUNS ?= 100000
+FUZZ_RUNS_ANALYZE ?= 2000
+fuzz:
+	$(MAKE) -C tests/fuzz B=$(abspath $(B))/fuzz FUZZ_RUNS=$(FUZZ_RUNS) \
+	  FUZZ_RUNS_ANALYZE=$(FUZZ_RUNS_ANALYZE) fuzz
+fuzz-regress:
+	$(MAKE) -C tests/fuzz B=$(abspath $(B))/fuzz CC="$(CC)" regress alloc-fail
+sanitize:
+	SANITIZE_DIR=$(abspath $(B))/sanitize CC="$(CC)" sh scripts/sanitize.sh all
 
 # The broken examples, made by the generator from shipped maps with fixed
 # seeds (same bytes every time): house-broken is the README's first command;

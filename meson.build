@@ -145,3 +145,15 @@ cmocka_dep = dependency('cmocka', required: get_option('tests'))
 if cmocka_dep.found()
   subdir('tests')
 endif
+
+# Hardening (HARDENING.md): `meson compile -C BUILD sanitize` (ASan + UBSan,
+# valgrind and TSan runs), `fuzz` (libFuzzer, clang) and `fuzz-regress`
+# (corpora and allocation failures replayed), the same as the Makefile's.
+run_target('sanitize', command: ['sh', files('scripts/sanitize.sh'), 'all'],
+  env: {'SANITIZE_DIR': meson.current_build_dir() / 'sanitize'})
+run_target('fuzz', command: ['make', '-C',
+  meson.current_source_dir() / 'tests/fuzz',
+  'B=' + meson.current_build_dir() / 'fuzz', 'fuzz'])
+run_target('fuzz-regress', command: ['make', '-C',
+  meson.current_source_dir() / 'tests/fuzz',
+  'B=' + meson.current_build_dir() / 'fuzz', 'regress', 'alloc-fail'])

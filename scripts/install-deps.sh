@@ -17,7 +17,7 @@ SUDO=
 PYTHON=${PYTHON:-python3}
 
 pkgs="gcc make pkg-config libpng-dev libcmocka-dev mandoc"
-[ $ci -eq 1 ] && pkgs="$pkgs meson ninja-build clang abigail-tools"
+[ $ci -eq 1 ] && pkgs="$pkgs meson ninja-build clang abigail-tools valgrind"
 if [ -d bindings/matlab ] && [ -z "${BRK_NO_OCTAVE:-}" ]; then
     pkgs="$pkgs octave liboctave-dev"
 fi
