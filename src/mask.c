@@ -54,6 +54,7 @@ struct brki_masker {
     int block;       /* side of the blocks agreement rates are taken in  */
     size_t bw, bh;   /* the map in blocks                               */
     uint32_t *bt, *ba; /* per block: cells of T, agreeing cells of T     */
+    uint8_t *bdec;   /* per block scratch: rate test 0 not yet, 1 met, 2 not */
     double dir_tol;  /* degrees */
     double spacing_m, spacing_r;
 };
@@ -241,6 +242,7 @@ void brki_masker_free(brki_masker *m)
     brki_free(&a, m->cand);
     brki_free(&a, m->bt);
     brki_free(&a, m->ba);
+    brki_free(&a, m->bdec);
     brki_free(&a, m);
 }
 
@@ -308,9 +310,11 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
     m->cand = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->cand);
     m->bt = brki_calloc(a, m->bw * m->bh, sizeof *m->bt);
     m->ba = brki_calloc(a, m->bw * m->bh, sizeof *m->ba);
+    m->bdec = brki_calloc(a, m->bw * m->bh, 1);
     if (!m->rdist || !m->rdir || !m->mdir || !m->flag || !m->occ ||
         !m->occx || !m->occy || !m->occb ||
-        !m->queue || !m->cand || !m->bt || !m->ba)
+        !m->queue || !m->cand || !m->bt || !m->ba ||
+        !m->bdec)
         goto nomem;
     distance_direction(rocc, m->rw, m->rh, wr_r, m->rdist, m->rdir);
     memset(m->mdir, DIR_NONE, m->mw * m->mh);
@@ -390,7 +394,11 @@ static int agrees_xy(const brki_masker *m, size_t cell, double x, double y,
     dr = m->rdir[j];
     if (!p->directions || dm == DIR_NONE || dr == DIR_NONE)
         return 1;
-    diff = fmod((double)dm + p->deg - (double)dr + 360.0, 180.0);
+    /* fmod(v, 180) for v in [181, 720): each subtraction is exact (v and
+     * 180 are multiples of ulp(v)), so this is fmod's value, cheaper */
+    diff = (double)dm + p->deg - (double)dr + 360.0;
+    while (diff >= 180.0)
+        diff -= 180.0;
     if (diff > 90.0)
         diff = 180.0 - diff;
     return diff <= m->dir_tol;
@@ -447,6 +455,7 @@ size_t brki_mask_grow(brki_masker *m, const uint16_t *labels,
      * blocks around theirs reaches RATE_MIN. */
     memset(m->bt, 0, m->bw * m->bh * sizeof *m->bt);
     memset(m->ba, 0, m->bw * m->bh * sizeof *m->ba);
+    memset(m->bdec, 0, m->bw * m->bh);
     for (k = 0; k < m->n_occ; k++) {
         uint32_t i = m->occ[k], b;
         if (labels[i] != BRKI_LABEL_REMAINING)
@@ -462,14 +471,21 @@ size_t brki_mask_grow(brki_masker *m, const uint16_t *labels,
         uint32_t i = m->cand[k];
         long bx = (long)((i % m->mw) / (size_t)m->block);
         long by = (long)(i / m->mw / (size_t)m->block), x, y;
-        size_t nt = 0, na = 0;
+        size_t nt = 0, na = 0, b = (size_t)by * m->bw + (size_t)bx;
+        /* the test depends on the block alone: taken once per block */
+        if (m->bdec[b]) {
+            if (m->bdec[b] == 1)
+                m->flag[i] = 1;
+            continue;
+        }
         for (y = by - 1; y <= by + 1; y++)
             for (x = bx - 1; x <= bx + 1; x++)
                 if (x >= 0 && y >= 0 && x < (long)m->bw && y < (long)m->bh) {
                     nt += m->bt[(size_t)y * m->bw + (size_t)x];
                     na += m->ba[(size_t)y * m->bw + (size_t)x];
                 }
-        if ((double)na >= RATE_MIN * (double)nt)
+        m->bdec[b] = (double)na >= RATE_MIN * (double)nt ? 1 : 2;
+        if (m->bdec[b] == 1)
             m->flag[i] = 1;
     }
     /* Connected components (gaps up to m->gap bridged), in raster order of

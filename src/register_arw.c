@@ -166,6 +166,7 @@ typedef struct bnb {
     int *ox, *oy;      /* offsets of the rotated points (current θ)     */
     ptrdiff_t *off;    /* the same in the padded images: (oy+E) pw + ox+E */
     double th;         /* current rotation                              */
+    double c, sn;      /* its cosine and sine                           */
     long ilo, ihi, jlo, jhi;
     int stop;
 } bnb;
@@ -195,7 +196,7 @@ static void bnb_leaf(bnb *B, long i, long j, double score)
 {
     search *S = B->S;
     const brki_sim *s = S->s;
-    double f = (double)B->lv->f, c = cos(B->th), sn = sin(B->th);
+    double f = (double)B->lv->f, c = B->c, sn = B->sn;
     hyp h;
     h.th = B->th;
     h.ux = c * s->cx - sn * s->cy + f * (double)i;
@@ -262,6 +263,8 @@ static void bnb_rotate(bnb *B, double th)
     double c = cos(th), sn = sin(th), inv = 1.0 / (double)lv->f;
     size_t k;
     B->th = th;
+    B->c = c;
+    B->sn = sn;
     for (k = 0; k < lv->n; k++) {
         double x = (c * lv->px[k] - sn * lv->py[k] + 0.5) * inv;
         double y = (sn * lv->px[k] + c * lv->py[k] + 0.5) * inv;
@@ -291,7 +294,7 @@ static int bnb_range(bnb *B, const hyp *guess, double shift_range)
     B->jlo = -maxy;
     B->jhi = (long)lv->h - 1 - miny;
     if (shift_range > 0 && guess) {
-        double c = cos(B->th), sn = sin(B->th), f = (double)lv->f;
+        double c = B->c, sn = B->sn, f = (double)lv->f;
         double tx = guess->ux - (c * s->cx - sn * s->cy);
         double ty = guess->uy - (sn * s->cx + c * s->cy);
         long a = (long)floor((tx - shift_range) / f);
@@ -589,13 +592,21 @@ static void compass(search *S, hyp *x, double su, double su_min,
                     double (*f)(search *, const hyp *))
 {
     double sth = su / S->s->radius;
+    int last = -1; /* the move just taken at this step, -1 if none */
     x->score = f(S, x);
     while (su >= su_min && S->evals < S->max_evals) {
         hyp best = *x;
-        int m;
+        int m, best_m = -1;
         for (m = 0; m < 6; m++) {
             hyp y = *x;
             double sg = (m & 1) ? -1.0 : 1.0;
+            if (last >= 0 && m == (last ^ 1)) {
+                /* the move back leads to the point just left, which scored
+                 * below x: not evaluated, but counted as if it were so the
+                 * evaluation budget runs out where it always did */
+                S->evals += 1.0;
+                continue;
+            }
             if (m < 2)
                 y.th += sg * sth;
             else if (m < 4)
@@ -603,14 +614,18 @@ static void compass(search *S, hyp *x, double su, double su_min,
             else
                 y.uy += sg * su;
             y.score = f(S, &y);
-            if (y.score > best.score)
+            if (y.score > best.score) {
                 best = y;
+                best_m = m;
+            }
         }
         if (best.score > x->score) {
             *x = best;
+            last = best_m;
         } else {
             su *= 0.5;
             sth *= 0.5;
+            last = -1;
         }
     }
 }
