@@ -69,6 +69,20 @@ brk_status brki_pgm_decode(brk_ctx *ctx, const void *data, size_t size,
                            const brki_classify *c, brk_grid **out,
                            brki_classify_stats *stats);
 
+/* The front ends of brk_grid_read_{png,pgm}{,_mem}: argument checks
+ * (messages name `api`), the file read within brki_image_file_max(), the
+ * default classification, the decoder, and the warnings of a good read. */
+typedef brk_status (*brki_decode_fn)(brk_ctx *ctx, const void *data,
+                                     size_t size, const brki_classify *c,
+                                     brk_grid **out,
+                                     brki_classify_stats *stats);
+brk_status brki_decode_mem(brk_ctx *ctx, const char *api,
+                           brki_decode_fn decode, const void *data,
+                           size_t size, brk_grid **out);
+brk_status brki_decode_file(brk_ctx *ctx, const char *api,
+                            brki_decode_fn decode, const char *path,
+                            brk_grid **out);
+
 /* The map_server YAML reader on text in memory (brk_grid_read_yaml reads
  * the file and calls it; the fuzz harness calls it directly). `name` names
  * the YAML in messages; a relative image path is looked up in `dir` (NULL

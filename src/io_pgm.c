@@ -216,51 +216,14 @@ brk_status brki_pgm_decode(brk_ctx *ctx, const void *data, size_t size,
 brk_status brk_grid_read_pgm_mem(brk_ctx *ctx, const void *data, size_t size,
                                  brk_grid **out)
 {
-    brki_classify c;
-    brki_classify_stats stats;
-    brk_status st;
-    if (!out)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
-                          "brk_grid_read_pgm_mem: out is NULL");
-    *out = NULL;
-    if (!ctx)
-        return BRK_E_INVALID_ARGUMENT;
-    if (!data)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
-                          "brk_grid_read_pgm_mem: data is NULL");
-    brki_classify_default(ctx, &c, "<memory>");
-    st = brki_pgm_decode(ctx, data, size, &c, out, &stats);
-    if (st == BRK_OK)
-        brki_classify_warn(ctx, &c, &stats);
-    return st;
+    return brki_decode_mem(ctx, "brk_grid_read_pgm_mem", brki_pgm_decode,
+                           data, size, out);
 }
 
 brk_status brk_grid_read_pgm(brk_ctx *ctx, const char *path, brk_grid **out)
 {
-    brki_classify c;
-    brki_classify_stats stats;
-    brk_status st;
-    uint8_t *data;
-    size_t size;
-    if (!out)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
-                          "brk_grid_read_pgm: out is NULL");
-    *out = NULL;
-    if (!ctx)
-        return BRK_E_INVALID_ARGUMENT;
-    if (!path)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
-                          "brk_grid_read_pgm: path is NULL");
-    st = brki_read_file_max(ctx, path, brki_image_file_max(ctx), &data,
-                            &size);
-    if (st != BRK_OK)
-        return st;
-    brki_classify_default(ctx, &c, path);
-    st = brki_pgm_decode(ctx, data, size, &c, out, &stats);
-    brki_free(&ctx->alloc, data);
-    if (st == BRK_OK)
-        brki_classify_warn(ctx, &c, &stats);
-    return st;
+    return brki_decode_file(ctx, "brk_grid_read_pgm", brki_pgm_decode, path,
+                            out);
 }
 
 brk_status brk_grid_write_pgm(brk_ctx *ctx, const brk_grid *grid,

@@ -393,54 +393,21 @@ brk_status brki_png_encode(brk_ctx *ctx, brki_out *o, const void *pixels,
 brk_status brk_grid_read_png_mem(brk_ctx *ctx, const void *data, size_t size,
                                  brk_grid **out)
 {
-    brki_classify c;
-    brki_classify_stats stats;
-    brk_status st;
-    if (!out)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
-                          "brk_grid_read_png_mem: out is NULL");
-    *out = NULL;
-    if (!ctx)
-        return BRK_E_INVALID_ARGUMENT;
-    if (!data)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
-                          "brk_grid_read_png_mem: data is NULL");
-    brki_classify_default(ctx, &c, "<memory>");
-    st = brki_png_decode(ctx, data, size, &c, out, &stats);
-    if (st == BRK_OK)
-        brki_classify_warn(ctx, &c, &stats);
-    return st;
+    return brki_decode_mem(ctx, "brk_grid_read_png_mem", brki_png_decode,
+                           data, size, out);
 }
 
 brk_status brk_grid_read_png(brk_ctx *ctx, const char *path, brk_grid **out)
 {
-    brki_classify c;
-    brki_classify_stats stats;
-    brk_status st;
-    uint8_t *data = NULL;
-    size_t size = 0;
-    if (!out)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
-                          "brk_grid_read_png: out is NULL");
-    *out = NULL;
-    if (!ctx)
-        return BRK_E_INVALID_ARGUMENT;
-    if (!path)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
-                          "brk_grid_read_png: path is NULL");
 #if !defined(BRK_HAVE_PNG)
-    return no_png(ctx, path);
+    /* Refused before the file is read, whatever it holds. */
+    if (out)
+        *out = NULL;
+    if (ctx && path && out)
+        return no_png(ctx, path);
 #endif
-    st = brki_read_file_max(ctx, path, brki_image_file_max(ctx), &data,
-                            &size);
-    if (st != BRK_OK)
-        return st;
-    brki_classify_default(ctx, &c, path);
-    st = brki_png_decode(ctx, data, size, &c, out, &stats);
-    brki_free(&ctx->alloc, data);
-    if (st == BRK_OK)
-        brki_classify_warn(ctx, &c, &stats);
-    return st;
+    return brki_decode_file(ctx, "brk_grid_read_png", brki_png_decode, path,
+                            out);
 }
 
 brk_status brk_grid_write_png(brk_ctx *ctx, const brk_grid *grid,

@@ -181,6 +181,60 @@ void brki_classify_warn(brk_ctx *ctx, const brki_classify *c,
              c->name, stats->grey205, ft);
 }
 
+static brk_status decode(brk_ctx *ctx, brki_decode_fn fn, const void *data,
+                         size_t size, const char *name, brk_grid **out)
+{
+    brki_classify c;
+    brki_classify_stats stats;
+    brk_status st;
+    brki_classify_default(ctx, &c, name);
+    st = fn(ctx, data, size, &c, out, &stats);
+    if (st == BRK_OK)
+        brki_classify_warn(ctx, &c, &stats);
+    return st;
+}
+
+brk_status brki_decode_mem(brk_ctx *ctx, const char *api,
+                           brki_decode_fn fn, const void *data, size_t size,
+                           brk_grid **out)
+{
+    if (!out)
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT, "%s: out is NULL",
+                          api);
+    *out = NULL;
+    if (!ctx)
+        return BRK_E_INVALID_ARGUMENT;
+    if (!data)
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT, "%s: data is NULL",
+                          api);
+    return decode(ctx, fn, data, size, "<memory>", out);
+}
+
+brk_status brki_decode_file(brk_ctx *ctx, const char *api,
+                            brki_decode_fn fn, const char *path,
+                            brk_grid **out)
+{
+    brk_status st;
+    uint8_t *data = NULL;
+    size_t size = 0;
+    if (!out)
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT, "%s: out is NULL",
+                          api);
+    *out = NULL;
+    if (!ctx)
+        return BRK_E_INVALID_ARGUMENT;
+    if (!path)
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT, "%s: path is NULL",
+                          api);
+    st = brki_read_file_max(ctx, path, brki_image_file_max(ctx), &data,
+                            &size);
+    if (st != BRK_OK)
+        return st;
+    st = decode(ctx, fn, data, size, path, out);
+    brki_free(&ctx->alloc, data);
+    return st;
+}
+
 brk_status brk_grid_read(brk_ctx *ctx, const char *path, brk_grid **out)
 {
     uint8_t head[8];
