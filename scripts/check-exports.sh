@@ -57,7 +57,7 @@ for lib in "$@"; do
         echo "check-exports: $lib: symbols outside a LIBBRK_ node: $unversioned" >&2
         status=1
     fi
-    if nm -D --defined-only "$lib" | awk '{print $3}' | grep -q '^brki_'; then
+    if nm -D --defined-only "$lib" | awk '{print $3}' | grep '^brki_' >/dev/null; then
         echo "check-exports: $lib exports internal brki_* symbols" >&2
         status=1
     fi

@@ -36,7 +36,7 @@ fi
 
 missing=
 for p in $pkgs; do
-    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'ok installed' ||
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep 'ok installed' >/dev/null ||
         missing="$missing $p"
 done
 if [ -n "$missing" ]; then
