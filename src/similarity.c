@@ -790,34 +790,16 @@ void brki_sim_eval(const brki_sim *s, const brk_pose2 *pose,
 {
     brki_sim_eval_thin(s, pose, 1, 1, t);
 }
-
-void brki_sim_eval_thin(const brki_sim *s, const brk_pose2 *pose,
-                        size_t mstride, size_t rstride, brki_sim_terms *t)
+/* The buckets of reference cells that can lie within dist_max of the map
+ * under `pose` (c, sn its cosine and sine): the map's box turned and
+ * shifted, grown by 1.5 dist_max + 1. 0 when no bucket meets it. */
+static int near_buckets(const brki_sim *s, double c, double sn,
+                        const brk_pose2 *pose, long *bx0, long *by0,
+                        long *bx1, long *by1)
 {
-    double c = cos(pose->theta), sn = sin(pose->theta);
-    double tx = pose->tx + 0.5, ty = pose->ty + 0.5;
-    double W = (double)s->rw, H = (double)s->rh;
-    double d_map = 0, d_ref = 0, agr = 0, dis = 0;
-    size_t i, ov = 0, inl = 0;
     double xs[4], ys[4], minx = 1e300, maxx = -1e300, miny = 1e300,
-           maxy = -1e300, ext;
-    long bx0, bx1, by0, by1, bx, by;
-    for (i = 0; i < s->n0; i += mstride) {
-        double gx = c * s->mx[i] - sn * s->my[i] + tx;
-        double gy = sn * s->mx[i] + c * s->my[i] + ty;
-        if (gx >= 0.0 && gy >= 0.0 && gx < W && gy < H) {
-            size_t k = (size_t)gy * s->rw + (size_t)gx;
-            uint8_t fl = s->rflag[k];
-            d_map += s->cost[k];
-            agr += s->agrw[k];
-            dis += (fl & BRKI_SIM_FREE) ? 1.0 : 0.0;
-            ov += (fl & BRKI_SIM_KNOWN) != 0;
-            inl += (fl & BRKI_SIM_INLIER) != 0;
-        } else {
-            d_map += s->dist_max;
-        }
-    }
-    /* R cells near the transformed map: buckets that meet its box. */
+           maxy = -1e300, ext, W = (double)s->rw, H = (double)s->rh;
+    int i;
     xs[0] = s->bx0; ys[0] = s->by0;
     xs[1] = s->bx1; ys[1] = s->by0;
     xs[2] = s->bx0; ys[2] = s->by1;
@@ -835,14 +817,45 @@ void brki_sim_eval_thin(const brki_sim *s, const brk_pose2 *pose,
     miny -= ext;
     maxx += ext;
     maxy += ext;
-    if (maxx >= 0 && maxy >= 0 && minx < W && miny < H) {
+    if (!(maxx >= 0 && maxy >= 0 && minx < W && miny < H))
+        return 0;
+    *bx0 = minx < 0 ? 0 : (long)(minx / BRKI_SIM_BUCKET);
+    *by0 = miny < 0 ? 0 : (long)(miny / BRKI_SIM_BUCKET);
+    *bx1 = maxx >= W ? (long)s->bw - 1 : (long)(maxx / BRKI_SIM_BUCKET);
+    *by1 = maxy >= H ? (long)s->bh - 1 : (long)(maxy / BRKI_SIM_BUCKET);
+    return 1;
+}
+
+
+void brki_sim_eval_thin(const brki_sim *s, const brk_pose2 *pose,
+                        size_t mstride, size_t rstride, brki_sim_terms *t)
+{
+    double c = cos(pose->theta), sn = sin(pose->theta);
+    double tx = pose->tx + 0.5, ty = pose->ty + 0.5;
+    double W = (double)s->rw, H = (double)s->rh;
+    double d_map = 0, d_ref = 0, agr = 0, dis = 0;
+    size_t i, ov = 0, inl = 0;
+    long bx0, bx1, by0, by1, bx, by;
+    for (i = 0; i < s->n0; i += mstride) {
+        double gx = c * s->mx[i] - sn * s->my[i] + tx;
+        double gy = sn * s->mx[i] + c * s->my[i] + ty;
+        if (gx >= 0.0 && gy >= 0.0 && gx < W && gy < H) {
+            size_t k = (size_t)gy * s->rw + (size_t)gx;
+            uint8_t fl = s->rflag[k];
+            d_map += s->cost[k];
+            agr += s->agrw[k];
+            dis += (fl & BRKI_SIM_FREE) ? 1.0 : 0.0;
+            ov += (fl & BRKI_SIM_KNOWN) != 0;
+            inl += (fl & BRKI_SIM_INLIER) != 0;
+        } else {
+            d_map += s->dist_max;
+        }
+    }
+    /* R cells near the transformed map: buckets that meet its box. */
+    if (near_buckets(s, c, sn, pose, &bx0, &by0, &bx1, &by1)) {
         double MW = (double)s->mdw, MH = (double)s->mdh;
         double ox = (double)s->mdx0, oy = (double)s->mdy0;
         uint32_t dmax = (uint32_t)s->dist_max;
-        bx0 = minx < 0 ? 0 : (long)(minx / BRKI_SIM_BUCKET);
-        by0 = miny < 0 ? 0 : (long)(miny / BRKI_SIM_BUCKET);
-        bx1 = maxx >= W ? (long)s->bw - 1 : (long)(maxx / BRKI_SIM_BUCKET);
-        by1 = maxy >= H ? (long)s->bh - 1 : (long)(maxy / BRKI_SIM_BUCKET);
         for (by = by0; by <= by1; by++)
             for (bx = bx0; bx <= bx1; bx++) {
                 size_t b = (size_t)by * s->bw + (size_t)bx, k;
@@ -932,8 +945,6 @@ double brki_sim_eval_smooth(const brki_sim *s, const brk_pose2 *pose,
 {
     double c = cos(pose->theta), sn = sin(pose->theta);
     double sum = 0.0, dref = 0.0, dm = s->dist_max;
-    double xs[4], ys[4], minx = 1e300, maxx = -1e300, miny = 1e300,
-           maxy = -1e300, ext, W = (double)s->rw, H = (double)s->rh;
     size_t i;
     long bx0, bx1, by0, by1, bx, by;
     const float *v = s->lv[0].v;
@@ -942,29 +953,8 @@ double brki_sim_eval_smooth(const brki_sim *s, const brk_pose2 *pose,
         double gy = sn * s->mx[i] + c * s->my[i] + pose->ty;
         sum += bilinear(v, s->rw, s->rh, gx, gy, -dm);
     }
-    xs[0] = s->bx0; ys[0] = s->by0;
-    xs[1] = s->bx1; ys[1] = s->by0;
-    xs[2] = s->bx0; ys[2] = s->by1;
-    xs[3] = s->bx1; ys[3] = s->by1;
-    for (i = 0; i < 4; i++) {
-        double gx = c * xs[i] - sn * ys[i] + pose->tx;
-        double gy = sn * xs[i] + c * ys[i] + pose->ty;
-        if (gx < minx) minx = gx;
-        if (gx > maxx) maxx = gx;
-        if (gy < miny) miny = gy;
-        if (gy > maxy) maxy = gy;
-    }
-    ext = dm * 1.5 + 1.0;
-    minx -= ext;
-    miny -= ext;
-    maxx += ext;
-    maxy += ext;
-    if (maxx >= 0 && maxy >= 0 && minx < W && miny < H) {
+    if (near_buckets(s, c, sn, pose, &bx0, &by0, &bx1, &by1)) {
         double ox = (double)s->mdx0, oy = (double)s->mdy0;
-        bx0 = minx < 0 ? 0 : (long)(minx / BRKI_SIM_BUCKET);
-        by0 = miny < 0 ? 0 : (long)(miny / BRKI_SIM_BUCKET);
-        bx1 = maxx >= W ? (long)s->bw - 1 : (long)(maxx / BRKI_SIM_BUCKET);
-        by1 = maxy >= H ? (long)s->bh - 1 : (long)(maxy / BRKI_SIM_BUCKET);
         for (by = by0; by <= by1; by++)
             for (bx = bx0; bx <= bx1; bx++) {
                 size_t b = (size_t)by * s->bw + (size_t)bx, k;
