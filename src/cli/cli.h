@@ -31,6 +31,10 @@ int cli_usage(const char *command, const char *fmt, ...)
     __attribute__((format(printf, 2, 3)))
 #endif
     ;
+/* The usage error for what getopt_long returned as ':' (a missing value)
+ * or '?' (an unknown option), short or long; returns CLI_USAGE. */
+int cli_bad_option(const char *command, int ch, char **argv);
+
 /* Reports a library failure on FILE: "brk: FILE: <last error or strerror>".
  * Returns CLI_FAIL. */
 int cli_fail(brk_ctx *ctx, const char *file, brk_status st);

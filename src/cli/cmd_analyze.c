@@ -422,14 +422,9 @@ int cmd_analyze(int argc, char **argv)
             params[np++] = optarg;
             break;
         case ':':
-            free(params);
-            return cli_usage("analyze", "option -%c needs a value", optopt);
         default:
             free(params);
-            if (optopt)
-                return cli_usage("analyze", "unknown option -%c", optopt);
-            return cli_usage("analyze", "unknown option '%s'",
-                             argv[optind - 1]);
+            return cli_bad_option("analyze", ch, argv);
         }
     }
     if (argc - optind != 2) {

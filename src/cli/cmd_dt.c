@@ -72,13 +72,9 @@ int cmd_dt(int argc, char **argv)
             params[np++] = optarg;
             break;
         case ':':
-            free(params);
-            return cli_usage("dt", "option -%c needs a value", optopt);
         default:
             free(params);
-            if (optopt)
-                return cli_usage("dt", "unknown option -%c", optopt);
-            return cli_usage("dt", "unknown option '%s'", argv[optind - 1]);
+            return cli_bad_option("dt", ch, argv);
         }
     }
     if (argc - optind != 1) {

@@ -156,14 +156,9 @@ int cmd_info(int argc, char **argv)
             params[np++] = optarg;
             break;
         case ':':
-            free(params);
-            return cli_usage("info", "option -%c needs a value", optopt);
         default:
             free(params);
-            if (optopt)
-                return cli_usage("info", "unknown option -%c", optopt);
-            return cli_usage("info", "unknown option '%s'",
-                             argv[optind - 1]);
+            return cli_bad_option("info", ch, argv);
         }
     }
     if (argc - optind != 1) {

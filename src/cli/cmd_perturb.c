@@ -314,11 +314,8 @@ int cmd_perturb(int argc, char **argv)
                                  optarg);
             break;
         case ':':
-            return cli_usage("perturb", "option '%s' needs a value",
-                             argv[optind - 1]);
         case '?':
-            return cli_usage("perturb", "unknown option '%s'",
-                             argv[optind - 1]);
+            return cli_bad_option("perturb", c, argv);
         default:
             for (i = 0; i < N_OPTION_PARAMS; i++)
                 if (option_params[i].opt == c)

@@ -202,18 +202,9 @@ int cmd_register(int argc, char **argv)
             params[np++] = optarg;
             break;
         case ':':
-            free(params);
-            if (optopt)
-                return cli_usage("register", "option -%c needs a value",
-                                 optopt);
-            return cli_usage("register", "option '%s' needs a value",
-                             argv[optind - 1]);
         default:
             free(params);
-            if (optopt)
-                return cli_usage("register", "unknown option -%c", optopt);
-            return cli_usage("register", "unknown option '%s'",
-                             argv[optind - 1]);
+            return cli_bad_option("register", ch, argv);
         }
     }
     if (argc - optind != 2) {

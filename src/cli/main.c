@@ -57,6 +57,19 @@ int cli_usage(const char *command, const char *fmt, ...)
     return CLI_USAGE;
 }
 
+int cli_bad_option(const char *command, int ch, char **argv)
+{
+    if (ch == ':') {
+        if (optopt)
+            return cli_usage(command, "option -%c needs a value", optopt);
+        return cli_usage(command, "option '%s' needs a value",
+                         argv[optind - 1]);
+    }
+    if (optopt)
+        return cli_usage(command, "unknown option -%c", optopt);
+    return cli_usage(command, "unknown option '%s'", argv[optind - 1]);
+}
+
 int cli_fail(brk_ctx *ctx, const char *file, brk_status st)
 {
     const char *msg = ctx ? brk_ctx_last_error(ctx) : "";
