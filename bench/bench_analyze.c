@@ -11,6 +11,9 @@
  *     -T            only the targets: the 1000^2 building of the default
  *                   table with n = 5, and 2000 x 2700 with n = 3
  *     -v            the library's log (debug included) on stderr
+ *     -w DIR        also write each case as DIR/<case>-ref.yaml,
+ *                   DIR/<case>-map.yaml (images beside) and
+ *                   DIR/<case>-truth.json, for `brk analyze`
  *
  * Prints one row per case (size, bumps, true and found n_BN, largest error
  * of a partition size in points, unassigned share, occupied cells, seconds
@@ -124,6 +127,37 @@ static int cmp_desc(const void *a, const void *b)
     return x < y ? 1 : x > y ? -1 : 0;
 }
 
+static const char *write_dir; /* -w */
+
+static void write_case(brk_ctx *ctx, const brk_scenario *sc, size_t side,
+                       size_t bumps, uint64_t seed)
+{
+    char path[4096];
+    snprintf(path, sizeof path, "%s/%zu-n%zu-s%llu-ref.yaml", write_dir,
+             side, bumps, (unsigned long long)seed);
+    if (brk_grid_write_yaml(ctx, brk_scenario_reference(sc), path, NULL) !=
+        BRK_OK)
+        fprintf(stderr, "write: %s\n", brk_ctx_last_error(ctx));
+    snprintf(path, sizeof path, "%s/%zu-n%zu-s%llu-map.yaml", write_dir,
+             side, bumps, (unsigned long long)seed);
+    if (brk_grid_write_yaml(ctx, brk_scenario_map(sc), path, NULL) != BRK_OK)
+        fprintf(stderr, "write: %s\n", brk_ctx_last_error(ctx));
+    snprintf(path, sizeof path, "%s/%zu-n%zu-s%llu-truth.json", write_dir,
+             side, bumps, (unsigned long long)seed);
+    {
+        size_t n = brk_scenario_json(sc, NULL, 0);
+        char *buf = malloc(n + 1);
+        FILE *f = fopen(path, "w");
+        if (buf && f) {
+            brk_scenario_json(sc, buf, n + 1);
+            fputs(buf, f);
+        }
+        if (!buf || !f || fclose(f) != 0)
+            fprintf(stderr, "write: %s failed\n", path);
+        free(buf);
+    }
+}
+
 static int run_case(brk_ctx *ctx, const brk_grid *env, size_t bumps,
                     uint64_t seed, row *r)
 {
@@ -137,6 +171,8 @@ static int run_case(brk_ctx *ctx, const brk_grid *env, size_t bumps,
         fprintf(stderr, "perturb: %s\n", brk_ctx_last_error(ctx));
         return -1;
     }
+    if (write_dir)
+        write_case(ctx, sc, r->side, bumps, seed);
     t0 = now();
     c0 = cpu_now();
     if (brk_analyze(ctx, brk_scenario_reference(sc), brk_scenario_map(sc),
@@ -198,6 +234,8 @@ int main(int argc, char **argv)
             targets = 1;
         else if (strcmp(argv[i], "-v") == 0)
             verbose = 1;
+        else if (strcmp(argv[i], "-w") == 0 && i + 1 < (size_t)argc)
+            write_dir = argv[++i];
         else if (strcmp(argv[i], "-z") == 0 && i + 1 < (size_t)argc) {
             char *p = argv[++i];
             nsides = 0;
@@ -208,7 +246,7 @@ int main(int argc, char **argv)
             }
         } else {
             fprintf(stderr, "usage: bench_analyze [-s SEEDS] [-z SIDES] "
-                            "[-n MAXBUMPS] [-q] [-T] [-v]\n");
+                            "[-n MAXBUMPS] [-q] [-T] [-v] [-w DIR]\n");
             return 2;
         }
     }

@@ -151,6 +151,9 @@ typedef struct attempt {
     brki_sim_cache *win_cache; /* the same for the windows' win_weight  */
     double *reg_time; /* seconds spent registering, whole run */
     size_t *reg_calls;
+    const uint32_t *occ; /* the map's occupied cells, raster order */
+    size_t n_occ;
+    uint32_t *cells;     /* room for n_occ: the cells of a mask       */
 } attempt;
 
 /* Whether a region of len cells from a registration that was (not)
@@ -179,9 +182,19 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
 {
     brk_registration *reg = NULL;
     double t0 = brki_now();
-    brk_status st = brki_register_arw_cached(ctx, reference, ref_weight, map,
-                                             mask, NULL, cache, &reg);
-    size_t nh, h;
+    brki_map_part part;
+    brk_status st;
+    size_t nh, h, k;
+    /* the mask's cells, listed: T and its windows are a small share of a
+     * large map, which the registration then need not scan */
+    part.mask = mask;
+    part.cells = at->cells;
+    part.ncells = 0;
+    for (k = 0; k < at->n_occ; k++)
+        if (mask[at->occ[k]])
+            at->cells[part.ncells++] = at->occ[k];
+    st = brki_register_arw_cached(ctx, reference, ref_weight, map, &part,
+                                  NULL, cache, &reg);
     *at->reg_time += brki_now() - t0;
     (*at->reg_calls)++;
     if (st == BRK_E_EMPTY)
@@ -444,7 +457,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     uint8_t *win_weight = NULL; /* for windows: explained cells lowered */
     seeder sd;
     brki_sim_cache cache, win_cache;
-    uint32_t *region = NULL, *best_region = NULL;
+    uint32_t *region = NULL, *best_region = NULL, *cells = NULL;
     brk_pose2 *poses = NULL;
     const uint32_t *occ;
     size_t n_occ, n_ref, remaining, min_cells, k;
@@ -509,10 +522,11 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     win_weight = brki_malloc(&ctx->alloc, reference->width * reference->height);
     region = brki_alloc_n(&ctx->alloc, n_occ, sizeof *region);
     best_region = brki_alloc_n(&ctx->alloc, n_occ, sizeof *best_region);
+    cells = brki_alloc_n(&ctx->alloc, n_occ, sizeof *cells);
     max_parts = (size_t)brki_param(ctx, BRKI_P_MAX_PARTITIONS);
     poses = brki_alloc_n(&ctx->alloc, max_parts, sizeof *poses);
     if (!tmask || !ref_weight || !win_weight || !region || !best_region ||
-        !poses ||
+        !poses || !cells ||
         !wmask || !sd.count || !sd.taken || !sd.used) {
         st = brki_error(ctx, BRK_E_NO_MEMORY,
                         "brk_analyze: out of memory for a %zu x %zu map",
@@ -554,6 +568,9 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         at.reg_calls = &reg_calls;
         at.region = region;
         at.best_region = best_region;
+        at.occ = occ;
+        at.n_occ = n_occ;
+        at.cells = cells;
         at.best_score = NAN;
         at.confidence = NAN;
         /* T as a whole first; when no hypothesis of that grows a region of
@@ -690,6 +707,7 @@ done:
     brki_free(&ctx->alloc, win_weight);
     brki_free(&ctx->alloc, region);
     brki_free(&ctx->alloc, best_region);
+    brki_free(&ctx->alloc, cells);
     brki_free(&ctx->alloc, poses);
     brki_masker_free(mk);
     brki_sim_cache_free(&cache);

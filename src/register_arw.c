@@ -673,12 +673,24 @@ static int choose_level(const brki_sim *s, int levels_param, int have)
     return g;
 }
 
-static int occupied_bbox(const brk_grid *map, const uint8_t *mask,
+static int occupied_bbox(const brk_grid *map, const brki_map_part *part,
                          double *diag)
 {
-    size_t x, y, x0 = (size_t)-1, y0 = (size_t)-1, x1 = 0, y1 = 0;
+    size_t x, y, x0 = (size_t)-1, y0 = (size_t)-1, x1 = 0, y1 = 0, k;
+    const uint8_t *mask = part->mask;
     int any = 0;
-    for (y = 0; y < map->height; y++) {
+    for (k = 0; part->cells && k < part->ncells; k++) {
+        x = part->cells[k] % map->width;
+        y = part->cells[k] / map->width;
+        if (y < map->height && brki_occupied(map, x, y)) {
+            any = 1;
+            if (x < x0) x0 = x;
+            if (x > x1) x1 = x;
+            if (y < y0) y0 = y;
+            if (y > y1) y1 = y;
+        }
+    }
+    for (y = 0; !part->cells && y < map->height; y++) {
         const uint8_t *mrow = mask ? mask + y * map->width : NULL;
         for (x = 0; x < map->width; x++) {
             if (mrow && !mrow[x] &&
@@ -706,18 +718,23 @@ brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
                                    const brk_pose2 *initial,
                                    brk_registration **out)
 {
-    return brki_register_arw_cached(ctx, reference, ref_weight, map,
-                                    map_mask, initial, NULL, out);
+    brki_map_part part;
+    part.mask = map_mask;
+    part.cells = NULL;
+    part.ncells = 0;
+    return brki_register_arw_cached(ctx, reference, ref_weight, map, &part,
+                                    initial, NULL, out);
 }
 
 brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
                                     const uint8_t *ref_weight,
                                     const brk_grid *map,
-                                    const uint8_t *map_mask,
+                                    const brki_map_part *part,
                                     const brk_pose2 *initial,
                                     brki_sim_cache *cache,
                                     brk_registration **out)
 {
+    const uint8_t *map_mask = part->mask;
     brki_sim sim;
     search S;
     brk_status st;
@@ -752,10 +769,10 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
                           "brk_register_arw: the reference has %g m per "
                           "cell, the map %g m per cell; resample one first",
                           rr, mr);
-    if (!occupied_bbox(map, map_mask, &diag))
+    if (!occupied_bbox(map, part, &diag))
         return brki_error(ctx, BRK_E_EMPTY,
                           "brk_register_arw: the map has no occupied cell%s",
-                          map_mask ? " inside map_mask" : "");
+                          map_mask || part->cells ? " inside map_mask" : "");
     levels = (int)brki_param(ctx, BRKI_P_LEVELS);
     if (levels <= 0) {
         levels = 1;
@@ -764,7 +781,7 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
             levels++;
     }
     st = brki_sim_init_cached(ctx, &sim, cache, reference, ref_weight, map,
-                              map_mask, levels);
+                              part, levels);
     if (st != BRK_OK)
         return st;
 

@@ -143,7 +143,8 @@ void brki_sim_free(brki_sim *s)
     }
     brki_free(a, s->mx);
     brki_free(a, s->my);
-    brki_free(a, s->mdt);
+    if (!s->mdt_borrowed)
+        brki_free(a, s->mdt);
     memset(s, 0, sizeof *s);
 }
 
@@ -454,14 +455,41 @@ done:
     return st;
 }
 
+/* Frees the reference side, keeps the scratch. */
+static void cache_drop_ref(brki_sim_cache *c)
+{
+    if (c->alloc)
+        brki_free(c->alloc, c->weight);
+    c->weight = NULL;
+    brki_sim_free(&c->ref);
+    c->grid = NULL;
+    c->valid = 0;
+}
+
 void brki_sim_cache_free(brki_sim_cache *c)
 {
     if (!c)
         return;
-    if (c->alloc)
-        brki_free(c->alloc, c->weight);
-    brki_sim_free(&c->ref);
+    cache_drop_ref(c);
+    if (c->alloc) {
+        brki_free(c->alloc, c->mdt);
+        brki_free(c->alloc, c->part);
+    }
     memset(c, 0, sizeof *c);
+}
+
+/* Scratch of at least n elements of size sz in *buf (capacity *cap):
+ * kept when large enough, else replaced (contents lost). zero: a new
+ * buffer is zeroed. */
+static void *cache_scratch(const brk_allocator *a, void **buf, size_t *cap,
+                           size_t n, size_t sz, int zero)
+{
+    if (*buf && *cap >= n)
+        return *buf;
+    brki_free(a, *buf);
+    *buf = zero ? brki_calloc(a, n ? n : 1, sz) : brki_alloc_n(a, n ? n : 1, sz);
+    *cap = *buf ? n : 0;
+    return *buf;
 }
 
 /* Whether the cache holds the reference side for these inputs. */
@@ -484,7 +512,10 @@ static brk_status cache_build(brk_ctx *ctx, brki_sim_cache *c,
 {
     brk_status st;
     size_t n = ref->width * ref->height;
-    brki_sim_cache_free(c);
+    cache_drop_ref(c);
+    if (c->alloc && c->alloc != &ctx->alloc) { /* another context's */
+        brki_sim_cache_free(c);
+    }
     c->alloc = &ctx->alloc;
     c->ref.alloc = &ctx->alloc;
     c->ref.dist_max = brki_param(ctx, BRKI_P_DIST_MAX);
@@ -498,7 +529,7 @@ static brk_status cache_build(brk_ctx *ctx, brki_sim_cache *c,
     }
     st = ref_init(ctx, &c->ref, ref, ref_weight, BRKI_SIM_MAX_LEVELS);
     if (st != BRK_OK) {
-        brki_sim_cache_free(c);
+        cache_drop_ref(c);
         return st;
     }
     c->grid = ref;
@@ -543,7 +574,11 @@ brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
                          const uint8_t *ref_weight, const brk_grid *map,
                          const uint8_t *map_mask, int levels)
 {
-    return brki_sim_init_cached(ctx, s, NULL, ref, ref_weight, map, map_mask,
+    brki_map_part part;
+    part.mask = map_mask;
+    part.cells = NULL;
+    part.ncells = 0;
+    return brki_sim_init_cached(ctx, s, NULL, ref, ref_weight, map, &part,
                                 levels);
 }
 
@@ -551,9 +586,13 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
                                 brki_sim_cache *cache, const brk_grid *ref,
                                 const uint8_t *ref_weight,
                                 const brk_grid *map,
-                                const uint8_t *map_mask, int levels)
+                                const brki_map_part *part, int levels)
 {
     const brk_allocator *a = &ctx->alloc;
+    const uint8_t *map_mask = part ? part->mask : NULL;
+    const uint32_t *cells = part ? part->cells : NULL;
+    size_t ncells = cells ? part->ncells : 0, k;
+    int wv_borrowed = 0;
     size_t x, y, i;
     uint8_t *wv = NULL, *rowbuf = NULL, *iso = NULL;
     double *cpx = NULL, *cpy = NULL;
@@ -577,7 +616,18 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
                         "memory");
         goto done;
     }
-    for (y = 0; y < s->mh; y++) {
+    for (k = 0; k < ncells; k++) {
+        x = cells[k] % s->mw;
+        y = cells[k] / s->mw;
+        if (y < s->mh && brki_occupied(map, x, y)) {
+            s->n0++;
+            if (x < x0) x0 = x;
+            if (x > x1) x1 = x;
+            if (y < y0) y0 = y;
+            if (y > y1) y1 = y;
+        }
+    }
+    for (y = 0; !cells && y < s->mh; y++) {
         const uint8_t *mrow = map_mask ? map_mask + y * s->mw : NULL;
         const uint8_t *row;
         size_t xs = mrow ? brki_next_set(mrow, 0, s->mw) : 0;
@@ -600,7 +650,7 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
     if (s->n0 == 0) {
         st = brki_error(ctx, BRK_E_EMPTY,
                         "brk_register_arw: the map has no occupied cell%s",
-                        map_mask ? " inside map_mask" : "");
+                        map_mask || cells ? " inside map_mask" : "");
         goto done;
     }
     D = (size_t)s->dist_max + 1;
@@ -610,15 +660,39 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
     s->mdh = (y1 + D < s->mh ? y1 + D + 1 : s->mh) - s->mdy0;
     s->mx = brki_alloc_n(a, s->n0, sizeof *s->mx);
     s->my = brki_alloc_n(a, s->n0, sizeof *s->my);
-    s->mdt = brki_alloc_n(a, s->mdw * s->mdh, sizeof *s->mdt);
-    wv = brki_calloc(a, s->mdw * s->mdh, 1);
+    if (cache) {
+        if (cache->alloc && cache->alloc != a)
+            brki_sim_cache_free(cache); /* another context's */
+        cache->alloc = a;
+        s->mdt = cache_scratch(a, (void **)&cache->mdt, &cache->mdt_cap,
+                               s->mdw * s->mdh, sizeof *s->mdt, 0);
+        s->mdt_borrowed = s->mdt != NULL;
+        wv = cache_scratch(a, (void **)&cache->part, &cache->part_cap,
+                           s->mdw * s->mdh, 1, 1);
+        wv_borrowed = wv != NULL;
+    } else {
+        s->mdt = brki_alloc_n(a, s->mdw * s->mdh, sizeof *s->mdt);
+        wv = brki_calloc(a, s->mdw * s->mdh, 1);
+    }
     if (!s->mx || !s->my || !s->mdt || !wv) {
         st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out of "
                         "memory (%zu x %zu map)", s->mw, s->mh);
         goto done;
     }
     i = 0;
-    for (y = y0; y <= y1; y++) {
+    for (k = 0; k < ncells; k++) {
+        x = cells[k] % s->mw;
+        y = cells[k] / s->mw;
+        if (y < s->mh && brki_occupied(map, x, y)) {
+            s->mx[i] = (double)x;
+            s->my[i] = (double)y;
+            i++;
+            sx += (double)x;
+            sy += (double)y;
+            wv[(y - s->mdy0) * s->mdw + (x - s->mdx0)] = 1;
+        }
+    }
+    for (y = y0; !cells && y <= y1; y++) {
         const uint8_t *mrow = map_mask ? map_mask + y * s->mw : NULL;
         const uint8_t *row;
         size_t xs = mrow ? brki_next_set(mrow, x0, x1 + 1) : x0;
@@ -681,7 +755,13 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
         if (2 * niso > s->n0)
             memset(iso, 0, s->n0);
     }
-    brki_free(a, wv);
+    if (wv_borrowed) { /* the scratch goes back zeroed */
+        for (i = 0; i < s->n0; i++)
+            wv[((size_t)s->my[i] - s->mdy0) * s->mdw +
+               ((size_t)s->mx[i] - s->mdx0)] = 0;
+    } else {
+        brki_free(a, wv);
+    }
     wv = NULL;
 
     /* ---- reference: prepared here, or the cache's ---- */
@@ -741,7 +821,10 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
     for (l = 0; l < s->nlevels; l++)
         thin_level(&s->lv[l]);
 done:
-    brki_free(a, wv);
+    if (wv_borrowed && wv)
+        memset(wv, 0, s->mdw * s->mdh); /* an error on the way */
+    else
+        brki_free(a, wv);
     brki_free(a, rowbuf);
     brki_free(a, iso);
     brki_free(a, cpx);

@@ -80,6 +80,7 @@ typedef struct brki_sim {
     double radius;  /* their RMS distance from the centroid (>= 1)        */
     double bx0, by0, bx1, by1; /* their bounding box                     */
     int ref_borrowed; /* the reference side belongs to a brki_sim_cache  */
+    int mdt_borrowed; /* mdt is the cache's scratch                      */
 } brki_sim;
 
 /* The reference side of a brki_sim (cost, agreement weights, flags,
@@ -96,6 +97,14 @@ typedef struct brki_sim_cache {
     const brk_grid *grid;/* the reference it was built for               */
     uint8_t *weight;     /* copy of the ref_weight it was built with     */
     int valid;
+    /* Scratch of the map side, kept between registrations so that the
+     * large windows of T as a whole are not allocated (and faulted in)
+     * anew each time: mdt, and the participation image, zero between
+     * uses. Capacities in elements. */
+    uint32_t *mdt;
+    size_t mdt_cap;
+    uint8_t *part;
+    size_t part_cap;
 } brki_sim_cache;
 void brki_sim_cache_free(brki_sim_cache *c);
 
@@ -114,6 +123,16 @@ typedef struct brki_sim_terms {
     double inlier;  /* share of map cells within 1 cell of R              */
 } brki_sim_terms;
 
+/* The map cells that take part in a registration: the occupied cells
+ * with map_mask set (NULL: all), or, when cells is not NULL, exactly those
+ * cells (indices y * width + x of occupied cells, ascending: raster
+ * order), which spares scanning a large, mostly empty mask. */
+typedef struct brki_map_part {
+    const uint8_t *mask;
+    const uint32_t *cells;
+    size_t ncells;
+} brki_map_part;
+
 /* Prepares everything; levels is the number of levels wanted (>= 1), the
  * call may prepare fewer when the grids get tiny. BRK_E_EMPTY when the map
  * has no participating occupied cell or the reference none of weight > 0. */
@@ -127,7 +146,7 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
                                 brki_sim_cache *cache, const brk_grid *ref,
                                 const uint8_t *ref_weight,
                                 const brk_grid *map,
-                                const uint8_t *map_mask, int levels);
+                                const brki_map_part *part, int levels);
 void brki_sim_free(brki_sim *s);
 
 /* Map-side part of the objective at level l (sum over map blocks of the
@@ -153,7 +172,7 @@ void brki_sim_eval_thin(const brki_sim *s, const brk_pose2 *pose,
 brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
                                     const uint8_t *ref_weight,
                                     const brk_grid *map,
-                                    const uint8_t *map_mask,
+                                    const brki_map_part *part,
                                     const brk_pose2 *initial,
                                     brki_sim_cache *cache,
                                     brk_registration **out);
