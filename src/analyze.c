@@ -156,6 +156,8 @@ typedef struct attempt {
     uint32_t *cells;     /* room for n_occ: the cells of a mask       */
 } attempt;
 
+#define ESTIMATE_STRIDE 8 /* every 8th cell for brki_mask_estimate() */
+
 /* Whether a region of len cells from a registration that was (not)
  * rejected beats the best so far: the larger region, but an accepted
  * registration wins over a rejected one unless it is much smaller. */
@@ -212,6 +214,27 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
         } else if (brk_registration_hypothesis(reg, h, &pose, &score) !=
                    BRK_OK) {
             continue;
+        }
+        /* A hypothesis whose agreeing cells, estimated on a sample, come
+         * nowhere near what it needs to beat the best region so far is not
+         * grown: its region could not win (a region is made of agreeing
+         * cells), and most alternatives of a registration are such. */
+        if (at->best_len > 0) {
+            double need = (double)at->best_len *
+                          (at->best_rejected && st != BRK_E_REJECTED ? 0.8
+                           : !at->best_rejected && st == BRK_E_REJECTED
+                               ? 1.25
+                               : 1.0);
+            size_t est = brki_mask_estimate(mk, labels, &pose,
+                                            ESTIMATE_STRIDE);
+            if (1.5 * (double)est + 16.0 * ESTIMATE_STRIDE < need) {
+                brki_log(ctx, BRK_LOG_DEBUG,
+                         "  hypothesis %zu: %.2f deg, (%.1f, %.1f), score "
+                         "%g, about %zu agreeing cells: not grown",
+                         h, pose.theta * 180.0 / PI, pose.tx, pose.ty, score,
+                         est);
+                continue;
+            }
         }
         len = brki_mask_grow(mk, labels, &pose, at->region);
         brki_log(ctx, BRK_LOG_DEBUG,

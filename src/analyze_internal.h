@@ -82,6 +82,12 @@ int brki_mask_agrees(const brki_masker *m, size_t cell,
 size_t brki_mask_grow(brki_masker *m, const uint16_t *labels,
                       const brk_pose2 *pose, uint32_t *region);
 
+/* An estimate of how many cells brki_mask_grow() could take at most under
+ * `pose`: the cells labelled BRKI_LABEL_REMAINING that agree, counted on
+ * every stride-th occupied cell and scaled up. */
+size_t brki_mask_estimate(const brki_masker *m, const uint16_t *labels,
+                          const brk_pose2 *pose, size_t stride);
+
 /* Final labelling where partitions overlap: cells that agree under the
  * transforms of several partitions (and leftover cells that agree under
  * one) go to the partition whose uncontested cells reach them first

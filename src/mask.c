@@ -520,6 +520,23 @@ size_t brki_mask_grow(brki_masker *m, const uint16_t *labels,
     return n_region;
 }
 
+size_t brki_mask_estimate(const brki_masker *m, const uint16_t *labels,
+                          const brk_pose2 *pose, size_t stride)
+{
+    prepared p;
+    size_t k, n = 0;
+    prepare(&p, pose);
+    if (stride < 1)
+        stride = 1;
+    for (k = 0; k < m->n_occ; k += stride) {
+        uint32_t i = m->occ[k];
+        if (labels[i] == BRKI_LABEL_REMAINING &&
+            agrees_xy(m, i, (double)m->occx[k], (double)m->occy[k], &p))
+            n++;
+    }
+    return n * stride;
+}
+
 brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
                              const brk_pose2 *poses, size_t n_poses,
                              uint16_t *labels)
