@@ -20,6 +20,25 @@
 #include <math.h>
 #include <string.h>
 
+/* Vector versions of the hot loops where the machine has them (as in
+ * dt_manhattan.c: target clones, not under the sanitizers). */
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define BRK_SIM_NO_CLONES 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define BRK_SIM_NO_CLONES 1
+#endif
+#endif
+#if defined(__GNUC__) && defined(__x86_64__) && defined(__linux__) &&      \
+    defined(__GLIBC__) && !defined(BRK_SIM_NO_CLONES) &&                    \
+    !defined(BRK_DT_NO_CLONES) &&                                           \
+    (defined(__clang__) ? __clang_major__ >= 14 : __GNUC__ >= 6)
+#define SIM_HOT                                                            \
+    __attribute__((target_clones("avx2", "default"), optimize("tree-vectorize")))
+#else
+#define SIM_HOT
+#endif
+
 /* Exact L1 distance transform with initial values: c[i] becomes
  * min_j(c[j] + |i - j|_1), then min(.., cap). */
 static void wdt_l1(float *c, size_t w, size_t h, float cap)
@@ -834,6 +853,25 @@ done:
     return st;
 }
 
+/* The cell of the value image under each of n points (-1 off the image):
+ * the arithmetic of the evaluation, apart from its sum, so that it can run
+ * in vector registers. */
+SIM_HOT static void level_cells(const double *restrict px,
+                                const double *restrict py, size_t n,
+                                double a, double b, double tx, double ty,
+                                double W, double H, int32_t *restrict cx,
+                                int32_t *restrict cy)
+{
+    size_t i;
+    for (i = 0; i < n; i++) {
+        double gx = a * px[i] - b * py[i] + tx;
+        double gy = b * px[i] + a * py[i] + ty;
+        int in = (gx >= 0.0) & (gy >= 0.0) & (gx < W) & (gy < H);
+        cx[i] = in ? (int32_t)gx : -1;
+        cy[i] = in ? (int32_t)gy : 0;
+    }
+}
+
 double brki_sim_eval_level(const brki_sim *s, int l, const brk_pose2 *pose)
 {
     const brki_sim_level *lv = &s->lv[l];
@@ -842,27 +880,25 @@ double brki_sim_eval_level(const brki_sim *s, int l, const brk_pose2 *pose)
     double tx = (pose->tx + 0.5) * inv, ty = (pose->ty + 0.5) * inv;
     double a = c * inv, b = sn * inv, sum = 0.0;
     double W = (double)lv->w, H = (double)lv->h;
-    size_t i, n = lv->n;
+    size_t i, j, n = lv->n;
     const double *px = lv->px, *py = lv->py, *pw = lv->pw;
     const float *v = lv->v;
     double out = lv->vout;
-    if (pw) {
-        for (i = 0; i < n; i++) {
-            double gx = a * px[i] - b * py[i] + tx;
-            double gy = b * px[i] + a * py[i] + ty;
-            double val = out;
-            if (gx >= 0.0 && gy >= 0.0 && gx < W && gy < H)
-                val = v[(size_t)gy * lv->w + (size_t)gx];
-            sum += pw[i] * val;
-        }
-    } else {
-        for (i = 0; i < n; i++) {
-            double gx = a * px[i] - b * py[i] + tx;
-            double gy = b * px[i] + a * py[i] + ty;
-            double val = out;
-            if (gx >= 0.0 && gy >= 0.0 && gx < W && gy < H)
-                val = v[(size_t)gy * lv->w + (size_t)gx];
-            sum += val;
+    int32_t cx[256], cy[256];
+    for (j = 0; j < n; j += 256) {
+        size_t m = n - j < 256 ? n - j : 256;
+        level_cells(px + j, py + j, m, a, b, tx, ty, W, H, cx, cy);
+        if (pw) {
+            for (i = 0; i < m; i++)
+                sum += pw[j + i] *
+                       (cx[i] < 0 ? out
+                                  : (double)v[(size_t)cy[i] * lv->w +
+                                              (size_t)cx[i]]);
+        } else {
+            for (i = 0; i < m; i++)
+                sum += cx[i] < 0 ? out
+                                 : (double)v[(size_t)cy[i] * lv->w +
+                                             (size_t)cx[i]];
         }
     }
     return sum;
