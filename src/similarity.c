@@ -858,17 +858,39 @@ done:
  * in vector registers. */
 SIM_HOT static void level_cells(const double *restrict px,
                                 const double *restrict py, size_t n,
+                                size_t stride,
                                 double a, double b, double tx, double ty,
                                 double W, double H, int32_t *restrict cx,
                                 int32_t *restrict cy)
 {
     size_t i;
     for (i = 0; i < n; i++) {
-        double gx = a * px[i] - b * py[i] + tx;
-        double gy = b * px[i] + a * py[i] + ty;
+        double gx = a * px[i * stride] - b * py[i * stride] + tx;
+        double gy = b * px[i * stride] + a * py[i * stride] + ty;
         int in = (gx >= 0.0) & (gy >= 0.0) & (gx < W) & (gy < H);
         cx[i] = in ? (int32_t)gx : -1;
         cy[i] = in ? (int32_t)gy : 0;
+    }
+}
+
+/* The same for reference cells into the map's distance window: the
+ * inverse transform (c, sn, tx, ty of the pose), offset by (ox, oy). */
+SIM_HOT static void ref_cells(const int32_t *restrict rx,
+                              const int32_t *restrict ry, size_t n,
+                              size_t stride, double c, double sn, double tx,
+                              double ty, double ox, double oy, double W,
+                              double H, int32_t *restrict cx,
+                              int32_t *restrict cy)
+{
+    size_t i;
+    for (i = 0; i < n; i++) {
+        double dx = rx[i * stride] - tx;
+        double dy = ry[i * stride] - ty;
+        double mx = c * dx + sn * dy + 0.5 - ox;
+        double my = -sn * dx + c * dy + 0.5 - oy;
+        int in = (mx >= 0.0) & (my >= 0.0) & (mx < W) & (my < H);
+        cx[i] = in ? (int32_t)mx : -1;
+        cy[i] = in ? (int32_t)my : 0;
     }
 }
 
@@ -887,7 +909,7 @@ double brki_sim_eval_level(const brki_sim *s, int l, const brk_pose2 *pose)
     int32_t cx[256], cy[256];
     for (j = 0; j < n; j += 256) {
         size_t m = n - j < 256 ? n - j : 256;
-        level_cells(px + j, py + j, m, a, b, tx, ty, W, H, cx, cy);
+        level_cells(px + j, py + j, m, 1, a, b, tx, ty, W, H, cx, cy);
         if (pw) {
             for (i = 0; i < m; i++)
                 sum += pw[j + i] *
@@ -953,21 +975,27 @@ void brki_sim_eval_thin(const brki_sim *s, const brk_pose2 *pose,
     double tx = pose->tx + 0.5, ty = pose->ty + 0.5;
     double W = (double)s->rw, H = (double)s->rh;
     double d_map = 0, d_ref = 0, agr = 0, dis = 0;
-    size_t i, ov = 0, inl = 0;
+    size_t i, j, ov = 0, inl = 0;
+    int32_t cx[256], cy[256];
     long bx0, bx1, by0, by1, bx, by;
-    for (i = 0; i < s->n0; i += mstride) {
-        double gx = c * s->mx[i] - sn * s->my[i] + tx;
-        double gy = sn * s->mx[i] + c * s->my[i] + ty;
-        if (gx >= 0.0 && gy >= 0.0 && gx < W && gy < H) {
-            size_t k = (size_t)gy * s->rw + (size_t)gx;
-            uint8_t fl = s->rflag[k];
-            d_map += s->cost[k];
-            agr += s->agrw[k];
-            dis += (fl & BRKI_SIM_FREE) ? 1.0 : 0.0;
-            ov += (fl & BRKI_SIM_KNOWN) != 0;
-            inl += (fl & BRKI_SIM_INLIER) != 0;
-        } else {
-            d_map += s->dist_max;
+    for (j = 0; j < s->n0; j += 256 * mstride) {
+        size_t m = (s->n0 - j + mstride - 1) / mstride;
+        if (m > 256)
+            m = 256;
+        level_cells(s->mx + j, s->my + j, m, mstride, c, sn, tx, ty, W, H,
+                    cx, cy);
+        for (i = 0; i < m; i++) {
+            if (cx[i] >= 0) {
+                size_t k = (size_t)cy[i] * s->rw + (size_t)cx[i];
+                uint8_t fl = s->rflag[k];
+                d_map += s->cost[k];
+                agr += s->agrw[k];
+                dis += (fl & BRKI_SIM_FREE) ? 1.0 : 0.0;
+                ov += (fl & BRKI_SIM_KNOWN) != 0;
+                inl += (fl & BRKI_SIM_INLIER) != 0;
+            } else {
+                d_map += s->dist_max;
+            }
         }
     }
     /* R cells near the transformed map: buckets that meet its box. */
@@ -978,16 +1006,21 @@ void brki_sim_eval_thin(const brki_sim *s, const brk_pose2 *pose,
         for (by = by0; by <= by1; by++)
             for (bx = bx0; bx <= bx1; bx++) {
                 size_t b = (size_t)by * s->bw + (size_t)bx, k;
-                for (k = s->bstart[b]; k < s->bstart[b + 1]; k += rstride) {
-                    double rx = s->refx[k] - pose->tx;
-                    double ry = s->refy[k] - pose->ty;
-                    double mx = c * rx + sn * ry + 0.5 - ox;
-                    double my = -sn * rx + c * ry + 0.5 - oy;
-                    if (mx >= 0.0 && my >= 0.0 && mx < MW && my < MH) {
-                        uint32_t d = s->mdt[(size_t)my * s->mdw + (size_t)mx];
-                        if (d < dmax)
-                            d_ref += s->refw[k] * (double)d;
-                    }
+                for (k = s->bstart[b]; k < s->bstart[b + 1];
+                     k += 256 * rstride) {
+                    size_t m = (s->bstart[b + 1] - k + rstride - 1) / rstride;
+                    if (m > 256)
+                        m = 256;
+                    ref_cells(s->refx + k, s->refy + k, m, rstride, c, sn,
+                              pose->tx, pose->ty, ox, oy, MW, MH, cx, cy);
+                    for (i = 0; i < m; i++)
+                        if (cx[i] >= 0) {
+                            uint32_t d = s->mdt[(size_t)cy[i] * s->mdw +
+                                                (size_t)cx[i]];
+                            if (d < dmax)
+                                d_ref += s->refw[k + i * rstride] *
+                                         (double)d;
+                        }
                 }
             }
     }
