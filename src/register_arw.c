@@ -3,7 +3,8 @@
  *
  * Three stages, each on the objective of similarity.c (brk_register_arw(3)):
  *  1. Global: on a coarse level g (blocks of 2^g cells, chosen so that the
- *     map spans GLOBAL_SPAN blocks or more), every rotation at angle_step
+ *     map spans GLOBAL_SPAN blocks or more, blocks of at most 128 cells),
+ *     every rotation at angle_step
  *     degrees (automatic: a step that moves the farthest block by one
  *     block) and every shift on the block lattice, by branch and bound over
  *     the shifts with max-pooled copies of the level's value image (the
@@ -37,6 +38,11 @@
 /* The map spans at least this many blocks (bounding-box diagonal) on the
  * level of the global stage. */
 #define GLOBAL_SPAN 16.0
+/* ... but on blocks of at most 2^GLOBAL_MAX_LEVEL = 128 cells: coarser
+ * blocks are larger than rooms (6 m at 5 cm a cell), and a large map's
+ * global stage then aligns the blurred outline of the building instead of
+ * its rooms (bench/README.md: the 2000^2 and 2000 x 2700 buildings). */
+#define GLOBAL_MAX_LEVEL 7
 /* After each level the better half of the walks goes on, at least
  * KEEP_WALKS (the runner-up gives the margin of the confidence). */
 #define KEEP_WALKS 2
@@ -51,6 +57,8 @@ static double wrap(double a)
         a -= 2.0 * PI;
     return a;
 }
+
+#define MEMO 8
 
 /* A hypothesis in search coordinates: rotation and image of the centroid. */
 typedef struct hyp {
@@ -68,6 +76,11 @@ typedef struct search {
     size_t nlist, cap;
     double same_th, same_u;
     double none; /* score of a pose that puts every map block off R */
+    /* the last full evaluations, by pose: the best hypothesis is scored
+     * once more for its parts at the end */
+    hyp memo_h[MEMO];
+    brki_sim_terms memo_t[MEMO];
+    size_t nmemo;
 } search;
 
 static void to_pose(const brki_sim *s, const hyp *h, brk_pose2 *p)
@@ -98,10 +111,22 @@ static double eval_full(search *S, const hyp *h, brki_sim_terms *t)
 {
     brk_pose2 p;
     brki_sim_terms tmp;
+    size_t k, n = S->nmemo < MEMO ? S->nmemo : MEMO;
+    if (!t)
+        t = &tmp;
+    S->evals += 1.0; /* counted as an evaluation either way */
+    for (k = 0; k < n; k++)
+        if (S->memo_h[k].th == h->th && S->memo_h[k].ux == h->ux &&
+            S->memo_h[k].uy == h->uy) {
+            *t = S->memo_t[k];
+            return t->score;
+        }
     to_pose(S->s, h, &p);
-    S->evals += 1.0;
-    brki_sim_eval(S->s, &p, t ? t : &tmp);
-    return t ? t->score : tmp.score;
+    brki_sim_eval(S->s, &p, t);
+    S->memo_h[S->nmemo % MEMO] = *h;
+    S->memo_t[S->nmemo % MEMO] = *t;
+    S->nmemo++;
+    return t->score;
 }
 
 static int same_hyp(const search *S, const hyp *a, const hyp *b)
@@ -668,6 +693,8 @@ static int choose_level(const brki_sim *s, int levels_param, int have)
                diag / (double)(1 << (g + 1)) >= span)
             g++;
     }
+    if (levels_param <= 0 && g > GLOBAL_MAX_LEVEL)
+        g = GLOBAL_MAX_LEVEL;
     if (g >= have)
         g = have - 1;
     return g;
