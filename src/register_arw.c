@@ -598,14 +598,19 @@ static void arw_level(search *S, walk *W, int l, hyp *x, long iters)
 
 /* ---- stage 3: polish on Psi_1 ---------------------------------------- */
 
-/* Psi_1, interpolated, on thinned cells (at most about BRKI_SIM_SEARCH_CAP
- * of each). */
+/* Points of each side in the last polish (interpolated Psi_1): 2000 place
+ * a map to a tenth of a degree as well as 6000 did, at a third of the
+ * cost (bench/README.md: rotation error median 0.07 against 0.05 degrees
+ * on 36 broken real buildings, n_BN and partitions alike). */
+#define POLISH_CAP 2000
+/* Psi_1, interpolated, on thinned cells (at most about POLISH_CAP of
+ * each). */
 static double eval_thin(search *S, const hyp *h)
 {
     brk_pose2 p;
     const brki_sim *s = S->s;
-    size_t ms = (s->n0 + BRKI_SIM_SEARCH_CAP - 1) / BRKI_SIM_SEARCH_CAP;
-    size_t rs = (s->nref + BRKI_SIM_SEARCH_CAP - 1) / BRKI_SIM_SEARCH_CAP;
+    size_t ms = (s->n0 + POLISH_CAP - 1) / POLISH_CAP;
+    size_t rs = (s->nref + POLISH_CAP - 1) / POLISH_CAP;
     to_pose(s, h, &p);
     S->evals += 1.0;
     return brki_sim_eval_smooth(s, &p, ms ? ms : 1, rs ? rs : 1);
