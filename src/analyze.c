@@ -3,6 +3,9 @@
  *
  *   T = L^M
  *   repeat
+ *     poses that earlier registrations proposed and no round took yet are
+ *     grown on T first; when one still makes a region worth taking, the
+ *     round registers nothing
  *     register T against R      (brk_register_arw_masked: map_mask = T,
  *                                ref_weight: explained reference cells
  *                                weighted by explained_weight, never
@@ -138,6 +141,24 @@ static brk_status finish_labels(brk_ctx *ctx, brk_report *r,
 
 /* ---- one registration and its masking ----------------------------------- */
 
+/* A pose that a registration proposed (one of its ranked hypotheses) and
+ * that grew a region of the minimum size, kept for the rounds after: one
+ * registration of T often lays several partitions onto R at once, in its
+ * different hypotheses, and only one of them is taken per round. */
+typedef struct pending {
+    brk_pose2 pose;
+    double score, confidence;
+    int rejected;
+    size_t len; /* region when last grown */
+} pending;
+
+#ifndef KEPT_REJ
+#define KEPT_REJ 2 /* a kept pose of a rejected registration is taken */
+#endif             /* when its region is twice what is worth taking   */
+#ifndef MAX_PENDING
+#define MAX_PENDING 16
+#endif
+
 /* The best region of a round over its registrations (region and
  * best_region are swapped as better ones come). */
 typedef struct attempt {
@@ -154,7 +175,45 @@ typedef struct attempt {
     const uint32_t *occ; /* the map's occupied cells, raster order */
     size_t n_occ;
     uint32_t *cells;     /* room for n_occ: the cells of a mask       */
+    size_t min_cells;
+    pending seen[2 * MAX_PENDING]; /* this round's proposals */
+    size_t nseen;
+    size_t registrations; /* of T as a whole, this round (0 or 1) */
 } attempt;
+
+/* Notes a proposal of this round (the largest ones are kept). */
+static void note_seen(attempt *at, const brk_pose2 *pose, double score,
+                      double confidence, int rejected, size_t len)
+{
+    size_t k, worst = 0;
+    pending p;
+    if (len < at->min_cells)
+        return;
+    p.pose = *pose;
+    p.score = score;
+    p.confidence = confidence;
+    p.rejected = rejected;
+    p.len = len;
+    if (at->nseen < sizeof at->seen / sizeof at->seen[0]) {
+        at->seen[at->nseen++] = p;
+        return;
+    }
+    for (k = 1; k < at->nseen; k++)
+        if (at->seen[k].len < at->seen[worst].len)
+            worst = k;
+    if (at->seen[worst].len < len)
+        at->seen[worst] = p;
+}
+
+/* Whether two poses are the same within a degree and two cells. */
+static int same_pose(const brk_pose2 *a, const brk_pose2 *b)
+{
+    double d = fabs(a->theta - b->theta);
+    if (d > PI)
+        d = 2.0 * PI - d;
+    return d <= PI / 180.0 && fabs(a->tx - b->tx) <= 2.0 &&
+           fabs(a->ty - b->ty) <= 2.0;
+}
 
 #define ESTIMATE_STRIDE 8 /* every 8th cell for brki_mask_estimate() */
 
@@ -228,6 +287,10 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
             size_t est = brki_mask_estimate(mk, labels, &pose,
                                             ESTIMATE_STRIDE);
             if (1.5 * (double)est + 16.0 * ESTIMATE_STRIDE < need) {
+                if (nh && reg->hyp[h].polished)
+                    note_seen(at, &pose, score,
+                              brk_registration_get(reg, BRK_REG_CONFIDENCE),
+                              st == BRK_E_REJECTED, est);
                 brki_log(ctx, BRK_LOG_DEBUG,
                          "  hypothesis %zu: %.2f deg, (%.1f, %.1f), score "
                          "%g, about %zu agreeing cells: not grown",
@@ -241,6 +304,13 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
                  "  hypothesis %zu: %.2f deg, (%.1f, %.1f), score %g, "
                  "region %zu cells",
                  h, pose.theta * 180.0 / PI, pose.tx, pose.ty, score, len);
+        /* kept for later rounds: only poses refined to the end (the
+         * coarser alternatives are a few degrees off, and their regions
+         * are pieces of a partition, not partitions) */
+        if (nh && reg->hyp[h].polished)
+            note_seen(at, &pose, score,
+                      brk_registration_get(reg, BRK_REG_CONFIDENCE),
+                      st == BRK_E_REJECTED, len);
         if (better(len, st == BRK_E_REJECTED, at)) {
             uint32_t *tmp = at->region;
             at->region = at->best_region;
@@ -254,6 +324,69 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
     }
     brk_registration_free(reg);
     return BRK_OK;
+}
+
+/* Grows the poses kept from earlier rounds on what is left of T; those
+ * that no longer reach the minimum size go. */
+static void try_pending(brk_ctx *ctx, brki_masker *mk, const uint16_t *labels,
+                        pending *pend, size_t *npend, size_t enough,
+                        attempt *at)
+{
+    size_t k, n = 0;
+    for (k = 0; k < *npend; k++) {
+        pending p = pend[k];
+        size_t len;
+        if (p.len < enough)
+            continue; /* regions only shrink: it cannot be worth taking */
+        len = brki_mask_grow(mk, labels, &p.pose, at->region);
+        brki_log(ctx, BRK_LOG_DEBUG,
+                 "  kept pose %.2f deg, (%.1f, %.1f): region %zu cells",
+                 p.pose.theta * 180.0 / PI, p.pose.tx, p.pose.ty, len);
+        if (len < at->min_cells)
+            continue;
+        p.len = len;
+        pend[n++] = p;
+        if (better(len, p.rejected, at)) {
+            uint32_t *tmp = at->region;
+            at->region = at->best_region;
+            at->best_region = tmp;
+            at->best_len = len;
+            at->best_pose = p.pose;
+            at->best_score = p.score;
+            at->confidence = p.confidence;
+            at->best_rejected = p.rejected;
+        }
+    }
+    *npend = n;
+}
+
+/* The poses to keep after a round: the survivors and this round's
+ * proposals, the largest first, none like the pose just taken (or like a
+ * larger one kept). */
+static void keep_pending(pending *pend, size_t *npend, const attempt *at,
+                         const brk_pose2 *taken)
+{
+    pending all[3 * MAX_PENDING];
+    size_t n = 0, k, j, out = 0;
+    for (k = 0; k < *npend && n < 3 * MAX_PENDING; k++)
+        all[n++] = pend[k];
+    for (k = 0; k < at->nseen && n < 3 * MAX_PENDING; k++)
+        all[n++] = at->seen[k];
+    /* largest first, stable */
+    for (k = 1; k < n; k++)
+        for (j = k; j > 0 && all[j].len > all[j - 1].len; j--) {
+            pending t = all[j];
+            all[j] = all[j - 1];
+            all[j - 1] = t;
+        }
+    for (k = 0; k < n && out < MAX_PENDING; k++) {
+        int dup = taken && same_pose(&all[k].pose, taken);
+        for (j = 0; j < out && !dup; j++)
+            dup = same_pose(&all[k].pose, &pend[j].pose);
+        if (!dup)
+            pend[out++] = all[k];
+    }
+    *npend = out;
 }
 
 /* ---- windows of T -------------------------------------------------------- */
@@ -488,6 +621,8 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     double t_start, rr, mr, minfrac, reg_time = 0.0;
     size_t reg_calls = 0;
     uint8_t ew;
+    pending pend[MAX_PENDING];
+    size_t npend = 0;
 
     memset(&sd, 0, sizeof sd);
     memset(&cache, 0, sizeof cache);
@@ -581,6 +716,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         double t0 = brki_now();
         long target;
         size_t w, enough;
+        int kept;
 
         if (remaining < min_cells || rep->n_parts >= max_parts)
             break;
@@ -594,16 +730,13 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         at.occ = occ;
         at.n_occ = n_occ;
         at.cells = cells;
+        at.min_cells = min_cells;
         at.best_score = NAN;
         at.confidence = NAN;
         /* T as a whole first; when no hypothesis of that grows a region of
          * the minimum size, windows of T around its densest parts (a
          * registration of several partitions at once often locks onto
          * none; one partition alone registers well). */
-        st = try_register(ctx, mk, reference, ref_weight, map, tmask,
-                          rep->labels, at.cache, &at);
-        if (st != BRK_OK)
-            goto done;
         /* Windows also when T as a whole gave only a sliver of what is
          * left (the registration then locked onto a small piece while a
          * larger one waits, and partitions should come largest first), or
@@ -612,7 +745,29 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         enough = (size_t)(SMALL_SHARE * (double)remaining);
         if (enough < min_cells)
             enough = min_cells;
-        for (w = 0; w < MAX_WINDOWS &&
+        /* First the poses earlier registrations proposed: when one still
+         * grows a region worth taking, this round needs no registration of
+         * its own. Also when that registration was rejected, if the region
+         * is twice that: a rejected registration of T is mostly one that
+         * laid two partitions onto R in its first two hypotheses, which
+         * makes its margin small, and the second is the one kept
+         * (bench/README.md has the figures). */
+        try_pending(ctx, mk, rep->labels, pend, &npend, enough, &at);
+        kept = at.best_len >= enough &&
+               (!at.best_rejected || at.best_len >= KEPT_REJ * enough);
+        if (!kept) {
+            /* not worth taking: the round starts afresh */
+            at.best_len = 0;
+            at.best_rejected = 0;
+            at.best_score = NAN;
+            at.confidence = NAN;
+            st = try_register(ctx, mk, reference, ref_weight, map, tmask,
+                              rep->labels, at.cache, &at);
+            if (st != BRK_OK)
+                goto done;
+            at.registrations++;
+        }
+        for (w = 0; !kept && w < MAX_WINDOWS &&
                     (at.best_len < enough || at.best_rejected);
              w++) {
             if (!next_window(ctx, &sd, rep->labels, occ, n_occ, map->width,
@@ -632,7 +787,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
          * one it came from is the unexplained one). Not when no region
          * reaches the minimum size: that is the last round, and there
          * this registration never found one (bench/README.md). */
-        if (at.best_rejected && at.windows > 0 &&
+        if (!kept && at.best_rejected && at.windows > 0 &&
             at.best_len >= min_cells && ew > WINDOW_WEIGHT &&
             next_window(ctx, &sd, rep->labels, occ, n_occ, map->width, 1,
                         remaining, min_cells, wmask)) {
@@ -645,6 +800,8 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         }
         region = at.region;
         best_region = at.best_region;
+        keep_pending(pend, &npend, &at,
+                     at.best_len >= min_cells ? &at.best_pose : NULL);
         rd.score = at.best_score;
         rd.region_cells = (double)at.best_len;
         rd.confidence = at.confidence;
@@ -659,7 +816,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
             brki_log(ctx, BRK_LOG_INFO,
                      "round %zu: largest consistent region %zu cells, under "
                      "the minimum partition size (%zu registrations)",
-                     round_no, at.best_len, at.windows + 1);
+                     round_no, at.best_len, at.windows + at.registrations);
             st = brki_report_add_round(ctx, rep, &rd);
             goto resolve;
         }
@@ -694,7 +851,8 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
                  "round %zu: %zu cells at %.2f deg, (%.1f, %.1f) -> "
                  "partition %ld (%zu registrations, %.2f s)",
                  round_no, at.best_len, at.best_pose.theta * 180.0 / PI,
-                 at.best_pose.tx, at.best_pose.ty, target, at.windows + 1,
+                 at.best_pose.tx, at.best_pose.ty, target,
+                 at.windows + at.registrations,
                  rd.time);
         st = brki_report_add_round(ctx, rep, &rd);
         if (st != BRK_OK)

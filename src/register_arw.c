@@ -64,6 +64,7 @@ static double wrap(double a)
 typedef struct hyp {
     double th, ux, uy;
     double score; /* on the level it was last scored on */
+    int polished; /* went through the full polish (not an alternative) */
 } hyp;
 
 typedef struct search {
@@ -95,6 +96,7 @@ static void from_pose(const brki_sim *s, const brk_pose2 *p, hyp *h)
 {
     double c = cos(p->theta), sn = sin(p->theta);
     h->th = p->theta;
+    h->polished = 0;
     h->ux = c * s->cx - sn * s->cy + p->tx;
     h->uy = sn * s->cx + c * s->cy + p->ty;
 }
@@ -223,6 +225,7 @@ static void bnb_leaf(bnb *B, long i, long j, double score)
     const brki_sim *s = S->s;
     double f = (double)B->lv->f, c = B->c, sn = B->sn;
     hyp h;
+    h.polished = 0;
     h.th = B->th;
     h.ux = c * s->cx - sn * s->cy + f * (double)i;
     h.uy = sn * s->cx + c * s->cy + f * (double)j;
@@ -948,8 +951,10 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
             }
         }
     }
-    for (i = 0; i < nres; i++)
+    for (i = 0; i < nres; i++) {
         polish(&S, &res[i], 1.0);
+        res[i].polished = 1;
+    }
     /* alternatives - those that went furthest first, then by score - get
      * the map-side polish only; they fill the list of hypotheses */
     for (i = 1; i < ndrop; i++)
@@ -1005,6 +1010,7 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
          i++) {
         to_pose(&sim, &res[i], &reg->hyp[i].pose);
         reg->hyp[i].score = res[i].score;
+        reg->hyp[i].polished = res[i].polished;
     }
     reg->nhyp = i;
 

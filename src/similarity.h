@@ -183,6 +183,7 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
 typedef struct brki_hyp {
     brk_pose2 pose;
     double score;
+    int polished; /* refined to the end, not a coarser alternative */
 } brki_hyp;
 
 struct brk_registration {
