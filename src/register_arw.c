@@ -573,6 +573,7 @@ static void arw_level(search *S, walk *W, int l, hyp *x, long iters)
             for (b = 0; b <= a; b++)
                 d[a] += L[a * 3 + b] * z[b];
         }
+        y = *x;
         y.th = x->th + d[0];
         y.ux = x->ux + d[1];
         y.uy = x->uy + d[2];
