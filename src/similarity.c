@@ -589,6 +589,19 @@ static void borrow_ref(brki_sim *s, const brki_sim_cache *c, int levels)
     }
 }
 
+/* Takes map cell (x, y) as participating cell *i of s: its coordinates,
+ * the centroid's sums and the participation image wv. */
+static void add_cell(brki_sim *s, uint8_t *wv, size_t x, size_t y,
+                     size_t *i, double *sx, double *sy)
+{
+    s->mx[*i] = (double)x;
+    s->my[*i] = (double)y;
+    (*i)++;
+    *sx += (double)x;
+    *sy += (double)y;
+    wv[(y - s->mdy0) * s->mdw + (x - s->mdx0)] = 1;
+}
+
 brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
                          const uint8_t *ref_weight, const brk_grid *map,
                          const uint8_t *map_mask, int levels)
@@ -703,12 +716,7 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
         x = cells[k] % s->mw;
         y = cells[k] / s->mw;
         if (y < s->mh && brki_occupied(map, x, y)) {
-            s->mx[i] = (double)x;
-            s->my[i] = (double)y;
-            i++;
-            sx += (double)x;
-            sy += (double)y;
-            wv[(y - s->mdy0) * s->mdw + (x - s->mdx0)] = 1;
+            add_cell(s, wv, x, y, &i, &sx, &sy);
         }
     }
     for (y = y0; !cells && y <= y1; y++) {
@@ -723,12 +731,7 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
                 (x = brki_next_set(mrow, x, x1 + 1)) > x1)
                 break;
             if (row[x] == BRK_CELL_OCCUPIED) {
-                s->mx[i] = (double)x;
-                s->my[i] = (double)y;
-                i++;
-                sx += (double)x;
-                sy += (double)y;
-                wv[(y - s->mdy0) * s->mdw + (x - s->mdx0)] = 1;
+                add_cell(s, wv, x, y, &i, &sx, &sy);
             }
         }
     }
