@@ -33,8 +33,12 @@
     defined(__GLIBC__) && !defined(BRK_SIM_NO_CLONES) &&                    \
     !defined(BRK_DT_NO_CLONES) &&                                           \
     (defined(__clang__) ? __clang_major__ >= 14 : __GNUC__ >= 6)
+#if defined(__clang__) /* vectorizes at -O2 by itself */
+#define SIM_HOT __attribute__((target_clones("avx2", "default")))
+#else
 #define SIM_HOT                                                            \
     __attribute__((target_clones("avx2", "default"), optimize("tree-vectorize")))
+#endif
 #else
 #define SIM_HOT
 #endif
