@@ -1,6 +1,7 @@
 /* test_analyze.c - brk_analyze: the degree of brokenness of maps whose
  * partitions are known because the test breaks them itself. */
 #include "brk_test.h"
+#include "analyze_internal.h" /* brki_mask_estimate, against the exact count */
 
 #include <math.h>
 
@@ -296,6 +297,43 @@ static void check_against(const brk_report *rep, const broken *b)
 }
 
 /* ---- tests -------------------------------------------------------------- */
+
+/* The sampled estimate that spares growing hypotheses that cannot win
+ * follows the exact number of agreeing cells: all of R under the identity,
+ * none far off, and a share in between for a part of the map. */
+static void test_analyze_mask_estimate(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *r = rooms(ctx, 300, 220, 5);
+    brki_masker *mk = NULL;
+    const uint32_t *occ;
+    uint16_t *labels;
+    size_t n, k, exact = 0, est;
+    brk_pose2 id = {0.0, 0.0, 0.0}, far = {0.0, 5000.0, 0.0};
+    assert_status_ok(ctx, brki_masker_new(ctx, r, r, 0.0, 12.0, &mk));
+    n = brki_masker_occupied(mk, &occ);
+    assert_true(n > 1000);
+    labels = calloc(300 * 220, sizeof *labels);
+    assert_non_null(labels);
+    for (k = 0; k < n; k++)
+        labels[occ[k]] = BRKI_LABEL_REMAINING;
+    est = brki_mask_estimate(mk, labels, &id, 8);
+    assert_true((double)est > 0.85 * (double)n &&
+                (double)est < 1.15 * (double)n);
+    assert_int_equal(brki_mask_estimate(mk, labels, &far, 8), 0);
+    /* half of the cells taken by an earlier partition */
+    for (k = 0; k < n; k++)
+        if ((occ[k] % 300) < 150)
+            labels[occ[k]] = 1;
+        else
+            exact++;
+    est = brki_mask_estimate(mk, labels, &id, 8);
+    assert_true((double)est > 0.8 * (double)exact &&
+                (double)est < 1.2 * (double)exact);
+    free(labels);
+    brki_masker_free(mk);
+    brk_grid_free(r);
+}
 
 static void test_analyze_self_is_whole(void **state)
 {
@@ -685,6 +723,9 @@ int main(void)
         cmocka_unit_test_setup_teardown(
             test_analyze_three_bumps_small_partition, brk_test_ctx_setup,
             brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_analyze_mask_estimate,
+                                        brk_test_ctx_setup,
+                                        brk_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_analyze_overlapping_partitions,
                                         brk_test_ctx_setup,
                                         brk_test_ctx_teardown),

@@ -3,8 +3,10 @@
  * buildings and (when present) the shared real maps; determinism; rejection
  * of unrelated and empty maps; masks; the result object. */
 #include "brk_test.h"
+#include "similarity.h" /* brki_register_arw_cached: brk_analyze's entry */
 
 #include <math.h>
+#include <string.h>
 
 #define PI 3.14159265358979323846
 
@@ -413,6 +415,79 @@ static void test_register_arw_map_mask(void **state)
     brk_grid_free(ref);
 }
 
+/* brk_analyze registers T through a list of cells and a cache kept
+ * between registrations (reference side and map-side scratch): the same
+ * bytes as brk_register_arw_masked() with the equivalent mask, whether the
+ * cache is new or was used for other cells before. */
+static void test_register_arw_cells_and_cache_same_bits(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *ref = building(ctx, 220, 160, 31u);
+    brk_pose2 t;
+    brk_grid *map = make_map(ctx, ref, -1.1, 6.0, 3.0, 280, 280, &t);
+    brk_registration *reg = NULL;
+    uint8_t *mask[2];
+    uint32_t *cells[2];
+    char want[2][4096], got[4096];
+    size_t x, y, n[2] = {0, 0}, k, j;
+    brki_sim_cache cache;
+    brki_map_part part;
+    const int order[5] = {0, 1, 0, 0, 1};
+    memset(&cache, 0, sizeof cache);
+    for (j = 0; j < 2; j++) {
+        mask[j] = calloc(280 * 280, 1);
+        cells[j] = calloc(280 * 280, sizeof *cells[j]);
+        assert_non_null(mask[j]);
+        assert_non_null(cells[j]);
+    }
+    /* two overlapping parts: the right 4/5 and the upper 3/5 */
+    for (y = 0; y < 280; y++)
+        for (x = 0; x < 280; x++) {
+            if (brk_grid_get(map, x, y) != BRK_CELL_OCCUPIED)
+                continue;
+            if (x >= 60) {
+                mask[0][y * 280 + x] = 1;
+                cells[0][n[0]++] = (uint32_t)(y * 280 + x);
+            }
+            if (y < 170) {
+                mask[1][y * 280 + x] = 1;
+                cells[1][n[1]++] = (uint32_t)(y * 280 + x);
+            }
+        }
+    for (j = 0; j < 2; j++) {
+        brk_ctx_seed(ctx, 77);
+        assert_status_ok(ctx, brk_register_arw_masked(ctx, ref, NULL, map,
+                                                      mask[j], NULL, &reg));
+        assert_true(brk_registration_json(reg, 0.05, want[j],
+                                          sizeof want[j]) < sizeof want[j]);
+        brk_registration_free(reg);
+    }
+    assert_true(strcmp(want[0], want[1]) != 0);
+    for (k = 0; k < 5; k++) {
+        j = (size_t)order[k];
+        part.mask = mask[j];
+        part.cells = k == 3 ? NULL : cells[j]; /* once the mask alone */
+        part.ncells = n[j];
+        reg = NULL;
+        brk_ctx_seed(ctx, 77);
+        assert_status_ok(ctx, brki_register_arw_cached(ctx, ref, NULL, map,
+                                                       &part, NULL, &cache,
+                                                       &reg));
+        assert_true(brk_registration_json(reg, 0.05, got, sizeof got) <
+                    sizeof got);
+        assert_string_equal(want[j], got);
+        brk_registration_free(reg);
+    }
+    brki_sim_cache_free(&cache);
+    brk_ctx_seed(ctx, 42);
+    for (j = 0; j < 2; j++) {
+        free(mask[j]);
+        free(cells[j]);
+    }
+    brk_grid_free(map);
+    brk_grid_free(ref);
+}
+
 /* A small part - the occupied cells within a disc, about 6% of the map -
  * registers through map_mask (what brk_analyze does with what is left). */
 static void test_register_arw_small_part(void **state)
@@ -722,6 +797,7 @@ int main(void)
         cmocka_unit_test(test_register_arw_rejects_noise),
         cmocka_unit_test(test_register_arw_rejects_empty),
         cmocka_unit_test(test_register_arw_map_mask),
+        cmocka_unit_test(test_register_arw_cells_and_cache_same_bits),
         cmocka_unit_test(test_register_arw_small_part),
         cmocka_unit_test(test_register_arw_ref_weight),
         cmocka_unit_test(test_register_arw_resolution_mismatch),
