@@ -337,7 +337,7 @@ static void try_pending(brk_ctx *ctx, brki_masker *mk, const uint16_t *labels,
         pending p = pend[k];
         size_t len;
         if (p.len < enough)
-            continue; /* regions only shrink: it cannot be worth taking */
+            continue; /* regions only shrink: not worth taking; dropped */
         len = brki_mask_grow(mk, labels, &p.pose, at->region);
         brki_log(ctx, BRK_LOG_DEBUG,
                  "  kept pose %.2f deg, (%.1f, %.1f): region %zu cells",
