@@ -488,7 +488,8 @@ BRK_API brk_status brk_scenario_labels(const brk_scenario *scenario,
                                        uint16_t *out, size_t out_count,
                                        ptrdiff_t row_stride,
                                        ptrdiff_t col_stride);
-/*! The true partitions, in the order of brk_report (largest first): n_bn,
+/*! The true partitions, largest first (brk_report's come in the order
+ *  found, which is mostly but not always by size): n_bn,
  *  count, and per partition BRK_PART_CELLS, _FRACTION, _THETA, _TX, _TY
  *  (absolute: map cells onto reference cells), _REL_THETA, _REL_TX,
  *  _REL_TY, _NORM (others NaN). */
