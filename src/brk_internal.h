@@ -10,6 +10,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <string.h>
 
 #define BRKI_ERR_LEN 512
 
@@ -103,6 +104,24 @@ static inline int brki_cell(const brk_grid *g, size_t x, size_t y)
 static inline int brki_occupied(const brk_grid *g, size_t x, size_t y)
 {
     return brki_cell(g, x, y) == BRK_CELL_OCCUPIED;
+}
+
+/* The first x in [x, end) with p[x] != 0, else end: for masks that are
+ * mostly zeros (T or a window of it, a map's occupancy), skipped eight
+ * bytes at a time. */
+static inline size_t brki_next_set(const uint8_t *p, size_t x, size_t end)
+{
+    while (x < end && (x & 7u) && !p[x])
+        x++;
+    for (; x + 8 <= end; x += 8) {
+        uint64_t v;
+        memcpy(&v, p + x, 8);
+        if (v)
+            break;
+    }
+    while (x < end && !p[x])
+        x++;
+    return x;
 }
 
 /* Allocation through the context's allocator. brki_alloc_n checks the

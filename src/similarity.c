@@ -86,56 +86,60 @@ static const uint8_t *row_codes(const brk_grid *g, size_t y, uint8_t *buf)
     return buf;
 }
 
-/* The weighted cost image (see the top of the file) from the weights wv:
- * one exact L1 transform (brki_dt_l1) per distinct weight when there are
- * few, combined as min(d + pen(w)); the seeded two-pass transform else. */
-static brk_status ref_cost(brk_ctx *ctx, brki_sim *s, const uint8_t *wv,
-                           uint8_t *scratch)
+/* The weighted cost image (see the top of the file) from the weights wv
+ * (nw distinct nonzero ones, seen[w] set for each) into cost: one exact L1
+ * transform (brki_dt_l1) per distinct weight when there are few, combined
+ * as min(d + pen(w)); the seeded two-pass transform else. A single weight
+ * is transformed in cost's own memory; two or three need dt and scratch
+ * (n elements each). */
+static void ref_cost(const brki_sim *s, const uint8_t *wv, size_t nw,
+                     const unsigned char *seen, float *cost,
+                     uint8_t *scratch, uint32_t *dt)
 {
-    size_t n = s->rw * s->rh, i, nw = 0;
-    unsigned char seen[256];
-    uint32_t *dt;
+    size_t n = s->rw * s->rh, i;
     float dm = (float)s->dist_max;
     int w;
-    memset(seen, 0, sizeof seen);
-    for (i = 0; i < n; i++)
-        if (wv[i] && !seen[wv[i]]) {
-            seen[wv[i]] = 1;
-            nw++;
-        }
     if (nw > 3) {
         for (i = 0; i < n; i++)
-            s->cost[i] = wv[i] ? (float)((1.0 - wv[i] / 255.0) * s->dist_max)
-                               : dm;
-        wdt_l1(s->cost, s->rw, s->rh, dm);
-        return BRK_OK;
+            cost[i] = wv[i] ? (float)((1.0 - wv[i] / 255.0) * s->dist_max)
+                            : dm;
+        wdt_l1(cost, s->rw, s->rh, dm);
+        return;
     }
-    dt = brki_alloc_n(&ctx->alloc, n, sizeof *dt);
-    if (!dt)
-        return brki_error(ctx, BRK_E_NO_MEMORY,
-                          "brk_register_arw: out of memory");
+    if (nw == 1) {
+        float pen = 0.0f;
+        for (w = 255; w > 0; w--)
+            if (seen[w])
+                pen = (float)((1.0 - w / 255.0) * s->dist_max);
+        /* the distances as integers in cost's memory, then each in place
+         * as min(dist_max, d + pen) */
+        brki_dt_l1(wv, s->rw, s->rh, (uint32_t)s->dist_max,
+                   (uint32_t *)(void *)cost);
+        for (i = 0; i < n; i++) {
+            uint32_t d;
+            float c;
+            memcpy(&d, &cost[i], sizeof d);
+            c = (float)d + pen;
+            cost[i] = c < dm ? c : dm;
+        }
+        return;
+    }
     for (i = 0; i < n; i++)
-        s->cost[i] = dm;
+        cost[i] = dm;
     for (w = 255; w > 0; w--) {
         float pen;
         if (!seen[w])
             continue;
         pen = (float)((1.0 - w / 255.0) * s->dist_max);
-        if (nw == 1) {
-            brki_dt_l1(wv, s->rw, s->rh, (uint32_t)s->dist_max, dt);
-        } else {
-            for (i = 0; i < n; i++)
-                scratch[i] = wv[i] == w;
-            brki_dt_l1(scratch, s->rw, s->rh, (uint32_t)s->dist_max, dt);
-        }
+        for (i = 0; i < n; i++)
+            scratch[i] = wv[i] == w;
+        brki_dt_l1(scratch, s->rw, s->rh, (uint32_t)s->dist_max, dt);
         for (i = 0; i < n; i++) {
             float c = (float)dt[i] + pen;
-            if (c < s->cost[i])
-                s->cost[i] = c;
+            if (c < cost[i])
+                cost[i] = c;
         }
     }
-    brki_free(&ctx->alloc, dt);
-    return BRK_OK;
 }
 
 void brki_sim_free(brki_sim *s)
@@ -156,9 +160,7 @@ void brki_sim_free(brki_sim *s)
         }
     }
     if (!s->ref_borrowed) {
-        brki_free(a, s->cost);
-        brki_free(a, s->agrw);
-        brki_free(a, s->rflag);
+        brki_free(a, s->rc);
         brki_free(a, s->refx);
         brki_free(a, s->refy);
         brki_free(a, s->refw);
@@ -184,7 +186,8 @@ static brk_status build_ref_level(brk_ctx *ctx, brki_sim *s, int l,
     lv->f = (int)f;
     lv->w = bw;
     lv->h = bh;
-    lv->v = brki_alloc_n(&ctx->alloc, n, sizeof *lv->v);
+    if (!lv->v) /* else kept from an earlier build of this size */
+        lv->v = brki_alloc_n(&ctx->alloc, n, sizeof *lv->v);
     if (!lv->v)
         return brki_error(ctx, BRK_E_NO_MEMORY,
                           "brk_register_arw: out of memory (level %d)", l);
@@ -192,17 +195,15 @@ static brk_status build_ref_level(brk_ctx *ctx, brki_sim *s, int l,
     if (dmax < 3.0f)
         dmax = 3.0f;
     if (all_full) {
-        /* every weight 255: the plain transform, truncated */
-        uint32_t *dt = brki_alloc_n(&ctx->alloc, n, sizeof *dt);
+        /* every weight 255: the plain transform, truncated, computed in
+         * the value image's memory and converted in place */
         uint32_t cap = (uint32_t)ceil(dmax);
-        if (!dt)
-            return brki_error(ctx, BRK_E_NO_MEMORY,
-                              "brk_register_arw: out of memory (level %d)",
-                              l);
-        brki_dt_l1(bwmax, bw, bh, cap, dt);
-        for (i = 0; i < n; i++)
-            lv->v[i] = (float)dt[i] < dmax ? (float)dt[i] : dmax;
-        brki_free(&ctx->alloc, dt);
+        brki_dt_l1(bwmax, bw, bh, cap, (uint32_t *)(void *)lv->v);
+        for (i = 0; i < n; i++) {
+            uint32_t d;
+            memcpy(&d, &lv->v[i], sizeof d);
+            lv->v[i] = (float)d < dmax ? (float)d : dmax;
+        }
     } else {
         for (i = 0; i < n; i++)
             lv->v[i] = bwmax[i] ? (float)(1.0 - bwmax[i] / 255.0) * dmax
@@ -319,59 +320,82 @@ static brk_status build_map_level(brk_ctx *ctx, brki_sim *s, int l,
 
 /* The reference side (level 0 and coarse levels 1..levels-1 as far as the
  * grid halves): s->rw .. s->bstart, s->lv[l].f, w, h, v, vout, s->nlevels.
- * Depends on the reference, ref_weight, dist_max and c_lock only. */
+ * Depends on the reference, ref_weight, dist_max and c_lock only. When s
+ * already holds the images of a reference of this size (a cache being
+ * rebuilt), they are filled anew instead of allocated. sc, when not
+ * NULL, lends its scratch (sc->scratch_n == the reference's cells). */
 static brk_status ref_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
-                           const uint8_t *ref_weight, int levels)
+                           const uint8_t *ref_weight, int levels,
+                           brki_sim_cache *sc)
 {
     const brk_allocator *a = &ctx->alloc;
-    size_t x, y, i, n, known = 0, kin = 0, cw, ch;
+    size_t x, y, i, n, known = 0, kin = 0, cw, ch, nw = 0;
     uint8_t *wv = NULL, *bf = NULL, *rowbuf = NULL;
     uint32_t *dt = NULL;
+    float *cost;
+    unsigned char seen[256];
     brk_status st = BRK_OK;
-    int l, full;
+    int l, full, w;
+    int reuse = s->rc && s->rw == ref->width && s->rh == ref->height;
 
+    if (!reuse && s->rc) /* another size: start afresh */
+        return brki_error(ctx, BRK_E_INTERNAL,
+                          "brk_register_arw: reference side of another size");
     s->rw = ref->width;
     s->rh = ref->height;
     n = s->rw * s->rh;
+    for (w = 0; w < 256; w++)
+        s->agr[w] = (float)(w / 255.0);
     rowbuf = brki_malloc(a, s->rw + 1);
     /* ---- reference, level 0 ---- */
-    wv = brki_malloc(a, n ? n : 1);
-    bf = brki_malloc(a, n ? n : 1);
-    s->rflag = brki_malloc(a, n ? n : 1);
-    s->cost = brki_alloc_n(a, n ? n : 1, sizeof *s->cost);
-    s->agrw = brki_alloc_n(a, n ? n : 1, sizeof *s->agrw);
-    s->lv[0].v = brki_alloc_n(a, n ? n : 1, sizeof *s->lv[0].v);
+    if (sc) {
+        wv = sc->wv;
+        bf = sc->bf;
+    } else {
+        wv = brki_malloc(a, n ? n : 1);
+        bf = brki_malloc(a, n ? n : 1);
+    }
     s->bw = (s->rw + BRKI_SIM_BUCKET - 1) / BRKI_SIM_BUCKET;
     s->bh = (s->rh + BRKI_SIM_BUCKET - 1) / BRKI_SIM_BUCKET;
-    s->bstart = brki_calloc(a, s->bw * s->bh + 1, sizeof *s->bstart);
+    if (reuse) {
+        memset(s->bstart, 0, (s->bw * s->bh + 1) * sizeof *s->bstart);
+    } else {
+        s->rc = brki_alloc_n(a, n ? n : 1, sizeof *s->rc);
+        s->lv[0].v = brki_alloc_n(a, n ? n : 1, sizeof *s->lv[0].v);
+        s->bstart = brki_calloc(a, s->bw * s->bh + 1, sizeof *s->bstart);
+    }
     s->nlevels = 1;
-    if (!rowbuf || !wv || !bf || !s->rflag || !s->cost || !s->agrw || !s->lv[0].v ||
-        !s->bstart) {
+    if (!rowbuf || !wv || !bf || !s->rc || !s->lv[0].v || !s->bstart) {
         st = brki_error(ctx, BRK_E_NO_MEMORY,
                         "brk_register_arw: out of memory (%zu x %zu "
                         "reference)", s->rw, s->rh);
         goto done;
     }
+    memset(seen, 0, sizeof seen);
     for (y = 0; y < s->rh; y++) {
         const uint8_t *row = row_codes(ref, y, rowbuf);
         const uint8_t *wrow = ref_weight ? ref_weight + y * s->rw : NULL;
-        uint8_t *wo = wv + y * s->rw, *fo = s->rflag + y * s->rw;
+        uint8_t *wo = wv + y * s->rw, *fo = bf + y * s->rw;
         size_t *bcount = s->bstart + (y / BRKI_SIM_BUCKET) * s->bw + 1;
         for (x = 0; x < s->rw; x++) {
             int c = row[x];
-            uint8_t w = 0, fl = 0;
+            uint8_t wt = 0, fl = 0;
             if (c == BRK_CELL_OCCUPIED) {
-                w = wrow ? wrow[x] : 255;
+                wt = wrow ? wrow[x] : 255;
                 fl = BRKI_SIM_KNOWN;
-                if (w)
+                if (wt) {
                     bcount[x / BRKI_SIM_BUCKET]++;
+                    seen[wt] = 1;
+                }
             } else if (c == BRK_CELL_FREE) {
                 fl = BRKI_SIM_KNOWN | BRKI_SIM_FREE;
             }
-            wo[x] = w;
+            wo[x] = wt;
             fo[x] = fl;
         }
     }
+    for (w = 1; w < 256; w++)
+        nw += seen[w];
     for (i = 0; i < s->bw * s->bh; i++)
         s->bstart[i + 1] += s->bstart[i];
     s->nref = s->bstart[s->bw * s->bh];
@@ -381,50 +405,69 @@ static brk_status ref_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
                         "cell%s", ref_weight ? " of nonzero weight" : "");
         goto done;
     }
-    st = ref_cost(ctx, s, wv, bf);
-    if (st != BRK_OK)
-        goto done;
     /* Every weight 255 (brk_analyze's default ref_weight) is the same as
      * no ref_weight: cost <= 1 tells the inliers, and the coarse levels
      * take the plain transform. */
-    full = 1;
-    if (ref_weight)
-        for (i = 0; i < n && full; i++)
-            full = wv[i] == 0 || wv[i] == 255;
+    full = !ref_weight || (nw == 1 && seen[255]);
     if (s->dist_max < 2.0)
         full = !ref_weight;
-    if (!full) {
-        /* inliers: within 1 cell of any cell of nonzero weight */
-        dt = brki_alloc_n(a, n, sizeof *dt);
+    if (!full || (nw >= 2 && nw <= 3)) {
+        if (sc) {
+            if (!sc->dt)
+                sc->dt = brki_alloc_n(a, n ? n : 1, sizeof *sc->dt);
+            dt = sc->dt;
+        } else {
+            dt = brki_alloc_n(a, n ? n : 1, sizeof *dt);
+        }
         if (!dt) {
             st = brki_error(ctx, BRK_E_NO_MEMORY,
                             "brk_register_arw: out of memory");
             goto done;
         }
-        brki_dt_l1(wv, s->rw, s->rh, 2u, dt);
     }
+    /* the cost image is made in the level-0 value image's memory, which
+     * each cell then takes over in place (below) */
+    cost = s->lv[0].v;
+    {
+        /* the cells' flags are in bf; the transforms' scratch is the
+         * packed cells' memory, filled only afterwards */
+        uint8_t *scratch = (uint8_t *)(void *)s->rc;
+        ref_cost(s, wv, nw, seen, cost, scratch, dt);
+    }
+    if (!full) /* inliers: within 1 cell of any cell of nonzero weight */
+        brki_dt_l1(wv, s->rw, s->rh, 2u, dt);
     for (i = 0; i < n; i++) {
-        uint8_t fl = s->rflag[i];
-        double agree = wv[i] / 255.0;
-        s->agrw[i] = (float)agree;
-        if (dt ? dt[i] <= 1u : s->cost[i] <= 1.0f)
+        uint8_t fl = bf[i], wt = wv[i];
+        float c = cost[i];
+        double agree = wt / 255.0;
+        if (!full ? dt[i] <= 1u : c <= 1.0f)
             fl |= BRKI_SIM_INLIER;
-        s->rflag[i] = fl;
+        s->rc[i].cost = c;
+        s->rc[i].w = wt;
+        s->rc[i].fl = fl;
+        s->rc[i].pad[0] = s->rc[i].pad[1] = 0;
         if (fl & BRKI_SIM_KNOWN) {
             known++;
             kin += (fl & BRKI_SIM_INLIER) != 0;
         }
-        if (!wv[i] && (fl & BRKI_SIM_FREE))
+        if (!wt && (fl & BRKI_SIM_FREE))
             agree = -1.0;
-        s->lv[0].v[i] = (float)(-s->cost[i] + s->c_lock * agree);
+        s->lv[0].v[i] = (float)(-c + s->c_lock * agree);
     }
     s->chance_inlier = known ? (double)kin / (double)known : 0.0;
 
     /* reference cells bucketed for the reference-to-map half */
-    s->refx = brki_alloc_n(a, s->nref, sizeof *s->refx);
-    s->refy = brki_alloc_n(a, s->nref, sizeof *s->refy);
-    s->refw = brki_alloc_n(a, s->nref, sizeof *s->refw);
+    if (!reuse || s->nref_cap < s->nref) {
+        brki_free(a, s->refx);
+        brki_free(a, s->refy);
+        brki_free(a, s->refw);
+        s->refx = brki_alloc_n(a, s->nref, sizeof *s->refx);
+        s->refy = brki_alloc_n(a, s->nref, sizeof *s->refy);
+        s->refw = brki_alloc_n(a, s->nref, sizeof *s->refw);
+        s->nref_cap = s->nref;
+    }
     if (!s->refx || !s->refy || !s->refw) {
+        s->nref_cap = 0;
         st = brki_error(ctx, BRK_E_NO_MEMORY,
                         "brk_register_arw: out of memory (reference cells)");
         goto done;
@@ -445,7 +488,7 @@ static brk_status ref_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
                     size_t k = frow[x / BRKI_SIM_BUCKET]++;
                     s->refx[k] = (int32_t)x;
                     s->refy[k] = (int32_t)y;
-                    s->refw[k] = (float)(wrow[x] / 255.0);
+                    s->refw[k] = s->agr[wrow[x]];
                 }
         }
         brki_free(a, fill);
@@ -456,7 +499,8 @@ static brk_status ref_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
     s->lv[0].w = s->rw;
     s->lv[0].h = s->rh;
     s->lv[0].vout = (float)-s->dist_max;
-    memcpy(bf, s->rflag, n);
+    for (i = 0; i < n; i++)
+        bf[i] = s->rc[i].fl;
     cw = s->rw;
     ch = s->rh;
     if (levels > BRKI_SIM_MAX_LEVELS)
@@ -471,9 +515,11 @@ static brk_status ref_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
             goto done;
     }
 done:
-    brki_free(a, wv);
-    brki_free(a, bf);
-    brki_free(a, dt);
+    if (!sc) {
+        brki_free(a, wv);
+        brki_free(a, bf);
+        brki_free(a, dt);
+    }
     brki_free(a, rowbuf);
     return st;
 }
@@ -497,6 +543,9 @@ void brki_sim_cache_free(brki_sim_cache *c)
     if (c->alloc) {
         brki_free(c->alloc, c->mdt);
         brki_free(c->alloc, c->part);
+        brki_free(c->alloc, c->wv);
+        brki_free(c->alloc, c->bf);
+        brki_free(c->alloc, c->dt);
     }
     memset(c, 0, sizeof *c);
 }
@@ -529,28 +578,55 @@ static int cache_fits(const brki_sim_cache *c, const brk_ctx *ctx,
            memcmp(c->weight, ref_weight, ref->width * ref->height) == 0;
 }
 
-/* (Re)builds the cache for these inputs, every level. */
+/* (Re)builds the cache for these inputs, every level. The images of an
+ * earlier build for a reference of the same size are filled anew, not
+ * allocated again (brk_analyze rebuilds its windows' cache each time a
+ * round explains reference cells). */
 static brk_status cache_build(brk_ctx *ctx, brki_sim_cache *c,
                               const brk_grid *ref, const uint8_t *ref_weight)
 {
     brk_status st;
+    const brk_allocator *a = &ctx->alloc;
     size_t n = ref->width * ref->height;
-    cache_drop_ref(c);
-    if (c->alloc && c->alloc != &ctx->alloc) { /* another context's */
+    if (c->alloc && c->alloc != a) /* another context's */
         brki_sim_cache_free(c);
-    }
-    c->alloc = &ctx->alloc;
-    c->ref.alloc = &ctx->alloc;
+    c->valid = 0;
+    c->grid = NULL;
+    if (c->ref.rc && (c->ref.rw != ref->width || c->ref.rh != ref->height))
+        cache_drop_ref(c);
+    c->alloc = a;
+    c->ref.alloc = a;
     c->ref.dist_max = brki_param(ctx, BRKI_P_DIST_MAX);
     c->ref.c_lock = brki_param(ctx, BRKI_P_C_LOCK);
-    if (ref_weight) {
-        c->weight = brki_malloc(&ctx->alloc, n ? n : 1);
-        if (!c->weight)
+    if (c->scratch_n != n || !c->wv || !c->bf) {
+        brki_free(a, c->wv);
+        brki_free(a, c->bf);
+        brki_free(a, c->dt);
+        c->dt = NULL;
+        c->scratch_n = 0;
+        c->wv = brki_malloc(a, n ? n : 1);
+        c->bf = brki_malloc(a, n ? n : 1);
+        if (!c->wv || !c->bf) {
+            cache_drop_ref(c);
             return brki_error(ctx, BRK_E_NO_MEMORY,
                               "brk_register_arw: out of memory");
-        memcpy(c->weight, ref_weight, n);
+        }
+        c->scratch_n = n;
     }
-    st = ref_init(ctx, &c->ref, ref, ref_weight, BRKI_SIM_MAX_LEVELS);
+    if (ref_weight) {
+        if (!c->weight)
+            c->weight = brki_malloc(a, n ? n : 1);
+        if (!c->weight) {
+            cache_drop_ref(c);
+            return brki_error(ctx, BRK_E_NO_MEMORY,
+                              "brk_register_arw: out of memory");
+        }
+        memcpy(c->weight, ref_weight, n);
+    } else {
+        brki_free(a, c->weight);
+        c->weight = NULL;
+    }
+    st = ref_init(ctx, &c->ref, ref, ref_weight, BRKI_SIM_MAX_LEVELS, c);
     if (st != BRK_OK) {
         cache_drop_ref(c);
         return st;
@@ -568,9 +644,8 @@ static void borrow_ref(brki_sim *s, const brki_sim_cache *c, int levels)
     s->ref_borrowed = 1;
     s->rw = r->rw;
     s->rh = r->rh;
-    s->cost = r->cost;
-    s->agrw = r->agrw;
-    s->rflag = r->rflag;
+    s->rc = r->rc;
+    memcpy(s->agr, r->agr, sizeof s->agr);
     s->chance_inlier = r->chance_inlier;
     s->nref = r->nref;
     s->refx = r->refx;
@@ -799,7 +874,7 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
         }
         borrow_ref(s, cache, levels);
     } else {
-        st = ref_init(ctx, s, ref, ref_weight, levels);
+        st = ref_init(ctx, s, ref, ref_weight, levels, NULL);
         if (st != BRK_OK)
             goto done;
     }
@@ -993,10 +1068,11 @@ void brki_sim_eval_thin(const brki_sim *s, const brk_pose2 *pose,
                     cx, cy);
         for (i = 0; i < m; i++) {
             if (cx[i] >= 0) {
-                size_t k = (size_t)cy[i] * s->rw + (size_t)cx[i];
-                uint8_t fl = s->rflag[k];
-                d_map += s->cost[k];
-                agr += s->agrw[k];
+                const brki_sim_rcell *rc =
+                    &s->rc[(size_t)cy[i] * s->rw + (size_t)cx[i]];
+                uint8_t fl = rc->fl;
+                d_map += rc->cost;
+                agr += s->agr[rc->w];
                 dis += (fl & BRKI_SIM_FREE) ? 1.0 : 0.0;
                 ov += (fl & BRKI_SIM_KNOWN) != 0;
                 inl += (fl & BRKI_SIM_INLIER) != 0;

@@ -16,28 +16,9 @@
 
 #include "brk_internal.h"
 
-#include <string.h>
-
 #define BRKI_SIM_MAX_LEVELS 9
 
-/* The first x in [x, end) with p[x] != 0, else end: a map_mask is mostly
- * zeros (T, or a window of it), skipped eight bytes at a time. */
-static inline size_t brki_next_set(const uint8_t *p, size_t x, size_t end)
-{
-    while (x < end && (x & 7u) && !p[x])
-        x++;
-    for (; x + 8 <= end; x += 8) {
-        uint64_t v;
-        memcpy(&v, p + x, 8);
-        if (v)
-            break;
-    }
-    while (x < end && !p[x])
-        x++;
-    return x;
-}
-
-/* Flags of brki_sim.rflag (level 0 reference cells). */
+/* Flags of brki_sim_rcell.fl (level 0 reference cells). */
 #define BRKI_SIM_KNOWN 1u   /* free or occupied                           */
 #define BRKI_SIM_FREE 2u    /* known free                                 */
 #define BRKI_SIM_INLIER 4u  /* within 1 cell (L1) of a weighted R cell    */
@@ -52,6 +33,15 @@ typedef struct brki_sim_level {
     double *pw;     /* their weights (cells in the block)                 */
 } brki_sim_level;
 
+/* One reference cell at level 0, packed so that the evaluation of a map
+ * cell landing on it reads one place in memory, not three images. */
+typedef struct brki_sim_rcell {
+    float cost;     /* min(dist_max, weighted L1 distance to R)           */
+    uint8_t w;      /* weight of an occupied R cell, 0 elsewhere          */
+    uint8_t fl;     /* BRKI_SIM_*                                         */
+    uint8_t pad[2];
+} brki_sim_rcell;
+
 typedef struct brki_sim {
     const brk_allocator *alloc;
     double dist_max, c_lock;
@@ -59,12 +49,11 @@ typedef struct brki_sim {
     brki_sim_level lv[BRKI_SIM_MAX_LEVELS];
     /* reference, level 0 */
     size_t rw, rh;
-    float *cost;    /* min(dist_max, weighted L1 distance to R)           */
-    float *agrw;    /* weight/255 of an occupied R cell, 0 elsewhere      */
-    uint8_t *rflag; /* BRKI_SIM_*                                         */
+    brki_sim_rcell *rc; /* rw x rh                                        */
+    float agr[256]; /* the agreement of a cell of weight w: w / 255       */
     double chance_inlier; /* share of known R cells that are inliers      */
     /* reference occupied cells (weight > 0), sorted by bucket            */
-    size_t nref;
+    size_t nref, nref_cap;
     int32_t *refx, *refy;
     float *refw;
     size_t bw, bh;  /* buckets of BRKI_SIM_BUCKET x BRKI_SIM_BUCKET cells */
@@ -105,6 +94,12 @@ typedef struct brki_sim_cache {
     size_t mdt_cap;
     uint8_t *part;
     size_t part_cap;
+    /* Scratch of a build of the reference side (rw x rh each), and the
+     * size it was made for; a rebuild for a reference of the same size
+     * also keeps the reference side's own images. */
+    uint8_t *wv, *bf;
+    uint32_t *dt;
+    size_t scratch_n;
 } brki_sim_cache;
 void brki_sim_cache_free(brki_sim_cache *c);
 
