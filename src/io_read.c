@@ -142,6 +142,21 @@ void brki_classify_row(const brki_classify *c, const uint8_t *row,
     size_t x;
     if (maxval == 255)
         stats->eight_bit = 1;
+    if (channels == 1 && bytes == 1 && width >= 256) {
+        /* 8-bit grey, the usual map: a table of the 256 values */
+        uint8_t lut[256];
+        size_t n205 = 0;
+        int v;
+        for (v = 0; v < 256; v++)
+            lut[v] = classify_value(c, (double)v, max);
+        for (x = 0; x < width; x++) {
+            out[x] = lut[row[x]];
+            n205 += row[x] == 205;
+        }
+        if (maxval == 255)
+            stats->grey205 += n205;
+        return;
+    }
     for (x = 0; x < width; x++) {
         unsigned s[4] = {0, 0, 0, 0}, sum = 0;
         int k;
