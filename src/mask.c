@@ -24,6 +24,7 @@
 #include <string.h>
 
 #define DIR_NONE 255u      /* no clear local wall direction            */
+#define DIR_FAR 254u       /* rdir: no occupied R cell within dist_tol  */
 #define COHERENCE_MIN 0.5  /* anisotropy below which a direction is none */
 #define SPACING_MAX 12     /* spacing search radius, cells             */
 #define DIST_CAP 255       /* the distance field saturates here        */
@@ -40,8 +41,9 @@
 struct brki_masker {
     brk_allocator alloc;
     size_t rw, rh, mw, mh;
-    uint8_t *rdist;  /* rw*rh: L1 distance to the nearest occupied R cell */
-    uint8_t *rdir;   /* rw*rh: wall direction (deg, 0..179) of that cell  */
+    uint8_t *rdir;   /* rw*rh: wall direction (deg, 0..179, or DIR_NONE)
+                        of the nearest occupied R cell (L1) when it lies
+                        within dist_tol, else DIR_FAR: one lookup a cell */
     uint8_t *mdir;   /* mw*mh: wall direction of each occupied map cell   */
     uint8_t *flag;   /* mw*mh scratch, all zero between calls             */
     size_t n_occ;
@@ -67,12 +69,23 @@ static uint8_t *occupancy(const brk_allocator *a, const brk_grid *g,
     uint8_t *o = brki_malloc(a, g->width * g->height);
     if (!o)
         return NULL;
-    for (y = 0; y < g->height; y++)
+    for (y = 0; y < g->height; y++) {
+        uint8_t *orow = o + y * g->width;
+        if (g->col_stride == 1 && !(g->flags & BRK_WRAP_NONZERO)) {
+            const uint8_t *row = g->data + (ptrdiff_t)y * g->row_stride;
+            for (x = 0; x < g->width; x++) {
+                uint8_t v = row[x] == BRK_CELL_OCCUPIED;
+                orow[x] = v;
+                n += v;
+            }
+            continue;
+        }
         for (x = 0; x < g->width; x++) {
             uint8_t v = (uint8_t)brki_occupied(g, x, y);
-            o[y * g->width + x] = v;
+            orow[x] = v;
             n += v;
         }
+    }
     *count = n;
     return o;
 }
@@ -89,10 +102,9 @@ static double median_spacing(const uint8_t *occ, size_t w, size_t h,
     if (n_occ < 2)
         return 1.0;
     for (y = 0; y < h; y++)
-        for (x = 0; x < w; x++) {
+        for (x = brki_next_set(occ + y * w, 0, w); x < w;
+             x = brki_next_set(occ + y * w, x + 1, w)) {
             int found = SPACING_MAX + 1;
-            if (!occ[y * w + x])
-                continue;
             for (d = 1; d <= SPACING_MAX && found > SPACING_MAX; d++) {
                 long yy, xx;
                 long y0 = (long)y - d, y1 = (long)y + d;
@@ -230,7 +242,6 @@ void brki_masker_free(brki_masker *m)
     if (!m)
         return;
     a = m->alloc;
-    brki_free(&a, m->rdist);
     brki_free(&a, m->rdir);
     brki_free(&a, m->mdir);
     brki_free(&a, m->flag);
@@ -252,7 +263,7 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
 {
     const brk_allocator *a = &ctx->alloc;
     brki_masker *m;
-    uint8_t *rocc = NULL, *mocc = NULL;
+    uint8_t *rocc = NULL, *mocc = NULL, *rdist = NULL;
     size_t n_ref = 0, x, y, k;
     int wr_m, wr_r;
     double s;
@@ -298,7 +309,7 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
     wr_m = clampi((int)ceil(2.0 * m->spacing_m), 3, 24);
     wr_r = clampi((int)ceil(2.0 * m->spacing_r), 3, 24);
 
-    m->rdist = brki_malloc(a, m->rw * m->rh);
+    rdist = brki_malloc(a, m->rw * m->rh);
     m->rdir = brki_malloc(a, m->rw * m->rh);
     m->mdir = brki_malloc(a, m->mw * m->mh);
     m->flag = brki_calloc(a, m->mw * m->mh, 1);
@@ -311,19 +322,23 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
     m->bt = brki_calloc(a, m->bw * m->bh, sizeof *m->bt);
     m->ba = brki_calloc(a, m->bw * m->bh, sizeof *m->ba);
     m->bdec = brki_calloc(a, m->bw * m->bh, 1);
-    if (!m->rdist || !m->rdir || !m->mdir || !m->flag || !m->occ ||
+    if (!rdist || !m->rdir || !m->mdir || !m->flag || !m->occ ||
         !m->occx || !m->occy || !m->occb ||
         !m->queue || !m->cand || !m->bt || !m->ba ||
         !m->bdec)
         goto nomem;
-    distance_direction(rocc, m->rw, m->rh, wr_r, m->rdist, m->rdir);
+    distance_direction(rocc, m->rw, m->rh, wr_r, rdist, m->rdir);
+    for (k = 0; k < m->rw * m->rh; k++)
+        if (rdist[k] > m->dist_tol)
+            m->rdir[k] = DIR_FAR;
+    brki_free(a, rdist);
+    rdist = NULL;
     memset(m->mdir, DIR_NONE, m->mw * m->mh);
     k = 0;
     for (y = 0; y < m->mh; y++)
-        for (x = 0; x < m->mw; x++) {
+        for (x = brki_next_set(mocc + y * m->mw, 0, m->mw); x < m->mw;
+             x = brki_next_set(mocc + y * m->mw, x + 1, m->mw)) {
             size_t i = y * m->mw + x;
-            if (!mocc[i])
-                continue;
             m->occx[k] = (uint32_t)x;
             m->occy[k] = (uint32_t)y;
             m->occb[k] = (uint32_t)((y / (size_t)m->block) * m->bw +
@@ -338,6 +353,7 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
 nomem:
     brki_free(a, rocc);
     brki_free(a, mocc);
+    brki_free(a, rdist);
     brki_masker_free(m);
     return brki_error(ctx, BRK_E_NO_MEMORY,
                       "brk_analyze: out of memory for the masks of a %zu x "
@@ -388,10 +404,10 @@ static int agrees_xy(const brki_masker *m, size_t cell, double x, double y,
     if (xr < 0.0 || yr < 0.0 || xr >= (double)m->rw || yr >= (double)m->rh)
         return 0;
     j = (size_t)yr * m->rw + (size_t)xr;
-    if (m->rdist[j] > m->dist_tol)
+    dr = m->rdir[j];
+    if (dr == DIR_FAR)
         return 0;
     dm = m->mdir[cell];
-    dr = m->rdir[j];
     if (!p->directions || dm == DIR_NONE || dr == DIR_NONE)
         return 1;
     /* fmod(v, 180) for v in [181, 720): each subtraction is exact (v and
