@@ -840,8 +840,9 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         }
         rep->parts[target].cells += at.best_len;
         remaining -= at.best_len;
-        brki_mask_explain(mk, best_region, at.best_len, &at.best_pose, ew,
-                          ref_weight);
+        if (ew < 255) /* at 255 (the default) nothing changes */
+            brki_mask_explain(mk, best_region, at.best_len, &at.best_pose,
+                              ew, ref_weight);
         brki_mask_explain(mk, best_region, at.best_len, &at.best_pose,
                           ew < WINDOW_WEIGHT ? ew : WINDOW_WEIGHT,
                           win_weight);
