@@ -178,15 +178,40 @@ size_t brk_grid_height(const brk_grid *grid)
     return grid ? grid->height : 0;
 }
 
+/* Bytes of p[0..n) equal to c, eight at a time: a byte of v ^ pattern is
+ * zero exactly where p matches, and ((x & 0x7f..) + 0x7f..) | x has the
+ * top bit of every nonzero byte set. */
+static size_t count_bytes(const uint8_t *p, size_t n, uint8_t c)
+{
+    const uint64_t ones = 0x0101010101010101u, low7 = 0x7f7f7f7f7f7f7f7fu;
+    uint64_t pat = ones * c;
+    size_t i = 0, k = 0;
+    for (; i + 8 <= n; i += 8) {
+        uint64_t v, x, t;
+        memcpy(&v, p + i, 8);
+        x = v ^ pat;
+        t = ~(((x & low7) + low7) | x) & ~low7; /* top bit: byte was 0 */
+        k += (size_t)(((t >> 7) * ones) >> 56);
+    }
+    for (; i < n; i++)
+        k += p[i] == c;
+    return k;
+}
+
 size_t brk_grid_count(const brk_grid *grid, brk_cell cell)
 {
     size_t x, y, n = 0;
     if (!grid)
         return 0;
-    if (grid->owned) {
-        size_t i, total = grid->width * grid->height;
-        for (i = 0; i < total; i++)
-            n += grid->owned[i] == (uint8_t)cell;
+    if ((unsigned)cell > 255u)
+        return 0;
+    if (grid->owned)
+        return count_bytes(grid->owned, grid->width * grid->height,
+                           (uint8_t)cell);
+    if (grid->col_stride == 1 && !(grid->flags & BRK_WRAP_NONZERO)) {
+        for (y = 0; y < grid->height; y++)
+            n += count_bytes(grid->data + (ptrdiff_t)y * grid->row_stride,
+                             grid->width, (uint8_t)cell);
         return n;
     }
     for (y = 0; y < grid->height; y++)

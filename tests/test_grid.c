@@ -87,6 +87,38 @@ static void test_grid_set_get_count(void **state)
     brk_grid_free(g);
 }
 
+/* Counts of a grid wide enough for the word-at-a-time count, owned and
+ * wrapped with padded rows, against a cell-by-cell count. */
+static void test_grid_count_wide(void **state)
+{
+    brk_ctx *ctx = *state;
+    enum { CW = 37, CH = 11, PAD = 43 };
+    static uint8_t buf[CH * PAD];
+    brk_grid *g = NULL, *w = NULL;
+    size_t x, y, n[3] = {0, 0, 0};
+    unsigned v = 12345u;
+    int c;
+    assert_status_ok(ctx, brk_grid_new(ctx, CW, CH, &g));
+    memset(buf, 0x7e, sizeof buf); /* padding: no cell code */
+    for (y = 0; y < CH; y++)
+        for (x = 0; x < CW; x++) {
+            v = v * 1103515245u + 12345u;
+            c = (int)((v >> 16) % 3u);
+            assert_status_ok(ctx, brk_grid_set(g, x, y, (brk_cell)c));
+            buf[y * PAD + x] = (uint8_t)c;
+            n[c]++;
+        }
+    assert_status_ok(ctx, brk_grid_wrap(ctx, buf, CW, CH, PAD, 1,
+                                        BRK_WRAP_CODES, &w));
+    for (c = 0; c < 3; c++) {
+        assert_int_equal(brk_grid_count(g, (brk_cell)c), n[c]);
+        assert_int_equal(brk_grid_count(w, (brk_cell)c), n[c]);
+    }
+    assert_int_equal(brk_grid_count(g, (brk_cell)7), 0);
+    brk_grid_free(w);
+    brk_grid_free(g);
+}
+
 static void test_grid_wrap_row_major(void **state)
 {
     brk_ctx *ctx = *state;
@@ -338,6 +370,7 @@ int main(void)
         cmocka_unit_test(test_grid_new_all_free),
         cmocka_unit_test(test_grid_new_refuses_bad_sizes),
         cmocka_unit_test(test_grid_set_get_count),
+        cmocka_unit_test(test_grid_count_wide),
         cmocka_unit_test(test_grid_wrap_row_major),
         cmocka_unit_test(test_grid_wrap_column_major),
         cmocka_unit_test(test_grid_wrap_negative_strides),
