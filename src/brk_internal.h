@@ -106,6 +106,26 @@ static inline int brki_occupied(const brk_grid *g, size_t x, size_t y)
     return brki_cell(g, x, y) == BRK_CELL_OCCUPIED;
 }
 
+/* Whether the rows of g are its own contiguous bytes of brk_cell codes
+ * (no stride between cells, no nonzero mapping to decode). */
+static inline int brki_rows_are_codes(const brk_grid *g)
+{
+    return g->col_stride == 1 && !(g->flags & BRK_WRAP_NONZERO);
+}
+
+/* The brk_cell codes of row y: the grid's own bytes when they are
+ * contiguous codes, else decoded into buf (width bytes). */
+static inline const uint8_t *brki_row_codes(const brk_grid *g, size_t y,
+                                            uint8_t *buf)
+{
+    size_t x;
+    if (brki_rows_are_codes(g))
+        return g->data + (ptrdiff_t)y * g->row_stride;
+    for (x = 0; x < g->width; x++)
+        buf[x] = (uint8_t)brki_cell(g, x, y);
+    return buf;
+}
+
 /* The first x in [x, end) with p[x] != 0, else end: for masks that are
  * mostly zeros (T or a window of it, a map's occupancy), skipped eight
  * bytes at a time. */

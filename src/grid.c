@@ -208,7 +208,7 @@ size_t brk_grid_count(const brk_grid *grid, brk_cell cell)
     if (grid->owned)
         return count_bytes(grid->owned, grid->width * grid->height,
                            (uint8_t)cell);
-    if (grid->col_stride == 1 && !(grid->flags & BRK_WRAP_NONZERO)) {
+    if (brki_rows_are_codes(grid)) {
         for (y = 0; y < grid->height; y++)
             n += count_bytes(grid->data + (ptrdiff_t)y * grid->row_stride,
                              grid->width, (uint8_t)cell);

@@ -67,25 +67,22 @@ static uint8_t *occupancy(const brk_allocator *a, const brk_grid *g,
 {
     size_t x, y, n = 0;
     uint8_t *o = brki_malloc(a, g->width * g->height);
-    if (!o)
+    uint8_t *rowbuf = brki_malloc(a, g->width + 1);
+    if (!o || !rowbuf) {
+        brki_free(a, o);
+        brki_free(a, rowbuf);
         return NULL;
+    }
     for (y = 0; y < g->height; y++) {
+        const uint8_t *row = brki_row_codes(g, y, rowbuf);
         uint8_t *orow = o + y * g->width;
-        if (g->col_stride == 1 && !(g->flags & BRK_WRAP_NONZERO)) {
-            const uint8_t *row = g->data + (ptrdiff_t)y * g->row_stride;
-            for (x = 0; x < g->width; x++) {
-                uint8_t v = row[x] == BRK_CELL_OCCUPIED;
-                orow[x] = v;
-                n += v;
-            }
-            continue;
-        }
         for (x = 0; x < g->width; x++) {
-            uint8_t v = (uint8_t)brki_occupied(g, x, y);
+            uint8_t v = row[x] == BRK_CELL_OCCUPIED;
             orow[x] = v;
             n += v;
         }
     }
+    brki_free(a, rowbuf);
     *count = n;
     return o;
 }

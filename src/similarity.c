@@ -74,18 +74,6 @@ static void wdt_l1(float *c, size_t w, size_t h, float cap)
     }
 }
 
-/* The brk_cell codes of row y: the grid's own bytes when they are
- * contiguous codes, else decoded into buf (width bytes). */
-static const uint8_t *row_codes(const brk_grid *g, size_t y, uint8_t *buf)
-{
-    size_t x;
-    if (g->col_stride == 1 && !(g->flags & BRK_WRAP_NONZERO))
-        return g->data + (ptrdiff_t)y * g->row_stride;
-    for (x = 0; x < g->width; x++)
-        buf[x] = (uint8_t)brki_cell(g, x, y);
-    return buf;
-}
-
 /* The weighted cost image (see the top of the file) from the weights wv
  * (nw distinct nonzero ones, seen[w] set for each) into cost: one exact L1
  * transform (brki_dt_l1) per distinct weight when there are few, combined
@@ -373,7 +361,7 @@ static brk_status ref_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
     }
     memset(seen, 0, sizeof seen);
     for (y = 0; y < s->rh; y++) {
-        const uint8_t *row = row_codes(ref, y, rowbuf);
+        const uint8_t *row = brki_row_codes(ref, y, rowbuf);
         const uint8_t *wrow = ref_weight ? ref_weight + y * s->rw : NULL;
         uint8_t *wo = wv + y * s->rw, *fo = bf + y * s->rw;
         size_t *bcount = s->bstart + (y / BRKI_SIM_BUCKET) * s->bw + 1;
@@ -411,7 +399,7 @@ static brk_status ref_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
     full = !ref_weight || (nw == 1 && seen[255]);
     if (s->dist_max < 2.0)
         full = !ref_weight;
-    if (!full || (nw >= 2 && nw <= 3)) {
+    if (!full) { /* for the inliers, and for ref_cost of 2 or 3 weights */
         if (sc) {
             if (!sc->dt)
                 sc->dt = brki_alloc_n(a, n ? n : 1, sizeof *sc->dt);
@@ -446,6 +434,7 @@ static brk_status ref_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
         s->rc[i].w = wt;
         s->rc[i].fl = fl;
         s->rc[i].pad[0] = s->rc[i].pad[1] = 0;
+        bf[i] = fl; /* the flags again, for the coarse levels */
         if (fl & BRKI_SIM_KNOWN) {
             known++;
             kin += (fl & BRKI_SIM_INLIER) != 0;
@@ -499,8 +488,6 @@ static brk_status ref_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
     s->lv[0].w = s->rw;
     s->lv[0].h = s->rh;
     s->lv[0].vout = (float)-s->dist_max;
-    for (i = 0; i < n; i++)
-        bf[i] = s->rc[i].fl;
     cw = s->rw;
     ch = s->rh;
     if (levels > BRKI_SIM_MAX_LEVELS)
@@ -744,7 +731,7 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
         size_t xs = mrow ? brki_next_set(mrow, 0, s->mw) : 0;
         if (xs == s->mw)
             continue;
-        row = row_codes(map, y, rowbuf);
+        row = brki_row_codes(map, y, rowbuf);
         for (x = xs; x < s->mw; x++) {
             if (mrow && !mrow[x] &&
                 (x = brki_next_set(mrow, x, s->mw)) == s->mw)
@@ -804,7 +791,7 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
         size_t xs = mrow ? brki_next_set(mrow, x0, x1 + 1) : x0;
         if (xs > x1)
             continue;
-        row = row_codes(map, y, rowbuf);
+        row = brki_row_codes(map, y, rowbuf);
         for (x = xs; x <= x1; x++) {
             if (mrow && !mrow[x] &&
                 (x = brki_next_set(mrow, x, x1 + 1)) > x1)
