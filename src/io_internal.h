@@ -24,7 +24,12 @@ typedef struct brki_classify {
 typedef struct brki_classify_stats {
     size_t grey205; /* cells whose colour average is exactly 205 (8-bit) */
     int eight_bit;  /* 1 when maxval was 255 */
+    int lut_ready;  /* lut holds the cells of the 256 8-bit grey values */
+    uint8_t lut[256];
 } brki_classify_stats;
+
+/* Resets the counts (and the table) before a decoder's first row. */
+void brki_classify_begin(brki_classify_stats *stats);
 
 /* The classification of ctx's occupied_thresh / free_thresh, negate 0,
  * trinary: what images without a YAML use. */

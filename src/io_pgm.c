@@ -87,8 +87,7 @@ brk_status brki_pgm_decode(brk_ctx *ctx, const void *data, size_t size,
     size_t y, x;
     uint8_t *cells;
     *out = NULL;
-    stats->grey205 = 0;
-    stats->eight_bit = 0;
+    brki_classify_begin(stats);
     if (!brki_is_pgm(data, size))
         return brki_error(ctx, BRK_E_FORMAT,
                           "%s: not a PGM file (no P2 or P5 magic)", c->name);

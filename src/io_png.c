@@ -283,8 +283,7 @@ brk_status brki_png_decode(brk_ctx *ctx, const void *data, size_t size,
         return brki_error(ctx, BRK_E_NO_MEMORY, "%s: cannot start libpng",
                           c->name);
     }
-    stats->grey205 = 0;
-    stats->eight_bit = 0;
+    brki_classify_begin(stats);
     st = decode_run(&j, c, stats);
     png_destroy_read_struct(&j.png, &j.info, NULL);
     brki_free(&ctx->alloc, j.rowptr);

@@ -132,6 +132,11 @@ static uint8_t classify_value(const brki_classify *c, double v, double max)
     }
 }
 
+void brki_classify_begin(brki_classify_stats *stats)
+{
+    memset(stats, 0, sizeof *stats);
+}
+
 void brki_classify_row(const brki_classify *c, const uint8_t *row,
                        size_t width, int channels, int bytes, unsigned maxval,
                        uint8_t *out, brki_classify_stats *stats)
@@ -143,14 +148,17 @@ void brki_classify_row(const brki_classify *c, const uint8_t *row,
     if (maxval == 255)
         stats->eight_bit = 1;
     if (channels == 1 && bytes == 1 && width >= 256) {
-        /* 8-bit grey, the usual map: a table of the 256 values */
-        uint8_t lut[256];
+        /* 8-bit grey, the usual map: a table of the 256 values, made on
+         * the image's first such row */
         size_t n205 = 0;
-        int v;
-        for (v = 0; v < 256; v++)
-            lut[v] = classify_value(c, (double)v, max);
+        if (!stats->lut_ready) {
+            int v;
+            for (v = 0; v < 256; v++)
+                stats->lut[v] = classify_value(c, (double)v, max);
+            stats->lut_ready = 1;
+        }
         for (x = 0; x < width; x++) {
-            out[x] = lut[row[x]];
+            out[x] = stats->lut[row[x]];
             n205 += row[x] == 205;
         }
         if (maxval == 255)
