@@ -251,7 +251,8 @@ BRK_API void brk_grid_free(brk_grid *grid);
 
 BRK_API size_t brk_grid_width(const brk_grid *grid);
 BRK_API size_t brk_grid_height(const brk_grid *grid);
-/*! brk_grid_count() : number of cells in state `cell`. */
+/*! brk_grid_count() : number of cells in state `cell` (0 for a value that
+ *  is no brk_cell, and for a NULL grid). */
 BRK_API size_t brk_grid_count(const brk_grid *grid, brk_cell cell);
 /*! brk_grid_get() : the brk_cell at (x, y); -1 outside the grid. */
 BRK_API int brk_grid_get(const brk_grid *grid, size_t x, size_t y);

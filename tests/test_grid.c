@@ -115,6 +115,8 @@ static void test_grid_count_wide(void **state)
         assert_int_equal(brk_grid_count(w, (brk_cell)c), n[c]);
     }
     assert_int_equal(brk_grid_count(g, (brk_cell)7), 0);
+    assert_int_equal(brk_grid_count(g, (brk_cell)(256 + BRK_CELL_FREE)), 0);
+    assert_int_equal(brk_grid_count(w, (brk_cell)(256 + BRK_CELL_FREE)), 0);
     brk_grid_free(w);
     brk_grid_free(g);
 }
