@@ -205,18 +205,87 @@ static double bnb_bound(bnb *B, int h, long i, long j)
     const ptrdiff_t *off = B->off;
     ptrdiff_t base = (ptrdiff_t)j * (ptrdiff_t)B->pw + (ptrdiff_t)i;
     size_t k, n = B->lv->n;
-    double sum = 0.0;
-    /* off[k] + base = (oy[k] + j + E) pw + ox[k] + i + E */
-    if (w)
-        for (k = 0; k < n; k++)
-            sum += w[k] * img[off[k] + base];
-    else
-        for (k = 0; k < n; k++)
-            sum += img[off[k] + base];
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    /* off[k] + base = (oy[k] + j + E) pw + ox[k] + i + E; four sums, so
+     * that the additions do not wait on each other */
+    if (w) {
+        for (k = 0; k + 4 <= n; k += 4) {
+            s0 += w[k] * img[off[k] + base];
+            s1 += w[k + 1] * img[off[k + 1] + base];
+            s2 += w[k + 2] * img[off[k + 2] + base];
+            s3 += w[k + 3] * img[off[k + 3] + base];
+        }
+        for (; k < n; k++)
+            s0 += w[k] * img[off[k] + base];
+    } else {
+        for (k = 0; k + 4 <= n; k += 4) {
+            s0 += img[off[k] + base];
+            s1 += img[off[k + 1] + base];
+            s2 += img[off[k + 2] + base];
+            s3 += img[off[k + 3] + base];
+        }
+        for (; k < n; k++)
+            s0 += img[off[k] + base];
+    }
     B->S->evals += 1.0;
     if (B->S->evals >= B->S->max_evals)
         B->stop = 1;
-    return sum;
+    return (s0 + s1) + (s2 + s3);
+}
+
+/* The bounds of the four children (i, j), (i + d, j), (i, j + d),
+ * (i + d, j + d) of a node at height h + 1, in one pass over the points:
+ * each the same sum, in the same order, as bnb_bound(B, h, ...). All four
+ * lie inside the padded images (E exceeds the span of the points by
+ * 2^H). */
+static void bnb_bound4(bnb *B, int h, long i, long j, long d, double *out)
+{
+    const float *img = B->pool + (size_t)h * B->pw * B->ph;
+    const double *w = B->lv->pw;
+    const ptrdiff_t *off = B->off;
+    ptrdiff_t base = (ptrdiff_t)j * (ptrdiff_t)B->pw + (ptrdiff_t)i;
+    ptrdiff_t dx = (ptrdiff_t)d, dy = (ptrdiff_t)d * (ptrdiff_t)B->pw;
+    const float *p0 = img + base, *p1 = p0 + dx, *p2 = p0 + dy,
+                *p3 = p0 + dx + dy;
+    size_t k, n = B->lv->n;
+    /* a_r, b_r, c_r, e_r: the r-th of the four sums of each child */
+    double a0 = 0, a1 = 0, a2 = 0, a3 = 0, b0 = 0, b1 = 0, b2 = 0, b3 = 0;
+    double c0 = 0, c1 = 0, c2 = 0, c3 = 0, e0 = 0, e1 = 0, e2 = 0, e3 = 0;
+#define BNB_ADD(acc_a, acc_b, acc_c, acc_e, q, wk)                          \
+    do {                                                                   \
+        ptrdiff_t o_ = off[q];                                             \
+        acc_a += (wk) * p0[o_];                                            \
+        acc_b += (wk) * p1[o_];                                            \
+        acc_c += (wk) * p2[o_];                                            \
+        acc_e += (wk) * p3[o_];                                            \
+    } while (0)
+    if (w) {
+        for (k = 0; k + 4 <= n; k += 4) {
+            BNB_ADD(a0, b0, c0, e0, k, w[k]);
+            BNB_ADD(a1, b1, c1, e1, k + 1, w[k + 1]);
+            BNB_ADD(a2, b2, c2, e2, k + 2, w[k + 2]);
+            BNB_ADD(a3, b3, c3, e3, k + 3, w[k + 3]);
+        }
+        for (; k < n; k++)
+            BNB_ADD(a0, b0, c0, e0, k, w[k]);
+    } else {
+        for (k = 0; k + 4 <= n; k += 4) {
+            BNB_ADD(a0, b0, c0, e0, k, 1.0);
+            BNB_ADD(a1, b1, c1, e1, k + 1, 1.0);
+            BNB_ADD(a2, b2, c2, e2, k + 2, 1.0);
+            BNB_ADD(a3, b3, c3, e3, k + 3, 1.0);
+        }
+        for (; k < n; k++)
+            BNB_ADD(a0, b0, c0, e0, k, 1.0);
+    }
+#undef BNB_ADD
+    out[0] = (a0 + a1) + (a2 + a3);
+    out[1] = (b0 + b1) + (b2 + b3);
+    out[2] = (c0 + c1) + (c2 + c3);
+    out[3] = (e0 + e1) + (e2 + e3);
+    B->S->evals += 4.0;
+    if (B->S->evals >= B->S->max_evals)
+        B->stop = 1;
 }
 
 static void bnb_leaf(bnb *B, long i, long j, double score)
@@ -245,16 +314,27 @@ static void bnb_descend(bnb *B, int h, long i, long j, double bound)
         return;
     }
     d = 1L << (h - 1);
-    for (a = 0; a < 2; a++)
-        for (b = 0; b < 2; b++) {
-            long ii = i + a * d, jj = j + b * d;
-            if (ii > B->ihi || jj > B->jhi)
-                continue;
-            ci[n] = ii;
-            cj[n] = jj;
-            cb[n] = bnb_bound(B, h - 1, ii, jj);
-            n++;
-        }
+    if (i + d <= B->ihi && j + d <= B->jhi) {
+        /* all four children, in the order of the loop below */
+        double q[4];
+        bnb_bound4(B, h - 1, i, j, d, q);
+        ci[0] = i; cj[0] = j; cb[0] = q[0];
+        ci[1] = i; cj[1] = j + d; cb[1] = q[2];
+        ci[2] = i + d; cj[2] = j; cb[2] = q[1];
+        ci[3] = i + d; cj[3] = j + d; cb[3] = q[3];
+        n = 4;
+    } else {
+        for (a = 0; a < 2; a++)
+            for (b = 0; b < 2; b++) {
+                long ii = i + a * d, jj = j + b * d;
+                if (ii > B->ihi || jj > B->jhi)
+                    continue;
+                ci[n] = ii;
+                cj[n] = jj;
+                cb[n] = bnb_bound(B, h - 1, ii, jj);
+                n++;
+            }
+    }
     /* best child first */
     for (a = 1; a < n; a++)
         for (b = a; b > 0 && cb[b] > cb[b - 1]; b--) {

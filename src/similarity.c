@@ -969,30 +969,43 @@ double brki_sim_eval_level(const brki_sim *s, int l, const brk_pose2 *pose)
     double c = cos(pose->theta), sn = sin(pose->theta);
     double inv = 1.0 / (double)lv->f;
     double tx = (pose->tx + 0.5) * inv, ty = (pose->ty + 0.5) * inv;
-    double a = c * inv, b = sn * inv, sum = 0.0;
+    double a = c * inv, b = sn * inv;
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
     double W = (double)lv->w, H = (double)lv->h;
-    size_t i, j, n = lv->n;
+    size_t i, j, n = lv->n, w = lv->w;
     const double *px = lv->px, *py = lv->py, *pw = lv->pw;
     const float *v = lv->v;
     double out = lv->vout;
     int32_t cx[256], cy[256];
+    /* four sums, so that the additions do not wait on each other */
+#define LEVEL_V(i)                                                         \
+    (cx[i] < 0 ? out : (double)v[(size_t)cy[i] * w + (size_t)cx[i]])
     for (j = 0; j < n; j += 256) {
         size_t m = n - j < 256 ? n - j : 256;
+        const double *q = pw ? pw + j : NULL;
         level_cells(px + j, py + j, m, 1, a, b, tx, ty, W, H, cx, cy);
-        if (pw) {
-            for (i = 0; i < m; i++)
-                sum += pw[j + i] *
-                       (cx[i] < 0 ? out
-                                  : (double)v[(size_t)cy[i] * lv->w +
-                                              (size_t)cx[i]]);
+        if (q) {
+            for (i = 0; i + 4 <= m; i += 4) {
+                s0 += q[i] * LEVEL_V(i);
+                s1 += q[i + 1] * LEVEL_V(i + 1);
+                s2 += q[i + 2] * LEVEL_V(i + 2);
+                s3 += q[i + 3] * LEVEL_V(i + 3);
+            }
+            for (; i < m; i++)
+                s0 += q[i] * LEVEL_V(i);
         } else {
-            for (i = 0; i < m; i++)
-                sum += cx[i] < 0 ? out
-                                 : (double)v[(size_t)cy[i] * lv->w +
-                                             (size_t)cx[i]];
+            for (i = 0; i + 4 <= m; i += 4) {
+                s0 += LEVEL_V(i);
+                s1 += LEVEL_V(i + 1);
+                s2 += LEVEL_V(i + 2);
+                s3 += LEVEL_V(i + 3);
+            }
+            for (; i < m; i++)
+                s0 += LEVEL_V(i);
         }
     }
-    return sum;
+#undef LEVEL_V
+    return (s0 + s1) + (s2 + s3);
 }
 
 void brki_sim_eval(const brki_sim *s, const brk_pose2 *pose,
