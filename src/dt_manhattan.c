@@ -108,22 +108,11 @@ static inline int dt_is_target(uint8_t v, int codes)
 }
 
 /* The hot loops are compiled twice where the toolchain can pick the
- * version at load time (GNU ifunc): plain, for any x86-64, and AVX2, whose
- * wider vectors and native 32-bit min make them about a fifth faster. The
- * source is the same integer code, so the results are the same bits. Build
- * with -DBRK_DT_NO_CLONES to get only the plain version. Sanitizer builds
- * get it too: an instrumented ifunc resolver runs during relocation, before
- * the sanitizer runtime is up, and crashes the process at load. */
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define BRK_DT_NO_CLONES 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-#define BRK_DT_NO_CLONES 1
-#endif
-#endif
-#if defined(__GNUC__) && defined(__x86_64__) && defined(__linux__) &&      \
-    defined(__GLIBC__) && !defined(BRK_DT_NO_CLONES) &&                     \
-    (defined(__clang__) ? __clang_major__ >= 14 : __GNUC__ >= 6)
+ * version at load time (brk_internal.h): plain, for any x86-64, and AVX2,
+ * whose wider vectors and native 32-bit min make them about a fifth
+ * faster. The source is the same integer code, so the results are the
+ * same bits. */
+#ifdef BRKI_CLONES
 #define DT_HOT __attribute__((target_clones("avx2", "default")))
 #else
 #define DT_HOT

@@ -20,19 +20,9 @@
 #include <math.h>
 #include <string.h>
 
-/* Vector versions of the hot loops where the machine has them (as in
- * dt_manhattan.c: target clones, not under the sanitizers). */
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define BRK_SIM_NO_CLONES 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-#define BRK_SIM_NO_CLONES 1
-#endif
-#endif
-#if defined(__GNUC__) && defined(__x86_64__) && defined(__linux__) &&      \
-    defined(__GLIBC__) && !defined(BRK_SIM_NO_CLONES) &&                    \
-    !defined(BRK_DT_NO_CLONES) &&                                           \
-    (defined(__clang__) ? __clang_major__ >= 14 : __GNUC__ >= 6)
+/* Vector versions of the hot loops where the machine has them
+ * (brk_internal.h). */
+#ifdef BRKI_CLONES
 #if defined(__clang__) /* vectorizes at -O2 by itself */
 #define SIM_HOT __attribute__((target_clones("avx2", "default")))
 #else
