@@ -346,6 +346,14 @@ static void bnb_descend(bnb *B, int h, long i, long j, double bound)
         bnb_descend(B, h - 1, ci[a], cj[a], cb[a]);
 }
 
+/* A rotation's state, kept for the descents (see global_stage). */
+typedef struct bnb_rot {
+    double th, c, sn;
+    long ilo, ihi, jlo, jhi;
+    int made;
+} bnb_rot;
+#define BNB_KEEP_OFFSETS ((size_t)1 << 20)
+
 typedef struct topnode {
     double bound;
     int k;
@@ -470,6 +478,8 @@ static brk_status global_stage(search *S, int g, const hyp *guess,
     size_t ntop = 0, captop = 0, t;
     long range_max;
     brk_status st = BRK_OK;
+    ptrdiff_t *kept = NULL, *own_off;
+    bnb_rot *kept_rng = NULL;
 
     memset(&B, 0, sizeof B);
     B.S = S;
@@ -563,14 +573,53 @@ static brk_status global_stage(search *S, int g, const hyp *guess,
     }
     B.stop = 0; /* the top level always completes */
     qsort(top, ntop, sizeof *top, topnode_cmp);
+    /* The descents come in the order of their bounds, so that rotations
+     * alternate: each rotation's offsets are made once, on first use, and
+     * kept (when they fit in BNB_KEEP_OFFSETS entries). */
+    if ((size_t)nrot * lv->n <= BNB_KEEP_OFFSETS) {
+        kept = brki_alloc_n(&ctx->alloc, (size_t)nrot * (lv->n ? lv->n : 1),
+                            sizeof *kept);
+        kept_rng = brki_calloc(&ctx->alloc, (size_t)nrot, sizeof *kept_rng);
+    }
+    own_off = B.off;
     for (t = 0; t < ntop && !B.stop; t++) {
+        int tk = top[t].k;
         if (top[t].bound <= list_threshold(S))
             break;
-        bnb_rotate(&B, th0 + (double)(rot_lo + top[t].k) * step);
-        bnb_range(&B, guess, shift_range);
+        if (kept && kept_rng && kept_rng[tk].made) {
+            const bnb_rot *r = &kept_rng[tk];
+            B.th = r->th;
+            B.c = r->c;
+            B.sn = r->sn;
+            B.ilo = r->ilo;
+            B.ihi = r->ihi;
+            B.jlo = r->jlo;
+            B.jhi = r->jhi;
+            B.off = kept + (size_t)tk * lv->n;
+        } else {
+            B.off = own_off;
+            bnb_rotate(&B, th0 + (double)(rot_lo + tk) * step);
+            bnb_range(&B, guess, shift_range);
+            if (kept && kept_rng) {
+                bnb_rot *r = &kept_rng[tk];
+                r->th = B.th;
+                r->c = B.c;
+                r->sn = B.sn;
+                r->ilo = B.ilo;
+                r->ihi = B.ihi;
+                r->jlo = B.jlo;
+                r->jhi = B.jhi;
+                r->made = 1;
+                memcpy(kept + (size_t)tk * lv->n, B.off,
+                       lv->n * sizeof *kept);
+            }
+        }
         bnb_descend(&B, B.H, top[t].i, top[t].j, top[t].bound);
     }
+    B.off = own_off;
 done:
+    brki_free(&ctx->alloc, kept);
+    brki_free(&ctx->alloc, kept_rng);
     brki_free(&ctx->alloc, top);
     brki_free(&ctx->alloc, B.pool);
     brki_free(&ctx->alloc, B.ox);

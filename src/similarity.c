@@ -131,6 +131,8 @@ void brki_sim_free(brki_sim *s)
         brki_sim_level *lv = &s->lv[l];
         if (!s->ref_borrowed)
             brki_free(a, lv->v);
+        brki_free(a, lv->fx);
+        brki_free(a, lv->fy);
         if (lv->px != s->mx) {
             brki_free(a, lv->px);
             brki_free(a, lv->py);
@@ -896,8 +898,21 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
             goto done;
     }
     /* thinned only now: each level is built from the full one below */
-    for (l = 0; l < s->nlevels; l++)
-        thin_level(&s->lv[l]);
+    for (l = 0; l < s->nlevels; l++) {
+        brki_sim_level *lv = &s->lv[l];
+        thin_level(lv);
+        lv->fx = brki_alloc_n(a, lv->n ? lv->n : 1, sizeof *lv->fx);
+        lv->fy = brki_alloc_n(a, lv->n ? lv->n : 1, sizeof *lv->fy);
+        if (!lv->fx || !lv->fy) {
+            st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out "
+                            "of memory");
+            goto done;
+        }
+        for (i = 0; i < lv->n; i++) {
+            lv->fx[i] = (float)lv->px[i];
+            lv->fy[i] = (float)lv->py[i];
+        }
+    }
 done:
     if (wv_borrowed && wv)
         memset(wv, 0, s->mdw * s->mdh); /* an error on the way */
@@ -927,6 +942,25 @@ SIM_HOT static void level_cells(const double *restrict px,
         double gx = a * px[i * stride] - b * py[i * stride] + tx;
         double gy = b * px[i * stride] + a * py[i * stride] + ty;
         int in = (gx >= 0.0) & (gy >= 0.0) & (gx < W) & (gy < H);
+        cx[i] = in ? (int32_t)gx : -1;
+        cy[i] = in ? (int32_t)gy : 0;
+    }
+}
+
+/* The same in single precision, for the search's evaluations of a level
+ * (at most BRKI_SIM_SEARCH_CAP points): twice the lanes of a vector, and a
+ * cell's coordinates are off by 1e-3 cells at most. */
+SIM_HOT static void level_cells_f(const float *restrict px,
+                                  const float *restrict py, size_t n,
+                                  float a, float b, float tx, float ty,
+                                  float W, float H, int32_t *restrict cx,
+                                  int32_t *restrict cy)
+{
+    size_t i;
+    for (i = 0; i < n; i++) {
+        float gx = a * px[i] - b * py[i] + tx;
+        float gy = b * px[i] + a * py[i] + ty;
+        int in = (gx >= 0.0f) & (gy >= 0.0f) & (gx < W) & (gy < H);
         cx[i] = in ? (int32_t)gx : -1;
         cy[i] = in ? (int32_t)gy : 0;
     }
@@ -963,7 +997,8 @@ double brki_sim_eval_level(const brki_sim *s, int l, const brk_pose2 *pose)
     double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
     double W = (double)lv->w, H = (double)lv->h;
     size_t i, j, n = lv->n, w = lv->w;
-    const double *px = lv->px, *py = lv->py, *pw = lv->pw;
+    const float *px = lv->fx, *py = lv->fy;
+    const double *pw = lv->pw;
     const float *v = lv->v;
     double out = lv->vout;
     int32_t cx[256], cy[256];
@@ -973,7 +1008,8 @@ double brki_sim_eval_level(const brki_sim *s, int l, const brk_pose2 *pose)
     for (j = 0; j < n; j += 256) {
         size_t m = n - j < 256 ? n - j : 256;
         const double *q = pw ? pw + j : NULL;
-        level_cells(px + j, py + j, m, 1, a, b, tx, ty, W, H, cx, cy);
+        level_cells_f(px + j, py + j, m, (float)a, (float)b, (float)tx,
+                      (float)ty, (float)W, (float)H, cx, cy);
         if (q) {
             for (i = 0; i + 4 <= m; i += 4) {
                 s0 += q[i] * LEVEL_V(i);

@@ -31,6 +31,7 @@ typedef struct brki_sim_level {
     size_t n;       /* map blocks with participating cells                */
     double *px, *py;/* their centroids, level-0 map coordinates           */
     double *pw;     /* their weights (cells in the block)                 */
+    float *fx, *fy; /* px, py as float, for the search's evaluations      */
 } brki_sim_level;
 
 /* One reference cell at level 0, packed so that the evaluation of a map
