@@ -47,6 +47,20 @@
  * KEEP_WALKS (the runner-up gives the margin of the confidence). */
 #define KEEP_WALKS 2
 #define SMALL_CELLS 4000
+/* A part of the map whose bounding-box diagonal is under DENSE_PART of the
+ * reference's (a window of T) takes no global level on which more than
+ * DENSE_SHARE of R's known blocks hold a wall: there every block agrees
+ * and the global stage has nothing to go by. In a building of rooms 4 to
+ * 5 m wide that is blocks of 64 cells and up; the windows of the
+ * 2000 x 2700 building then register their own partition (bench/README.md;
+ * on 128-cell blocks they locked onto none, or onto a room next door). T
+ * as a whole keeps the coarse level: its outline is what it goes by, and
+ * the finer level would cost tens of times as much. */
+#define DENSE_SHARE 0.85
+#define DENSE_PART 0.65
+/* Points of the global stage, at most: every k-th block, weighted k times
+ * (the walks and the polish then take every point). */
+#define GLOBAL_POINTS 256
 
 static double wrap(double a)
 {
@@ -464,6 +478,33 @@ static void bnb_pool(bnb *B)
     }
 }
 
+/* Every k-th point of lv, weighted k times, so that at most `most` remain:
+ * a shallow copy of lv with its own px, py, pw (free them). */
+static brk_status thin_points(brk_ctx *ctx, const brki_sim_level *lv,
+                              size_t most, brki_sim_level *out)
+{
+    size_t k = (lv->n + most - 1) / most, i, j;
+    *out = *lv;
+    out->px = brki_alloc_n(&ctx->alloc, lv->n, sizeof *out->px);
+    out->py = brki_alloc_n(&ctx->alloc, lv->n, sizeof *out->py);
+    out->pw = brki_alloc_n(&ctx->alloc, lv->n, sizeof *out->pw);
+    if (!out->px || !out->py || !out->pw) {
+        brki_free(&ctx->alloc, out->px);
+        brki_free(&ctx->alloc, out->py);
+        brki_free(&ctx->alloc, out->pw);
+        out->px = out->py = out->pw = NULL;
+        return brki_error(ctx, BRK_E_NO_MEMORY,
+                          "brk_register_arw: out of memory (global stage)");
+    }
+    for (i = 0, j = 0; i < lv->n; i += k, j++) {
+        out->px[j] = lv->px[i];
+        out->py[j] = lv->py[i];
+        out->pw[j] = (lv->pw ? lv->pw[i] : 1.0) * (double)k;
+    }
+    out->n = j;
+    return BRK_OK;
+}
+
 static brk_status global_stage(search *S, int g, const hyp *guess,
                                double angle_range, double shift_range)
 {
@@ -472,18 +513,26 @@ static brk_status global_stage(search *S, int g, const hyp *guess,
     const brki_sim_level *lv = &s->lv[g];
     double step = brki_param(ctx, BRKI_P_ANGLE_STEP) * DEG;
     double th0 = guess ? guess->th : 0.0, span;
-    long nrot, k, rot_lo;
+    long nrot = 0, k, rot_lo;
     bnb B;
     topnode *top = NULL;
     size_t ntop = 0, captop = 0, t;
     long range_max;
     brk_status st = BRK_OK;
-    ptrdiff_t *kept = NULL, *own_off;
+    ptrdiff_t *kept = NULL, *own_off = NULL;
     bnb_rot *kept_rng = NULL;
+    brki_sim_level thin;
 
     memset(&B, 0, sizeof B);
     B.S = S;
     B.lv = lv;
+    if (lv->n > GLOBAL_POINTS) {
+        st = thin_points(ctx, lv, GLOBAL_POINTS, &thin);
+        if (st != BRK_OK)
+            goto done;
+        lv = &thin;
+        B.lv = lv;
+    }
     if (step <= 0.0) {
         /* automatic: half a step turns the farthest block by half a
          * block at most */
@@ -618,6 +667,11 @@ static brk_status global_stage(search *S, int g, const hyp *guess,
     }
     B.off = own_off;
 done:
+    if (lv == &thin) { /* freed here, not by brki_sim_free */
+        brki_free(&ctx->alloc, thin.px);
+        brki_free(&ctx->alloc, thin.py);
+        brki_free(&ctx->alloc, thin.pw);
+    }
     brki_free(&ctx->alloc, kept);
     brki_free(&ctx->alloc, kept_rng);
     brki_free(&ctx->alloc, top);
@@ -835,6 +889,13 @@ static int choose_level(const brki_sim *s, int levels_param, int have)
         g = GLOBAL_MAX_LEVEL;
     if (g >= have)
         g = have - 1;
+    if (levels_param <= 0) {
+        double rdiag = sqrt((double)s->rw * (double)s->rw +
+                            (double)s->rh * (double)s->rh);
+        while (g > 1 && diag < DENSE_PART * rdiag &&
+               s->lv[g].wall_share > DENSE_SHARE)
+            g--;
+    }
     return g;
 }
 

@@ -190,13 +190,20 @@ static brk_status build_ref_level(brk_ctx *ctx, brki_sim *s, int l,
                                 : dmax;
         wdt_l1(lv->v, bw, bh, dmax);
     }
-    for (i = 0; i < n; i++) {
-        double agree = 0.0;
-        if (bwmax[i])
-            agree = bwmax[i] / 255.0;
-        else if (bflag[i] & BRKI_SIM_FREE)
-            agree = -1.0;
-        lv->v[i] = (float)(-lv->v[i] + s->c_lock * agree);
+    {
+        size_t known = 0, walls = 0;
+        for (i = 0; i < n; i++) {
+            double agree = 0.0;
+            if (bwmax[i])
+                agree = bwmax[i] / 255.0;
+            else if (bflag[i] & BRKI_SIM_FREE)
+                agree = -1.0;
+            lv->v[i] = (float)(-lv->v[i] + s->c_lock * agree);
+            known += (bflag[i] & BRKI_SIM_KNOWN) != 0;
+            walls += (bflag[i] & BRKI_SIM_KNOWN) && bwmax[i];
+        }
+        lv->wall_share = known ? (float)((double)walls / (double)known)
+                               : 0.0f;
     }
     lv->vout = -dmax;
     return BRK_OK;
@@ -644,6 +651,7 @@ static void borrow_ref(brki_sim *s, const brki_sim_cache *c, int levels)
         s->lv[l].h = r->lv[l].h;
         s->lv[l].v = r->lv[l].v;
         s->lv[l].vout = r->lv[l].vout;
+        s->lv[l].wall_share = r->lv[l].wall_share;
     }
 }
 

@@ -28,6 +28,8 @@ typedef struct brki_sim_level {
     size_t w, h;    /* reference size in blocks                           */
     float *v;       /* value of one map cell landing in a block           */
     float vout;     /* value of one map cell landing outside R            */
+    float wall_share; /* share of the known blocks holding an R cell of
+                         weight > 0 (0 at level 0)                        */
     size_t n;       /* map blocks with participating cells                */
     double *px, *py;/* their centroids, level-0 map coordinates           */
     double *pw;     /* their weights (cells in the block)                 */

@@ -538,6 +538,114 @@ static void test_register_arw_small_part(void **state)
     brk_grid_free(ref);
 }
 
+/* A large building of small rooms (as bench/bench_analyze.c makes them):
+ * rows of rooms 80 to 199 cells wide between corridors of 30, walls 2
+ * cells thick, doors, three pieces of furniture a room. */
+static brk_grid *dense_building(brk_ctx *ctx, size_t w, size_t h,
+                                uint32_t seed)
+{
+    brk_grid *g = NULL;
+    long W = (long)w, H = (long)h, x, y, i;
+    assert_status_ok(ctx, brk_grid_new(ctx, w, h, &g));
+    fill(g, 0, 0, W - 1, 1, BRK_CELL_OCCUPIED);
+    fill(g, 0, H - 2, W - 1, H - 1, BRK_CELL_OCCUPIED);
+    fill(g, 0, 0, 1, H - 1, BRK_CELL_OCCUPIED);
+    fill(g, W - 2, 0, W - 1, H - 1, BRK_CELL_OCCUPIED);
+    for (y = 2; y < H - 2;) {
+        long bh = 80 + (long)(lcg(&seed) % 120);
+        if (y + bh > H - 40)
+            bh = H - 2 - y;
+        for (x = 2; x < W - 2;) {
+            long bw = 80 + (long)(lcg(&seed) % 120), d, e;
+            if (x + bw > W - 40)
+                bw = W - 2 - x;
+            fill(g, x, y, x + bw, y + 1, BRK_CELL_OCCUPIED);
+            fill(g, x, y + bh - 1, x + bw, y + bh, BRK_CELL_OCCUPIED);
+            fill(g, x, y, x + 1, y + bh, BRK_CELL_OCCUPIED);
+            fill(g, x + bw - 1, y, x + bw, y + bh, BRK_CELL_OCCUPIED);
+            d = x + 10 + (long)(lcg(&seed) % (uint32_t)(bw - 30));
+            e = y + 10 + (long)(lcg(&seed) % (uint32_t)(bh - 30));
+            fill(g, d, y + bh - 1, d + 14, y + bh, BRK_CELL_FREE);
+            fill(g, x + bw - 1, e, x + bw, e + 14, BRK_CELL_FREE);
+            if (lcg(&seed) % 2)
+                fill(g, d, y, d + 14, y + 1, BRK_CELL_FREE);
+            for (i = 0; i < 3; i++) {
+                long fx = x + 8 + (long)(lcg(&seed) % (uint32_t)(bw - 30));
+                long fy = y + 8 + (long)(lcg(&seed) % (uint32_t)(bh - 30));
+                long fw = 4 + (long)(lcg(&seed) % 16);
+                long fh = 4 + (long)(lcg(&seed) % 12);
+                fill(g, fx, fy, fx + fw, fy + fh, BRK_CELL_OCCUPIED);
+            }
+            x += bw + (lcg(&seed) % 3 == 0 ? 30 : 0);
+        }
+        y += bh + 30;
+    }
+    return g;
+}
+
+/* Windows of a large building of small rooms (parts of the map, as
+ * brk_analyze registers them): on the level their size alone would give
+ * (blocks of 64 cells), nearly every block of R holds a wall, and the
+ * global stage has nothing to go by; the registration takes the finer
+ * level and finds each window's pose. With the coarse level, these four
+ * windows of 760 x 760 cells come out 330 to 940 cells off. */
+static void test_register_arw_dense_windows(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *ref = dense_building(ctx, 1600, 1600, 5u);
+    brk_pose2 truth, p;
+    brk_grid *map = make_map(ctx, ref, 0.7, 40.0, -30.0, 1900, 1900, &truth);
+    const long centre[4][2] = {{1272, 430}, {430, 847}, {1272, 847},
+                               {430, 1264}};
+    brki_sim sim;
+    uint8_t *mask = calloc(1900 * 1900, 1);
+    int k;
+    assert_non_null(mask);
+    /* the premise: walls in almost every 64-cell block, not in 32-cell */
+    assert_status_ok(ctx, brki_sim_init(ctx, &sim, ref, NULL, ref, NULL, 8));
+    assert_true(sim.nlevels > 6);
+    if (!(sim.lv[6].wall_share > 0.9f && sim.lv[5].wall_share < 0.8f))
+        fail_msg("wall share %.2f on 64-cell blocks, %.2f on 32-cell",
+                 (double)sim.lv[6].wall_share, (double)sim.lv[5].wall_share);
+    brki_sim_free(&sim);
+    for (k = 0; k < 4; k++) {
+        long cx = centre[k][0], cy = centre[k][1], x, y;
+        size_t part = 0;
+        brk_registration *reg = NULL;
+        brk_status st;
+        double ax, ay, bx, by;
+        memset(mask, 0, 1900 * 1900);
+        for (y = cy - 380; y < cy + 380; y++)
+            for (x = cx - 380; x < cx + 380; x++)
+                if (brk_grid_get(map, (size_t)x, (size_t)y) ==
+                    BRK_CELL_OCCUPIED) {
+                    mask[y * 1900 + x] = 1;
+                    part++;
+                }
+        assert_true(part > 20000);
+        brk_ctx_seed(ctx, 3);
+        st = brk_register_arw_masked(ctx, ref, NULL, map, mask, NULL, &reg);
+        assert_non_null(reg);
+        brk_registration_pose(reg, &p);
+        ax = cos(p.theta) * cx - sin(p.theta) * cy + p.tx;
+        ay = sin(p.theta) * cx + cos(p.theta) * cy + p.ty;
+        bx = cos(truth.theta) * cx - sin(truth.theta) * cy + truth.tx;
+        by = sin(truth.theta) * cx + cos(truth.theta) * cy + truth.ty;
+        if (st != BRK_OK || angle_error_deg(p.theta, truth.theta) > 0.5 ||
+            hypot(ax - bx, ay - by) > 3.0)
+            fail_msg("window at (%ld, %ld), %zu cells: status %d, %.2f deg "
+                     "(%.1f, %.1f) against %.2f deg (%.1f, %.1f); its "
+                     "centre %.1f cells off",
+                     cx, cy, part, (int)st, p.theta * 180.0 / PI, p.tx,
+                     p.ty, truth.theta * 180.0 / PI, truth.tx, truth.ty,
+                     hypot(ax - bx, ay - by));
+        brk_registration_free(reg);
+    }
+    free(mask);
+    brk_grid_free(map);
+    brk_grid_free(ref);
+}
+
 /* A reference with two identical copies of a building side by side: a map
  * of the building fits both. Weight 0 on the left copy leaves only the
  * right one; a low weight (what brk_analyze gives explained cells) makes
@@ -799,6 +907,7 @@ int main(void)
         cmocka_unit_test(test_register_arw_map_mask),
         cmocka_unit_test(test_register_arw_cells_and_cache_same_bits),
         cmocka_unit_test(test_register_arw_small_part),
+        cmocka_unit_test(test_register_arw_dense_windows),
         cmocka_unit_test(test_register_arw_ref_weight),
         cmocka_unit_test(test_register_arw_resolution_mismatch),
         cmocka_unit_test(test_register_arw_initial_guess_limits),
