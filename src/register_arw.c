@@ -31,6 +31,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 #define PI 3.14159265358979323846
 #define DEG (PI / 180.0)
@@ -265,6 +268,62 @@ static void bnb_bound4(bnb *B, int h, long i, long j, long d, double *out)
     /* a_r, b_r, c_r, e_r: the r-th of the four sums of each child */
     double a0 = 0, a1 = 0, a2 = 0, a3 = 0, b0 = 0, b1 = 0, b2 = 0, b3 = 0;
     double c0 = 0, c1 = 0, c2 = 0, c3 = 0, e0 = 0, e1 = 0, e2 = 0, e3 = 0;
+#ifdef __SSE2__
+    if (d == 1) {
+        /* Children of a height-1 node (most of the bounds taken): (i, j)
+         * and (i + 1, j) lie side by side, as do the two of the row
+         * below, so one load gives two children, in two lanes. Each lane
+         * adds the same products in the same order as the code below. */
+        __m128d u0 = _mm_setzero_pd(), u1 = u0, u2 = u0, u3 = u0;
+        __m128d l0 = u0, l1 = u0, l2 = u0, l3 = u0;
+        double tu[4][2], tl[4][2];
+        int r;
+#define BNB_PAIR(p) _mm_cvtps_pd(_mm_loadl_pi(_mm_setzero_ps(), (const __m64 *)(const void *)(p)))
+#define BNB_ADD2(u, l, q, wv)                                              \
+    do {                                                                   \
+        ptrdiff_t o_ = off[q];                                             \
+        u = _mm_add_pd(u, _mm_mul_pd(wv, BNB_PAIR(p0 + o_)));              \
+        l = _mm_add_pd(l, _mm_mul_pd(wv, BNB_PAIR(p2 + o_)));              \
+    } while (0)
+        if (w) {
+            for (k = 0; k + 4 <= n; k += 4) {
+                BNB_ADD2(u0, l0, k, _mm_set1_pd(w[k]));
+                BNB_ADD2(u1, l1, k + 1, _mm_set1_pd(w[k + 1]));
+                BNB_ADD2(u2, l2, k + 2, _mm_set1_pd(w[k + 2]));
+                BNB_ADD2(u3, l3, k + 3, _mm_set1_pd(w[k + 3]));
+            }
+            for (; k < n; k++)
+                BNB_ADD2(u0, l0, k, _mm_set1_pd(w[k]));
+        } else {
+            const __m128d one = _mm_set1_pd(1.0);
+            for (k = 0; k + 4 <= n; k += 4) {
+                BNB_ADD2(u0, l0, k, one);
+                BNB_ADD2(u1, l1, k + 1, one);
+                BNB_ADD2(u2, l2, k + 2, one);
+                BNB_ADD2(u3, l3, k + 3, one);
+            }
+            for (; k < n; k++)
+                BNB_ADD2(u0, l0, k, one);
+        }
+#undef BNB_ADD2
+#undef BNB_PAIR
+        _mm_storeu_pd(tu[0], u0);
+        _mm_storeu_pd(tu[1], u1);
+        _mm_storeu_pd(tu[2], u2);
+        _mm_storeu_pd(tu[3], u3);
+        _mm_storeu_pd(tl[0], l0);
+        _mm_storeu_pd(tl[1], l1);
+        _mm_storeu_pd(tl[2], l2);
+        _mm_storeu_pd(tl[3], l3);
+        for (r = 0; r < 2; r++) {
+            out[r] = (tu[0][r] + tu[1][r]) + (tu[2][r] + tu[3][r]);
+            out[2 + r] = (tl[0][r] + tl[1][r]) + (tl[2][r] + tl[3][r]);
+        }
+        (void)p1;
+        (void)p3;
+        goto counted;
+    }
+#endif
 #define BNB_ADD(acc_a, acc_b, acc_c, acc_e, q, wk)                          \
     do {                                                                   \
         ptrdiff_t o_ = off[q];                                             \
@@ -297,6 +356,9 @@ static void bnb_bound4(bnb *B, int h, long i, long j, long d, double *out)
     out[1] = (b0 + b1) + (b2 + b3);
     out[2] = (c0 + c1) + (c2 + c3);
     out[3] = (e0 + e1) + (e2 + e3);
+#ifdef __SSE2__
+counted:
+#endif
     B->S->evals += 4.0;
     if (B->S->evals >= B->S->max_evals)
         B->stop = 1;
