@@ -35,6 +35,18 @@
     (defined(__clang__) ? __clang_major__ >= 14 : __GNUC__ >= 6)
 #define BRKI_CLONES 1
 #endif
+/* A function with an AVX2 clone, vectorized (gcc vectorizes at -O2 only
+ * the cheapest loops). */
+#ifdef BRKI_CLONES
+#if defined(__clang__) /* vectorizes at -O2 by itself */
+#define BRKI_HOT __attribute__((target_clones("avx2", "default")))
+#else
+#define BRKI_HOT                                                           \
+    __attribute__((target_clones("avx2", "default"), optimize("tree-vectorize")))
+#endif
+#else
+#define BRKI_HOT
+#endif
 
 /* Dense index of every parameter: the table in params.c. */
 enum {

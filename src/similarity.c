@@ -20,18 +20,6 @@
 #include <math.h>
 #include <string.h>
 
-/* Vector versions of the hot loops where the machine has them
- * (brk_internal.h). */
-#ifdef BRKI_CLONES
-#if defined(__clang__) /* vectorizes at -O2 by itself */
-#define SIM_HOT __attribute__((target_clones("avx2", "default")))
-#else
-#define SIM_HOT                                                            \
-    __attribute__((target_clones("avx2", "default"), optimize("tree-vectorize")))
-#endif
-#else
-#define SIM_HOT
-#endif
 
 /* Exact L1 distance transform with initial values: c[i] becomes
  * min_j(c[j] + |i - j|_1), then min(.., cap). */
@@ -938,7 +926,7 @@ done:
 /* The cell of the value image under each of n points (-1 off the image):
  * the arithmetic of the evaluation, apart from its sum, so that it can run
  * in vector registers. */
-SIM_HOT static void level_cells(const double *restrict px,
+BRKI_HOT static void level_cells(const double *restrict px,
                                 const double *restrict py, size_t n,
                                 size_t stride,
                                 double a, double b, double tx, double ty,
@@ -958,7 +946,7 @@ SIM_HOT static void level_cells(const double *restrict px,
 /* The same in single precision, for the search's evaluations of a level
  * (at most BRKI_SIM_SEARCH_CAP points): twice the lanes of a vector, and a
  * cell's coordinates are off by 1e-3 cells at most. */
-SIM_HOT static void level_cells_f(const float *restrict px,
+BRKI_HOT static void level_cells_f(const float *restrict px,
                                   const float *restrict py, size_t n,
                                   float a, float b, float tx, float ty,
                                   float W, float H, int32_t *restrict cx,
@@ -976,7 +964,7 @@ SIM_HOT static void level_cells_f(const float *restrict px,
 
 /* The same for reference cells into the map's distance window: the
  * inverse transform (c, sn, tx, ty of the pose), offset by (ox, oy). */
-SIM_HOT static void ref_cells(const int32_t *restrict rx,
+BRKI_HOT static void ref_cells(const int32_t *restrict rx,
                               const int32_t *restrict ry, size_t n,
                               size_t stride, double c, double sn, double tx,
                               double ty, double ox, double oy, double W,
