@@ -258,6 +258,9 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
                                   NULL, cache, &reg);
     *at->reg_time += brki_now() - t0;
     (*at->reg_calls)++;
+    brki_log(ctx, BRK_LOG_DEBUG, "  registration of %zu cells: %.3f s%s",
+             part.ncells, brki_now() - t0,
+             st == BRK_E_REJECTED ? ", rejected" : "");
     if (st == BRK_E_EMPTY)
         return BRK_OK; /* nothing of the window takes part */
     if (st != BRK_OK && st != BRK_E_REJECTED)
