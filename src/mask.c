@@ -44,7 +44,11 @@ struct brki_masker {
     uint8_t *rdir;   /* rw*rh: wall direction (deg, 0..179, or DIR_NONE)
                         of the nearest occupied R cell (L1) when it lies
                         within dist_tol, else DIR_FAR: one lookup a cell */
+    uint64_t *rnear; /* rw*rh bits: rdir is not DIR_FAR (a bit test keeps
+                        most lookups of a wrong pose out of rdir)         */
     uint8_t *mdir;   /* mw*mh: wall direction of each occupied map cell   */
+    uint8_t *odir;   /* n_occ: the same in the order of occ (read in that
+                        order, it does not touch a line of mdir per cell) */
     uint8_t *flag;   /* mw*mh scratch, all zero between calls             */
     size_t n_occ;
     uint32_t *occ;   /* the occupied map cells, raster order             */
@@ -241,6 +245,8 @@ void brki_masker_free(brki_masker *m)
     a = m->alloc;
     brki_free(&a, m->rdir);
     brki_free(&a, m->mdir);
+    brki_free(&a, m->odir);
+    brki_free(&a, m->rnear);
     brki_free(&a, m->flag);
     brki_free(&a, m->occ);
     brki_free(&a, m->occx);
@@ -309,6 +315,8 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
     rdist = brki_malloc(a, m->rw * m->rh);
     m->rdir = brki_malloc(a, m->rw * m->rh);
     m->mdir = brki_malloc(a, m->mw * m->mh);
+    m->odir = brki_malloc(a, m->n_occ ? m->n_occ : 1);
+    m->rnear = brki_calloc(a, (m->rw * m->rh + 63) / 64, sizeof *m->rnear);
     m->flag = brki_calloc(a, m->mw * m->mh, 1);
     m->occ = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->occ);
     m->occx = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->occx);
@@ -319,7 +327,8 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
     m->bt = brki_calloc(a, m->bw * m->bh, sizeof *m->bt);
     m->ba = brki_calloc(a, m->bw * m->bh, sizeof *m->ba);
     m->bdec = brki_calloc(a, m->bw * m->bh, 1);
-    if (!rdist || !m->rdir || !m->mdir || !m->flag || !m->occ ||
+    if (!rdist || !m->rdir || !m->mdir || !m->odir || !m->rnear ||
+        !m->flag || !m->occ ||
         !m->occx || !m->occy || !m->occb ||
         !m->queue || !m->cand || !m->bt || !m->ba ||
         !m->bdec)
@@ -328,6 +337,8 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
     for (k = 0; k < m->rw * m->rh; k++)
         if (rdist[k] > m->dist_tol)
             m->rdir[k] = DIR_FAR;
+        else
+            m->rnear[k / 64] |= (uint64_t)1 << (k % 64);
     brki_free(a, rdist);
     rdist = NULL;
     memset(m->mdir, DIR_NONE, m->mw * m->mh);
@@ -342,6 +353,7 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
                                     x / (size_t)m->block);
             m->occ[k++] = (uint32_t)i;
             m->mdir[i] = direction(mocc, m->mw, m->mh, x, y, wr_m);
+            m->odir[k - 1] = m->mdir[i];
         }
     brki_free(a, rocc);
     brki_free(a, mocc);
@@ -389,22 +401,22 @@ static void prepare(prepared *p, const brk_pose2 *pose)
     p->directions = 1;
 }
 
-/* Whether map cell `cell` at column x, row y agrees under p. */
-static int agrees_xy(const brki_masker *m, size_t cell, double x, double y,
-                     const prepared *p)
+/* Whether a map cell of wall direction dm at column x, row y agrees
+ * under p. */
+static int agrees_dir(const brki_masker *m, unsigned dm, double x, double y,
+                      const prepared *p)
 {
     double xr = floor(p->c * x - p->s * y + p->tx + 0.5);
     double yr = floor(p->s * x + p->c * y + p->ty + 0.5);
     size_t j;
-    unsigned dm, dr;
+    unsigned dr;
     double diff;
     if (xr < 0.0 || yr < 0.0 || xr >= (double)m->rw || yr >= (double)m->rh)
         return 0;
     j = (size_t)yr * m->rw + (size_t)xr;
+    if (!((m->rnear[j / 64] >> (j % 64)) & 1u))
+        return 0; /* DIR_FAR */
     dr = m->rdir[j];
-    if (dr == DIR_FAR)
-        return 0;
-    dm = m->mdir[cell];
     if (!p->directions || dm == DIR_NONE || dr == DIR_NONE)
         return 1;
     /* fmod(v, 180) for v in [181, 720): each subtraction is exact (v and
@@ -419,8 +431,15 @@ static int agrees_xy(const brki_masker *m, size_t cell, double x, double y,
 
 static int agrees(const brki_masker *m, size_t cell, const prepared *p)
 {
-    return agrees_xy(m, cell, (double)(cell % m->mw),
-                     (double)(cell / m->mw), p);
+    return agrees_dir(m, m->mdir[cell], (double)(cell % m->mw),
+                      (double)(cell / m->mw), p);
+}
+
+/* The same for the k-th occupied cell. */
+static int agrees_k(const brki_masker *m, size_t k, const prepared *p)
+{
+    return agrees_dir(m, m->odir[k], (double)m->occx[k], (double)m->occy[k],
+                      p);
 }
 
 int brki_mask_agrees(const brki_masker *m, size_t cell,
@@ -475,7 +494,7 @@ size_t brki_mask_grow(brki_masker *m, const uint16_t *labels,
             continue;
         b = m->occb[k];
         m->bt[b]++;
-        if (agrees_xy(m, i, (double)m->occx[k], (double)m->occy[k], &p)) {
+        if (agrees_k(m, k, &p)) {
             m->ba[b]++;
             m->cand[n_cand++] = i;
         }
@@ -544,7 +563,7 @@ size_t brki_mask_estimate(const brki_masker *m, const uint16_t *labels,
     for (k = 0; k < m->n_occ; k += stride) {
         uint32_t i = m->occ[k];
         if (labels[i] == BRKI_LABEL_REMAINING &&
-            agrees_xy(m, i, (double)m->occx[k], (double)m->occy[k], &p))
+            agrees_k(m, k, &p))
             n++;
     }
     return n * stride;
@@ -578,7 +597,7 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
         uint16_t l = labels[i];
         int other = 0;
         for (j = 0; j < n_poses && !other; j++)
-            if (j + 1 != l && agrees(m, i, &pp[j]))
+            if (j + 1 != l && agrees_k(m, k, &pp[j]))
                 other = 1;
         if (l != BRKI_LABEL_REMAINING && l >= 1 && l <= n_poses) {
             if (other) {
@@ -640,7 +659,8 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
                     if (xx < 0 || xx >= (long)m->mw)
                         continue;
                     q = (size_t)yy * m->mw + (size_t)xx;
-                    if (m->flag[q] != 2 || !agrees(m, i, &pp[labels[q] - 1]))
+                    if (m->flag[q] != 2 ||
+                        !agrees_k(m, k, &pp[labels[q] - 1]))
                         continue;
                     labels[i] = labels[q];
                     m->flag[i] = 3;
@@ -703,7 +723,7 @@ double brki_mask_share(const brki_masker *m, const uint16_t *labels,
         if (labels[i] != label)
             continue;
         n++;
-        a += (size_t)agrees(m, i, &p);
+        a += (size_t)agrees_k(m, k, &p);
     }
     return n ? (double)a / (double)n : 0.0;
 }
