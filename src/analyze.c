@@ -238,7 +238,6 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
                                const brk_grid *reference,
                                const uint8_t *ref_weight,
                                const brk_grid *map, const uint8_t *mask,
-                               const uint16_t *labels,
                                brki_sim_cache *cache, attempt *at)
 {
     brk_registration *reg = NULL;
@@ -287,8 +286,7 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
                            : !at->best_rejected && st == BRK_E_REJECTED
                                ? 1.25
                                : 1.0);
-            size_t est = brki_mask_estimate(mk, labels, &pose,
-                                            ESTIMATE_STRIDE);
+            size_t est = brki_mask_estimate(mk, &pose, ESTIMATE_STRIDE);
             if (1.5 * (double)est + 16.0 * ESTIMATE_STRIDE < need) {
                 if (nh && reg->hyp[h].polished)
                     note_seen(at, &pose, score,
@@ -302,7 +300,7 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
                 continue;
             }
         }
-        len = brki_mask_grow(mk, labels, &pose, at->region);
+        len = brki_mask_grow(mk, &pose, at->region);
         brki_log(ctx, BRK_LOG_DEBUG,
                  "  hypothesis %zu: %.2f deg, (%.1f, %.1f), score %g, "
                  "region %zu cells",
@@ -331,9 +329,8 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
 
 /* Grows the poses kept from earlier rounds on what is left of T; those
  * that no longer reach the minimum size go. */
-static void try_pending(brk_ctx *ctx, brki_masker *mk, const uint16_t *labels,
-                        pending *pend, size_t *npend, size_t enough,
-                        attempt *at)
+static void try_pending(brk_ctx *ctx, brki_masker *mk, pending *pend,
+                        size_t *npend, size_t enough, attempt *at)
 {
     size_t k, n = 0;
     for (k = 0; k < *npend; k++) {
@@ -341,7 +338,7 @@ static void try_pending(brk_ctx *ctx, brki_masker *mk, const uint16_t *labels,
         size_t len;
         if (p.len < enough)
             continue; /* regions only shrink: not worth taking; dropped */
-        len = brki_mask_grow(mk, labels, &p.pose, at->region);
+        len = brki_mask_grow(mk, &p.pose, at->region);
         brki_log(ctx, BRK_LOG_DEBUG,
                  "  kept pose %.2f deg, (%.1f, %.1f): region %zu cells",
                  p.pose.theta * 180.0 / PI, p.pose.tx, p.pose.ty, len);
@@ -755,7 +752,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
          * laid two partitions onto R in its first two hypotheses, which
          * makes its margin small, and the second is the one kept
          * (bench/README.md has the figures). */
-        try_pending(ctx, mk, rep->labels, pend, &npend, enough, &at);
+        try_pending(ctx, mk, pend, &npend, enough, &at);
         kept = at.best_len >= enough &&
                (!at.best_rejected || at.best_len >= KEPT_REJ * enough);
         if (!kept) {
@@ -765,7 +762,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
             at.best_score = NAN;
             at.confidence = NAN;
             st = try_register(ctx, mk, reference, ref_weight, map, tmask,
-                              rep->labels, at.cache, &at);
+                              at.cache, &at);
             if (st != BRK_OK)
                 goto done;
             at.registrations++;
@@ -777,7 +774,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
                              w == 0, remaining, min_cells, wmask))
                 break;
             st = try_register(ctx, mk, reference, ref_weight, map, wmask,
-                              rep->labels, at.cache, &at);
+                              at.cache, &at);
             clear_window(occ, n_occ, wmask);
             if (st != BRK_OK)
                 goto done;
@@ -795,7 +792,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
             next_window(ctx, &sd, rep->labels, occ, n_occ, map->width, 1,
                         remaining, min_cells, wmask)) {
             st = try_register(ctx, mk, reference, win_weight, map, wmask,
-                              rep->labels, at.win_cache, &at);
+                              at.win_cache, &at);
             clear_window(occ, n_occ, wmask);
             if (st != BRK_OK)
                 goto done;
@@ -841,6 +838,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
             rep->labels[best_region[k]] = (uint16_t)(target + 1);
             tmask[best_region[k]] = 0;
         }
+        brki_mask_take(mk, best_region, at.best_len);
         rep->parts[target].cells += at.best_len;
         remaining -= at.best_len;
         if (ew < 255) /* at 255 (the default) nothing changes */

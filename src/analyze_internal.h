@@ -75,18 +75,24 @@ double brki_masker_spacing(const brki_masker *m, int of_reference);
 int brki_mask_agrees(const brki_masker *m, size_t cell,
                      const brk_pose2 *pose);
 
-/* The largest region of cells labelled BRKI_LABEL_REMAINING that agree
- * under `pose`, connected across gaps up to the masker's gap. Writes its
- * cell indices into region (room for every occupied cell) and returns its
- * size. */
-size_t brki_mask_grow(brki_masker *m, const uint16_t *labels,
-                      const brk_pose2 *pose, uint32_t *region);
+/* T, the cells not yet in a partition: every occupied cell of the map at
+ * first; brki_mask_take() removes the given cells (row-major indices of
+ * occupied cells; others are ignored). The masker keeps T itself, one
+ * byte for each occupied cell in order, so that growing reads it in
+ * sequence instead of a label per map cell. */
+void brki_mask_take(brki_masker *m, const uint32_t *cells, size_t n);
+
+/* The largest region of cells of T that agree under `pose`, connected
+ * across gaps up to the masker's gap. Writes its cell indices into region
+ * (room for every occupied cell) and returns its size. */
+size_t brki_mask_grow(brki_masker *m, const brk_pose2 *pose,
+                      uint32_t *region);
 
 /* An estimate of how many cells brki_mask_grow() could take at most under
- * `pose`: the cells labelled BRKI_LABEL_REMAINING that agree, counted on
- * every stride-th occupied cell and scaled up. */
-size_t brki_mask_estimate(const brki_masker *m, const uint16_t *labels,
-                          const brk_pose2 *pose, size_t stride);
+ * `pose`: the cells of T that agree, counted on every stride-th occupied
+ * cell and scaled up. */
+size_t brki_mask_estimate(const brki_masker *m, const brk_pose2 *pose,
+                          size_t stride);
 
 /* Final labelling where partitions overlap: cells that agree under the
  * transforms of several partitions (and leftover cells that agree under

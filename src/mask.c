@@ -53,6 +53,7 @@ struct brki_masker {
     size_t n_occ;
     uint32_t *occ;   /* the occupied map cells, raster order             */
     uint32_t *occx, *occy, *occb; /* their column, row and block (bt, ba) */
+    uint8_t *in_t;   /* n_occ: 1 while the k-th occupied cell is in T   */
     uint32_t *queue; /* n_occ scratch                                    */
     uint32_t *cand;  /* n_occ scratch                                    */
     int dist_tol, gap;
@@ -246,6 +247,7 @@ void brki_masker_free(brki_masker *m)
     brki_free(&a, m->rdir);
     brki_free(&a, m->mdir);
     brki_free(&a, m->odir);
+    brki_free(&a, m->in_t);
     brki_free(&a, m->rnear);
     brki_free(&a, m->flag);
     brki_free(&a, m->occ);
@@ -316,6 +318,7 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
     m->rdir = brki_malloc(a, m->rw * m->rh);
     m->mdir = brki_malloc(a, m->mw * m->mh);
     m->odir = brki_malloc(a, m->n_occ ? m->n_occ : 1);
+    m->in_t = brki_malloc(a, m->n_occ ? m->n_occ : 1);
     m->rnear = brki_calloc(a, (m->rw * m->rh + 63) / 64, sizeof *m->rnear);
     m->flag = brki_calloc(a, m->mw * m->mh, 1);
     m->occ = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->occ);
@@ -327,7 +330,7 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
     m->bt = brki_calloc(a, m->bw * m->bh, sizeof *m->bt);
     m->ba = brki_calloc(a, m->bw * m->bh, sizeof *m->ba);
     m->bdec = brki_calloc(a, m->bw * m->bh, 1);
-    if (!rdist || !m->rdir || !m->mdir || !m->odir || !m->rnear ||
+    if (!rdist || !m->rdir || !m->mdir || !m->odir || !m->rnear || !m->in_t ||
         !m->flag || !m->occ ||
         !m->occx || !m->occy || !m->occb ||
         !m->queue || !m->cand || !m->bt || !m->ba ||
@@ -342,6 +345,7 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
     brki_free(a, rdist);
     rdist = NULL;
     memset(m->mdir, DIR_NONE, m->mw * m->mh);
+    memset(m->in_t, 1, m->n_occ);
     k = 0;
     for (y = 0; y < m->mh; y++)
         for (x = brki_next_set(mocc + y * m->mw, 0, m->mw); x < m->mw;
@@ -473,8 +477,26 @@ static size_t spread(brki_masker *m, size_t i, uint8_t from, uint8_t to,
     return tail;
 }
 
-size_t brki_mask_grow(brki_masker *m, const uint16_t *labels,
-                      const brk_pose2 *pose, uint32_t *region)
+void brki_mask_take(brki_masker *m, const uint32_t *cells, size_t n)
+{
+    size_t k;
+    for (k = 0; k < n; k++) {
+        /* occ is ascending: the cell's place by bisection */
+        size_t lo = 0, hi = m->n_occ;
+        while (lo < hi) {
+            size_t mid = lo + (hi - lo) / 2;
+            if (m->occ[mid] < cells[k])
+                lo = mid + 1;
+            else
+                hi = mid;
+        }
+        if (lo < m->n_occ && m->occ[lo] == cells[k])
+            m->in_t[lo] = 0;
+    }
+}
+
+size_t brki_mask_grow(brki_masker *m, const brk_pose2 *pose,
+                      uint32_t *region)
 {
     prepared p;
     size_t k, n_cand = 0, tail = 0, best_start = 0, best_len = 0;
@@ -490,7 +512,7 @@ size_t brki_mask_grow(brki_masker *m, const uint16_t *labels,
     memset(m->bdec, 0, m->bw * m->bh);
     for (k = 0; k < m->n_occ; k++) {
         uint32_t i = m->occ[k], b;
-        if (labels[i] != BRKI_LABEL_REMAINING)
+        if (!m->in_t[k])
             continue;
         b = m->occb[k];
         m->bt[b]++;
@@ -552,20 +574,17 @@ size_t brki_mask_grow(brki_masker *m, const uint16_t *labels,
     return n_region;
 }
 
-size_t brki_mask_estimate(const brki_masker *m, const uint16_t *labels,
-                          const brk_pose2 *pose, size_t stride)
+size_t brki_mask_estimate(const brki_masker *m, const brk_pose2 *pose,
+                          size_t stride)
 {
     prepared p;
     size_t k, n = 0;
     prepare(&p, pose);
     if (stride < 1)
         stride = 1;
-    for (k = 0; k < m->n_occ; k += stride) {
-        uint32_t i = m->occ[k];
-        if (labels[i] == BRKI_LABEL_REMAINING &&
-            agrees_k(m, k, &p))
+    for (k = 0; k < m->n_occ; k += stride)
+        if (m->in_t[k] && agrees_k(m, k, &p))
             n++;
-    }
     return n * stride;
 }
 

@@ -307,30 +307,38 @@ static void test_analyze_mask_estimate(void **state)
     brk_grid *r = rooms(ctx, 300, 220, 5);
     brki_masker *mk = NULL;
     const uint32_t *occ;
-    uint16_t *labels;
-    size_t n, k, exact = 0, est;
+    uint32_t *taken;
+    size_t n, k, exact = 0, ntaken = 0, est, grown;
     brk_pose2 id = {0.0, 0.0, 0.0}, far = {0.0, 5000.0, 0.0};
     assert_status_ok(ctx, brki_masker_new(ctx, r, r, 0.0, 12.0, &mk));
     n = brki_masker_occupied(mk, &occ);
     assert_true(n > 1000);
-    labels = calloc(300 * 220, sizeof *labels);
-    assert_non_null(labels);
-    for (k = 0; k < n; k++)
-        labels[occ[k]] = BRKI_LABEL_REMAINING;
-    est = brki_mask_estimate(mk, labels, &id, 8);
+    taken = calloc(n, sizeof *taken);
+    assert_non_null(taken);
+    est = brki_mask_estimate(mk, &id, 8);
     assert_true((double)est > 0.85 * (double)n &&
                 (double)est < 1.15 * (double)n);
-    assert_int_equal(brki_mask_estimate(mk, labels, &far, 8), 0);
-    /* half of the cells taken by an earlier partition */
+    assert_int_equal(brki_mask_estimate(mk, &far, 8), 0);
+    /* half of the cells taken by an earlier partition (and a cell that is
+     * not occupied, which brki_mask_take ignores) */
     for (k = 0; k < n; k++)
         if ((occ[k] % 300) < 150)
-            labels[occ[k]] = 1;
+            taken[ntaken++] = occ[k];
         else
             exact++;
-    est = brki_mask_estimate(mk, labels, &id, 8);
+    brki_mask_take(mk, taken, ntaken);
+    taken[0] = 150 * 300 + 150; /* free: inside a room */
+    assert_int_equal(brk_grid_get(r, 150, 150), BRK_CELL_FREE);
+    brki_mask_take(mk, taken, 1);
+    est = brki_mask_estimate(mk, &id, 8);
     assert_true((double)est > 0.8 * (double)exact &&
                 (double)est < 1.2 * (double)exact);
-    free(labels);
+    /* growing takes only what is left of T */
+    grown = brki_mask_grow(mk, &id, taken);
+    assert_true(grown > 0 && grown <= exact);
+    for (k = 0; k < grown; k++)
+        assert_true(taken[k] % 300 >= 150);
+    free(taken);
     brki_masker_free(mk);
     brk_grid_free(r);
 }
