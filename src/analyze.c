@@ -172,9 +172,7 @@ typedef struct attempt {
     brki_sim_cache *win_cache; /* the same for the windows' win_weight  */
     double *reg_time; /* seconds spent registering, whole run */
     size_t *reg_calls;
-    const uint32_t *occ; /* the map's occupied cells, raster order */
-    size_t n_occ;
-    uint32_t *cells;     /* room for n_occ: the cells of a mask       */
+    uint32_t *cells;     /* room for n_occ: the cells to register     */
     size_t min_cells;
     pending seen[2 * MAX_PENDING]; /* this round's proposals */
     size_t nseen;
@@ -237,22 +235,19 @@ static int better(size_t len, int rejected, const attempt *at)
 static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
                                const brk_grid *reference,
                                const uint8_t *ref_weight,
-                               const brk_grid *map, const uint8_t *mask,
+                               const brk_grid *map, size_t ncells,
                                brki_sim_cache *cache, attempt *at)
 {
     brk_registration *reg = NULL;
     double t0 = brki_now();
     brki_map_part part;
     brk_status st;
-    size_t nh, h, k;
-    /* the mask's cells, listed: T and its windows are a small share of a
-     * large map, which the registration then need not scan */
-    part.mask = mask;
+    size_t nh, h;
+    /* the cells, listed (at->cells): T and its windows are a small share
+     * of a large map, which the registration then need not scan */
+    part.mask = NULL;
     part.cells = at->cells;
-    part.ncells = 0;
-    for (k = 0; k < at->n_occ; k++)
-        if (mask[at->occ[k]])
-            at->cells[part.ncells++] = at->occ[k];
+    part.ncells = ncells;
     st = brki_register_arw_cached(ctx, reference, ref_weight, map, &part,
                                   NULL, cache, &reg);
     *at->reg_time += brki_now() - t0;
@@ -441,15 +436,27 @@ static size_t dominant_sum(const seeder *sd, long x0, long y0, long x1,
     return sum;
 }
 
+/* The cells of T (in_t: one byte an occupied cell, the masker's) into
+ * cells; returns how many. */
+static size_t list_t(const uint32_t *occ, const uint8_t *in_t, size_t n_occ,
+                     uint32_t *cells)
+{
+    size_t k, n = 0;
+    for (k = 0; k < n_occ; k++)
+        if (in_t[k])
+            cells[n++] = occ[k];
+    return n;
+}
+
 /* The next window of T: around the unused block with the most cells of T
  * near it, grown in rings of blocks until it holds a quarter of T (at least
- * three minimum partitions). Sets wmask for its cells of T; 0 when no
- * window is left that would differ from T as a whole. */
+ * three minimum partitions). Lists its cells of T in cells and sets *n;
+ * 0 when no window is left that would differ from T as a whole. */
 static int next_window(brk_ctx *ctx_of_log, seeder *sd,
-                       const uint16_t *labels,
+                       const uint8_t *in_t,
                        const uint32_t *occ, size_t n_occ, size_t mw,
                        int first, size_t remaining, size_t min_cells,
-                       uint8_t *wmask)
+                       uint32_t *cells, size_t *n)
 {
     size_t k, b, best = (size_t)-1, bestv = 0, target, sum = 0;
     long bx, by, r, x, y, x0, y0, x1, y1;
@@ -460,7 +467,7 @@ static int next_window(brk_ctx *ctx_of_log, seeder *sd,
         for (k = 0; k < n_occ; k++) {
             size_t bk = (occ[k] / mw / SEED_BLOCK) * sd->bw +
                         (occ[k] % mw) / SEED_BLOCK;
-            if (labels[occ[k]] == BRKI_LABEL_REMAINING)
+            if (in_t[k])
                 sd->count[bk]++;
             else
                 sd->taken[bk]++;
@@ -520,21 +527,14 @@ static int next_window(brk_ctx *ctx_of_log, seeder *sd,
              "  window (%ld, %ld) - (%ld, %ld): %zu cells of T", x0 * SEED_BLOCK,
              y0 * SEED_BLOCK, (x1 + 1) * SEED_BLOCK - 1,
              (y1 + 1) * SEED_BLOCK - 1, sum);
+    *n = 0;
     for (k = 0; k < n_occ; k++) {
         size_t i = occ[k];
         long cx = (long)((i % mw) / SEED_BLOCK), cy = (long)(i / mw / SEED_BLOCK);
-        if (labels[i] == BRKI_LABEL_REMAINING && cx >= x0 && cx <= x1 &&
-            cy >= y0 && cy <= y1)
-            wmask[i] = 1;
+        if (in_t[k] && cx >= x0 && cx <= x1 && cy >= y0 && cy <= y1)
+            cells[(*n)++] = (uint32_t)i;
     }
     return 1;
-}
-
-static void clear_window(const uint32_t *occ, size_t n_occ, uint8_t *wmask)
-{
-    size_t k;
-    for (k = 0; k < n_occ; k++)
-        wmask[occ[k]] = 0;
 }
 
 /* One partition is one rigid piece: a partition whose cells mostly lie on R
@@ -609,14 +609,15 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     brk_status st;
     brki_masker *mk = NULL;
     brk_report *rep = NULL;
-    uint8_t *tmask = NULL, *ref_weight = NULL, *wmask = NULL;
+    uint8_t *ref_weight = NULL;
     uint8_t *win_weight = NULL; /* for windows: explained cells lowered */
     seeder sd;
     brki_sim_cache cache, win_cache;
     uint32_t *region = NULL, *best_region = NULL, *cells = NULL;
     brk_pose2 *poses = NULL;
     const uint32_t *occ;
-    size_t n_occ, n_ref, remaining, min_cells, k;
+    const uint8_t *in_t; /* T, one byte an occupied cell (the masker's) */
+    size_t n_occ, n_ref, remaining, min_cells, k, nw;
     size_t max_parts, max_rounds, round_no;
     double t_start, rr, mr, minfrac, reg_time = 0.0;
     size_t reg_calls = 0;
@@ -664,6 +665,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     if (st != BRK_OK)
         return st;
     n_occ = brki_masker_occupied(mk, &occ);
+    in_t = brki_masker_in_t(mk);
     st = brki_report_new(ctx, map->width, map->height, &rep);
     if (st != BRK_OK)
         goto done;
@@ -674,8 +676,6 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     sd.count = brki_alloc_n(&ctx->alloc, sd.bw * sd.bh, sizeof *sd.count);
     sd.taken = brki_alloc_n(&ctx->alloc, sd.bw * sd.bh, sizeof *sd.taken);
     sd.used = brki_malloc(&ctx->alloc, sd.bw * sd.bh);
-    wmask = brki_calloc(&ctx->alloc, map->width * map->height, 1);
-    tmask = brki_calloc(&ctx->alloc, map->width * map->height, 1);
     ref_weight = brki_malloc(&ctx->alloc, reference->width * reference->height);
     win_weight = brki_malloc(&ctx->alloc, reference->width * reference->height);
     region = brki_alloc_n(&ctx->alloc, n_occ, sizeof *region);
@@ -683,9 +683,9 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     cells = brki_alloc_n(&ctx->alloc, n_occ, sizeof *cells);
     max_parts = (size_t)brki_param(ctx, BRKI_P_MAX_PARTITIONS);
     poses = brki_alloc_n(&ctx->alloc, max_parts, sizeof *poses);
-    if (!tmask || !ref_weight || !win_weight || !region || !best_region ||
+    if (!ref_weight || !win_weight || !region || !best_region ||
         !poses || !cells ||
-        !wmask || !sd.count || !sd.taken || !sd.used) {
+        !sd.count || !sd.taken || !sd.used) {
         st = brki_error(ctx, BRK_E_NO_MEMORY,
                         "brk_analyze: out of memory for a %zu x %zu map",
                         map->width, map->height);
@@ -695,7 +695,6 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     memset(win_weight, 255, reference->width * reference->height);
     for (k = 0; k < n_occ; k++) {
         rep->labels[occ[k]] = BRKI_LABEL_REMAINING;
-        tmask[occ[k]] = 1;
     }
     minfrac = ceil(brki_param(ctx, BRKI_P_MIN_PARTITION) * (double)n_occ);
     min_cells = (size_t)brki_param(ctx, BRKI_P_MIN_PARTITION_CELLS);
@@ -727,8 +726,6 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         at.reg_calls = &reg_calls;
         at.region = region;
         at.best_region = best_region;
-        at.occ = occ;
-        at.n_occ = n_occ;
         at.cells = cells;
         at.min_cells = min_cells;
         at.best_score = NAN;
@@ -761,8 +758,9 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
             at.best_rejected = 0;
             at.best_score = NAN;
             at.confidence = NAN;
-            st = try_register(ctx, mk, reference, ref_weight, map, tmask,
-                              at.cache, &at);
+            st = try_register(ctx, mk, reference, ref_weight, map,
+                              list_t(occ, in_t, n_occ, cells), at.cache,
+                              &at);
             if (st != BRK_OK)
                 goto done;
             at.registrations++;
@@ -770,12 +768,11 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         for (w = 0; !kept && w < MAX_WINDOWS &&
                     (at.best_len < enough || at.best_rejected);
              w++) {
-            if (!next_window(ctx, &sd, rep->labels, occ, n_occ, map->width,
-                             w == 0, remaining, min_cells, wmask))
+            if (!next_window(ctx, &sd, in_t, occ, n_occ, map->width,
+                             w == 0, remaining, min_cells, cells, &nw))
                 break;
-            st = try_register(ctx, mk, reference, ref_weight, map, wmask,
+            st = try_register(ctx, mk, reference, ref_weight, map, nw,
                               at.cache, &at);
-            clear_window(occ, n_occ, wmask);
             if (st != BRK_OK)
                 goto done;
             at.windows++;
@@ -789,11 +786,10 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
          * this registration never found one (bench/README.md). */
         if (!kept && at.best_rejected && at.windows > 0 &&
             at.best_len >= min_cells && ew > WINDOW_WEIGHT &&
-            next_window(ctx, &sd, rep->labels, occ, n_occ, map->width, 1,
-                        remaining, min_cells, wmask)) {
-            st = try_register(ctx, mk, reference, win_weight, map, wmask,
+            next_window(ctx, &sd, in_t, occ, n_occ, map->width, 1,
+                        remaining, min_cells, cells, &nw)) {
+            st = try_register(ctx, mk, reference, win_weight, map, nw,
                               at.win_cache, &at);
-            clear_window(occ, n_occ, wmask);
             if (st != BRK_OK)
                 goto done;
             at.windows++;
@@ -836,7 +832,6 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         }
         for (k = 0; k < at.best_len; k++) {
             rep->labels[best_region[k]] = (uint16_t)(target + 1);
-            tmask[best_region[k]] = 0;
         }
         brki_mask_take(mk, best_region, at.best_len);
         rep->parts[target].cells += at.best_len;
@@ -881,8 +876,6 @@ resolve:
              brk_report_n_bn(rep), rep->n_parts,
              100.0 * brk_report_unassigned_fraction(rep), rep->time);
 done:
-    brki_free(&ctx->alloc, tmask);
-    brki_free(&ctx->alloc, wmask);
     brki_free(&ctx->alloc, sd.count);
     brki_free(&ctx->alloc, sd.used);
     brki_free(&ctx->alloc, sd.taken);

@@ -81,6 +81,9 @@ int brki_mask_agrees(const brki_masker *m, size_t cell,
  * byte for each occupied cell in order, so that growing reads it in
  * sequence instead of a label per map cell. */
 void brki_mask_take(brki_masker *m, const uint32_t *cells, size_t n);
+/* T as the masker keeps it: n_occ bytes, in the order of the cells of
+ * brki_masker_occupied(), 1 for a cell of T. */
+const uint8_t *brki_masker_in_t(const brki_masker *m);
 
 /* The largest region of cells of T that agree under `pose`, connected
  * across gaps up to the masker's gap. Writes its cell indices into region

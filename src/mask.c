@@ -381,6 +381,7 @@ size_t brki_masker_occupied(const brki_masker *m, const uint32_t **cells)
     return m->n_occ;
 }
 
+const uint8_t *brki_masker_in_t(const brki_masker *m) { return m->in_t; }
 int brki_masker_dist_tol(const brki_masker *m) { return m->dist_tol; }
 int brki_masker_gap(const brki_masker *m) { return m->gap; }
 double brki_masker_spacing(const brki_masker *m, int of_reference)
