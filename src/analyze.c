@@ -398,6 +398,9 @@ static void keep_pending(pending *pend, size_t *npend, const attempt *at,
 #ifndef WINDOW_SHARE
 #define WINDOW_SHARE 8  /* a window holds this share of T (1/n) */
 #endif
+#ifndef T_AGAIN
+#define T_AGAIN 0.67    /* T as a whole again once it shrank to this share */
+#endif                  /* of its size when it last fell short            */
 #define SEED_BLOCK 16   /* cells per side of the blocks seeds are counted in */
 #define SEED_MIN 8      /* unexplained cells of T around a seed, at least */
 
@@ -621,6 +624,9 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     size_t max_parts, max_rounds, round_no;
     double t_start, rr, mr, minfrac, reg_time = 0.0;
     size_t reg_calls = 0;
+    size_t t_failed = 0; /* T's size when a registration of T as a whole
+                            last fell short (no region worth taking, or
+                            rejected); 0: it did not */
     uint8_t ew;
     pending pend[MAX_PENDING];
     size_t npend = 0;
@@ -758,12 +764,26 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
             at.best_rejected = 0;
             at.best_score = NAN;
             at.confidence = NAN;
-            st = try_register(ctx, mk, reference, ref_weight, map,
-                              list_t(occ, in_t, n_occ, cells), at.cache,
-                              &at);
-            if (st != BRK_OK)
-                goto done;
-            at.registrations++;
+            /* T as a whole once more only when it has shrunk to
+             * T_AGAIN of what it was when it last fell short: until then
+             * such a registration mostly falls short again, and it costs
+             * two to four windows (bench/README.md) */
+            if (t_failed &&
+                (double)remaining > T_AGAIN * (double)t_failed) {
+                brki_log(ctx, BRK_LOG_DEBUG,
+                         "  T as a whole: not again before it shrinks to "
+                         "%zu cells",
+                         (size_t)(T_AGAIN * (double)t_failed));
+            } else {
+                st = try_register(ctx, mk, reference, ref_weight, map,
+                                  list_t(occ, in_t, n_occ, cells), at.cache,
+                                  &at);
+                if (st != BRK_OK)
+                    goto done;
+                at.registrations++;
+                t_failed = at.best_len < enough || at.best_rejected
+                               ? remaining : 0;
+            }
         }
         for (w = 0; !kept && w < MAX_WINDOWS &&
                     (at.best_len < enough || at.best_rejected);
