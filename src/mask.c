@@ -24,7 +24,6 @@
 #include <string.h>
 
 #define DIR_NONE 255u      /* no clear local wall direction            */
-#define DIR_FAR 254u       /* rdir: no occupied R cell within dist_tol  */
 #define COHERENCE_MIN 0.5  /* anisotropy below which a direction is none */
 #define SPACING_MAX 12     /* spacing search radius, cells             */
 #define DIST_CAP 255       /* the distance field saturates here        */
@@ -41,11 +40,12 @@
 struct brki_masker {
     brk_allocator alloc;
     size_t rw, rh, mw, mh;
+    uint64_t *rnear; /* rw*rh bits: an occupied R cell lies within
+                        dist_tol (L1); a bit test keeps most lookups of a
+                        wrong pose out of rdir                            */
     uint8_t *rdir;   /* rw*rh: wall direction (deg, 0..179, or DIR_NONE)
-                        of the nearest occupied R cell (L1) when it lies
-                        within dist_tol, else DIR_FAR: one lookup a cell */
-    uint64_t *rnear; /* rw*rh bits: rdir is not DIR_FAR (a bit test keeps
-                        most lookups of a wrong pose out of rdir)         */
+                        of the nearest occupied R cell (L1); read only
+                        where rnear is set                                */
     uint8_t *mdir;   /* mw*mh: wall direction of each occupied map cell   */
     uint8_t *odir;   /* n_occ: the same in the order of occ (read in that
                         order, it does not touch a line of mdir per cell) */
@@ -338,9 +338,7 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
         goto nomem;
     distance_direction(rocc, m->rw, m->rh, wr_r, rdist, m->rdir);
     for (k = 0; k < m->rw * m->rh; k++)
-        if (rdist[k] > m->dist_tol)
-            m->rdir[k] = DIR_FAR;
-        else
+        if (rdist[k] <= m->dist_tol)
             m->rnear[k / 64] |= (uint64_t)1 << (k % 64);
     brki_free(a, rdist);
     rdist = NULL;
@@ -420,7 +418,7 @@ static int agrees_dir(const brki_masker *m, unsigned dm, double x, double y,
         return 0;
     j = (size_t)yr * m->rw + (size_t)xr;
     if (!((m->rnear[j / 64] >> (j % 64)) & 1u))
-        return 0; /* DIR_FAR */
+        return 0; /* no occupied R cell within dist_tol */
     dr = m->rdir[j];
     if (!p->directions || dm == DIR_NONE || dr == DIR_NONE)
         return 1;
