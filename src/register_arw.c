@@ -540,12 +540,11 @@ static void bnb_pool(bnb *B)
     }
 }
 
-/* Every k-th point of lv, weighted k times, so that at most `most` remain:
- * a shallow copy of lv with its own px, py, pw (free them). */
+/* brki_sim_thin() of lv into a shallow copy of lv with its own px, py, pw
+ * (free them). */
 static brk_status thin_points(brk_ctx *ctx, const brki_sim_level *lv,
                               size_t most, brki_sim_level *out)
 {
-    size_t k = (lv->n + most - 1) / most, i, j;
     *out = *lv;
     out->px = brki_alloc_n(&ctx->alloc, lv->n, sizeof *out->px);
     out->py = brki_alloc_n(&ctx->alloc, lv->n, sizeof *out->py);
@@ -558,12 +557,7 @@ static brk_status thin_points(brk_ctx *ctx, const brki_sim_level *lv,
         return brki_error(ctx, BRK_E_NO_MEMORY,
                           "brk_register_arw: out of memory (global stage)");
     }
-    for (i = 0, j = 0; i < lv->n; i += k, j++) {
-        out->px[j] = lv->px[i];
-        out->py[j] = lv->py[i];
-        out->pw[j] = (lv->pw ? lv->pw[i] : 1.0) * (double)k;
-    }
-    out->n = j;
+    out->n = brki_sim_thin(lv, most, out->px, out->py, out->pw);
     return BRK_OK;
 }
 

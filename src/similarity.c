@@ -220,22 +220,27 @@ static void halve(uint8_t *bw8, uint8_t *bf, size_t w, size_t h, size_t *ow,
     *oh = nh;
 }
 
+size_t brki_sim_thin(const brki_sim_level *lv, size_t most, double *px,
+                     double *py, double *pw)
+{
+    size_t k = lv->n > most ? (lv->n + most - 1) / most : 1, i, j;
+    for (i = 0, j = 0; i < lv->n; i += k, j++) {
+        px[j] = lv->px[i];
+        py[j] = lv->py[i];
+        if (pw)
+            pw[j] = (lv->pw ? lv->pw[i] : 1.0) * (double)k;
+    }
+    return j;
+}
+
 /* Keeps every k-th point of a level so that at most BRKI_SIM_SEARCH_CAP
  * remain (the search needs the shape, not every cell; Psi_1 itself always
  * takes every cell). Order, and so the rows, are kept. */
 static void thin_level(brki_sim_level *lv)
 {
-    size_t k, i, j;
-    if (lv->n <= BRKI_SIM_SEARCH_CAP)
-        return;
-    k = (lv->n + BRKI_SIM_SEARCH_CAP - 1) / BRKI_SIM_SEARCH_CAP;
-    for (i = 0, j = 0; i < lv->n; i += k, j++) {
-        lv->px[j] = lv->px[i];
-        lv->py[j] = lv->py[i];
-        if (lv->pw)
-            lv->pw[j] = lv->pw[i] * (double)k;
-    }
-    lv->n = j;
+    if (lv->n > BRKI_SIM_SEARCH_CAP)
+        lv->n = brki_sim_thin(lv, BRKI_SIM_SEARCH_CAP, lv->px, lv->py,
+                              lv->pw);
 }
 
 /* Map blocks of level l from the points of level l-1, which come in rows

@@ -110,6 +110,13 @@ void brki_sim_cache_free(brki_sim_cache *c);
 /* Largest number of points a level keeps for the search. */
 #define BRKI_SIM_SEARCH_CAP 6000
 
+/* Every k-th point of lv into px, py and pw, weighted k times, so that at
+ * most `most` remain; returns how many. The arrays may be lv's own (in
+ * place). pw NULL: no weights written (a level without weights stays
+ * so). */
+size_t brki_sim_thin(const brki_sim_level *lv, size_t most, double *px,
+                     double *py, double *pw);
+
 /* The parts of Psi_1 at one pose (level 0). */
 typedef struct brki_sim_terms {
     double score;   /* -d_psi + c_lock (agr - dis)                        */
