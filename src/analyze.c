@@ -699,9 +699,8 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     }
     memset(ref_weight, 255, reference->width * reference->height);
     memset(win_weight, 255, reference->width * reference->height);
-    for (k = 0; k < n_occ; k++) {
+    for (k = 0; k < n_occ; k++)
         rep->labels[occ[k]] = BRKI_LABEL_REMAINING;
-    }
     minfrac = ceil(brki_param(ctx, BRKI_P_MIN_PARTITION) * (double)n_occ);
     min_cells = (size_t)brki_param(ctx, BRKI_P_MIN_PARTITION_CELLS);
     if (minfrac > (double)min_cells)
@@ -850,9 +849,8 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
                 goto done;
             target = (long)rep->n_parts - 1;
         }
-        for (k = 0; k < at.best_len; k++) {
+        for (k = 0; k < at.best_len; k++)
             rep->labels[best_region[k]] = (uint16_t)(target + 1);
-        }
         brki_mask_take(mk, best_region, at.best_len);
         rep->parts[target].cells += at.best_len;
         remaining -= at.best_len;
