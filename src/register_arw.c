@@ -61,6 +61,14 @@
  * the finer level would cost tens of times as much. */
 #define DENSE_SHARE 0.85
 #define DENSE_PART 0.65
+/* On such a finer level the automatic rotation step moves the farthest
+ * block by DENSE_ROT blocks (by one elsewhere): still finer than one block
+ * of the level the rule passed over, and half the rotations to bound. On
+ * the 2000 x 2700 building 16 of 16 seeds then find n_BN (14 with one
+ * block, 1.5 blocks found 1 on one seed), in 0.6 to 1.0 of the time. */
+#ifndef DENSE_ROT
+#define DENSE_ROT 2.0
+#endif
 /* Points of the global stage, at most: every k-th block, weighted k times
  * (the walks and the polish then take every point). */
 #define GLOBAL_POINTS 256
@@ -562,7 +570,8 @@ static brk_status thin_points(brk_ctx *ctx, const brki_sim_level *lv,
 }
 
 static brk_status global_stage(search *S, int g, const hyp *guess,
-                               double angle_range, double shift_range)
+                               double angle_range, double shift_range,
+                               double rot_blocks)
 {
     brk_ctx *ctx = S->ctx;
     const brki_sim *s = S->s;
@@ -591,7 +600,7 @@ static brk_status global_stage(search *S, int g, const hyp *guess,
     }
     if (step <= 0.0) {
         /* automatic: half a step turns the farthest block by half a
-         * block at most */
+         * block at most (rot_blocks halves of a block) */
         double r = 0.0, f = (double)lv->f;
         size_t k;
         for (k = 0; k < lv->n; k++) {
@@ -600,7 +609,7 @@ static brk_status global_stage(search *S, int g, const hyp *guess,
             if (d > r)
                 r = d;
         }
-        step = r > 1.0 ? 1.0 / r : 1.0;
+        step = r > rot_blocks ? rot_blocks / r : 1.0;
         if (step < 0.5 * DEG)
             step = 0.5 * DEG;
         if (step > 10.0 * DEG)
@@ -927,7 +936,8 @@ static void polish(search *S, hyp *x, double su)
 
 /* ---- entry points ----------------------------------------------------- */
 
-static int choose_level(const brki_sim *s, int levels_param, int have)
+static int choose_level(const brki_sim *s, int levels_param, int have,
+                        int *lowered)
 {
     double diag = sqrt((s->bx1 - s->bx0) * (s->bx1 - s->bx0) +
                        (s->by1 - s->by0) * (s->by1 - s->by0)) + 1.0;
@@ -949,8 +959,10 @@ static int choose_level(const brki_sim *s, int levels_param, int have)
         double rdiag = sqrt((double)s->rw * (double)s->rw +
                             (double)s->rh * (double)s->rh);
         while (g > 1 && diag < DENSE_PART * rdiag &&
-               s->lv[g].wall_share > DENSE_SHARE)
+               s->lv[g].wall_share > DENSE_SHARE) {
             g--;
+            (*lowered)++;
+        }
     }
     return g;
 }
@@ -1023,7 +1035,7 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
     brk_registration *reg = NULL;
     double diag = 0.0, ar, sr, rr, mr, s_none, s2, margin, q, conf;
     double min_conf, min_ov;
-    int levels, g, l, nwalks, w;
+    int levels, g, l, nwalks, w, lowered = 0;
     size_t K, i, j, nres;
     hyp guess, *res = NULL;
     walk W, *walks = NULL;
@@ -1074,7 +1086,7 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
     S.max_evals = brki_param(ctx, BRKI_P_MAX_EVALUATIONS);
     brki_rng_seed(&S.rng, ctx->seed, BRKI_RNG_STREAM);
     g = choose_level(&sim, (int)brki_param(ctx, BRKI_P_LEVELS),
-                     sim.nlevels);
+                     sim.nlevels, &lowered);
     K = (size_t)brki_param(ctx, BRKI_P_HYPOTHESES);
     nwalks = (int)brki_param(ctx, BRKI_P_ARW_RESTARTS);
     /* small maps (a part of a map, through map_mask) are cheap and
@@ -1112,7 +1124,7 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
     }
     S.same_th = 6.0 * DEG;
     S.same_u = 2.0 * sim.lv[g].f + 2.0;
-    st = global_stage(&S, g, &guess, ar, sr);
+    st = global_stage(&S, g, &guess, ar, sr, lowered ? DENSE_ROT : 1.0);
     if (st != BRK_OK)
         goto done;
     if (initial) {
