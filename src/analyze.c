@@ -713,6 +713,8 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
              "analyze: %zu occupied cells, partitions of at least %zu "
              "cells; mask within %d cells, gaps up to %d",
              n_occ, min_cells, brki_masker_dist_tol(mk), brki_masker_gap(mk));
+    brki_log(ctx, BRK_LOG_DEBUG, "analyze: masker set up in %.3f s",
+             brki_now() - t_start);
 
     for (round_no = 0; round_no < max_rounds; round_no++) {
         brki_report_round rd;

@@ -68,6 +68,9 @@ size_t brki_masker_occupied(const brki_masker *m, const uint32_t **cells);
 int brki_masker_dist_tol(const brki_masker *m);
 int brki_masker_gap(const brki_masker *m);
 double brki_masker_spacing(const brki_masker *m, int of_reference);
+/* The wall direction of map cell `cell` (row-major index) in whole degrees
+ * 0..179, 255 where there is none (not occupied, or no clear direction). */
+unsigned brki_masker_direction(const brki_masker *m, size_t cell);
 
 /* Whether map cell `cell` (row-major index) lies on R under `pose`: within
  * the distance tolerance of an occupied reference cell, and, where both

@@ -135,39 +135,15 @@ static double median_spacing(const uint8_t *occ, size_t w, size_t h,
     return (double)(SPACING_MAX + 1);
 }
 
-/* Local wall direction at (x, y): principal axis of the occupied cells in
- * the (2r+1)^2 window, in whole degrees 0..179 (x right, y down, angle from
- * +x towards +y), DIR_NONE if the cells are too few or not elongated. */
-static uint8_t direction(const uint8_t *occ, size_t w, size_t h, size_t x,
-                         size_t y, int r)
+/* Local wall direction from the moments of the n occupied cells of a
+ * window about its centre (sums of dx, dy, dx^2, dy^2, dx dy): principal
+ * axis in whole degrees 0..179 (x right, y down, angle from +x towards
+ * +y), DIR_NONE if the cells are too few or not elongated. */
+static uint8_t direction_of(long n, long sx, long sy, long sxx, long syy,
+                            long sxy)
 {
-    long n = 0, sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
-    long x0 = (long)x - r, x1 = (long)x + r, y0 = (long)y - r,
-         y1 = (long)y + r, xx, yy;
     double mx, my, cxx, cyy, cxy, tr, an, deg;
     int q;
-    if (x0 < 0)
-        x0 = 0;
-    if (y0 < 0)
-        y0 = 0;
-    if (x1 >= (long)w)
-        x1 = (long)w - 1;
-    if (y1 >= (long)h)
-        y1 = (long)h - 1;
-    for (yy = y0; yy <= y1; yy++) {
-        const uint8_t *row = occ + (size_t)yy * w;
-        long dy = yy - (long)y;
-        for (xx = x0; xx <= x1; xx++)
-            if (row[xx]) {
-                long dx = xx - (long)x;
-                n++;
-                sx += dx;
-                sy += dy;
-                sxx += dx * dx;
-                syy += dy * dy;
-                sxy += dx * dy;
-            }
-    }
     if (n < 3)
         return DIR_NONE;
     mx = (double)sx / (double)n;
@@ -190,47 +166,131 @@ static uint8_t direction(const uint8_t *occ, size_t w, size_t h, size_t x,
     return (uint8_t)q;
 }
 
+/* The wall direction of every occupied cell: the principal axis of the
+ * occupied cells in the (2r+1)^2 window around it (cut at the edges of
+ * the grid), into dir at the cell's index; other cells are not written.
+ * The window's moments come from sums over the columns of the band of
+ * rows y-r..y+r, kept as the band moves down: integers, so exactly what
+ * summing the window cell by cell gives. cols: room for 3 w. */
+static void directions(const uint8_t *occ, size_t w, size_t h, int r,
+                       int64_t *cols, uint8_t *dir)
+{
+    int64_t *cn = cols, *cy = cols + w, *cyy = cols + 2 * w;
+    size_t x, y, ry = (size_t)r;
+    memset(cols, 0, 3 * w * sizeof *cols);
+    for (y = 0; y < h + ry; y++) {
+        /* row y enters the band; the band then holds rows y-2r..y, and
+         * the cells of its middle row, y - r, are looked at */
+        if (y < h) {
+            const uint8_t *re = occ + y * w;
+            int64_t yy = (int64_t)y;
+            for (x = brki_next_set(re, 0, w); x < w;
+                 x = brki_next_set(re, x + 1, w)) {
+                cn[x]++;
+                cy[x] += yy;
+                cyy[x] += yy * yy;
+            }
+        }
+        if (y >= 2 * ry + 1) { /* row y - 2r - 1 leaves */
+            const uint8_t *ro = occ + (y - 2 * ry - 1) * w;
+            int64_t yy = (int64_t)(y - 2 * ry - 1);
+            for (x = brki_next_set(ro, 0, w); x < w;
+                 x = brki_next_set(ro, x + 1, w)) {
+                cn[x]--;
+                cy[x] -= yy;
+                cyy[x] -= yy * yy;
+            }
+        }
+        if (y >= ry) {
+            size_t yc = y - ry;
+            const uint8_t *row = occ + yc * w;
+            int64_t cy0 = (int64_t)yc;
+            for (x = brki_next_set(row, 0, w); x < w;
+                 x = brki_next_set(row, x + 1, w)) {
+                size_t x0 = x > ry ? x - ry : 0,
+                       x1 = x + ry < w ? x + ry : w - 1, xx;
+                int64_t n = 0, sy = 0, syy = 0, sx = 0, sxx = 0, sxy = 0,
+                        cx0 = (int64_t)x;
+                for (xx = x0; xx <= x1; xx++) {
+                    int64_t c = cn[xx], xi = (int64_t)xx;
+                    n += c;
+                    sy += cy[xx];
+                    syy += cyy[xx];
+                    sx += xi * c;
+                    sxx += xi * xi * c;
+                    sxy += xi * cy[xx];
+                }
+                /* about the centre: dx = xx - x, dy = yy - y */
+                dir[yc * w + x] = direction_of(
+                    (long)n, (long)(sx - n * cx0), (long)(sy - n * cy0),
+                    (long)(sxx - 2 * cx0 * sx + n * cx0 * cx0),
+                    (long)(syy - 2 * cy0 * sy + n * cy0 * cy0),
+                    (long)(sxy - cy0 * sx - cx0 * sy + n * cx0 * cy0));
+            }
+        }
+    }
+}
+
 /* Truncated L1 distance to the nearest occupied cell and that cell's
- * direction: two raster passes with the 4-neighbourhood (exact for L1). */
+ * direction: two raster passes with the 4-neighbourhood (exact for L1).
+ * Forward, each cell takes the left neighbour's distance plus one when
+ * that is smaller, then the upper one's; backward the right and the lower
+ * one's. The neighbour just written is carried in a register. */
 static void distance_direction(const uint8_t *occ, size_t w, size_t h,
-                               int wr, uint8_t *dist, uint8_t *dir)
+                               int wr, int64_t *cols, uint8_t *dist,
+                               uint8_t *dir)
 {
     size_t x, y, i;
-    for (y = 0; y < h; y++)
+    for (i = 0; i < w * h; i++) {
+        dist[i] = occ[i] ? 0 : DIST_CAP;
+        dir[i] = DIR_NONE;
+    }
+    directions(occ, w, h, wr, cols, dir);
+    for (y = 0; y < h; y++) {
+        uint8_t *d = dist + y * w, *r = dir + y * w;
+        const uint8_t *du = y > 0 ? d - w : NULL, *ru = y > 0 ? r - w : NULL;
+        unsigned dl = DIST_CAP; /* no left neighbour: never smaller */
+        uint8_t rl = DIR_NONE;
         for (x = 0; x < w; x++) {
-            i = y * w + x;
-            if (occ[i]) {
-                dist[i] = 0;
-                dir[i] = direction(occ, w, h, x, y, wr);
-            } else {
-                dist[i] = DIST_CAP;
-                dir[i] = DIR_NONE;
+            unsigned v = d[x];
+            uint8_t rv = r[x];
+            if (dl + 1 < v) {
+                v = dl + 1;
+                rv = rl;
             }
+            if (du && du[x] + 1u < v) {
+                v = du[x] + 1u;
+                rv = ru[x];
+            }
+            d[x] = (uint8_t)v;
+            r[x] = rv;
+            dl = v;
+            rl = rv;
         }
-    for (y = 0; y < h; y++)
-        for (x = 0; x < w; x++) {
-            i = y * w + x;
-            if (x > 0 && dist[i - 1] + 1 < dist[i]) {
-                dist[i] = (uint8_t)(dist[i - 1] + 1);
-                dir[i] = dir[i - 1];
-            }
-            if (y > 0 && dist[i - w] + 1 < dist[i]) {
-                dist[i] = (uint8_t)(dist[i - w] + 1);
-                dir[i] = dir[i - w];
-            }
-        }
-    for (y = h; y-- > 0;)
+    }
+    for (y = h; y-- > 0;) {
+        uint8_t *d = dist + y * w, *r = dir + y * w;
+        const uint8_t *dd = y + 1 < h ? d + w : NULL,
+                      *rd = y + 1 < h ? r + w : NULL;
+        unsigned dr = DIST_CAP;
+        uint8_t rr = DIR_NONE;
         for (x = w; x-- > 0;) {
-            i = y * w + x;
-            if (x + 1 < w && dist[i + 1] + 1 < dist[i]) {
-                dist[i] = (uint8_t)(dist[i + 1] + 1);
-                dir[i] = dir[i + 1];
+            unsigned v = d[x];
+            uint8_t rv = r[x];
+            if (dr + 1 < v) {
+                v = dr + 1;
+                rv = rr;
             }
-            if (y + 1 < h && dist[i + w] + 1 < dist[i]) {
-                dist[i] = (uint8_t)(dist[i + w] + 1);
-                dir[i] = dir[i + w];
+            if (dd && dd[x] + 1u < v) {
+                v = dd[x] + 1u;
+                rv = rd[x];
             }
+            d[x] = (uint8_t)v;
+            r[x] = rv;
+            dr = v;
+            rr = rv;
         }
+    }
 }
 
 static int clampi(int v, int lo, int hi)
@@ -269,6 +329,7 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
     const brk_allocator *a = &ctx->alloc;
     brki_masker *m;
     uint8_t *rocc = NULL, *mocc = NULL, *rdist = NULL;
+    int64_t *cols = NULL;
     size_t n_ref = 0, x, y, k;
     int wr_m, wr_r;
     double s;
@@ -336,13 +397,19 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
         !m->queue || !m->cand || !m->bt || !m->ba ||
         !m->bdec)
         goto nomem;
-    distance_direction(rocc, m->rw, m->rh, wr_r, rdist, m->rdir);
+    cols = brki_alloc_n(a, 3 * (m->rw > m->mw ? m->rw : m->mw), sizeof *cols);
+    if (!cols)
+        goto nomem;
+    distance_direction(rocc, m->rw, m->rh, wr_r, cols, rdist, m->rdir);
     for (k = 0; k < m->rw * m->rh; k++)
         if (rdist[k] <= m->dist_tol)
             m->rnear[k / 64] |= (uint64_t)1 << (k % 64);
     brki_free(a, rdist);
     rdist = NULL;
     memset(m->mdir, DIR_NONE, m->mw * m->mh);
+    directions(mocc, m->mw, m->mh, wr_m, cols, m->mdir);
+    brki_free(a, cols);
+    cols = NULL;
     memset(m->in_t, 1, m->n_occ);
     k = 0;
     for (y = 0; y < m->mh; y++)
@@ -354,7 +421,6 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
             m->occb[k] = (uint32_t)((y / (size_t)m->block) * m->bw +
                                     x / (size_t)m->block);
             m->occ[k++] = (uint32_t)i;
-            m->mdir[i] = direction(mocc, m->mw, m->mh, x, y, wr_m);
             m->odir[k - 1] = m->mdir[i];
         }
     brki_free(a, rocc);
@@ -365,6 +431,7 @@ nomem:
     brki_free(a, rocc);
     brki_free(a, mocc);
     brki_free(a, rdist);
+    brki_free(a, cols);
     brki_masker_free(m);
     return brki_error(ctx, BRK_E_NO_MEMORY,
                       "brk_analyze: out of memory for the masks of a %zu x "
@@ -385,6 +452,11 @@ int brki_masker_gap(const brki_masker *m) { return m->gap; }
 double brki_masker_spacing(const brki_masker *m, int of_reference)
 {
     return of_reference ? m->spacing_r : m->spacing_m;
+}
+
+unsigned brki_masker_direction(const brki_masker *m, size_t cell)
+{
+    return cell < m->mw * m->mh ? m->mdir[cell] : DIR_NONE;
 }
 
 /* A pose prepared for many agreement tests. */

@@ -343,6 +343,85 @@ static void test_analyze_mask_estimate(void **state)
     brk_grid_free(r);
 }
 
+/* The wall direction of a map cell, summed over its window cell by cell:
+ * the definition the masker's column sums must reproduce exactly. */
+static unsigned direction_by_cells(const brk_grid *g, long x, long y, long r)
+{
+    long n = 0, sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0, xx, yy;
+    double mx, my, cxx, cyy, cxy, tr, deg;
+    int q;
+    for (yy = y - r; yy <= y + r; yy++)
+        for (xx = x - r; xx <= x + r; xx++) {
+            long dx = xx - x, dy = yy - y;
+            if (xx < 0 || yy < 0 || xx >= (long)brk_grid_width(g) ||
+                yy >= (long)brk_grid_height(g) ||
+                brk_grid_get(g, (size_t)xx, (size_t)yy) != BRK_CELL_OCCUPIED)
+                continue;
+            n++;
+            sx += dx;
+            sy += dy;
+            sxx += dx * dx;
+            syy += dy * dy;
+            sxy += dx * dy;
+        }
+    if (n < 3)
+        return 255;
+    mx = (double)sx / (double)n;
+    my = (double)sy / (double)n;
+    cxx = (double)sxx / (double)n - mx * mx;
+    cyy = (double)syy / (double)n - my * my;
+    cxy = (double)sxy / (double)n - mx * my;
+    tr = cxx + cyy;
+    if (tr <= 1e-12 ||
+        sqrt((cxx - cyy) * (cxx - cyy) + 4.0 * cxy * cxy) < 0.5 * tr)
+        return 255;
+    deg = 0.5 * atan2(2.0 * cxy, cxx - cyy) * (180.0 / 3.14159265358979323846);
+    if (deg < 0.0)
+        deg += 180.0;
+    q = (int)floor(deg + 0.5);
+    return q >= 180 ? (unsigned)(q - 180) : (unsigned)q;
+}
+
+/* The masker's wall directions (from sums over the columns of a moving
+ * band of rows) are those of the window summed cell by cell, at every
+ * occupied cell: walls at several angles, specks, cells at the edges. */
+static void test_analyze_mask_directions(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *g = rooms(ctx, 160, 120, 9);
+    brki_masker *mk = NULL;
+    const uint32_t *occ;
+    size_t n, k, clear = 0;
+    long r, t;
+    /* slanted walls, a speck and the grid's corners and edges */
+    for (t = 0; t < 90; t++) {
+        brk_grid_set(g, (size_t)(20 + t), (size_t)(10 + t / 3),
+                     BRK_CELL_OCCUPIED);
+        brk_grid_set(g, (size_t)(150 - t / 2), (size_t)(20 + t),
+                     BRK_CELL_OCCUPIED);
+    }
+    brk_grid_set(g, 0, 0, BRK_CELL_OCCUPIED);
+    brk_grid_set(g, 159, 119, BRK_CELL_OCCUPIED);
+    brk_grid_set(g, 159, 60, BRK_CELL_OCCUPIED);
+    brk_grid_set(g, 80, 0, BRK_CELL_OCCUPIED);
+    brk_grid_set(g, 81, 0, BRK_CELL_OCCUPIED);
+    assert_status_ok(ctx, brki_masker_new(ctx, g, g, 0.0, 12.0, &mk));
+    n = brki_masker_occupied(mk, &occ);
+    r = (long)ceil(2.0 * brki_masker_spacing(mk, 0));
+    r = r < 3 ? 3 : r > 24 ? 24 : r;
+    assert_true(n > 500);
+    for (k = 0; k < n; k++) {
+        long x = (long)(occ[k] % 160), y = (long)(occ[k] / 160);
+        unsigned d = brki_masker_direction(mk, occ[k]);
+        assert_int_equal(d, direction_by_cells(g, x, y, r));
+        clear += d != 255;
+    }
+    assert_true(clear > n / 2); /* mostly walls with a clear direction */
+    assert_int_equal(brki_masker_direction(mk, 60 * 160 + 60), 255);
+    brki_masker_free(mk);
+    brk_grid_free(g);
+}
+
 static void test_analyze_self_is_whole(void **state)
 {
     brk_ctx *ctx = *state;
@@ -732,6 +811,9 @@ int main(void)
             test_analyze_three_bumps_small_partition, brk_test_ctx_setup,
             brk_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_analyze_mask_estimate,
+                                        brk_test_ctx_setup,
+                                        brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_analyze_mask_directions,
                                         brk_test_ctx_setup,
                                         brk_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_analyze_overlapping_partitions,
