@@ -66,11 +66,24 @@ struct brki_masker {
     double spacing_m, spacing_r;
 };
 
+/* 1 for each occupied cell of a row of codes; returns how many. */
+BRKI_HOT static size_t occupied_row(const uint8_t *restrict row,
+                                    uint8_t *restrict out, size_t w)
+{
+    size_t x, n = 0;
+    for (x = 0; x < w; x++) {
+        uint8_t v = row[x] == BRK_CELL_OCCUPIED;
+        out[x] = v;
+        n += v;
+    }
+    return n;
+}
+
 /* Occupancy of a grid as one byte per cell, row-major. */
 static uint8_t *occupancy(const brk_allocator *a, const brk_grid *g,
                           size_t *count)
 {
-    size_t x, y, n = 0;
+    size_t y, n = 0;
     uint8_t *o = brki_malloc(a, g->width * g->height);
     uint8_t *rowbuf = brki_malloc(a, g->width + 1);
     if (!o || !rowbuf) {
@@ -79,13 +92,8 @@ static uint8_t *occupancy(const brk_allocator *a, const brk_grid *g,
         return NULL;
     }
     for (y = 0; y < g->height; y++) {
-        const uint8_t *row = brki_row_codes(g, y, rowbuf);
-        uint8_t *orow = o + y * g->width;
-        for (x = 0; x < g->width; x++) {
-            uint8_t v = row[x] == BRK_CELL_OCCUPIED;
-            orow[x] = v;
-            n += v;
-        }
+        n += occupied_row(brki_row_codes(g, y, rowbuf), o + y * g->width,
+                          g->width);
     }
     brki_free(a, rowbuf);
     *count = n;
@@ -231,6 +239,32 @@ static void directions(const uint8_t *occ, size_t w, size_t h, int r,
     }
 }
 
+/* 0 at the occupied cells, DIST_CAP elsewhere. */
+BRKI_HOT static void start_distance(const uint8_t *restrict occ, size_t n,
+                                    uint8_t *restrict dist)
+{
+    size_t i;
+    for (i = 0; i < n; i++)
+        dist[i] = occ[i] ? 0 : DIST_CAP;
+}
+
+/* Bit i of bits: dist[i] <= tol (bits zeroed beforehand). */
+BRKI_HOT static void near_bits(const uint8_t *restrict dist, size_t n,
+                               unsigned tol, uint64_t *restrict bits)
+{
+    size_t k, b;
+    for (k = 0; k < n / 64; k++) {
+        const uint8_t *d = dist + 64 * k;
+        uint64_t v = 0;
+        for (b = 0; b < 64; b++)
+            v |= (uint64_t)(d[b] <= tol) << b;
+        bits[k] = v;
+    }
+    for (k = n / 64 * 64; k < n; k++)
+        if (dist[k] <= tol)
+            bits[k / 64] |= (uint64_t)1 << (k % 64);
+}
+
 /* Truncated L1 distance to the nearest occupied cell and that cell's
  * direction: two raster passes with the 4-neighbourhood (exact for L1).
  * Forward, each cell takes the left neighbour's distance plus one when
@@ -240,11 +274,9 @@ static void distance_direction(const uint8_t *occ, size_t w, size_t h,
                                int wr, int64_t *cols, uint8_t *dist,
                                uint8_t *dir)
 {
-    size_t x, y, i;
-    for (i = 0; i < w * h; i++) {
-        dist[i] = occ[i] ? 0 : DIST_CAP;
-        dir[i] = DIR_NONE;
-    }
+    size_t x, y;
+    start_distance(occ, w * h, dist);
+    memset(dir, DIR_NONE, w * h);
     directions(occ, w, h, wr, cols, dir);
     for (y = 0; y < h; y++) {
         uint8_t *d = dist + y * w, *r = dir + y * w;
@@ -401,9 +433,7 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
     if (!cols)
         goto nomem;
     distance_direction(rocc, m->rw, m->rh, wr_r, cols, rdist, m->rdir);
-    for (k = 0; k < m->rw * m->rh; k++)
-        if (rdist[k] <= m->dist_tol)
-            m->rnear[k / 64] |= (uint64_t)1 << (k % 64);
+    near_bits(rdist, m->rw * m->rh, (unsigned)m->dist_tol, m->rnear);
     brki_free(a, rdist);
     rdist = NULL;
     memset(m->mdir, DIR_NONE, m->mw * m->mh);
