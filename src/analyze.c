@@ -398,9 +398,6 @@ static void keep_pending(pending *pend, size_t *npend, const attempt *at,
 #ifndef WINDOW_SHARE
 #define WINDOW_SHARE 8  /* a window holds this share of T (1/n) */
 #endif
-#ifndef T_AGAIN
-#define T_AGAIN 0.67    /* T as a whole again once it shrank to this share */
-#endif                  /* of its size when it last fell short            */
 #define SEED_BLOCK 16   /* cells per side of the blocks seeds are counted in */
 #define SEED_MIN 8      /* unexplained cells of T around a seed, at least */
 
@@ -624,9 +621,8 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     size_t max_parts, max_rounds, round_no;
     double t_start, rr, mr, minfrac, reg_time = 0.0;
     size_t reg_calls = 0;
-    size_t t_failed = 0; /* T's size when a registration of T as a whole
-                            last fell short (no region worth taking, or
-                            rejected); 0: it did not */
+    int t_short = 0; /* a registration of T as a whole fell short (no
+                        region worth taking, or rejected) */
     uint8_t ew;
     pending pend[MAX_PENDING];
     size_t npend = 0;
@@ -765,16 +761,13 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
             at.best_rejected = 0;
             at.best_score = NAN;
             at.confidence = NAN;
-            /* T as a whole once more only when it has shrunk to
-             * T_AGAIN of what it was when it last fell short: until then
-             * such a registration mostly falls short again, and it costs
-             * two to four windows (bench/README.md) */
-            if (t_failed &&
-                (double)remaining > T_AGAIN * (double)t_failed) {
+            /* Once a registration of T as a whole has fallen short, later
+             * rounds go to the windows straight away: T as a whole then
+             * mostly falls short again, each time at the cost of two to
+             * four windows (bench/README.md) */
+            if (t_short) {
                 brki_log(ctx, BRK_LOG_DEBUG,
-                         "  T as a whole: not again before it shrinks to "
-                         "%zu cells",
-                         (size_t)(T_AGAIN * (double)t_failed));
+                         "  T as a whole: not again, it fell short before");
             } else {
                 st = try_register(ctx, mk, reference, ref_weight, map,
                                   list_t(occ, in_t, n_occ, cells), at.cache,
@@ -782,8 +775,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
                 if (st != BRK_OK)
                     goto done;
                 at.registrations++;
-                t_failed = at.best_len < enough || at.best_rejected
-                               ? remaining : 0;
+                t_short = at.best_len < enough || at.best_rejected;
             }
         }
         for (w = 0; !kept && w < MAX_WINDOWS &&
@@ -814,6 +806,20 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
             if (st != BRK_OK)
                 goto done;
             at.windows++;
+        }
+        /* Nothing worth a partition in the windows tried: T as a whole
+         * once more before the analysis ends there (what is left may be a
+         * partition that no window holds enough of). Not when no window
+         * was left to try: T is then what earlier rounds left around
+         * their regions. */
+        if (!kept && t_short && at.registrations == 0 && at.windows > 0 &&
+            at.best_len < min_cells) {
+            st = try_register(ctx, mk, reference, ref_weight, map,
+                              list_t(occ, in_t, n_occ, cells), at.cache,
+                              &at);
+            if (st != BRK_OK)
+                goto done;
+            at.registrations++;
         }
         region = at.region;
         best_region = at.best_region;
