@@ -599,8 +599,8 @@ static brk_status global_stage(search *S, int g, const hyp *guess,
         B.lv = lv;
     }
     if (step <= 0.0) {
-        /* automatic: half a step turns the farthest block by half a
-         * block at most (rot_blocks halves of a block) */
+        /* automatic: half a step turns the farthest block by half of
+         * rot_blocks blocks at most */
         double r = 0.0, f = (double)lv->f;
         size_t k;
         for (k = 0; k < lv->n; k++) {
