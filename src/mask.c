@@ -174,6 +174,23 @@ static uint8_t direction_of(long n, long sx, long sy, long sxx, long syy,
     return (uint8_t)q;
 }
 
+/* Adds (sign 1) or removes (sign -1) the occupied cells of row y to or
+ * from the column sums of a band: cols holds count, sum of rows and sum of
+ * squared rows, w columns each. */
+static void band_row(const uint8_t *occ, size_t w, size_t y, int64_t sign,
+                     int64_t *cols)
+{
+    const uint8_t *row = occ + y * w;
+    int64_t yy = (int64_t)y;
+    size_t x;
+    for (x = brki_next_set(row, 0, w); x < w;
+         x = brki_next_set(row, x + 1, w)) {
+        cols[x] += sign;
+        cols[w + x] += sign * yy;
+        cols[2 * w + x] += sign * yy * yy;
+    }
+}
+
 /* The wall direction of every occupied cell: the principal axis of the
  * occupied cells in the (2r+1)^2 window around it (cut at the edges of
  * the grid), into dir at the cell's index; other cells are not written.
@@ -189,26 +206,10 @@ static void directions(const uint8_t *occ, size_t w, size_t h, int r,
     for (y = 0; y < h + ry; y++) {
         /* row y enters the band; the band then holds rows y-2r..y, and
          * the cells of its middle row, y - r, are looked at */
-        if (y < h) {
-            const uint8_t *re = occ + y * w;
-            int64_t yy = (int64_t)y;
-            for (x = brki_next_set(re, 0, w); x < w;
-                 x = brki_next_set(re, x + 1, w)) {
-                cn[x]++;
-                cy[x] += yy;
-                cyy[x] += yy * yy;
-            }
-        }
-        if (y >= 2 * ry + 1) { /* row y - 2r - 1 leaves */
-            const uint8_t *ro = occ + (y - 2 * ry - 1) * w;
-            int64_t yy = (int64_t)(y - 2 * ry - 1);
-            for (x = brki_next_set(ro, 0, w); x < w;
-                 x = brki_next_set(ro, x + 1, w)) {
-                cn[x]--;
-                cy[x] -= yy;
-                cyy[x] -= yy * yy;
-            }
-        }
+        if (y < h)
+            band_row(occ, w, y, 1, cols);
+        if (y >= 2 * ry + 1) /* row y - 2r - 1 leaves */
+            band_row(occ, w, y - 2 * ry - 1, -1, cols);
         if (y >= ry) {
             size_t yc = y - ry;
             const uint8_t *row = occ + yc * w;
@@ -265,64 +266,57 @@ BRKI_HOT static void near_bits(const uint8_t *restrict dist, size_t n,
             bits[k / 64] |= (uint64_t)1 << (k % 64);
 }
 
+/* One row d (directions r) of a raster pass: each cell takes the distance
+ * of the neighbour just passed in the row plus one when that is smaller,
+ * then that of the row done before (dn, rn; NULL for none). Left to right,
+ * or right to left when `back`. The neighbour just written is carried in
+ * a register. */
+static void distance_row(uint8_t *d, uint8_t *r, const uint8_t *dn,
+                         const uint8_t *rn, size_t w, int back)
+{
+    unsigned dp = DIST_CAP; /* no neighbour yet: never smaller */
+    uint8_t rp = DIR_NONE;
+    size_t k;
+    for (k = 0; k < w; k++) {
+        size_t x = back ? w - 1 - k : k;
+        unsigned v = d[x];
+        uint8_t rv = r[x];
+        if (dp + 1 < v) {
+            v = dp + 1;
+            rv = rp;
+        }
+        if (dn && dn[x] + 1u < v) {
+            v = dn[x] + 1u;
+            rv = rn[x];
+        }
+        d[x] = (uint8_t)v;
+        r[x] = rv;
+        dp = v;
+        rp = rv;
+    }
+}
+
 /* Truncated L1 distance to the nearest occupied cell and that cell's
  * direction: two raster passes with the 4-neighbourhood (exact for L1).
  * Forward, each cell takes the left neighbour's distance plus one when
  * that is smaller, then the upper one's; backward the right and the lower
- * one's. The neighbour just written is carried in a register. */
+ * one's (distance_row). */
 static void distance_direction(const uint8_t *occ, size_t w, size_t h,
                                int wr, int64_t *cols, uint8_t *dist,
                                uint8_t *dir)
 {
-    size_t x, y;
+    size_t y;
     start_distance(occ, w * h, dist);
     memset(dir, DIR_NONE, w * h);
     directions(occ, w, h, wr, cols, dir);
-    for (y = 0; y < h; y++) {
-        uint8_t *d = dist + y * w, *r = dir + y * w;
-        const uint8_t *du = y > 0 ? d - w : NULL, *ru = y > 0 ? r - w : NULL;
-        unsigned dl = DIST_CAP; /* no left neighbour: never smaller */
-        uint8_t rl = DIR_NONE;
-        for (x = 0; x < w; x++) {
-            unsigned v = d[x];
-            uint8_t rv = r[x];
-            if (dl + 1 < v) {
-                v = dl + 1;
-                rv = rl;
-            }
-            if (du && du[x] + 1u < v) {
-                v = du[x] + 1u;
-                rv = ru[x];
-            }
-            d[x] = (uint8_t)v;
-            r[x] = rv;
-            dl = v;
-            rl = rv;
-        }
-    }
-    for (y = h; y-- > 0;) {
-        uint8_t *d = dist + y * w, *r = dir + y * w;
-        const uint8_t *dd = y + 1 < h ? d + w : NULL,
-                      *rd = y + 1 < h ? r + w : NULL;
-        unsigned dr = DIST_CAP;
-        uint8_t rr = DIR_NONE;
-        for (x = w; x-- > 0;) {
-            unsigned v = d[x];
-            uint8_t rv = r[x];
-            if (dr + 1 < v) {
-                v = dr + 1;
-                rv = rr;
-            }
-            if (dd && dd[x] + 1u < v) {
-                v = dd[x] + 1u;
-                rv = rd[x];
-            }
-            d[x] = (uint8_t)v;
-            r[x] = rv;
-            dr = v;
-            rr = rv;
-        }
-    }
+    for (y = 0; y < h; y++)
+        distance_row(dist + y * w, dir + y * w,
+                     y > 0 ? dist + (y - 1) * w : NULL,
+                     y > 0 ? dir + (y - 1) * w : NULL, w, 0);
+    for (y = h; y-- > 0;)
+        distance_row(dist + y * w, dir + y * w,
+                     y + 1 < h ? dist + (y + 1) * w : NULL,
+                     y + 1 < h ? dir + (y + 1) * w : NULL, w, 1);
 }
 
 static int clampi(int v, int lo, int hi)
