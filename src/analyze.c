@@ -448,6 +448,20 @@ static size_t list_t(const uint32_t *occ, const uint8_t *in_t, size_t n_occ,
     return n;
 }
 
+/* Registers T as a whole (try_register) and counts it. */
+static brk_status try_whole_t(brk_ctx *ctx, brki_masker *mk,
+                              const brk_grid *reference,
+                              const uint8_t *ref_weight, const brk_grid *map,
+                              attempt *at)
+{
+    const uint32_t *occ;
+    size_t n_occ = brki_masker_occupied(mk, &occ);
+    at->registrations++;
+    return try_register(ctx, mk, reference, ref_weight, map,
+                        list_t(occ, brki_masker_in_t(mk), n_occ, at->cells),
+                        at->cache, at);
+}
+
 /* The next window of T: around the unused block with the most cells of T
  * near it, grown in rings of blocks until it holds a quarter of T (at least
  * three minimum partitions). Lists its cells of T in cells and sets *n;
@@ -769,12 +783,9 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
                 brki_log(ctx, BRK_LOG_DEBUG,
                          "  T as a whole: not again, it fell short before");
             } else {
-                st = try_register(ctx, mk, reference, ref_weight, map,
-                                  list_t(occ, in_t, n_occ, cells), at.cache,
-                                  &at);
+                st = try_whole_t(ctx, mk, reference, ref_weight, map, &at);
                 if (st != BRK_OK)
                     goto done;
-                at.registrations++;
                 t_short = at.best_len < enough || at.best_rejected;
             }
         }
@@ -814,12 +825,9 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
          * their regions. */
         if (!kept && t_short && at.registrations == 0 && at.windows > 0 &&
             at.best_len < min_cells) {
-            st = try_register(ctx, mk, reference, ref_weight, map,
-                              list_t(occ, in_t, n_occ, cells), at.cache,
-                              &at);
+            st = try_whole_t(ctx, mk, reference, ref_weight, map, &at);
             if (st != BRK_OK)
                 goto done;
-            at.registrations++;
         }
         region = at.region;
         best_region = at.best_region;
