@@ -1,10 +1,12 @@
 # tests/meson.build - one executable per unit (tests/test_<unit>.c).
-# Every test gets BRK_TEST_DATA and CMOCKA_MESSAGE_OUTPUT=TAP and speaks TAP.
+# Every test gets BRK_TEST_DATA; its exit status is its result (cmocka's is
+# the number of failed tests). Not TAP: cmocka 1.1.5 (Debian 12) writes a
+# skipped test as `not ok N # SKIP`, which meson counts as a failure, so
+# the tests that skip without ../shared failed on a machine without it.
 # Suites: unit (fast), slow (randomized searches on real-sized maps),
 # threads (contexts used in parallel), cli.
 test_env = environment()
 test_env.set('BRK_TEST_DATA', meson.current_source_dir() / 'data')
-test_env.set('CMOCKA_MESSAGE_OUTPUT', 'TAP')
 # Tests may use ../shared/maps beside the source tree, and skip without it.
 test_env.set('BRK_SHARED_MAPS', meson.project_source_root() / '..' / 'shared' / 'maps')
 
@@ -43,7 +45,7 @@ foreach name : unit_tests + slow_tests + thread_tests
   test(name, exe,
     env: test_env,
     workdir: meson.project_source_root(),
-    protocol: 'tap',
+    protocol: 'exitcode',
     suite: suite,
     timeout: suite == 'unit' ? 60 : 300)
 endforeach
@@ -57,7 +59,7 @@ if get_option('default_library') != 'static'
     dependencies: [cmocka_dep, m_dep],
     install: false)
   test('abi', test_abi, env: test_env, workdir: meson.project_source_root(),
-    protocol: 'tap', suite: 'unit')
+    protocol: 'exitcode', suite: 'unit')
 endif
 
 if get_option('cli')
