@@ -12,7 +12,9 @@
  *                   table with n = 5, and 2000 x 2700 with n = 3
  *     -v            the library's log (debug included) on stderr
  *     -w DIR        also write each case as DIR/<case>-ref.yaml,
- *                   DIR/<case>-map.yaml (images beside) and
+ *                   DIR/<case>-map.yaml (images beside),
+ *                   DIR/<case>-labels.png (the true partition of each
+ *                   cell, as `brk perturb` writes it) and
  *                   DIR/<case>-truth.json, for `brk analyze`
  *
  * Prints one row per case (size, bumps, true and found n_BN, largest error
@@ -142,6 +144,17 @@ static void write_case(brk_ctx *ctx, const brk_scenario *sc, size_t side,
              side, bumps, (unsigned long long)seed);
     if (brk_grid_write_yaml(ctx, brk_scenario_map(sc), path, NULL) != BRK_OK)
         fprintf(stderr, "write: %s\n", brk_ctx_last_error(ctx));
+    snprintf(path, sizeof path, "%s/%zu-n%zu-s%llu-labels.png", write_dir,
+             side, bumps, (unsigned long long)seed);
+    {
+        const brk_grid *m = brk_scenario_map(sc);
+        size_t w = brk_grid_width(m), h = brk_grid_height(m);
+        uint16_t *lab = malloc(w * h * sizeof *lab + 1);
+        if (!lab || brk_scenario_labels(sc, lab, w * h, 0, 0) != BRK_OK ||
+            brk_image_write(ctx, path, lab, w, h, 1, 16, 0) != BRK_OK)
+            fprintf(stderr, "write: %s failed\n", path);
+        free(lab);
+    }
     snprintf(path, sizeof path, "%s/%zu-n%zu-s%llu-truth.json", write_dir,
              side, bumps, (unsigned long long)seed);
     {
