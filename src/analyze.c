@@ -558,11 +558,30 @@ static int next_window(brk_ctx *ctx_of_log, seeder *sd,
  * such pairs, the smallest partition first. The union keeps the transform
  * of the two that lays more of its cells on R, and the place of the one
  * found first. */
-static void merge_alike(brki_masker *mk, brk_report *r, const uint32_t *occ,
-                        size_t n_occ)
+/* The share of the occupied cells labelled `label` (olab: the label of
+ * each, in the order of the masker's cells) that lie on R under the
+ * transform whose brki_mask_near() bits are `near`. */
+static double share(const uint16_t *olab, size_t n_occ, uint16_t label,
+                    const uint64_t *near)
 {
+    size_t k, n = 0, a = 0;
+    for (k = 0; k < n_occ; k++) {
+        if (olab[k] != label)
+            continue;
+        n++;
+        a += (size_t)((near[k / 64] >> (k % 64)) & 1u);
+    }
+    return n ? (double)a / (double)n : 0.0;
+}
+
+static void merge_alike(brk_report *r, const uint32_t *occ, size_t n_occ,
+                        uint16_t *olab, const uint64_t **near)
+{
+    size_t k;
+    for (k = 0; k < n_occ; k++)
+        olab[k] = r->labels[occ[k]];
     for (;;) {
-        size_t j, i, k, cj = 0, ci = 0, keep, drop;
+        size_t j, i, cj = 0, ci = 0, keep, drop;
         double ca = 0.0, b, nj, ni;
         int found = 0;
         for (j = 0; j < r->n_parts; j++)
@@ -571,8 +590,7 @@ static void merge_alike(brki_masker *mk, brk_report *r, const uint32_t *occ,
                 if (i == j ||
                     (found && r->parts[j].cells > r->parts[cj].cells))
                     continue;
-                a = brki_mask_share(mk, r->labels, (uint16_t)(j + 1),
-                                    &r->parts[i].pose);
+                a = share(olab, n_occ, (uint16_t)(j + 1), near[i]);
                 if (a < MERGE_SHARE)
                     continue;
                 if (found && r->parts[j].cells == r->parts[cj].cells &&
@@ -585,8 +603,7 @@ static void merge_alike(brki_masker *mk, brk_report *r, const uint32_t *occ,
             }
         if (!found)
             return;
-        b = brki_mask_share(mk, r->labels, (uint16_t)(ci + 1),
-                            &r->parts[cj].pose);
+        b = share(olab, n_occ, (uint16_t)(ci + 1), near[cj]);
         nj = (double)r->parts[cj].cells;
         ni = (double)r->parts[ci].cells;
         keep = ci < cj ? ci : cj;
@@ -596,10 +613,12 @@ static void merge_alike(brki_masker *mk, brk_report *r, const uint32_t *occ,
             r->parts[keep].pose = r->parts[cj].pose;
             r->parts[keep].score = r->parts[cj].score;
             r->parts[keep].confidence = r->parts[cj].confidence;
+            near[keep] = near[cj];
         } else {
             r->parts[keep].pose = r->parts[ci].pose;
             r->parts[keep].score = r->parts[ci].score;
             r->parts[keep].confidence = r->parts[ci].confidence;
+            near[keep] = near[ci];
         }
         r->parts[keep].cells = r->parts[ci].cells + r->parts[cj].cells;
         for (k = 0; k < n_occ; k++) {
@@ -610,9 +629,12 @@ static void merge_alike(brki_masker *mk, brk_report *r, const uint32_t *occ,
                 *l = (uint16_t)(keep + 1);
             else if (*l > drop + 1)
                 (*l)--;
+            olab[k] = *l;
         }
-        for (k = drop; k + 1 < r->n_parts; k++)
+        for (k = drop; k + 1 < r->n_parts; k++) {
             r->parts[k] = r->parts[k + 1];
+            near[k] = near[k + 1];
+        }
         r->n_parts--;
     }
 }
@@ -629,6 +651,9 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     brki_sim_cache cache, win_cache;
     uint32_t *region = NULL, *best_region = NULL, *cells = NULL;
     brk_pose2 *poses = NULL;
+    uint64_t *near_bits = NULL; /* brki_mask_near() of each partition */
+    const uint64_t **near = NULL;
+    uint16_t *olab = NULL;
     const uint32_t *occ;
     const uint8_t *in_t; /* T, one byte an occupied cell (the masker's) */
     size_t n_occ, n_ref, remaining, min_cells, k, nw;
@@ -892,12 +917,31 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
 resolve:
     if (st != BRK_OK)
         goto done;
-    merge_alike(mk, rep, occ, n_occ);
-    for (k = 0; k < rep->n_parts; k++)
-        poses[k] = rep->parts[k].pose;
-    st = brki_mask_resolve(ctx, mk, poses, rep->n_parts, rep->labels);
-    if (st != BRK_OK)
-        goto done;
+    if (rep->n_parts > 0) {
+        /* which cells lie on R under each partition's transform: merging
+         * and the final labelling ask it of every cell, again and again */
+        size_t words = brki_mask_near_words(mk);
+        near_bits = brki_alloc_n(&ctx->alloc, rep->n_parts * words,
+                                 sizeof *near_bits);
+        near = brki_alloc_n(&ctx->alloc, rep->n_parts, sizeof *near);
+        olab = brki_alloc_n(&ctx->alloc, n_occ, sizeof *olab);
+        if (!near_bits || !near || !olab) {
+            st = brki_error(ctx, BRK_E_NO_MEMORY,
+                            "brk_analyze: out of memory");
+            goto done;
+        }
+        for (k = 0; k < rep->n_parts; k++) {
+            near[k] = near_bits + k * words;
+            brki_mask_near(mk, &rep->parts[k].pose, near_bits + k * words);
+        }
+        merge_alike(rep, occ, n_occ, olab, near);
+        for (k = 0; k < rep->n_parts; k++)
+            poses[k] = rep->parts[k].pose;
+        st = brki_mask_resolve(ctx, mk, poses, near, rep->n_parts,
+                               rep->labels);
+        if (st != BRK_OK)
+            goto done;
+    }
     st = finish_labels(ctx, rep, occ, n_occ, min_cells);
     if (st != BRK_OK)
         goto done;
@@ -919,6 +963,9 @@ done:
     brki_free(&ctx->alloc, best_region);
     brki_free(&ctx->alloc, cells);
     brki_free(&ctx->alloc, poses);
+    brki_free(&ctx->alloc, near_bits);
+    brki_free(&ctx->alloc, (void *)near);
+    brki_free(&ctx->alloc, olab);
     brki_masker_free(mk);
     brki_sim_cache_free(&cache);
     brki_sim_cache_free(&win_cache);

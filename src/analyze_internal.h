@@ -105,14 +105,21 @@ size_t brki_mask_estimate(const brki_masker *m, const brk_pose2 *pose,
  * one) go to the partition whose uncontested cells reach them first
  * through agreeing cells (breadth first, gaps bridged as in growing).
  * labels: 0, k = partition k-1, BRKI_LABEL_REMAINING; rewritten in place. */
+/* near[j] is brki_mask_near() of poses[j]. */
 brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
-                             const brk_pose2 *poses, size_t n_poses,
+                             const brk_pose2 *poses,
+                             const uint64_t *const *near, size_t n_poses,
                              uint16_t *labels);
 
-/* The share of the cells labelled `label` that lie on R under `pose`
- * (distance test alone). */
-double brki_mask_share(const brki_masker *m, const uint16_t *labels,
-                       uint16_t label, const brk_pose2 *pose);
+/* Which occupied cells lie on R under `pose` by the distance test alone
+ * (within the distance tolerance of an occupied reference cell; wall
+ * directions are not compared): bit k % 64 of bits[k / 64] for the k-th
+ * cell of brki_masker_occupied(). bits has brki_mask_near_words() words.
+ * The merging of partitions and the final labelling ask this of every
+ * cell for every partition's transform. */
+size_t brki_mask_near_words(const brki_masker *m);
+void brki_mask_near(const brki_masker *m, const brk_pose2 *pose,
+                    uint64_t *bits);
 
 /* Marks the reference cells that `region` explains under `pose` in
  * ref_weight (one byte per reference cell) with `weight`, never raising a

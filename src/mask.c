@@ -683,8 +683,15 @@ size_t brki_mask_estimate(const brki_masker *m, const brk_pose2 *pose,
     return n * stride;
 }
 
+/* Bit k of a row of brki_mask_near(). */
+static int near_bit(const uint64_t *bits, size_t k)
+{
+    return (int)((bits[k / 64] >> (k % 64)) & 1u);
+}
+
 brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
-                             const brk_pose2 *poses, size_t n_poses,
+                             const brk_pose2 *poses,
+                             const uint64_t *const *near, size_t n_poses,
                              uint16_t *labels)
 {
     prepared *pp;
@@ -711,7 +718,8 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
         uint16_t l = labels[i];
         int other = 0;
         for (j = 0; j < n_poses && !other; j++)
-            if (j + 1 != l && agrees_k(m, k, &pp[j]))
+            if (j + 1 != l && (RESOLVE_DIRECTIONS ? agrees_k(m, k, &pp[j])
+                                                  : near_bit(near[j], k)))
                 other = 1;
         if (l != BRKI_LABEL_REMAINING && l >= 1 && l <= n_poses) {
             if (other) {
@@ -774,7 +782,9 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
                         continue;
                     q = (size_t)yy * m->mw + (size_t)xx;
                     if (m->flag[q] != 2 ||
-                        !agrees_k(m, k, &pp[labels[q] - 1]))
+                        !(RESOLVE_DIRECTIONS
+                              ? agrees_k(m, k, &pp[labels[q] - 1])
+                              : near_bit(near[labels[q] - 1], k)))
                         continue;
                     labels[i] = labels[q];
                     m->flag[i] = 3;
@@ -825,19 +835,20 @@ void brki_mask_explain(const brki_masker *m, const uint32_t *region,
     }
 }
 
-double brki_mask_share(const brki_masker *m, const uint16_t *labels,
-                       uint16_t label, const brk_pose2 *pose)
+size_t brki_mask_near_words(const brki_masker *m)
+{
+    return (m->n_occ + 63) / 64;
+}
+
+void brki_mask_near(const brki_masker *m, const brk_pose2 *pose,
+                    uint64_t *bits)
 {
     prepared p;
-    size_t k, n = 0, a = 0;
+    size_t k;
     prepare(&p, pose);
     p.directions = 0;
-    for (k = 0; k < m->n_occ; k++) {
-        uint32_t i = m->occ[k];
-        if (labels[i] != label)
-            continue;
-        n++;
-        a += (size_t)agrees_k(m, k, &p);
-    }
-    return n ? (double)a / (double)n : 0.0;
+    memset(bits, 0, brki_mask_near_words(m) * sizeof *bits);
+    for (k = 0; k < m->n_occ; k++)
+        if (agrees_k(m, k, &p))
+            bits[k / 64] |= (uint64_t)1 << (k % 64);
 }

@@ -1,7 +1,7 @@
 /* test_analyze.c - brk_analyze: the degree of brokenness of maps whose
  * partitions are known because the test breaks them itself. */
 #include "brk_test.h"
-#include "analyze_internal.h" /* brki_mask_estimate, against the exact count */
+#include "analyze_internal.h" /* masking and windows, against exact counts */
 
 #include <math.h>
 
@@ -422,6 +422,56 @@ static void test_analyze_mask_directions(void **state)
     brk_grid_free(g);
 }
 
+/* The distance test of every occupied cell under a transform, as bits:
+ * the same as looking for an occupied reference cell within the masker's
+ * tolerance (L1) of the cell's rounded image, one cell at a time. */
+static void test_analyze_mask_near(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *r = rooms(ctx, 200, 150, 3);
+    brki_masker *mk = NULL;
+    const uint32_t *occ;
+    uint64_t *bits;
+    brk_pose2 pose = {0.03, 4.4, -2.6};
+    size_t n, k, on = 0, off = 0;
+    long tol, dx, dy;
+    double c = cos(pose.theta), sn = sin(pose.theta);
+    assert_status_ok(ctx, brki_masker_new(ctx, r, r, 0.0, 12.0, &mk));
+    n = brki_masker_occupied(mk, &occ);
+    tol = brki_masker_dist_tol(mk);
+    assert_int_equal(brki_mask_near_words(mk), (n + 63) / 64);
+    bits = malloc(brki_mask_near_words(mk) * sizeof *bits);
+    assert_non_null(bits);
+    memset(bits, 0xa5, brki_mask_near_words(mk) * sizeof *bits);
+    brki_mask_near(mk, &pose, bits);
+    for (k = 0; k < n; k++) {
+        double x = (double)(occ[k] % 200), y = (double)(occ[k] / 200);
+        long X = (long)floor(c * x - sn * y + pose.tx + 0.5);
+        long Y = (long)floor(sn * x + c * y + pose.ty + 0.5);
+        int want = 0, got = (int)((bits[k / 64] >> (k % 64)) & 1u);
+        for (dy = -tol; dy <= tol && !want; dy++)
+            for (dx = -tol; dx <= tol && !want; dx++) {
+                long xx = X + dx, yy = Y + dy;
+                if (labs(dx) + labs(dy) > tol || xx < 0 || yy < 0 ||
+                    xx >= 200 || yy >= 150 || X < 0 || Y < 0 || X >= 200 ||
+                    Y >= 150)
+                    continue;
+                want = brk_grid_get(r, (size_t)xx, (size_t)yy) ==
+                       BRK_CELL_OCCUPIED;
+            }
+        assert_int_equal(got, want);
+        on += (size_t)got;
+        off += (size_t)!got;
+    }
+    assert_true(on > n / 4 && off > n / 20); /* both kinds were tested */
+    /* the bits past the last cell are clear */
+    if (n % 64)
+        assert_true((bits[n / 64] >> (n % 64)) == 0);
+    free(bits);
+    brki_masker_free(mk);
+    brk_grid_free(r);
+}
+
 static void test_analyze_self_is_whole(void **state)
 {
     brk_ctx *ctx = *state;
@@ -814,6 +864,9 @@ int main(void)
                                         brk_test_ctx_setup,
                                         brk_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_analyze_mask_directions,
+                                        brk_test_ctx_setup,
+                                        brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_analyze_mask_near,
                                         brk_test_ctx_setup,
                                         brk_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_analyze_overlapping_partitions,
