@@ -406,6 +406,8 @@ typedef struct seeder {
     uint32_t *count; /* cells of T per block                     */
     uint32_t *taken; /* cells of partitions found so far, per block */
     uint8_t *used;   /* blocks inside windows tried this round   */
+    uint32_t *v;     /* cells of T over those of partitions, in the 3 x 3
+                        blocks around each (0 when fewer)        */
 } seeder;
 
 static size_t block_sum(const uint32_t *count, const seeder *sd, long bx,
@@ -486,6 +488,13 @@ static int next_window(brk_ctx *ctx_of_log, seeder *sd,
             else
                 sd->taken[bk]++;
         }
+        for (b = 0; b < sd->bw * sd->bh; b++) {
+            size_t v = block_sum(sd->count, sd, (long)(b % sd->bw),
+                                 (long)(b / sd->bw), 1);
+            size_t t = block_sum(sd->taken, sd, (long)(b % sd->bw),
+                                 (long)(b / sd->bw), 1);
+            sd->v[b] = (uint32_t)(v > t ? v - t : 0);
+        }
     }
     target = remaining / WINDOW_SHARE > 2 * min_cells
                  ? remaining / WINDOW_SHARE
@@ -497,14 +506,10 @@ static int next_window(brk_ctx *ctx_of_log, seeder *sd,
         best = (size_t)-1;
         bestv = 0;
         for (b = 0; b < sd->bw * sd->bh; b++) {
-            size_t v, t;
+            size_t v;
             if (sd->used[b] || sd->count[b] == 0)
                 continue;
-            v = block_sum(sd->count, sd, (long)(b % sd->bw),
-                          (long)(b / sd->bw), 1);
-            t = block_sum(sd->taken, sd, (long)(b % sd->bw),
-                          (long)(b / sd->bw), 1);
-            v = v > t ? v - t : 0;
+            v = sd->v[b];
             if (v > bestv) {
                 bestv = v;
                 best = b;
@@ -717,6 +722,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     sd.count = brki_alloc_n(&ctx->alloc, sd.bw * sd.bh, sizeof *sd.count);
     sd.taken = brki_alloc_n(&ctx->alloc, sd.bw * sd.bh, sizeof *sd.taken);
     sd.used = brki_malloc(&ctx->alloc, sd.bw * sd.bh);
+    sd.v = brki_alloc_n(&ctx->alloc, sd.bw * sd.bh, sizeof *sd.v);
     ref_weight = brki_malloc(&ctx->alloc, reference->width * reference->height);
     win_weight = brki_malloc(&ctx->alloc, reference->width * reference->height);
     region = brki_alloc_n(&ctx->alloc, n_occ, sizeof *region);
@@ -726,7 +732,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     poses = brki_alloc_n(&ctx->alloc, max_parts, sizeof *poses);
     if (!ref_weight || !win_weight || !region || !best_region ||
         !poses || !cells ||
-        !sd.count || !sd.taken || !sd.used) {
+        !sd.count || !sd.taken || !sd.used || !sd.v) {
         st = brki_error(ctx, BRK_E_NO_MEMORY,
                         "brk_analyze: out of memory for a %zu x %zu map",
                         map->width, map->height);
@@ -955,6 +961,7 @@ resolve:
              100.0 * brk_report_unassigned_fraction(rep), rep->time);
 done:
     brki_free(&ctx->alloc, sd.count);
+    brki_free(&ctx->alloc, sd.v);
     brki_free(&ctx->alloc, sd.used);
     brki_free(&ctx->alloc, sd.taken);
     brki_free(&ctx->alloc, ref_weight);

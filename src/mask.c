@@ -574,20 +574,20 @@ static size_t spread(brki_masker *m, size_t i, uint8_t from, uint8_t to,
 
 void brki_mask_take(brki_masker *m, const uint32_t *cells, size_t n)
 {
-    size_t k;
-    for (k = 0; k < n; k++) {
-        /* occ is ascending: the cell's place by bisection */
-        size_t lo = 0, hi = m->n_occ;
-        while (lo < hi) {
-            size_t mid = lo + (hi - lo) / 2;
-            if (m->occ[mid] < cells[k])
-                lo = mid + 1;
-            else
-                hi = mid;
+    size_t k, mn = m->mw * m->mh;
+    /* marked in the map-sized flag image, then read off in the order of
+     * the occupied cells: no search per cell */
+    for (k = 0; k < n; k++)
+        if (cells[k] < mn)
+            m->flag[cells[k]] = 1;
+    for (k = 0; k < m->n_occ; k++)
+        if (m->flag[m->occ[k]]) {
+            m->in_t[k] = 0;
+            m->flag[m->occ[k]] = 0;
         }
-        if (lo < m->n_occ && m->occ[lo] == cells[k])
-            m->in_t[lo] = 0;
-    }
+    for (k = 0; k < n; k++) /* cells that are not occupied */
+        if (cells[k] < mn)
+            m->flag[cells[k]] = 0;
 }
 
 size_t brki_mask_grow(brki_masker *m, const brk_pose2 *pose,
