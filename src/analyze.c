@@ -556,6 +556,75 @@ static int next_window(brk_ctx *ctx_of_log, seeder *sd,
     return 1;
 }
 
+#ifndef DIR_FILTER
+#define DIR_FILTER 1   /* windows keep the cells of one turn of R's walls */
+#endif
+#ifndef DIR_HALF
+#define DIR_HALF 9     /* degrees either side of a wall direction of R */
+#endif
+#ifndef DIR_SIG
+#define DIR_SIG 0.25   /* R's wall directions: from this share of the most */
+#endif                 /* common one (summed over 2 DIR_HALF + 1 degrees)  */
+#ifndef DIR_SIG_MAX
+#define DIR_SIG_MAX 60 /* no filter when they cover more degrees than this */
+#endif
+
+int brki_window_turns(const size_t *rhist, uint8_t *sig)
+{
+    size_t sm[180], most = 0;
+    int d, e, on = 0;
+    for (d = 0; d < 180; d++) {
+        sm[d] = 0;
+        for (e = -DIR_HALF; e <= DIR_HALF; e++)
+            sm[d] += rhist[(d + e + 180) % 180];
+        if (sm[d] > most)
+            most = sm[d];
+    }
+    for (d = 0; d < 180; d++) {
+        sig[d] = most > 0 && (double)sm[d] >= DIR_SIG * (double)most;
+        on += sig[d];
+    }
+    if (on > DIR_SIG_MAX || !DIR_FILTER) {
+        memset(sig, 0, 180);
+        return 0;
+    }
+    return on;
+}
+
+size_t brki_window_one_turn(const brki_masker *mk, const uint8_t *sig,
+                            uint32_t *cells, size_t n, size_t min_cells)
+{
+    size_t hist[180], k, m = 0, best = 0, none = 0;
+    int d, t, turn = 0;
+    memset(hist, 0, sizeof hist);
+    for (k = 0; k < n; k++) {
+        unsigned dir = brki_masker_direction(mk, cells[k]);
+        if (dir < 180)
+            hist[dir]++;
+        else
+            none++;
+    }
+    /* the turn that lays the most cells onto R's wall directions */
+    for (t = 0; t < 180; t++) {
+        size_t on = 0;
+        for (d = 0; d < 180; d++)
+            if (sig[(d + t) % 180])
+                on += hist[d];
+        if (on > best) {
+            best = on;
+            turn = t;
+        }
+    }
+    if (best + none < min_cells || best + none == n)
+        return n;
+    for (k = 0; k < n; k++) {
+        unsigned dir = brki_masker_direction(mk, cells[k]);
+        if (dir >= 180 || sig[(dir + (unsigned)turn) % 180])
+            cells[m++] = cells[k];
+    }
+    return m;
+}
+
 /* One partition is one rigid piece: a partition whose cells mostly lie on R
  * under another partition's transform as well is the same piece, found
  * under a second transform that also fits part of it (symmetric structure:
@@ -659,6 +728,8 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     uint64_t *near_bits = NULL; /* brki_mask_near() of each partition */
     const uint64_t **near = NULL;
     uint16_t *olab = NULL;
+    uint8_t sig[180]; /* R's wall directions (brki_window_turns) */
+    int turns;        /* how many; 0: windows keep all their cells */
     const uint32_t *occ;
     const uint8_t *in_t; /* T, one byte an occupied cell (the masker's) */
     size_t n_occ, n_ref, remaining, min_cells, k, nw;
@@ -712,6 +783,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         return st;
     n_occ = brki_masker_occupied(mk, &occ);
     in_t = brki_masker_in_t(mk);
+    turns = brki_window_turns(brki_masker_ref_directions(mk), sig);
     st = brki_report_new(ctx, map->width, map->height, &rep);
     if (st != BRK_OK)
         goto done;
@@ -756,6 +828,11 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
              n_occ, min_cells, brki_masker_dist_tol(mk), brki_masker_gap(mk));
     brki_log(ctx, BRK_LOG_DEBUG, "analyze: masker set up in %.3f s",
              brki_now() - t_start);
+    if (turns)
+        brki_log(ctx, BRK_LOG_DEBUG,
+                 "analyze: the reference's walls run in %d of 180 "
+                 "directions: windows keep the cells of one turn of them",
+                 turns);
 
     for (round_no = 0; round_no < max_rounds; round_no++) {
         brki_report_round rd;
@@ -826,6 +903,8 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
             if (!next_window(ctx, &sd, in_t, occ, n_occ, map->width,
                              w == 0, remaining, min_cells, cells, &nw))
                 break;
+            if (turns)
+                nw = brki_window_one_turn(mk, sig, cells, nw, min_cells);
             st = try_register(ctx, mk, reference, ref_weight, map, nw,
                               at.cache, &at);
             if (st != BRK_OK)
@@ -843,6 +922,8 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
             at.best_len >= min_cells && ew > WINDOW_WEIGHT &&
             next_window(ctx, &sd, in_t, occ, n_occ, map->width, 1,
                         remaining, min_cells, cells, &nw)) {
+            if (turns)
+                nw = brki_window_one_turn(mk, sig, cells, nw, min_cells);
             st = try_register(ctx, mk, reference, win_weight, map, nw,
                               at.win_cache, &at);
             if (st != BRK_OK)

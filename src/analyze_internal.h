@@ -71,6 +71,9 @@ double brki_masker_spacing(const brki_masker *m, int of_reference);
 /* The wall direction of map cell `cell` (row-major index) in whole degrees
  * 0..179, 255 where there is none (not occupied, or no clear direction). */
 unsigned brki_masker_direction(const brki_masker *m, size_t cell);
+/* How many occupied reference cells have each wall direction 0..179
+ * (180 counts). */
+const size_t *brki_masker_ref_directions(const brki_masker *m);
 
 /* Whether map cell `cell` (row-major index) lies on R under `pose`: within
  * the distance tolerance of an occupied reference cell, and, where both
@@ -127,5 +130,24 @@ void brki_mask_near(const brki_masker *m, const brk_pose2 *pose,
 void brki_mask_explain(const brki_masker *m, const uint32_t *region,
                        size_t n, const brk_pose2 *pose, uint8_t weight,
                        uint8_t *ref_weight);
+
+/* ---- windows (analyze.c) ------------------------------------------------- */
+
+/* The directions R's walls run in: sig[d] = 1 (d = 0..179 degrees) where
+ * many occupied reference cells (rhist: brki_masker_ref_directions) have a
+ * wall direction within 9 degrees of d. Returns how many degrees are
+ * marked, or 0 with none marked when they are more than a third of the
+ * circle: walls in that many directions do not tell partitions apart. */
+int brki_window_turns(const size_t *rhist, uint8_t *sig);
+
+/* Of the n cells of a window of T (row-major indices), keeps those whose
+ * wall direction, under the one turn that lays the most of them onto a
+ * direction of sig, lies on one, and those without a direction; returns
+ * how many are kept (in order, at the front of cells). Where partitions
+ * overlap on the map their walls run in different directions, so the
+ * window then holds mostly one partition. All are kept when fewer than
+ * min_cells would be. */
+size_t brki_window_one_turn(const brki_masker *mk, const uint8_t *sig,
+                            uint32_t *cells, size_t n, size_t min_cells);
 
 #endif

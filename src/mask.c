@@ -64,6 +64,7 @@ struct brki_masker {
     uint8_t *bdec;   /* per block scratch: rate test 0 not yet, 1 met, 2 not */
     double dir_tol;  /* degrees */
     double spacing_m, spacing_r;
+    size_t rhist[180]; /* occupied R cells of each wall direction        */
 };
 
 /* 1 for each occupied cell of a row of codes; returns how many. */
@@ -428,6 +429,9 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
         goto nomem;
     distance_direction(rocc, m->rw, m->rh, wr_r, cols, rdist, m->rdir);
     near_bits(rdist, m->rw * m->rh, (unsigned)m->dist_tol, m->rnear);
+    for (k = 0; k < m->rw * m->rh; k++)
+        if (rocc[k] && m->rdir[k] < 180)
+            m->rhist[m->rdir[k]]++;
     brki_free(a, rdist);
     rdist = NULL;
     memset(m->mdir, DIR_NONE, m->mw * m->mh);
@@ -476,6 +480,11 @@ int brki_masker_gap(const brki_masker *m) { return m->gap; }
 double brki_masker_spacing(const brki_masker *m, int of_reference)
 {
     return of_reference ? m->spacing_r : m->spacing_m;
+}
+
+const size_t *brki_masker_ref_directions(const brki_masker *m)
+{
+    return m->rhist;
 }
 
 unsigned brki_masker_direction(const brki_masker *m, size_t cell)

@@ -472,6 +472,78 @@ static void test_analyze_mask_near(void **state)
     brk_grid_free(r);
 }
 
+/* Rings of every radius: walls in every direction. */
+static brk_grid *rings(brk_ctx *ctx, size_t side)
+{
+    brk_grid *g = NULL;
+    double rad, a;
+    assert_status_ok(ctx, brk_grid_new(ctx, side, side, &g));
+    for (rad = 12.0; rad < 0.48 * (double)side; rad += 9.0)
+        for (a = 0.0; a < 2.0 * PI; a += 0.2 / rad)
+            brk_grid_set(g, (size_t)(0.5 * (double)side + rad * cos(a)),
+                         (size_t)(0.5 * (double)side + rad * sin(a)),
+                         BRK_CELL_OCCUPIED);
+    return g;
+}
+
+/* The directions of R's walls: the two of a building of rooms, none when
+ * walls run every way. A window over two partitions that overlap, turned
+ * by 30 degrees against each other, keeps the cells of the larger. */
+static void test_analyze_window_one_turn(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *r = rooms(ctx, 320, 240, 9), *o = rings(ctx, 240);
+    brki_masker *mk = NULL;
+    uint8_t sig[180];
+    const uint32_t *occ;
+    uint32_t *cells;
+    size_t n, k, kept, dirs[3] = {0, 0, 0}, kept_dirs[3] = {0, 0, 0};
+    int turns;
+    /* the turned piece is the larger one here, and drawn exclusively */
+    piece p[2] = {{0, 0, 0, 0, 0, 0, 0, 0, 0, 0},
+                  {60, 0, 319, 239, 30.0, 190, 120, 0, 0, 0}};
+    broken b;
+
+    assert_status_ok(ctx, brki_masker_new(ctx, o, o, 0.0, 12.0, &mk));
+    assert_int_equal(brki_window_turns(brki_masker_ref_directions(mk), sig),
+                     0);
+    for (k = 0; k < 180; k++)
+        assert_int_equal(sig[k], 0);
+    brki_masker_free(mk);
+
+    break_map(ctx, r, p, 2, 380, 330, &b);
+    assert_status_ok(ctx, brki_masker_new(ctx, r, b.map, 0.0, 12.0, &mk));
+    turns = brki_window_turns(brki_masker_ref_directions(mk), sig);
+    assert_true(turns >= 19 && turns <= 60);
+    assert_true(sig[0] && sig[179] && sig[90] && !sig[45] && !sig[135]);
+    n = brki_masker_occupied(mk, &occ);
+    cells = malloc(n * sizeof *cells);
+    assert_non_null(cells);
+    memcpy(cells, occ, n * sizeof *cells);
+    kept = brki_window_one_turn(mk, sig, cells, n, 1);
+    assert_true(kept < n);
+    for (k = 0; k < n; k++)
+        if (brki_masker_direction(mk, occ[k]) < 180)
+            dirs[b.labels[occ[k]]]++;
+    for (k = 0; k < kept; k++) {
+        if (k > 0)
+            assert_true(cells[k] > cells[k - 1]); /* in order */
+        if (brki_masker_direction(mk, cells[k]) < 180)
+            kept_dirs[b.labels[cells[k]]]++;
+    }
+    assert_true(dirs[2] > dirs[1]);
+    assert_true(kept_dirs[2] > 0.8 * (double)dirs[2]);
+    assert_true(kept_dirs[1] < 0.2 * (double)dirs[1]);
+    /* all stay when too few would */
+    memcpy(cells, occ, n * sizeof *cells);
+    assert_int_equal(brki_window_one_turn(mk, sig, cells, n, n), n);
+    free(cells);
+    brki_masker_free(mk);
+    broken_free(&b);
+    brk_grid_free(r);
+    brk_grid_free(o);
+}
+
 static void test_analyze_self_is_whole(void **state)
 {
     brk_ctx *ctx = *state;
@@ -867,6 +939,9 @@ int main(void)
                                         brk_test_ctx_setup,
                                         brk_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_analyze_mask_near,
+                                        brk_test_ctx_setup,
+                                        brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_analyze_window_one_turn,
                                         brk_test_ctx_setup,
                                         brk_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_analyze_overlapping_partitions,
