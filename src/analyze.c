@@ -12,6 +12,8 @@
  *                                deleted, DESIGN decision 9); when that
  *                                gives no region worth taking, windows of T
  *                                around its densest unexplained parts
+ *                                (only their cells of one turn of R's wall
+ *                                directions, when R's walls run in few)
  *     mask: grow the cells of T that agree with R under the transform into
  *           the largest consistent region (mask.c); of the registrations'
  *           ranked hypotheses the one with the largest region is taken
