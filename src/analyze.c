@@ -627,13 +627,6 @@ size_t brki_window_one_turn(const brki_masker *mk, const uint8_t *sig,
     return m;
 }
 
-/* One partition is one rigid piece: a partition whose cells mostly lie on R
- * under another partition's transform as well is the same piece, found
- * under a second transform that also fits part of it (symmetric structure:
- * a corridor turned by 180 degrees fits its own reference walls). Merges
- * such pairs, the smallest partition first. The union keeps the transform
- * of the two that lays more of its cells on R, and the place of the one
- * found first. */
 /* The share of the occupied cells labelled `label` (olab: the label of
  * each, in the order of the masker's cells) that lie on R under the
  * transform whose brki_mask_near() bits are `near`. */
@@ -645,11 +638,18 @@ static double share(const uint16_t *olab, size_t n_occ, uint16_t label,
         if (olab[k] != label)
             continue;
         n++;
-        a += (size_t)((near[k / 64] >> (k % 64)) & 1u);
+        a += (size_t)brki_bit(near, k);
     }
     return n ? (double)a / (double)n : 0.0;
 }
 
+/* One partition is one rigid piece: a partition whose cells mostly lie on R
+ * under another partition's transform as well is the same piece, found
+ * under a second transform that also fits part of it (symmetric structure:
+ * a corridor turned by 180 degrees fits its own reference walls). Merges
+ * such pairs, the smallest partition first. The union keeps the transform
+ * of the two that lays more of its cells on R, and the place of the one
+ * found first. */
 static void merge_alike(brk_report *r, const uint32_t *occ, size_t n_occ,
                         uint16_t *olab, const uint64_t **near)
 {

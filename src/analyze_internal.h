@@ -47,6 +47,16 @@ brk_status brki_report_add_round(brk_ctx *ctx, brk_report *r,
 
 /* ---- masking ------------------------------------------------------------ */
 
+/* Bit k of a bit set of 64-bit words (bit k % 64 of word k / 64). */
+static inline int brki_bit(const uint64_t *bits, size_t k)
+{
+    return (int)((bits[k / 64] >> (k % 64)) & 1u);
+}
+static inline void brki_bit_set(uint64_t *bits, size_t k)
+{
+    bits[k / 64] |= (uint64_t)1 << (k % 64);
+}
+
 /* Label value of an occupied map cell that is still in T (unexplained). */
 #define BRKI_LABEL_REMAINING ((uint16_t)BRK_LABEL_UNASSIGNED)
 
@@ -107,8 +117,8 @@ size_t brki_mask_estimate(const brki_masker *m, const brk_pose2 *pose,
  * transforms of several partitions (and leftover cells that agree under
  * one) go to the partition whose uncontested cells reach them first
  * through agreeing cells (breadth first, gaps bridged as in growing).
- * labels: 0, k = partition k-1, BRKI_LABEL_REMAINING; rewritten in place. */
-/* near[j] is brki_mask_near() of poses[j]. */
+ * labels: 0, k = partition k-1, BRKI_LABEL_REMAINING; rewritten in place.
+ * near[j] is brki_mask_near() of poses[j]. */
 brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
                              const brk_pose2 *poses,
                              const uint64_t *const *near, size_t n_poses,
@@ -116,8 +126,8 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
 
 /* Which occupied cells lie on R under `pose` by the distance test alone
  * (within the distance tolerance of an occupied reference cell; wall
- * directions are not compared): bit k % 64 of bits[k / 64] for the k-th
- * cell of brki_masker_occupied(). bits has brki_mask_near_words() words.
+ * directions are not compared): brki_bit(bits, k) for the k-th cell of
+ * brki_masker_occupied(). bits has brki_mask_near_words() words.
  * The merging of partitions and the final labelling ask this of every
  * cell for every partition's transform. */
 size_t brki_mask_near_words(const brki_masker *m);

@@ -264,7 +264,7 @@ BRKI_HOT static void near_bits(const uint8_t *restrict dist, size_t n,
     }
     for (k = n / 64 * 64; k < n; k++)
         if (dist[k] <= tol)
-            bits[k / 64] |= (uint64_t)1 << (k % 64);
+            brki_bit_set(bits, k);
 }
 
 /* One row d (directions r) of a raster pass: each cell takes the distance
@@ -522,7 +522,7 @@ static int agrees_dir(const brki_masker *m, unsigned dm, double x, double y,
     if (xr < 0.0 || yr < 0.0 || xr >= (double)m->rw || yr >= (double)m->rh)
         return 0;
     j = (size_t)yr * m->rw + (size_t)xr;
-    if (!((m->rnear[j / 64] >> (j % 64)) & 1u))
+    if (!brki_bit(m->rnear, j))
         return 0; /* no occupied R cell within dist_tol */
     dr = m->rdir[j];
     if (!p->directions || dm == DIR_NONE || dr == DIR_NONE)
@@ -692,12 +692,6 @@ size_t brki_mask_estimate(const brki_masker *m, const brk_pose2 *pose,
     return n * stride;
 }
 
-/* Bit k of a row of brki_mask_near(). */
-static int near_bit(const uint64_t *bits, size_t k)
-{
-    return (int)((bits[k / 64] >> (k % 64)) & 1u);
-}
-
 brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
                              const brk_pose2 *poses,
                              const uint64_t *const *near, size_t n_poses,
@@ -728,7 +722,7 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
         int other = 0;
         for (j = 0; j < n_poses && !other; j++)
             if (j + 1 != l && (RESOLVE_DIRECTIONS ? agrees_k(m, k, &pp[j])
-                                                  : near_bit(near[j], k)))
+                                                  : brki_bit(near[j], k)))
                 other = 1;
         if (l != BRKI_LABEL_REMAINING && l >= 1 && l <= n_poses) {
             if (other) {
@@ -793,7 +787,7 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
                     if (m->flag[q] != 2 ||
                         !(RESOLVE_DIRECTIONS
                               ? agrees_k(m, k, &pp[labels[q] - 1])
-                              : near_bit(near[labels[q] - 1], k)))
+                              : brki_bit(near[labels[q] - 1], k)))
                         continue;
                     labels[i] = labels[q];
                     m->flag[i] = 3;
@@ -859,5 +853,5 @@ void brki_mask_near(const brki_masker *m, const brk_pose2 *pose,
     memset(bits, 0, brki_mask_near_words(m) * sizeof *bits);
     for (k = 0; k < m->n_occ; k++)
         if (agrees_k(m, k, &p))
-            bits[k / 64] |= (uint64_t)1 << (k % 64);
+            brki_bit_set(bits, k);
 }
