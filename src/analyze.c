@@ -471,20 +471,21 @@ static brk_status try_whole_t(brk_ctx *ctx, brki_masker *mk,
  * three minimum partitions). Lists its cells of T in cells and sets *n;
  * 0 when no window is left that would differ from T as a whole. */
 static int next_window(brk_ctx *ctx_of_log, seeder *sd,
-                       const uint8_t *in_t,
-                       const uint32_t *occ, size_t n_occ, size_t mw,
-                       int first, size_t remaining, size_t min_cells,
-                       uint32_t *cells, size_t *n)
+                       const brki_masker *mk, int first, size_t remaining,
+                       size_t min_cells, uint32_t *cells, size_t *n)
 {
+    const uint32_t *occ, *ox, *oy;
+    const uint8_t *in_t = brki_masker_in_t(mk);
+    size_t n_occ = brki_masker_occupied(mk, &occ);
     size_t k, b, best = (size_t)-1, bestv = 0, target, sum = 0;
     long bx, by, r, x, y, x0, y0, x1, y1;
+    brki_masker_coords(mk, &ox, &oy);
     if (first) {
         memset(sd->count, 0, sd->bw * sd->bh * sizeof *sd->count);
         memset(sd->taken, 0, sd->bw * sd->bh * sizeof *sd->taken);
         memset(sd->used, 0, sd->bw * sd->bh);
         for (k = 0; k < n_occ; k++) {
-            size_t bk = (occ[k] / mw / SEED_BLOCK) * sd->bw +
-                        (occ[k] % mw) / SEED_BLOCK;
+            size_t bk = (oy[k] / SEED_BLOCK) * sd->bw + ox[k] / SEED_BLOCK;
             if (in_t[k])
                 sd->count[bk]++;
             else
@@ -550,10 +551,9 @@ static int next_window(brk_ctx *ctx_of_log, seeder *sd,
              (y1 + 1) * SEED_BLOCK - 1, sum);
     *n = 0;
     for (k = 0; k < n_occ; k++) {
-        size_t i = occ[k];
-        long cx = (long)((i % mw) / SEED_BLOCK), cy = (long)(i / mw / SEED_BLOCK);
+        long cx = (long)(ox[k] / SEED_BLOCK), cy = (long)(oy[k] / SEED_BLOCK);
         if (in_t[k] && cx >= x0 && cx <= x1 && cy >= y0 && cy <= y1)
-            cells[(*n)++] = (uint32_t)i;
+            cells[(*n)++] = occ[k];
     }
     return 1;
 }
@@ -733,7 +733,6 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     uint8_t sig[180]; /* R's wall directions (brki_window_turns) */
     int turns;        /* how many; 0: windows keep all their cells */
     const uint32_t *occ;
-    const uint8_t *in_t; /* T, one byte an occupied cell (the masker's) */
     size_t n_occ, n_ref, remaining, min_cells, k, nw;
     size_t max_parts, max_rounds, round_no;
     double t_start, rr, mr, minfrac, reg_time = 0.0;
@@ -784,7 +783,6 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     if (st != BRK_OK)
         return st;
     n_occ = brki_masker_occupied(mk, &occ);
-    in_t = brki_masker_in_t(mk);
     turns = brki_window_turns(brki_masker_ref_directions(mk), sig);
     st = brki_report_new(ctx, map->width, map->height, &rep);
     if (st != BRK_OK)
@@ -902,8 +900,8 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         for (w = 0; !kept && w < MAX_WINDOWS &&
                     (at.best_len < enough || at.best_rejected);
              w++) {
-            if (!next_window(ctx, &sd, in_t, occ, n_occ, map->width,
-                             w == 0, remaining, min_cells, cells, &nw))
+            if (!next_window(ctx, &sd, mk, w == 0, remaining, min_cells,
+                             cells, &nw))
                 break;
             if (turns)
                 nw = brki_window_one_turn(mk, sig, cells, nw, min_cells);
@@ -922,8 +920,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
          * this registration never found one (bench/README.md). */
         if (!kept && at.best_rejected && at.windows > 0 &&
             at.best_len >= min_cells && ew > WINDOW_WEIGHT &&
-            next_window(ctx, &sd, in_t, occ, n_occ, map->width, 1,
-                        remaining, min_cells, cells, &nw)) {
+            next_window(ctx, &sd, mk, 1, remaining, min_cells, cells, &nw)) {
             if (turns)
                 nw = brki_window_one_turn(mk, sig, cells, nw, min_cells);
             st = try_register(ctx, mk, reference, win_weight, map, nw,

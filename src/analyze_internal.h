@@ -73,6 +73,9 @@ void brki_masker_free(brki_masker *m);
 
 /* The occupied map cells (row-major indices, raster order). */
 size_t brki_masker_occupied(const brki_masker *m, const uint32_t **cells);
+/* Their columns and rows, in the same order. */
+void brki_masker_coords(const brki_masker *m, const uint32_t **x,
+                        const uint32_t **y);
 /* The tolerances in use: L1 distance to R (cells) and the gap region
  * growing bridges (Chebyshev, cells); the measured median spacings. */
 int brki_masker_dist_tol(const brki_masker *m);

@@ -229,6 +229,12 @@ void brki_dt_l1_tuned(const uint8_t *mask, size_t w, size_t h,
                       uint32_t max_dist, uint32_t *out, size_t band_rows,
                       size_t strip_cols);
 
+/* The same, min(d, max_dist), into 16 bits a cell: rows first, then
+ * columns, which suits sparse masks and small max_dist (the map side of a
+ * registration: brki_sim's mdt). */
+void brki_dt_l1_u16(const uint8_t *mask, size_t w, size_t h,
+                    uint16_t max_dist, uint16_t *out);
+
 /* Atomic output (io_write.c): opens a temporary file beside `path`;
  * brki_out_commit() closes it and renames it into place, brki_out_abort()
  * closes and removes it. Errors name `path`. */

@@ -780,3 +780,59 @@ brk_status brk_dt_manhattan(brk_ctx *ctx, const brk_grid *grid,
     brki_clear_error(ctx);
     return BRK_OK;
 }
+
+/* ---- small capped transform into 16 bits ------------------------------- */
+
+BRKI_HOT static void dt16_fill(uint16_t *restrict out, size_t w, uint16_t v)
+{
+    size_t x;
+    for (x = 0; x < w; x++)
+        out[x] = v;
+}
+
+/* min(cap, d) where d is the distance along row `m` (w cells) to its
+ * nearest set cell; cap everywhere when none is set. Each set cell writes
+ * the ramp to its right up to the next one, and to its left as long as
+ * that is below what the ramp of the one before wrote. */
+static void dt16_row(const uint8_t *m, size_t w, uint16_t cap, uint16_t *out)
+{
+    size_t x = brki_next_set(m, 0, w), nx, d;
+    dt16_fill(out, w, cap);
+    for (; x < w; x = nx) {
+        out[x] = 0;
+        for (d = 1; d <= x && d < out[x - d]; d++)
+            out[x - d] = (uint16_t)d;
+        nx = brki_next_set(m, x + 1, w);
+        for (d = 1; d < cap && x + d < nx; d++)
+            out[x + d] = (uint16_t)d;
+    }
+}
+
+/* row = min(row, min(cap, near + 1)), element by element */
+BRKI_HOT static void dt16_down(uint16_t *restrict row,
+                               const uint16_t *restrict near, size_t w,
+                               unsigned cap)
+{
+    size_t x;
+    for (x = 0; x < w; x++) {
+        unsigned v = near[x] + 1u;
+        v = v < cap ? v : cap;
+        row[x] = row[x] < v ? row[x] : (uint16_t)v;
+    }
+}
+
+void brki_dt_l1_u16(const uint8_t *mask, size_t w, size_t h,
+                    uint16_t max_dist, uint16_t *out)
+{
+    size_t y;
+    if (!w || !h)
+        return;
+    /* L1 is separable: the distance along each row, then across rows */
+    for (y = 0; y < h; y++) {
+        dt16_row(mask + y * w, w, max_dist, out + y * w);
+        if (y > 0) /* while the row is in the cache */
+            dt16_down(out + y * w, out + (y - 1) * w, w, max_dist);
+    }
+    for (y = h - 1; y-- > 0;)
+        dt16_down(out + y * w, out + (y + 1) * w, w, max_dist);
+}

@@ -474,6 +474,13 @@ size_t brki_masker_occupied(const brki_masker *m, const uint32_t **cells)
     return m->n_occ;
 }
 
+void brki_masker_coords(const brki_masker *m, const uint32_t **x,
+                        const uint32_t **y)
+{
+    *x = m->occx;
+    *y = m->occy;
+}
+
 const uint8_t *brki_masker_in_t(const brki_masker *m) { return m->in_t; }
 int brki_masker_dist_tol(const brki_masker *m) { return m->dist_tol; }
 int brki_masker_gap(const brki_masker *m) { return m->gap; }

@@ -806,7 +806,7 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
     s->radius = sqrt(r2 / (double)s->n0);
     if (s->radius < 1.0)
         s->radius = 1.0;
-    brki_dt_l1(wv, s->mdw, s->mdh, (uint32_t)s->dist_max, s->mdt);
+    brki_dt_l1_u16(wv, s->mdw, s->mdh, (uint16_t)s->dist_max, s->mdt);
     /* The coarse levels leave out isolated cells (no other participating
      * cell in the 5 x 5 square about them: salt noise; the dots of a sparse
      * map's walls lie closer together), unless most cells are isolated. */
@@ -1179,7 +1179,7 @@ static double bilinear(const float *img, size_t w, size_t h, double x,
            fy * ((1 - fx) * v01 + fx * v11);
 }
 
-static double bilinear_u32(const uint32_t *img, size_t w, size_t h, double x,
+static double bilinear_u16(const uint16_t *img, size_t w, size_t h, double x,
                            double y, double cap)
 {
     double fx, fy, v[4];
@@ -1225,7 +1225,7 @@ double brki_sim_eval_smooth(const brki_sim *s, const brk_pose2 *pose,
                     double ry = s->refy[k] - pose->ty;
                     double mx = c * rx + sn * ry - ox;
                     double my = -sn * rx + c * ry - oy;
-                    double d = bilinear_u32(s->mdt, s->mdw, s->mdh, mx, my,
+                    double d = bilinear_u16(s->mdt, s->mdw, s->mdh, mx, my,
                                             dm);
                     if (d < dm)
                         dref += s->refw[k] * d;

@@ -65,7 +65,7 @@ typedef struct brki_sim {
     size_t mw, mh;
     size_t n0;      /* participating occupied map cells                   */
     double *mx, *my;
-    uint32_t *mdt;  /* min(dist_max, L1 distance to a participating cell),
+    uint16_t *mdt;  /* min(dist_max, L1 distance to a participating cell),
                        on the window mdx0, mdy0, mdw x mdh of the map      */
     size_t mdx0, mdy0, mdw, mdh;
     double cx, cy;  /* centroid of the participating cells                */
@@ -93,7 +93,7 @@ typedef struct brki_sim_cache {
      * large windows of T as a whole are not allocated (and faulted in)
      * anew each time: mdt, and the participation image, zero between
      * uses. Capacities in elements. */
-    uint32_t *mdt;
+    uint16_t *mdt;
     size_t mdt_cap;
     uint8_t *part;
     size_t part_cap;

@@ -257,6 +257,41 @@ static void test_dt_manhattan_truncation(void **state)
     }
 }
 
+/* The 16-bit transform of the registration's map side: what brute force
+ * gives, truncated, for caps from 0 to the largest a uint16_t holds. */
+static void test_dt_l1_u16_brute(void **state)
+{
+    brk_ctx *ctx = *state;
+    brki_rng rng;
+    unsigned it;
+    (void)ctx;
+    brki_rng_seed(&rng, 5, BRKI_RNG_STREAM);
+    for (it = 0; it < 300; it++) {
+        size_t w = pick_size(&rng), h = pick_size(&rng), n = w * h, i;
+        uint32_t dens = pick_density(&rng, it % 40);
+        uint32_t maxd = it % 6 == 0   ? 65535
+                        : it % 6 == 1 ? (uint32_t)(w + h)
+                        : it % 11 == 2 ? 0
+                                       : 1 + brki_rng_below(&rng, 30);
+        uint8_t *codes = malloc(n), *t = malloc(n);
+        uint16_t *got16 = malloc(n * 2);
+        uint32_t *got = malloc(n * 4), *want = malloc(n * 4);
+        assert_non_null(got16);
+        random_codes(&rng, codes, t, n, dens);
+        brute(t, w, h, maxd > 65535 ? 65535 : maxd, want);
+        brki_dt_l1_u16(t, w, h, (uint16_t)(maxd > 65535 ? 65535 : maxd),
+                       got16);
+        for (i = 0; i < n; i++)
+            got[i] = got16[i];
+        assert_same(got, want, w, h, "16 bits");
+        free(codes);
+        free(t);
+        free(got16);
+        free(got);
+        free(want);
+    }
+}
+
 static void test_dt_manhattan_bands(void **state)
 {
     /* The banded passes with tiny bands and strips, so that every path of
@@ -644,6 +679,7 @@ int main(void)
         cmocka_unit_test(test_dt_manhattan_single_obstacle),
         cmocka_unit_test(test_dt_manhattan_empty_and_full),
         cmocka_unit_test(test_dt_manhattan_truncation),
+        cmocka_unit_test(test_dt_l1_u16_brute),
         cmocka_unit_test(test_dt_manhattan_bands),
         cmocka_unit_test(test_dt_manhattan_large),
         cmocka_unit_test(test_dt_manhattan_every_byte_pattern),
