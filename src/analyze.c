@@ -410,7 +410,24 @@ typedef struct seeder {
     uint8_t *used;   /* blocks inside windows tried this round   */
     uint32_t *v;     /* cells of T over those of partitions, in the 3 x 3
                         blocks around each (0 when fewer)        */
+    uint32_t *taken3; /* scratch: taken over the 3 x 3 blocks     */
 } seeder;
+
+/* out: the sums of in (w x h) over the 3 x 3 blocks around each block,
+ * cut at the edges (block_sum with r = 1, for every block at once). */
+static void box3(const uint32_t *in, size_t w, size_t h, uint32_t *out)
+{
+    size_t x, y, dy;
+    for (y = 0; y < h; y++) {
+        uint32_t *o = out + y * w;
+        memset(o, 0, w * sizeof *o);
+        for (dy = y ? y - 1 : 0; dy <= y + 1 && dy < h; dy++) {
+            const uint32_t *r = in + dy * w;
+            for (x = 0; x < w; x++)
+                o[x] += r[x] + (x ? r[x - 1] : 0) + (x + 1 < w ? r[x + 1] : 0);
+        }
+    }
+}
 
 static size_t block_sum(const uint32_t *count, const seeder *sd, long bx,
                         long by, long r)
@@ -491,13 +508,10 @@ static int next_window(brk_ctx *ctx_of_log, seeder *sd,
             else
                 sd->taken[bk]++;
         }
-        for (b = 0; b < sd->bw * sd->bh; b++) {
-            size_t v = block_sum(sd->count, sd, (long)(b % sd->bw),
-                                 (long)(b / sd->bw), 1);
-            size_t t = block_sum(sd->taken, sd, (long)(b % sd->bw),
-                                 (long)(b / sd->bw), 1);
-            sd->v[b] = (uint32_t)(v > t ? v - t : 0);
-        }
+        box3(sd->count, sd->bw, sd->bh, sd->v);
+        box3(sd->taken, sd->bw, sd->bh, sd->taken3);
+        for (b = 0; b < sd->bw * sd->bh; b++)
+            sd->v[b] = sd->v[b] > sd->taken3[b] ? sd->v[b] - sd->taken3[b] : 0;
     }
     target = remaining / WINDOW_SHARE > 2 * min_cells
                  ? remaining / WINDOW_SHARE
@@ -795,6 +809,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     sd.taken = brki_alloc_n(&ctx->alloc, sd.bw * sd.bh, sizeof *sd.taken);
     sd.used = brki_malloc(&ctx->alloc, sd.bw * sd.bh);
     sd.v = brki_alloc_n(&ctx->alloc, sd.bw * sd.bh, sizeof *sd.v);
+    sd.taken3 = brki_alloc_n(&ctx->alloc, sd.bw * sd.bh, sizeof *sd.taken3);
     ref_weight = brki_malloc(&ctx->alloc, reference->width * reference->height);
     win_weight = brki_malloc(&ctx->alloc, reference->width * reference->height);
     region = brki_alloc_n(&ctx->alloc, n_occ, sizeof *region);
@@ -804,7 +819,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     poses = brki_alloc_n(&ctx->alloc, max_parts, sizeof *poses);
     if (!ref_weight || !win_weight || !region || !best_region ||
         !poses || !cells ||
-        !sd.count || !sd.taken || !sd.used || !sd.v) {
+        !sd.count || !sd.taken || !sd.used || !sd.v || !sd.taken3) {
         st = brki_error(ctx, BRK_E_NO_MEMORY,
                         "brk_analyze: out of memory for a %zu x %zu map",
                         map->width, map->height);
@@ -1042,6 +1057,7 @@ resolve:
 done:
     brki_free(&ctx->alloc, sd.count);
     brki_free(&ctx->alloc, sd.v);
+    brki_free(&ctx->alloc, sd.taken3);
     brki_free(&ctx->alloc, sd.used);
     brki_free(&ctx->alloc, sd.taken);
     brki_free(&ctx->alloc, ref_weight);

@@ -808,16 +808,15 @@ static void dt16_row(const uint8_t *m, size_t w, uint16_t cap, uint16_t *out)
     }
 }
 
-/* row = min(row, min(cap, near + 1)), element by element */
+/* row = min(row, near + 1), element by element; row holds no more than
+ * the cap, so near + 1 need only saturate (at 65535) to keep it there */
 BRKI_HOT static void dt16_down(uint16_t *restrict row,
-                               const uint16_t *restrict near, size_t w,
-                               unsigned cap)
+                               const uint16_t *restrict near, size_t w)
 {
     size_t x;
     for (x = 0; x < w; x++) {
-        unsigned v = near[x] + 1u;
-        v = v < cap ? v : cap;
-        row[x] = row[x] < v ? row[x] : (uint16_t)v;
+        uint16_t v = (uint16_t)(near[x] + (near[x] != 0xffffu));
+        row[x] = row[x] < v ? row[x] : v;
     }
 }
 
@@ -831,8 +830,8 @@ void brki_dt_l1_u16(const uint8_t *mask, size_t w, size_t h,
     for (y = 0; y < h; y++) {
         dt16_row(mask + y * w, w, max_dist, out + y * w);
         if (y > 0) /* while the row is in the cache */
-            dt16_down(out + y * w, out + (y - 1) * w, w, max_dist);
+            dt16_down(out + y * w, out + (y - 1) * w, w);
     }
     for (y = h - 1; y-- > 0;)
-        dt16_down(out + y * w, out + (y + 1) * w, w, max_dist);
+        dt16_down(out + y * w, out + (y + 1) * w, w);
 }

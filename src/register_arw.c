@@ -976,7 +976,7 @@ static int occupied_bbox(const brk_grid *map, const brki_map_part *part,
     for (k = 0; part->cells && k < part->ncells; k++) {
         x = part->cells[k] % map->width;
         y = part->cells[k] / map->width;
-        if (y < map->height && brki_occupied(map, x, y)) {
+        if (y < map->height) { /* occupied (brki_map_part) */
             any = 1;
             if (x < x0) x0 = x;
             if (x > x1) x1 = x;

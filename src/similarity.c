@@ -136,6 +136,8 @@ void brki_sim_free(brki_sim *s)
     }
     brki_free(a, s->mx);
     brki_free(a, s->my);
+    brki_free(a, s->ex);
+    brki_free(a, s->ey);
     if (!s->mdt_borrowed)
         brki_free(a, s->mdt);
     memset(s, 0, sizeof *s);
@@ -648,6 +650,40 @@ static void borrow_ref(brki_sim *s, const brki_sim_cache *c, int levels)
     }
 }
 
+/* s->ex, s->ey: the cells of s->mx, s->my (box x0..x1, y0..y1) tile by
+ * tile (rows of tiles, raster order inside each), by counting. */
+static brk_status tile_cells(brki_sim *s, size_t x0, size_t y0, size_t x1,
+                             size_t y1)
+{
+    size_t tw = (x1 - x0) / BRKI_SIM_TILE + 1;
+    size_t nt = tw * ((y1 - y0) / BRKI_SIM_TILE + 1), i, t, sum = 0;
+    size_t *at = brki_calloc(s->alloc, nt + 1, sizeof *at);
+    s->ex = brki_alloc_n(s->alloc, s->n0, sizeof *s->ex);
+    s->ey = brki_alloc_n(s->alloc, s->n0, sizeof *s->ey);
+    if (!at || !s->ex || !s->ey) {
+        brki_free(s->alloc, at);
+        return BRK_E_NO_MEMORY;
+    }
+#define TILE_OF(i)                                                         \
+    ((((size_t)s->my[i] - y0) / BRKI_SIM_TILE) * tw +                       \
+     ((size_t)s->mx[i] - x0) / BRKI_SIM_TILE)
+    for (i = 0; i < s->n0; i++)
+        at[TILE_OF(i)]++;
+    for (t = 0; t < nt; t++) {
+        size_t c = at[t];
+        at[t] = sum;
+        sum += c;
+    }
+    for (i = 0; i < s->n0; i++) {
+        size_t k = at[TILE_OF(i)]++;
+        s->ex[k] = s->mx[i];
+        s->ey[k] = s->my[i];
+    }
+#undef TILE_OF
+    brki_free(s->alloc, at);
+    return BRK_OK;
+}
+
 /* Takes map cell (x, y) as participating cell *i of s: its coordinates,
  * the centroid's sums and the participation image wv. */
 static void add_cell(brki_sim *s, uint8_t *wv, size_t x, size_t y,
@@ -707,10 +743,23 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
                         "memory");
         goto done;
     }
+    if (cells) {
+        /* listed cells are occupied ones (brki_map_part): taken as they
+         * come, their coordinates at once */
+        s->mx = brki_alloc_n(a, ncells ? ncells : 1, sizeof *s->mx);
+        s->my = brki_alloc_n(a, ncells ? ncells : 1, sizeof *s->my);
+        if (!s->mx || !s->my) {
+            st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out "
+                            "of memory");
+            goto done;
+        }
+    }
     for (k = 0; k < ncells; k++) {
         x = cells[k] % s->mw;
         y = cells[k] / s->mw;
-        if (y < s->mh && brki_occupied(map, x, y)) {
+        if (y < s->mh) {
+            s->mx[s->n0] = (double)x;
+            s->my[s->n0] = (double)y;
             s->n0++;
             if (x < x0) x0 = x;
             if (x > x1) x1 = x;
@@ -749,8 +798,10 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
     s->mdy0 = y0 > D ? y0 - D : 0;
     s->mdw = (x1 + D < s->mw ? x1 + D + 1 : s->mw) - s->mdx0;
     s->mdh = (y1 + D < s->mh ? y1 + D + 1 : s->mh) - s->mdy0;
-    s->mx = brki_alloc_n(a, s->n0, sizeof *s->mx);
-    s->my = brki_alloc_n(a, s->n0, sizeof *s->my);
+    if (!cells) {
+        s->mx = brki_alloc_n(a, s->n0, sizeof *s->mx);
+        s->my = brki_alloc_n(a, s->n0, sizeof *s->my);
+    }
     if (cache) {
         if (cache->alloc && cache->alloc != a)
             brki_sim_cache_free(cache); /* another context's */
@@ -771,12 +822,11 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
         goto done;
     }
     i = 0;
-    for (k = 0; k < ncells; k++) {
-        x = cells[k] % s->mw;
-        y = cells[k] / s->mw;
-        if (y < s->mh && brki_occupied(map, x, y)) {
-            add_cell(s, wv, x, y, &i, &sx, &sy);
-        }
+    for (; cells && i < s->n0; i++) {
+        sx += s->mx[i];
+        sy += s->my[i];
+        wv[((size_t)s->my[i] - s->mdy0) * s->mdw +
+           ((size_t)s->mx[i] - s->mdx0)] = 1;
     }
     for (y = y0; !cells && y <= y1; y++) {
         const uint8_t *mrow = map_mask ? map_mask + y * s->mw : NULL;
@@ -806,6 +856,11 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
     s->radius = sqrt(r2 / (double)s->n0);
     if (s->radius < 1.0)
         s->radius = 1.0;
+    st = tile_cells(s, x0, y0, x1, y1);
+    if (st != BRK_OK) {
+        st = brki_error(ctx, st, "brk_register_arw: out of memory");
+        goto done;
+    }
     brki_dt_l1_u16(wv, s->mdw, s->mdh, (uint16_t)s->dist_max, s->mdt);
     /* The coarse levels leave out isolated cells (no other participating
      * cell in the 5 x 5 square about them: salt noise; the dots of a sparse
@@ -817,19 +872,25 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
         goto done;
     }
     {
+        /* the 24 neighbours, nearest first: a wall cell mostly has one
+         * right beside it */
+        static const signed char nb[24][2] = {
+            {-1, 0}, {1, 0}, {0, -1}, {0, 1}, {-1, -1}, {1, -1}, {-1, 1},
+            {1, 1}, {-2, 0}, {2, 0}, {0, -2}, {0, 2}, {-2, -1}, {2, -1},
+            {-2, 1}, {2, 1}, {-1, -2}, {1, -2}, {-1, 2}, {1, 2}, {-2, -2},
+            {2, -2}, {-2, 2}, {2, 2}};
         size_t niso = 0;
         for (i = 0; i < s->n0; i++) {
-            size_t cx = (size_t)s->mx[i] - s->mdx0, cy = (size_t)s->my[i] - s->mdy0;
-            int alone = 1;
-            long dx, dy;
-            for (dy = -2; dy <= 2 && alone; dy++)
-                for (dx = -2; dx <= 2 && alone; dx++) {
-                    long xx = (long)cx + dx, yy = (long)cy + dy;
-                    if ((dx || dy) && xx >= 0 && yy >= 0 &&
-                        xx < (long)s->mdw && yy < (long)s->mdh &&
-                        wv[(size_t)yy * s->mdw + (size_t)xx])
-                        alone = 0;
-                }
+            long cx = (long)s->mx[i] - (long)s->mdx0;
+            long cy = (long)s->my[i] - (long)s->mdy0;
+            int alone = 1, q;
+            for (q = 0; q < 24 && alone; q++) {
+                long xx = cx + nb[q][0], yy = cy + nb[q][1];
+                if (xx >= 0 && yy >= 0 && xx < (long)s->mdw &&
+                    yy < (long)s->mdh &&
+                    wv[(size_t)yy * s->mdw + (size_t)xx])
+                    alone = 0;
+            }
             iso[i] = (uint8_t)alone;
             niso += (size_t)alone;
         }
@@ -1087,12 +1148,16 @@ void brki_sim_eval_thin(const brki_sim *s, const brk_pose2 *pose,
     size_t i, j, ov = 0, inl = 0;
     int32_t cx[256], cy[256];
     long bx0, bx1, by0, by1, bx, by;
+    /* every cell: in tiles (the sums are the same in any order when the
+     * reference's weights are all 255, and deterministic always) */
+    const double *px = mstride == 1 && s->ex ? s->ex : s->mx;
+    const double *py = mstride == 1 && s->ey ? s->ey : s->my;
     for (j = 0; j < s->n0; j += 256 * mstride) {
         size_t m = (s->n0 - j + mstride - 1) / mstride;
         if (m > 256)
             m = 256;
-        level_cells(s->mx + j, s->my + j, m, mstride, c, sn, tx, ty, W, H,
-                    cx, cy);
+        level_cells(px + j, py + j, m, mstride, c, sn, tx, ty, W, H, cx,
+                    cy);
         for (i = 0; i < m; i++) {
             if (cx[i] >= 0) {
                 const brki_sim_rcell *rc =

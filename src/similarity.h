@@ -65,6 +65,9 @@ typedef struct brki_sim {
     size_t mw, mh;
     size_t n0;      /* participating occupied map cells                   */
     double *mx, *my;
+    double *ex, *ey; /* the same cells in tiles of BRKI_SIM_TILE^2, for
+                        brki_sim_eval: the reference is then read patch by
+                        patch, not along lines across its rows           */
     uint16_t *mdt;  /* min(dist_max, L1 distance to a participating cell),
                        on the window mdx0, mdy0, mdw x mdh of the map      */
     size_t mdx0, mdy0, mdw, mdh;
@@ -109,6 +112,7 @@ void brki_sim_cache_free(brki_sim_cache *c);
 #define BRKI_SIM_BUCKET 32
 /* Largest number of points a level keeps for the search. */
 #define BRKI_SIM_SEARCH_CAP 6000
+#define BRKI_SIM_TILE 32
 
 /* Every k-th point of lv into px, py and pw, weighted k times, so that at
  * most `most` remain; returns how many. The arrays may be lv's own (in
@@ -131,7 +135,8 @@ typedef struct brki_sim_terms {
 /* The map cells that take part in a registration: the occupied cells
  * with map_mask set (NULL: all), or, when cells is not NULL, exactly those
  * cells (indices y * width + x of occupied cells, ascending: raster
- * order), which spares scanning a large, mostly empty mask. */
+ * order; taken as occupied without looking again), which spares scanning
+ * a large, mostly empty mask. */
 typedef struct brki_map_part {
     const uint8_t *mask;
     const uint32_t *cells;
