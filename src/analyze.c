@@ -414,7 +414,7 @@ typedef struct seeder {
 } seeder;
 
 /* out: the sums of in (w x h) over the 3 x 3 blocks around each block,
- * cut at the edges (block_sum with r = 1, for every block at once). */
+ * cut at the edges. */
 static void box3(const uint32_t *in, size_t w, size_t h, uint32_t *out)
 {
     size_t x, y, dy;
@@ -429,15 +429,26 @@ static void box3(const uint32_t *in, size_t w, size_t h, uint32_t *out)
     }
 }
 
-static size_t block_sum(const uint32_t *count, const seeder *sd, long bx,
-                        long by, long r)
+/* Cells of T in the blocks at Chebyshev distance exactly r from block
+ * (bx, by) (r >= 1), inside the grid: what the square of side 2r + 1 adds
+ * to that of side 2r - 1. */
+static size_t ring_sum(const seeder *sd, long bx, long by, long r)
 {
-    long x, y;
+    long x, y, x0 = bx - r, x1 = bx + r, y0 = by - r, y1 = by + r;
+    long cx0 = x0 < 0 ? 0 : x0, cx1 = x1 >= (long)sd->bw ? (long)sd->bw - 1 : x1;
     size_t sum = 0;
-    for (y = by - r; y <= by + r; y++)
-        for (x = bx - r; x <= bx + r; x++)
-            if (x >= 0 && y >= 0 && x < (long)sd->bw && y < (long)sd->bh)
-                sum += count[(size_t)y * sd->bw + (size_t)x];
+    for (y = y0 < 0 ? 0 : y0; y <= y1 && y < (long)sd->bh; y++) {
+        const uint32_t *row = sd->count + (size_t)y * sd->bw;
+        if (y == y0 || y == y1) {
+            for (x = cx0; x <= cx1; x++)
+                sum += row[x];
+        } else {
+            if (x0 >= 0)
+                sum += row[x0];
+            if (x1 < (long)sd->bw)
+                sum += row[x1];
+        }
+    }
     return sum;
 }
 
@@ -536,8 +547,9 @@ static int next_window(brk_ctx *ctx_of_log, seeder *sd,
             return 0;
         bx = (long)(best % sd->bw);
         by = (long)(best / sd->bw);
+        sum = sd->count[best];
         for (r = 1;; r++) {
-            sum = block_sum(sd->count, sd, bx, by, r);
+            sum += ring_sum(sd, bx, by, r);
             if (sum >= target ||
                 (bx - r <= 0 && by - r <= 0 && bx + r >= (long)sd->bw - 1 &&
                  by + r >= (long)sd->bh - 1))

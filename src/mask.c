@@ -63,6 +63,7 @@ struct brki_masker {
     uint32_t *bt, *ba; /* per block: cells of T, agreeing cells of T     */
     uint8_t *bdec;   /* per block scratch: rate test 0 not yet, 1 met, 2 not */
     double dir_tol;  /* degrees */
+    double inv_mw;   /* 1 / mw, for cell_xy()                            */
     double spacing_m, spacing_r;
     size_t rhist[180]; /* occupied R cells of each wall direction        */
 };
@@ -325,6 +326,20 @@ static int clampi(int v, int lo, int hi)
     return v < lo ? lo : v > hi ? hi : v;
 }
 
+/* Column and row of map cell i, by a multiplication instead of a
+ * division: the product is off by less than 2^-20 (i < 2^32), so the row
+ * it gives is off by one at most, and that is corrected. */
+static void cell_xy(const brki_masker *m, size_t i, long *x, long *y)
+{
+    size_t r = (size_t)((double)i * m->inv_mw);
+    if (r * m->mw > i)
+        r--;
+    else if ((r + 1) * m->mw <= i)
+        r++;
+    *y = (long)r;
+    *x = (long)(i - r * m->mw);
+}
+
 void brki_masker_free(brki_masker *m)
 {
     brk_allocator a;
@@ -371,6 +386,7 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
     m->mw = map->width;
     m->mh = map->height;
     m->dir_tol = direction_tol_deg;
+    m->inv_mw = 1.0 / (double)(m->mw ? m->mw : 1);
     rocc = occupancy(a, reference, &n_ref);
     mocc = occupancy(a, map, &m->n_occ);
     if (!rocc || !mocc)
@@ -546,8 +562,9 @@ static int agrees_dir(const brki_masker *m, unsigned dm, double x, double y,
 
 static int agrees(const brki_masker *m, size_t cell, const prepared *p)
 {
-    return agrees_dir(m, m->mdir[cell], (double)(cell % m->mw),
-                      (double)(cell / m->mw), p);
+    long x, y;
+    cell_xy(m, cell, &x, &y);
+    return agrees_dir(m, m->mdir[cell], (double)x, (double)y, p);
 }
 
 /* The same for the k-th occupied cell. */
@@ -570,7 +587,8 @@ int brki_mask_agrees(const brki_masker *m, size_t cell,
 static size_t spread(brki_masker *m, size_t i, uint8_t from, uint8_t to,
                      size_t tail)
 {
-    long g = m->gap, x = (long)(i % m->mw), y = (long)(i / m->mw), dx, dy;
+    long g = m->gap, x, y, dx, dy;
+    cell_xy(m, i, &x, &y);
     for (dy = -g; dy <= g; dy++) {
         long yy = y + dy;
         uint8_t *row;
@@ -622,27 +640,28 @@ size_t brki_mask_grow(brki_masker *m, const brk_pose2 *pose,
     memset(m->ba, 0, m->bw * m->bh * sizeof *m->ba);
     memset(m->bdec, 0, m->bw * m->bh);
     for (k = 0; k < m->n_occ; k++) {
-        uint32_t i = m->occ[k], b;
+        uint32_t b;
         if (!m->in_t[k])
             continue;
         b = m->occb[k];
         m->bt[b]++;
         if (agrees_k(m, k, &p)) {
             m->ba[b]++;
-            m->cand[n_cand++] = i;
+            m->cand[n_cand++] = (uint32_t)k; /* occupied cell k: i */
         }
     }
     for (k = 0; k < n_cand; k++) {
-        uint32_t i = m->cand[k];
-        long bx = (long)((i % m->mw) / (size_t)m->block);
-        long by = (long)(i / m->mw / (size_t)m->block), x, y;
-        size_t nt = 0, na = 0, b = (size_t)by * m->bw + (size_t)bx;
+        uint32_t i = m->occ[m->cand[k]];
+        size_t nt = 0, na = 0, b = m->occb[m->cand[k]];
+        long bx, by, x, y;
         /* the test depends on the block alone: taken once per block */
         if (m->bdec[b]) {
             if (m->bdec[b] == 1)
                 m->flag[i] = 1;
             continue;
         }
+        bx = (long)(b % m->bw);
+        by = (long)(b / m->bw);
         for (y = by - 1; y <= by + 1; y++)
             for (x = bx - 1; x <= bx + 1; x++)
                 if (x >= 0 && y >= 0 && x < (long)m->bw && y < (long)m->bh) {
@@ -659,7 +678,7 @@ size_t brki_mask_grow(brki_masker *m, const brk_pose2 *pose,
      * two bumps, furniture and far walls included - and always the largest
      * one; specks smaller than that stay in T. */
     for (k = 0; k < n_cand; k++) {
-        uint32_t seed = m->cand[k];
+        uint32_t seed = m->occ[m->cand[k]];
         size_t start = tail, head = tail;
         if (m->flag[seed] != 1)
             continue;
@@ -681,7 +700,7 @@ size_t brki_mask_grow(brki_masker *m, const brk_pose2 *pose,
         n_region = best_len;
     }
     for (k = 0; k < n_cand; k++)
-        m->flag[m->cand[k]] = 0;
+        m->flag[m->occ[m->cand[k]]] = 0;
     return n_region;
 }
 
@@ -748,8 +767,8 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
         uint32_t i = m->queue[head++];
         uint16_t l = labels[i];
         const prepared *p = &pp[l - 1];
-        long g = m->gap, x = (long)(i % m->mw), y = (long)(i / m->mw), dx,
-             dy;
+        long g = m->gap, x, y, dx, dy;
+        cell_xy(m, i, &x, &y);
         for (dy = -g; dy <= g; dy++) {
             long yy = y + dy;
             if (yy < 0 || yy >= (long)m->mh)
@@ -778,8 +797,7 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
         int done = 0;
         if (m->flag[i] != 1 || labels[i] != BRKI_LABEL_REMAINING)
             continue;
-        x = (long)(i % m->mw);
-        y = (long)(i / m->mw);
+        cell_xy(m, i, &x, &y);
         for (r = 1; r <= reach && !done; r++)
             for (dy = -r; dy <= r && !done; dy++) {
                 long yy = y + dy, step = (dy == -r || dy == r) ? 1 : 2 * r;
@@ -818,10 +836,14 @@ void brki_mask_explain(const brki_masker *m, const uint32_t *region,
     size_t k;
     prepare(&p, pose);
     for (k = 0; k < n; k++) {
-        double x = (double)(region[k] % m->mw), y = (double)(region[k] / m->mw);
-        double fx = floor(p.c * x - p.s * y + p.tx + 0.5);
-        double fy = floor(p.s * x + p.c * y + p.ty + 0.5);
+        long cx, cy;
+        double x, y, fx, fy;
+        cell_xy(m, region[k], &cx, &cy);
+        x = (double)cx;
+        y = (double)cy;
+        fx = floor(p.c * x - p.s * y + p.tx + 0.5);
         long xr, yr;
+        fy = floor(p.s * x + p.c * y + p.ty + 0.5);
         if (fx < -(double)r || fy < -(double)r ||
             fx > (double)(m->rw + (size_t)r) ||
             fy > (double)(m->rh + (size_t)r))

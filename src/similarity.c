@@ -143,6 +143,15 @@ void brki_sim_free(brki_sim *s)
     memset(s, 0, sizeof *s);
 }
 
+/* share[w] = w / 255, the agreement a reference cell of weight w gives
+ * (a table: a division per cell is slow). */
+static void weight_shares(double *share)
+{
+    int w;
+    for (w = 0; w < 256; w++)
+        share[w] = w / 255.0;
+}
+
 /* Reference-side images of coarse level l from the block weights and
  * flags of that level (bwmax: largest weight in the block; bflag: union of
  * the cells' flags). */
@@ -152,7 +161,9 @@ static brk_status build_ref_level(brk_ctx *ctx, brki_sim *s, int l,
 {
     brki_sim_level *lv = &s->lv[l];
     size_t f = (size_t)1 << l, i, n = bw * bh;
+    double share[256];
     float dmax;
+    weight_shares(share);
     lv->f = (int)f;
     lv->w = bw;
     lv->h = bh;
@@ -176,7 +187,7 @@ static brk_status build_ref_level(brk_ctx *ctx, brki_sim *s, int l,
         }
     } else {
         for (i = 0; i < n; i++)
-            lv->v[i] = bwmax[i] ? (float)(1.0 - bwmax[i] / 255.0) * dmax
+            lv->v[i] = bwmax[i] ? (float)(1.0 - share[bwmax[i]]) * dmax
                                 : dmax;
         wdt_l1(lv->v, bw, bh, dmax);
     }
@@ -185,7 +196,7 @@ static brk_status build_ref_level(brk_ctx *ctx, brki_sim *s, int l,
         for (i = 0; i < n; i++) {
             double agree = 0.0;
             if (bwmax[i])
-                agree = bwmax[i] / 255.0;
+                agree = share[bwmax[i]];
             else if (bflag[i] & BRKI_SIM_FREE)
                 agree = -1.0;
             lv->v[i] = (float)(-lv->v[i] + s->c_lock * agree);
@@ -252,6 +263,7 @@ static brk_status build_map_level(brk_ctx *ctx, brki_sim *s, int l,
 {
     brki_sim_level *lv = &s->lv[l];
     size_t f = (size_t)1 << l, bw, i, n = 0, k, ntouch = 0;
+    double inv_f = 1.0 / (double)f; /* a power of two: x * inv_f == x / f */
     double *acc;
     size_t *touch;
     long row = -1;
@@ -269,7 +281,7 @@ static brk_status build_map_level(brk_ctx *ctx, brki_sim *s, int l,
                           "brk_register_arw: out of memory (level %d)", l);
     }
     for (i = 0; i <= pv->n; i++) {
-        long r = i < pv->n ? (long)(pv->py[i] / (double)f) : -2;
+        long r = i < pv->n ? (long)(pv->py[i] * inv_f) : -2;
         double w;
         size_t b;
         if (r != row) {
@@ -287,7 +299,7 @@ static brk_status build_map_level(brk_ctx *ctx, brki_sim *s, int l,
         if (i == pv->n)
             break;
         w = pv->pw ? pv->pw[i] : 1.0;
-        b = (size_t)(pv->px[i] / (double)f);
+        b = (size_t)(pv->px[i] * inv_f);
         if (acc[3 * b] == 0.0)
             touch[ntouch++] = b;
         acc[3 * b] += w;
@@ -316,6 +328,7 @@ static brk_status ref_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
     uint32_t *dt = NULL;
     float *cost;
     unsigned char seen[256];
+    double share[256];
     brk_status st = BRK_OK;
     int l, full, w;
     int reuse = s->rc && s->rw == ref->width && s->rh == ref->height;
@@ -326,8 +339,9 @@ static brk_status ref_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
     s->rw = ref->width;
     s->rh = ref->height;
     n = s->rw * s->rh;
+    weight_shares(share);
     for (w = 0; w < 256; w++)
-        s->agr[w] = (float)(w / 255.0);
+        s->agr[w] = (float)share[w];
     rowbuf = brki_malloc(a, s->rw + 1);
     /* ---- reference, level 0 ---- */
     if (sc) {
@@ -421,7 +435,7 @@ static brk_status ref_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
     for (i = 0; i < n; i++) {
         uint8_t fl = bf[i], wt = wv[i];
         float c = cost[i];
-        double agree = wt / 255.0;
+        double agree = share[wt];
         if (!full ? dt[i] <= 1u : c <= 1.0f)
             fl |= BRKI_SIM_INLIER;
         s->rc[i].cost = c;
