@@ -130,6 +130,12 @@ static brk_status decode_run(png_job *j, const brki_classify *c,
                                          ? j->in_size
                                          : ((size_t)1 << 20));
     png_set_chunk_cache_max(j->png, 256);
+#if defined(PNG_IGNORE_ADLER32)
+    /* Every IDAT chunk's CRC is still checked (a corrupt chunk is an
+     * error); the Adler-32 of the inflated stream on top of that costs a
+     * sum over every pixel of a map-sized image. */
+    png_set_option(j->png, PNG_IGNORE_ADLER32, PNG_OPTION_ON);
+#endif
     png_read_info(j->png, j->info);
     png_get_IHDR(j->png, j->info, &w, &h, &depth, &color, &interlace, NULL,
                  NULL);
