@@ -64,6 +64,7 @@ struct brki_masker {
     uint8_t *bdec;   /* per block scratch: rate test 0 not yet, 1 met, 2 not */
     double dir_tol;  /* degrees */
     double inv_mw;   /* 1 / mw, for cell_xy()                            */
+    double drw, drh; /* rw, rh                                           */
     double spacing_m, spacing_r;
     size_t rhist[180]; /* occupied R cells of each wall direction        */
 };
@@ -387,6 +388,8 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
     m->mh = map->height;
     m->dir_tol = direction_tol_deg;
     m->inv_mw = 1.0 / (double)(m->mw ? m->mw : 1);
+    m->drw = (double)m->rw;
+    m->drh = (double)m->rh;
     rocc = occupancy(a, reference, &n_ref);
     mocc = occupancy(a, map, &m->n_occ);
     if (!rocc || !mocc)
@@ -537,12 +540,14 @@ static void prepare(prepared *p, const brk_pose2 *pose)
 static int agrees_dir(const brki_masker *m, unsigned dm, double x, double y,
                       const prepared *p)
 {
-    double xr = floor(p->c * x - p->s * y + p->tx + 0.5);
-    double yr = floor(p->s * x + p->c * y + p->ty + 0.5);
+    /* the R cell is (floor(xr), floor(yr)); on the grid exactly when
+     * 0 <= xr < rw and 0 <= yr < rh, and there floor is truncation */
+    double xr = p->c * x - p->s * y + p->tx + 0.5;
+    double yr = p->s * x + p->c * y + p->ty + 0.5;
     size_t j;
     unsigned dr;
     double diff;
-    if (xr < 0.0 || yr < 0.0 || xr >= (double)m->rw || yr >= (double)m->rh)
+    if (!(xr >= 0.0 && yr >= 0.0 && xr < m->drw && yr < m->drh))
         return 0;
     j = (size_t)yr * m->rw + (size_t)xr;
     if (!brki_bit(m->rnear, j))
