@@ -13,7 +13,8 @@
  *                                gives no region worth taking, windows of T
  *                                around its densest unexplained parts
  *                                (only their cells of one turn of R's wall
- *                                directions, when R's walls run in few)
+ *                                directions, when R's walls run in few,
+ *                                and then only that turn is tried)
  *     mask: grow the cells of T that agree with R under the transform into
  *           the largest consistent region (mask.c); of the registrations'
  *           ranked hypotheses the one with the largest region is taken
@@ -179,6 +180,8 @@ typedef struct attempt {
     pending seen[2 * MAX_PENDING]; /* this round's proposals */
     size_t nseen;
     size_t registrations; /* of T as a whole, this round (0 or 1) */
+    const uint8_t *turns_now; /* the turns the next registration tries
+                                 (brki_map_part), NULL: all */
 } attempt;
 
 /* Notes a proposal of this round (the largest ones are kept). */
@@ -250,6 +253,7 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
     part.mask = NULL;
     part.cells = at->cells;
     part.ncells = ncells;
+    part.turns = at->turns_now;
     st = brki_register_arw_cached(ctx, reference, ref_weight, map, &part,
                                   NULL, cache, &reg);
     *at->reg_time += brki_now() - t0;
@@ -619,11 +623,27 @@ int brki_window_turns(const size_t *rhist, uint8_t *sig)
     return on;
 }
 
+#ifndef TURN_FILTER
+#define TURN_FILTER 1  /* a window's registration tries only its turns */
+#endif
+#ifndef TURN_MIN_CELLS
+#define TURN_MIN_CELLS 4000 /* smaller windows try every turn: they are */
+#endif                      /* cheap, and their turn is less certain     */
+#ifndef TURN_KEEP
+#define TURN_KEEP 0.9  /* turns tried: laying this share of the best's */
+#endif                 /* cells onto R's directions                    */
+#ifndef TURN_MARGIN
+#define TURN_MARGIN 3  /* and this many degrees either side of those   */
+#endif
+
 size_t brki_window_one_turn(const brki_masker *mk, const uint8_t *sig,
-                            uint32_t *cells, size_t n, size_t min_cells)
+                            uint32_t *cells, size_t n, size_t min_cells,
+                            uint8_t *turns)
 {
-    size_t hist[180], k, m = 0, best = 0, none = 0;
+    size_t hist[180], on_t[180], k, m = 0, best = 0, none = 0;
     int d, t, turn = 0;
+    if (turns)
+        memset(turns, 1, 180);
     memset(hist, 0, sizeof hist);
     for (k = 0; k < n; k++) {
         unsigned dir = brki_masker_direction(mk, cells[k]);
@@ -638,6 +658,7 @@ size_t brki_window_one_turn(const brki_masker *mk, const uint8_t *sig,
         for (d = 0; d < 180; d++)
             if (sig[(d + t) % 180])
                 on += hist[d];
+        on_t[t] = on;
         if (on > best) {
             best = on;
             turn = t;
@@ -645,6 +666,15 @@ size_t brki_window_one_turn(const brki_masker *mk, const uint8_t *sig,
     }
     if (best + none < min_cells || best + none == n)
         return n;
+    if (turns && TURN_FILTER && n >= TURN_MIN_CELLS) {
+        /* the turns that lay about as many cells onto R's directions:
+         * the one found and its equals by R's symmetry */
+        memset(turns, 0, 180);
+        for (t = 0; t < 180; t++)
+            if ((double)on_t[t] >= TURN_KEEP * (double)best)
+                for (d = -TURN_MARGIN; d <= TURN_MARGIN; d++)
+                    turns[(t + d + 180) % 180] = 1;
+    }
     for (k = 0; k < n; k++) {
         unsigned dir = brki_masker_direction(mk, cells[k]);
         if (dir >= 180 || sig[(dir + (unsigned)turn) % 180])
@@ -757,6 +787,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     const uint64_t **near = NULL;
     uint16_t *olab = NULL;
     uint8_t sig[180]; /* R's wall directions (brki_window_turns) */
+    uint8_t win_turns[180]; /* a window's turns (brki_window_one_turn) */
     int turns;        /* how many; 0: windows keep all their cells */
     const uint32_t *occ;
     size_t n_occ, n_ref, remaining, min_cells, k, nw;
@@ -931,9 +962,12 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
                              cells, &nw))
                 break;
             if (turns)
-                nw = brki_window_one_turn(mk, sig, cells, nw, min_cells);
+                nw = brki_window_one_turn(mk, sig, cells, nw, min_cells,
+                                          win_turns);
+            at.turns_now = turns ? win_turns : NULL;
             st = try_register(ctx, mk, reference, ref_weight, map, nw,
                               at.cache, &at);
+            at.turns_now = NULL;
             if (st != BRK_OK)
                 goto done;
             at.windows++;
@@ -949,9 +983,12 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
             at.best_len >= min_cells && ew > WINDOW_WEIGHT &&
             next_window(ctx, &sd, mk, 1, remaining, min_cells, cells, &nw)) {
             if (turns)
-                nw = brki_window_one_turn(mk, sig, cells, nw, min_cells);
+                nw = brki_window_one_turn(mk, sig, cells, nw, min_cells,
+                                          win_turns);
+            at.turns_now = turns ? win_turns : NULL;
             st = try_register(ctx, mk, reference, win_weight, map, nw,
                               at.win_cache, &at);
+            at.turns_now = NULL;
             if (st != BRK_OK)
                 goto done;
             at.windows++;

@@ -102,6 +102,7 @@ typedef struct search {
     size_t nlist, cap;
     double same_th, same_u;
     double none; /* score of a pose that puts every map block off R */
+    const uint8_t *turns; /* brki_map_part's: the rotations tried first */
     /* the last full evaluations, by pose: the best hypothesis is scored
      * once more for its parts at the end */
     hyp memo_h[MEMO];
@@ -660,6 +661,16 @@ static brk_status global_stage(search *S, int g, const hyp *guess,
     /* top nodes of every rotation, best first */
     for (k = 0; k < nrot; k++) {
         long i, j, d = 1L << B.H;
+        if (S->turns) {
+            double deg = fmod((th0 + (double)(rot_lo + k) * step) / DEG,
+                              180.0);
+            long q;
+            if (deg < 0.0)
+                deg += 180.0;
+            q = (long)floor(deg + 0.5) % 180;
+            if (!S->turns[q])
+                continue;
+        }
         bnb_rotate(&B, th0 + (double)(rot_lo + k) * step);
         if (!bnb_range(&B, guess, shift_range))
             continue;
@@ -1016,6 +1027,7 @@ brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
     part.mask = map_mask;
     part.cells = NULL;
     part.ncells = 0;
+    part.turns = NULL;
     return brki_register_arw_cached(ctx, reference, ref_weight, map, &part,
                                     initial, NULL, out);
 }
@@ -1083,6 +1095,7 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
     memset(&W, 0, sizeof W);
     S.ctx = ctx;
     S.s = &sim;
+    S.turns = part->turns;
     S.max_evals = brki_param(ctx, BRKI_P_MAX_EVALUATIONS);
     brki_rng_seed(&S.rng, ctx->seed, BRKI_RNG_STREAM);
     g = choose_level(&sim, (int)brki_param(ctx, BRKI_P_LEVELS),

@@ -719,6 +719,7 @@ brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
     part.mask = map_mask;
     part.cells = NULL;
     part.ncells = 0;
+    part.turns = NULL;
     return brki_sim_init_cached(ctx, s, NULL, ref, ref_weight, map, &part,
                                 levels);
 }

@@ -141,6 +141,10 @@ typedef struct brki_map_part {
     const uint8_t *mask;
     const uint32_t *cells;
     size_t ncells;
+    /* NULL, or 180 flags: the turns (whole degrees, modulo 180) the global
+     * stage tries, where the cells' wall directions tell the turn up to
+     * the symmetry of the reference's (brk_analyze's windows) */
+    const uint8_t *turns;
 } brki_map_part;
 
 /* Prepares everything; levels is the number of levels wanted (>= 1), the

@@ -2,6 +2,7 @@
  * partitions are known because the test breaks them itself. */
 #include "brk_test.h"
 #include "analyze_internal.h" /* masking and windows, against exact counts */
+#include "similarity.h" /* brki_register_arw_cached: a window's turns */
 
 #include <math.h>
 
@@ -489,6 +490,63 @@ static brk_grid *rings(brk_ctx *ctx, size_t side)
 /* The directions of R's walls: the two of a building of rooms, none when
  * walls run every way. A window over two partitions that overlap, turned
  * by 30 degrees against each other, keeps the cells of the larger. */
+/* Degrees between two turns, modulo 180. */
+static double turn_gap(double a_deg, double b_deg)
+{
+    double d = fmod(fabs(a_deg - b_deg), 180.0);
+    return d > 90.0 ? 180.0 - d : d;
+}
+
+/* The turns a window's registration tries (brki_window_one_turn's last
+ * argument): those of the piece it keeps, the same plus 90 degrees for a
+ * right-angled reference, not those of the other piece; a registration
+ * that tries them finds the piece's turn, one that tries only the other
+ * piece's does not. */
+static void window_turns_registered(brk_ctx *ctx, const brk_grid *r,
+                                    const broken *b, const brki_masker *mk,
+                                    const uint8_t *sig, uint32_t *cells,
+                                    const uint32_t *occ, size_t n)
+{
+    uint8_t tu[180], other[180];
+    double t_true = b->truth[1].theta * 180.0 / PI;
+    size_t kept, k, on = 0;
+    brki_map_part part;
+    brk_registration *reg = NULL;
+    brk_pose2 pose;
+    brk_status st;
+    assert_true(n >= 4000); /* smaller windows try every turn */
+    memcpy(cells, occ, n * sizeof *cells);
+    kept = brki_window_one_turn(mk, sig, cells, n, 1, tu);
+    assert_true(kept < n);
+    for (k = 0; k < 180; k++) {
+        on += tu[k];
+        if (tu[k])
+            assert_true(turn_gap((double)k, t_true) <= 12.0 ||
+                        turn_gap((double)k, t_true + 90.0) <= 12.0);
+        other[k] = turn_gap((double)k, 0.0) <= 3.0 ||
+                   turn_gap((double)k, 90.0) <= 3.0;
+    }
+    assert_true(on >= 7 && on <= 60);
+    assert_true(tu[((long)floor(t_true + 0.5) % 180 + 180) % 180]);
+    part.mask = NULL;
+    part.cells = cells;
+    part.ncells = kept;
+    part.turns = tu;
+    st = brki_register_arw_cached(ctx, r, NULL, b->map, &part, NULL, NULL,
+                                  &reg);
+    assert_true(st == BRK_OK || st == BRK_E_REJECTED);
+    brk_registration_pose(reg, &pose);
+    assert_true(turn_gap(pose.theta * 180.0 / PI, t_true) <= 1.0);
+    brk_registration_free(reg);
+    part.turns = other;
+    st = brki_register_arw_cached(ctx, r, NULL, b->map, &part, NULL, NULL,
+                                  &reg);
+    assert_true(st == BRK_OK || st == BRK_E_REJECTED);
+    brk_registration_pose(reg, &pose);
+    assert_true(turn_gap(pose.theta * 180.0 / PI, t_true) > 5.0);
+    brk_registration_free(reg);
+}
+
 static void test_analyze_window_one_turn(void **state)
 {
     brk_ctx *ctx = *state;
@@ -520,7 +578,7 @@ static void test_analyze_window_one_turn(void **state)
     cells = malloc(n * sizeof *cells);
     assert_non_null(cells);
     memcpy(cells, occ, n * sizeof *cells);
-    kept = brki_window_one_turn(mk, sig, cells, n, 1);
+    kept = brki_window_one_turn(mk, sig, cells, n, 1, NULL);
     assert_true(kept < n);
     for (k = 0; k < n; k++)
         if (brki_masker_direction(mk, occ[k]) < 180)
@@ -536,7 +594,8 @@ static void test_analyze_window_one_turn(void **state)
     assert_true(kept_dirs[1] < 0.2 * (double)dirs[1]);
     /* all stay when too few would */
     memcpy(cells, occ, n * sizeof *cells);
-    assert_int_equal(brki_window_one_turn(mk, sig, cells, n, n), n);
+    assert_int_equal(brki_window_one_turn(mk, sig, cells, n, n, NULL), n);
+    window_turns_registered(ctx, r, &b, mk, sig, cells, occ, n);
     free(cells);
     brki_masker_free(mk);
     broken_free(&b);
