@@ -623,6 +623,15 @@ int brki_window_turns(const size_t *rhist, uint8_t *sig)
     return on;
 }
 
+/* The first index from j on whose occupied cell is not below cell. */
+static size_t next_occupied(const uint32_t *occ, size_t n_occ, size_t j,
+                            uint32_t cell)
+{
+    while (j < n_occ && occ[j] < cell)
+        j++;
+    return j;
+}
+
 #ifndef TURN_FILTER
 #define TURN_FILTER 1  /* a window's registration tries only its turns */
 #endif
@@ -640,13 +649,21 @@ size_t brki_window_one_turn(const brki_masker *mk, const uint8_t *sig,
                             uint32_t *cells, size_t n, size_t min_cells,
                             uint8_t *turns)
 {
-    size_t hist[180], on_t[180], k, m = 0, best = 0, none = 0;
+    size_t hist[180], on_t[180], k, j, m = 0, best = 0, none = 0, n_occ;
+    const uint32_t *occ;
+    const uint8_t *odir = brki_masker_directions(mk);
     int d, t, turn = 0;
+    /* the direction of each cell: cells and the masker's occupied cells
+     * are both ascending, so one walk finds them all */
+#define CELL_DIR(k)                                                        \
+    (j = next_occupied(occ, n_occ, j, cells[k]),                           \
+     j < n_occ && occ[j] == cells[k] ? odir[j] : 255u)
+    n_occ = brki_masker_occupied(mk, &occ);
     if (turns)
         memset(turns, 1, 180);
     memset(hist, 0, sizeof hist);
-    for (k = 0; k < n; k++) {
-        unsigned dir = brki_masker_direction(mk, cells[k]);
+    for (k = 0, j = 0; k < n; k++) {
+        unsigned dir = CELL_DIR(k);
         if (dir < 180)
             hist[dir]++;
         else
@@ -675,11 +692,12 @@ size_t brki_window_one_turn(const brki_masker *mk, const uint8_t *sig,
                 for (d = -TURN_MARGIN; d <= TURN_MARGIN; d++)
                     turns[(t + d + 180) % 180] = 1;
     }
-    for (k = 0; k < n; k++) {
-        unsigned dir = brki_masker_direction(mk, cells[k]);
+    for (k = 0, j = 0; k < n; k++) {
+        unsigned dir = CELL_DIR(k);
         if (dir >= 180 || sig[(dir + (unsigned)turn) % 180])
             cells[m++] = cells[k];
     }
+#undef CELL_DIR
     return m;
 }
 

@@ -82,17 +82,15 @@ int brki_masker_dist_tol(const brki_masker *m);
 int brki_masker_gap(const brki_masker *m);
 double brki_masker_spacing(const brki_masker *m, int of_reference);
 /* The wall direction of map cell `cell` (row-major index) in whole degrees
- * 0..179, 255 where there is none (not occupied, or no clear direction). */
+ * 0..179, 255 where there is none (not occupied, or no clear direction);
+ * a binary search over the occupied cells. */
 unsigned brki_masker_direction(const brki_masker *m, size_t cell);
+/* The same for every occupied cell, in the order of
+ * brki_masker_occupied(). */
+const uint8_t *brki_masker_directions(const brki_masker *m);
 /* How many occupied reference cells have each wall direction 0..179
  * (180 counts). */
 const size_t *brki_masker_ref_directions(const brki_masker *m);
-
-/* Whether map cell `cell` (row-major index) lies on R under `pose`: within
- * the distance tolerance of an occupied reference cell, and, where both
- * have a clear wall direction, with directions that agree. */
-int brki_mask_agrees(const brki_masker *m, size_t cell,
-                     const brk_pose2 *pose);
 
 /* T, the cells not yet in a partition: every occupied cell of the map at
  * first; brki_mask_take() removes the given cells (row-major indices of

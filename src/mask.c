@@ -46,9 +46,8 @@ struct brki_masker {
     uint8_t *rdir;   /* rw*rh: wall direction (deg, 0..179, or DIR_NONE)
                         of the nearest occupied R cell (L1); read only
                         where rnear is set                                */
-    uint8_t *mdir;   /* mw*mh: wall direction of each occupied map cell   */
-    uint8_t *odir;   /* n_occ: the same in the order of occ (read in that
-                        order, it does not touch a line of mdir per cell) */
+    uint8_t *odir;   /* n_occ: wall direction of each occupied map cell,
+                        in the order of occ                              */
     uint8_t *flag;   /* mw*mh scratch, all zero between calls             */
     size_t n_occ;
     uint32_t *occ;   /* the occupied map cells, raster order             */
@@ -196,15 +195,16 @@ static void band_row(const uint8_t *occ, size_t w, size_t y, int64_t sign,
 
 /* The wall direction of every occupied cell: the principal axis of the
  * occupied cells in the (2r+1)^2 window around it (cut at the edges of
- * the grid), into dir at the cell's index; other cells are not written.
+ * the grid), into dir at the cell's index (other cells are not written),
+ * or, when packed, into dir[k] for the k-th occupied cell in raster order.
  * The window's moments come from sums over the columns of the band of
  * rows y-r..y+r, kept as the band moves down: integers, so exactly what
  * summing the window cell by cell gives. cols: room for 3 w. */
 static void directions(const uint8_t *occ, size_t w, size_t h, int r,
-                       int64_t *cols, uint8_t *dir)
+                       int64_t *cols, uint8_t *dir, int packed)
 {
     int64_t *cn = cols, *cy = cols + w, *cyy = cols + 2 * w;
-    size_t x, y, ry = (size_t)r;
+    size_t x, y, ry = (size_t)r, k = 0;
     memset(cols, 0, 3 * w * sizeof *cols);
     for (y = 0; y < h + ry; y++) {
         /* row y enters the band; the band then holds rows y-2r..y, and
@@ -233,7 +233,7 @@ static void directions(const uint8_t *occ, size_t w, size_t h, int r,
                     sxy += xi * cy[xx];
                 }
                 /* about the centre: dx = xx - x, dy = yy - y */
-                dir[yc * w + x] = direction_of(
+                dir[packed ? k++ : yc * w + x] = direction_of(
                     (long)n, (long)(sx - n * cx0), (long)(sy - n * cy0),
                     (long)(sxx - 2 * cx0 * sx + n * cx0 * cx0),
                     (long)(syy - 2 * cy0 * sy + n * cy0 * cy0),
@@ -311,7 +311,7 @@ static void distance_direction(const uint8_t *occ, size_t w, size_t h,
     size_t y;
     start_distance(occ, w * h, dist);
     memset(dir, DIR_NONE, w * h);
-    directions(occ, w, h, wr, cols, dir);
+    directions(occ, w, h, wr, cols, dir, 0);
     for (y = 0; y < h; y++)
         distance_row(dist + y * w, dir + y * w,
                      y > 0 ? dist + (y - 1) * w : NULL,
@@ -348,7 +348,6 @@ void brki_masker_free(brki_masker *m)
         return;
     a = m->alloc;
     brki_free(&a, m->rdir);
-    brki_free(&a, m->mdir);
     brki_free(&a, m->odir);
     brki_free(&a, m->in_t);
     brki_free(&a, m->rnear);
@@ -423,7 +422,6 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
 
     rdist = brki_malloc(a, m->rw * m->rh);
     m->rdir = brki_malloc(a, m->rw * m->rh);
-    m->mdir = brki_malloc(a, m->mw * m->mh);
     m->odir = brki_malloc(a, m->n_occ ? m->n_occ : 1);
     m->in_t = brki_malloc(a, m->n_occ ? m->n_occ : 1);
     m->rnear = brki_calloc(a, (m->rw * m->rh + 63) / 64, sizeof *m->rnear);
@@ -437,7 +435,7 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
     m->bt = brki_calloc(a, m->bw * m->bh, sizeof *m->bt);
     m->ba = brki_calloc(a, m->bw * m->bh, sizeof *m->ba);
     m->bdec = brki_calloc(a, m->bw * m->bh, 1);
-    if (!rdist || !m->rdir || !m->mdir || !m->odir || !m->rnear || !m->in_t ||
+    if (!rdist || !m->rdir || !m->odir || !m->rnear || !m->in_t ||
         !m->flag || !m->occ ||
         !m->occx || !m->occy || !m->occb ||
         !m->queue || !m->cand || !m->bt || !m->ba ||
@@ -453,8 +451,7 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
             m->rhist[m->rdir[k]]++;
     brki_free(a, rdist);
     rdist = NULL;
-    memset(m->mdir, DIR_NONE, m->mw * m->mh);
-    directions(mocc, m->mw, m->mh, wr_m, cols, m->mdir);
+    directions(mocc, m->mw, m->mh, wr_m, cols, m->odir, 1);
     brki_free(a, cols);
     cols = NULL;
     memset(m->in_t, 1, m->n_occ);
@@ -468,7 +465,6 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
             m->occb[k] = (uint32_t)((y / (size_t)m->block) * m->bw +
                                     x / (size_t)m->block);
             m->occ[k++] = (uint32_t)i;
-            m->odir[k - 1] = m->mdir[i];
         }
     brki_free(a, rocc);
     brki_free(a, mocc);
@@ -508,6 +504,11 @@ double brki_masker_spacing(const brki_masker *m, int of_reference)
     return of_reference ? m->spacing_r : m->spacing_m;
 }
 
+const uint8_t *brki_masker_directions(const brki_masker *m)
+{
+    return m->odir;
+}
+
 const size_t *brki_masker_ref_directions(const brki_masker *m)
 {
     return m->rhist;
@@ -515,7 +516,15 @@ const size_t *brki_masker_ref_directions(const brki_masker *m)
 
 unsigned brki_masker_direction(const brki_masker *m, size_t cell)
 {
-    return cell < m->mw * m->mh ? m->mdir[cell] : DIR_NONE;
+    size_t lo = 0, hi = m->n_occ;
+    while (lo < hi) { /* occ is ascending */
+        size_t mid = lo + (hi - lo) / 2;
+        if (m->occ[mid] < cell)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return lo < m->n_occ && m->occ[lo] == cell ? m->odir[lo] : DIR_NONE;
 }
 
 /* A pose prepared for many agreement tests. */
@@ -569,7 +578,10 @@ static int agrees(const brki_masker *m, size_t cell, const prepared *p)
 {
     long x, y;
     cell_xy(m, cell, &x, &y);
-    return agrees_dir(m, m->mdir[cell], (double)x, (double)y, p);
+    return agrees_dir(m,
+                      p->directions ? brki_masker_direction(m, cell)
+                                    : DIR_NONE,
+                      (double)x, (double)y, p);
 }
 
 /* The same for the k-th occupied cell. */
@@ -577,14 +589,6 @@ static int agrees_k(const brki_masker *m, size_t k, const prepared *p)
 {
     return agrees_dir(m, m->odir[k], (double)m->occx[k], (double)m->occy[k],
                       p);
-}
-
-int brki_mask_agrees(const brki_masker *m, size_t cell,
-                     const brk_pose2 *pose)
-{
-    prepared p;
-    prepare(&p, pose);
-    return agrees(m, cell, &p);
 }
 
 /* Pushes every neighbour of `i` within the gap whose flag is `from`,
