@@ -425,7 +425,6 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
     m->odir = brki_malloc(a, m->n_occ ? m->n_occ : 1);
     m->in_t = brki_malloc(a, m->n_occ ? m->n_occ : 1);
     m->rnear = brki_calloc(a, (m->rw * m->rh + 63) / 64, sizeof *m->rnear);
-    m->flag = brki_calloc(a, m->mw * m->mh, 1);
     m->occ = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->occ);
     m->occx = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->occx);
     m->occy = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->occy);
@@ -436,7 +435,7 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
     m->ba = brki_calloc(a, m->bw * m->bh, sizeof *m->ba);
     m->bdec = brki_calloc(a, m->bw * m->bh, 1);
     if (!rdist || !m->rdir || !m->odir || !m->rnear || !m->in_t ||
-        !m->flag || !m->occ ||
+        !m->occ ||
         !m->occx || !m->occy || !m->occb ||
         !m->queue || !m->cand || !m->bt || !m->ba ||
         !m->bdec)
@@ -465,9 +464,11 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
             m->occb[k] = (uint32_t)((y / (size_t)m->block) * m->bw +
                                     x / (size_t)m->block);
             m->occ[k++] = (uint32_t)i;
+            mocc[i] = 0;
         }
+    /* zero again: the map-sized flag image, already in memory */
+    m->flag = mocc;
     brki_free(a, rocc);
-    brki_free(a, mocc);
     *out = m;
     return BRK_OK;
 nomem:
