@@ -468,6 +468,7 @@ static void test_register_arw_cells_and_cache_same_bits(void **state)
         part.mask = mask[j];
         part.cells = k == 3 ? NULL : cells[j]; /* once the mask alone */
         part.ncells = n[j];
+        part.turns = NULL;
         reg = NULL;
         brk_ctx_seed(ctx, 77);
         assert_status_ok(ctx, brki_register_arw_cached(ctx, ref, NULL, map,
