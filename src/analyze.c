@@ -390,6 +390,13 @@ static void keep_pending(pending *pend, size_t *npend, const attempt *at,
     *npend = out;
 }
 
+/* A region taken, to be explained in win_weight later: cells
+ * xcells[off .. off + len) under pose. */
+typedef struct explained {
+    size_t off, len;
+    brk_pose2 pose;
+} explained;
+
 /* ---- windows of T -------------------------------------------------------- */
 
 #ifndef MAX_WINDOWS
@@ -797,6 +804,11 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     brk_report *rep = NULL;
     uint8_t *ref_weight = NULL;
     uint8_t *win_weight = NULL; /* for windows: explained cells lowered */
+    /* the regions taken and their poses, written into win_weight only
+     * when the window that reads it comes (most analyses never need it) */
+    uint32_t *xcells = NULL;
+    explained *xr = NULL;
+    size_t nx = 0, nxr = 0;
     seeder sd;
     brki_sim_cache cache, win_cache;
     uint32_t *region = NULL, *best_region = NULL, *cells = NULL;
@@ -876,9 +888,13 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     region = brki_alloc_n(&ctx->alloc, n_occ, sizeof *region);
     best_region = brki_alloc_n(&ctx->alloc, n_occ, sizeof *best_region);
     cells = brki_alloc_n(&ctx->alloc, n_occ, sizeof *cells);
+    xcells = brki_alloc_n(&ctx->alloc, n_occ, sizeof *xcells);
     max_parts = (size_t)brki_param(ctx, BRKI_P_MAX_PARTITIONS);
     poses = brki_alloc_n(&ctx->alloc, max_parts, sizeof *poses);
-    if (!ref_weight || !win_weight || !region || !best_region ||
+    max_rounds = 2 * max_parts + 8;
+    xr = brki_alloc_n(&ctx->alloc, max_rounds, sizeof *xr);
+    if (!ref_weight || !win_weight || !region || !best_region || !xcells ||
+        !xr ||
         !poses || !cells ||
         !sd.count || !sd.taken || !sd.used || !sd.v || !sd.taken3) {
         st = brki_error(ctx, BRK_E_NO_MEMORY,
@@ -896,7 +912,6 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         min_cells = (size_t)minfrac;
     ew = (uint8_t)floor(brki_param(ctx, BRKI_P_EXPLAINED_WEIGHT) * 255.0 +
                         0.5);
-    max_rounds = 2 * max_parts + 8;
     remaining = n_occ;
     brki_log(ctx, BRK_LOG_INFO,
              "analyze: %zu occupied cells, partitions of at least %zu "
@@ -1004,6 +1019,16 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
                 nw = brki_window_one_turn(mk, sig, cells, nw, min_cells,
                                           win_turns);
             at.turns_now = turns ? win_turns : NULL;
+            brki_log(ctx, BRK_LOG_DEBUG,
+                     "  once more against the reference with the explained "
+                     "cells weighted down");
+            for (k = 0; k < nxr; k++)
+                brki_mask_explain(mk, xcells + xr[k].off, xr[k].len,
+                                  &xr[k].pose,
+                                  ew < WINDOW_WEIGHT ? ew : WINDOW_WEIGHT,
+                                  win_weight);
+            nxr = 0;
+            nx = 0;
             st = try_register(ctx, mk, reference, win_weight, map, nw,
                               at.win_cache, &at);
             at.turns_now = NULL;
@@ -1066,9 +1091,13 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         if (ew < 255) /* at 255 (the default) nothing changes */
             brki_mask_explain(mk, best_region, at.best_len, &at.best_pose,
                               ew, ref_weight);
-        brki_mask_explain(mk, best_region, at.best_len, &at.best_pose,
-                          ew < WINDOW_WEIGHT ? ew : WINDOW_WEIGHT,
-                          win_weight);
+        /* regions are disjoint (each leaves T), so xcells holds them */
+        memcpy(xcells + nx, best_region, at.best_len * sizeof *xcells);
+        xr[nxr].off = nx;
+        xr[nxr].len = at.best_len;
+        xr[nxr].pose = at.best_pose;
+        nx += at.best_len;
+        nxr++;
         rd.accepted = 1.0;
         rd.time = brki_now() - t0;
         brki_log(ctx, BRK_LOG_INFO,
@@ -1129,6 +1158,8 @@ done:
     brki_free(&ctx->alloc, sd.taken);
     brki_free(&ctx->alloc, ref_weight);
     brki_free(&ctx->alloc, win_weight);
+    brki_free(&ctx->alloc, xcells);
+    brki_free(&ctx->alloc, xr);
     brki_free(&ctx->alloc, region);
     brki_free(&ctx->alloc, best_region);
     brki_free(&ctx->alloc, cells);
