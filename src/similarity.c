@@ -56,11 +56,12 @@ static void wdt_l1(float *c, size_t w, size_t h, float cap)
  * (nw distinct nonzero ones, seen[w] set for each) into cost: one exact L1
  * transform (brki_dt_l1) per distinct weight when there are few, combined
  * as min(d + pen(w)); the seeded two-pass transform else. A single weight
- * is transformed in cost's own memory; two or three need dt and scratch
- * (n elements each). */
-static void ref_cost(const brki_sim *s, const uint8_t *wv, size_t nw,
-                     const unsigned char *seen, float *cost,
-                     uint8_t *scratch, uint32_t *dt)
+ * is transformed in cost's own memory and left there as integer
+ * distances d, to be taken as min(dist_max, d + *pen_out): then 1 is
+ * returned; two or three need dt and scratch (n elements each). */
+static int ref_cost(const brki_sim *s, const uint8_t *wv, size_t nw,
+                    const unsigned char *seen, float *cost,
+                    uint8_t *scratch, uint32_t *dt, float *pen_out)
 {
     size_t n = s->rw * s->rh, i;
     float dm = (float)s->dist_max;
@@ -70,25 +71,19 @@ static void ref_cost(const brki_sim *s, const uint8_t *wv, size_t nw,
             cost[i] = wv[i] ? (float)((1.0 - wv[i] / 255.0) * s->dist_max)
                             : dm;
         wdt_l1(cost, s->rw, s->rh, dm);
-        return;
+        return 0;
     }
     if (nw == 1) {
         float pen = 0.0f;
         for (w = 255; w > 0; w--)
             if (seen[w])
                 pen = (float)((1.0 - w / 255.0) * s->dist_max);
-        /* the distances as integers in cost's memory, then each in place
-         * as min(dist_max, d + pen) */
+        /* the distances as integers in cost's memory: the caller takes
+         * each as min(dist_max, d + pen) as it passes */
         brki_dt_l1(wv, s->rw, s->rh, (uint32_t)s->dist_max,
                    (uint32_t *)(void *)cost);
-        for (i = 0; i < n; i++) {
-            uint32_t d;
-            float c;
-            memcpy(&d, &cost[i], sizeof d);
-            c = (float)d + pen;
-            cost[i] = c < dm ? c : dm;
-        }
-        return;
+        *pen_out = pen;
+        return 1;
     }
     for (i = 0; i < n; i++)
         cost[i] = dm;
@@ -106,6 +101,7 @@ static void ref_cost(const brki_sim *s, const uint8_t *wv, size_t nw,
                 cost[i] = c;
         }
     }
+    return 0;
 }
 
 void brki_sim_free(brki_sim *s)
@@ -330,7 +326,9 @@ static brk_status ref_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
     unsigned char seen[256];
     double share[256];
     brk_status st = BRK_OK;
-    int l, full, w;
+    int l, full, w, ints;
+    float pen = 0.0f, dm = (float)s->dist_max;
+    size_t *fill = NULL;
     int reuse = s->rc && s->rw == ref->width && s->rh == ref->height;
 
     if (!reuse && s->rc) /* another size: start afresh */
@@ -428,31 +426,10 @@ static brk_status ref_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
         /* the cells' flags are in bf; the transforms' scratch is the
          * packed cells' memory, filled only afterwards */
         uint8_t *scratch = (uint8_t *)(void *)s->rc;
-        ref_cost(s, wv, nw, seen, cost, scratch, dt);
+        ints = ref_cost(s, wv, nw, seen, cost, scratch, dt, &pen);
     }
     if (!full) /* inliers: within 1 cell of any cell of nonzero weight */
         brki_dt_l1(wv, s->rw, s->rh, 2u, dt);
-    for (i = 0; i < n; i++) {
-        uint8_t fl = bf[i], wt = wv[i];
-        float c = cost[i];
-        double agree = share[wt];
-        if (!full ? dt[i] <= 1u : c <= 1.0f)
-            fl |= BRKI_SIM_INLIER;
-        s->rc[i].cost = c;
-        s->rc[i].w = wt;
-        s->rc[i].fl = fl;
-        s->rc[i].pad[0] = s->rc[i].pad[1] = 0;
-        bf[i] = fl; /* the flags again, for the coarse levels */
-        if (fl & BRKI_SIM_KNOWN) {
-            known++;
-            kin += (fl & BRKI_SIM_INLIER) != 0;
-        }
-        if (!wt && (fl & BRKI_SIM_FREE))
-            agree = -1.0;
-        s->lv[0].v[i] = (float)(-c + s->c_lock * agree);
-    }
-    s->chance_inlier = known ? (double)kin / (double)known : 0.0;
-
     /* reference cells bucketed for the reference-to-map half */
     if (!reuse || s->nref_cap < s->nref) {
         brki_free(a, s->refx);
@@ -463,33 +440,53 @@ static brk_status ref_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
         s->refw = brki_alloc_n(a, s->nref, sizeof *s->refw);
         s->nref_cap = s->nref;
     }
-    if (!s->refx || !s->refy || !s->refw) {
-        s->nref_cap = 0;
+    fill = brki_alloc_n(a, s->bw * s->bh + 1, sizeof *fill);
+    if (!s->refx || !s->refy || !s->refw || !fill) {
+        s->nref_cap = s->refx && s->refy && s->refw ? s->nref_cap : 0;
+        brki_free(a, fill);
         st = brki_error(ctx, BRK_E_NO_MEMORY,
                         "brk_register_arw: out of memory (reference cells)");
         goto done;
     }
-    {
-        size_t *fill = brki_alloc_n(a, s->bw * s->bh + 1, sizeof *fill);
-        if (!fill) {
-            st = brki_error(ctx, BRK_E_NO_MEMORY,
-                            "brk_register_arw: out of memory");
-            goto done;
+    memcpy(fill, s->bstart, (s->bw * s->bh + 1) * sizeof *fill);
+    /* one pass: each cell's cost, flags and value, and the bucket of each
+     * cell of nonzero weight */
+    for (y = 0, i = 0; y < s->rh; y++) {
+        size_t *frow = fill + (y / BRKI_SIM_BUCKET) * s->bw;
+        for (x = 0; x < s->rw; x++, i++) {
+            uint8_t fl = bf[i], wt = wv[i];
+            float c = cost[i];
+            double agree = share[wt];
+            if (ints) {
+                uint32_t d;
+                memcpy(&d, &cost[i], sizeof d);
+                c = (float)d + pen;
+                c = c < dm ? c : dm;
+            }
+            if (!full ? dt[i] <= 1u : c <= 1.0f)
+                fl |= BRKI_SIM_INLIER;
+            s->rc[i].cost = c;
+            s->rc[i].w = wt;
+            s->rc[i].fl = fl;
+            s->rc[i].pad[0] = s->rc[i].pad[1] = 0;
+            bf[i] = fl; /* the flags again, for the coarse levels */
+            if (fl & BRKI_SIM_KNOWN) {
+                known++;
+                kin += (fl & BRKI_SIM_INLIER) != 0;
+            }
+            if (!wt && (fl & BRKI_SIM_FREE))
+                agree = -1.0;
+            s->lv[0].v[i] = (float)(-c + s->c_lock * agree);
+            if (wt) {
+                size_t k = frow[x / BRKI_SIM_BUCKET]++;
+                s->refx[k] = (int32_t)x;
+                s->refy[k] = (int32_t)y;
+                s->refw[k] = s->agr[wt];
+            }
         }
-        memcpy(fill, s->bstart, (s->bw * s->bh + 1) * sizeof *fill);
-        for (y = 0; y < s->rh; y++) {
-            const uint8_t *wrow = wv + y * s->rw;
-            size_t *frow = fill + (y / BRKI_SIM_BUCKET) * s->bw;
-            for (x = 0; x < s->rw; x++)
-                if (wrow[x]) {
-                    size_t k = frow[x / BRKI_SIM_BUCKET]++;
-                    s->refx[k] = (int32_t)x;
-                    s->refy[k] = (int32_t)y;
-                    s->refw[k] = s->agr[wrow[x]];
-                }
-        }
-        brki_free(a, fill);
     }
+    brki_free(a, fill);
+    s->chance_inlier = known ? (double)kin / (double)known : 0.0;
 
     /* ---- coarse levels: weights and flags halved level by level ---- */
     s->lv[0].f = 1;
