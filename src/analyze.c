@@ -649,7 +649,7 @@ static size_t next_occupied(const uint32_t *occ, size_t n_occ, size_t j,
 #define TURN_KEEP 0.9  /* turns tried: laying this share of the best's */
 #endif                 /* cells onto R's directions                    */
 #ifndef TURN_MARGIN
-#define TURN_MARGIN 3  /* and this many degrees either side of those   */
+#define TURN_MARGIN 6  /* and this many degrees either side of those   */
 #endif
 
 size_t brki_window_one_turn(const brki_masker *mk, const uint8_t *sig,

@@ -158,7 +158,7 @@ int brki_window_turns(const size_t *rhist, uint8_t *sig);
  * overlap on the map their walls run in different directions, so the
  * window then holds mostly one partition. All are kept when fewer than
  * min_cells would be. turns, when not NULL, gets 180 flags for the
- * registration (brki_map_part): the turns within TURN_MARGIN (3) degrees
+ * registration (brki_map_part): the turns within TURN_MARGIN (6) degrees
  * of one that lays at least TURN_KEEP (0.9) times as many cells onto sig
  * as the best, for a window of TURN_MIN_CELLS (4000) cells or more that
  * was filtered; every turn else. */

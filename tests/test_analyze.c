@@ -520,13 +520,16 @@ static void window_turns_registered(brk_ctx *ctx, const brk_grid *r,
     assert_true(kept < n);
     for (k = 0; k < 180; k++) {
         on += tu[k];
+        /* those laying 0.9 of the best's cells (here within 8 degrees),
+         * and 6 degrees either side */
         if (tu[k])
-            assert_true(turn_gap((double)k, t_true) <= 12.0 ||
-                        turn_gap((double)k, t_true + 90.0) <= 12.0);
+            assert_true(turn_gap((double)k, t_true) <= 16.0 ||
+                        turn_gap((double)k, t_true + 90.0) <= 16.0);
         other[k] = turn_gap((double)k, 0.0) <= 3.0 ||
                    turn_gap((double)k, 90.0) <= 3.0;
     }
     assert_true(on >= 7 && on <= 60);
+    assert_false(tu[0] || tu[90]); /* the other piece's */
     assert_true(tu[((long)floor(t_true + 0.5) % 180 + 180) % 180]);
     part.mask = NULL;
     part.cells = cells;
