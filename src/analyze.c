@@ -180,8 +180,6 @@ typedef struct attempt {
     pending seen[2 * MAX_PENDING]; /* this round's proposals */
     size_t nseen;
     size_t registrations; /* of T as a whole, this round (0 or 1) */
-    const uint8_t *turns_now; /* the turns the next registration tries
-                                 (brki_map_part), NULL: all */
 } attempt;
 
 /* Notes a proposal of this round (the largest ones are kept). */
@@ -235,13 +233,15 @@ static int better(size_t len, int rejected, const attempt *at)
     return len > at->best_len;
 }
 
-/* Registers the map cells of `mask` against R and grows, over all of T, the
- * region of each ranked hypothesis; keeps the largest. */
+/* Registers the ncells map cells of at->cells against R (over the turns
+ * of brki_map_part, NULL: all) and grows, over all of T, the region of
+ * each ranked hypothesis; keeps the largest. */
 static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
                                const brk_grid *reference,
                                const uint8_t *ref_weight,
                                const brk_grid *map, size_t ncells,
-                               brki_sim_cache *cache, attempt *at)
+                               const uint8_t *turns, brki_sim_cache *cache,
+                               attempt *at)
 {
     brk_registration *reg = NULL;
     double t0 = brki_now();
@@ -253,7 +253,7 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
     part.mask = NULL;
     part.cells = at->cells;
     part.ncells = ncells;
-    part.turns = at->turns_now;
+    part.turns = turns;
     st = brki_register_arw_cached(ctx, reference, ref_weight, map, &part,
                                   NULL, cache, &reg);
     *at->reg_time += brki_now() - t0;
@@ -435,7 +435,8 @@ static void box3(const uint32_t *in, size_t w, size_t h, uint32_t *out)
         for (dy = y ? y - 1 : 0; dy <= y + 1 && dy < h; dy++) {
             const uint32_t *r = in + dy * w;
             for (x = 0; x < w; x++)
-                o[x] += r[x] + (x ? r[x - 1] : 0) + (x + 1 < w ? r[x + 1] : 0);
+                o[x] += r[x] + (x ? r[x - 1] : 0) +
+                        (x + 1 < w ? r[x + 1] : 0);
         }
     }
 }
@@ -446,7 +447,8 @@ static void box3(const uint32_t *in, size_t w, size_t h, uint32_t *out)
 static size_t ring_sum(const seeder *sd, long bx, long by, long r)
 {
     long x, y, x0 = bx - r, x1 = bx + r, y0 = by - r, y1 = by + r;
-    long cx0 = x0 < 0 ? 0 : x0, cx1 = x1 >= (long)sd->bw ? (long)sd->bw - 1 : x1;
+    long cx0 = x0 < 0 ? 0 : x0;
+    long cx1 = x1 >= (long)sd->bw ? (long)sd->bw - 1 : x1;
     size_t sum = 0;
     for (y = y0 < 0 ? 0 : y0; y <= y1 && y < (long)sd->bh; y++) {
         const uint32_t *row = sd->count + (size_t)y * sd->bw;
@@ -502,7 +504,7 @@ static brk_status try_whole_t(brk_ctx *ctx, brki_masker *mk,
     at->registrations++;
     return try_register(ctx, mk, reference, ref_weight, map,
                         list_t(occ, brki_masker_in_t(mk), n_occ, at->cells),
-                        at->cache, at);
+                        NULL, at->cache, at);
 }
 
 /* The next window of T: around the unused block with the most cells of T
@@ -630,13 +632,16 @@ int brki_window_turns(const size_t *rhist, uint8_t *sig)
     return on;
 }
 
-/* The first index from j on whose occupied cell is not below cell. */
-static size_t next_occupied(const uint32_t *occ, size_t n_occ, size_t j,
-                            uint32_t cell)
+/* The wall direction of map cell `cell` (255: none, or not occupied) from
+ * the masker's occupied cells occ and their directions odir, looked for
+ * from *j on and left there: cells asked in ascending order take one walk
+ * over occ in all. */
+static unsigned walk_direction(const uint32_t *occ, const uint8_t *odir,
+                               size_t n_occ, size_t *j, uint32_t cell)
 {
-    while (j < n_occ && occ[j] < cell)
-        j++;
-    return j;
+    while (*j < n_occ && occ[*j] < cell)
+        (*j)++;
+    return *j < n_occ && occ[*j] == cell ? odir[*j] : 255u;
 }
 
 #ifndef TURN_FILTER
@@ -660,17 +665,12 @@ size_t brki_window_one_turn(const brki_masker *mk, const uint8_t *sig,
     const uint32_t *occ;
     const uint8_t *odir = brki_masker_directions(mk);
     int d, t, turn = 0;
-    /* the direction of each cell: cells and the masker's occupied cells
-     * are both ascending, so one walk finds them all */
-#define CELL_DIR(k)                                                        \
-    (j = next_occupied(occ, n_occ, j, cells[k]),                           \
-     j < n_occ && occ[j] == cells[k] ? odir[j] : 255u)
     n_occ = brki_masker_occupied(mk, &occ);
     if (turns)
         memset(turns, 1, 180);
     memset(hist, 0, sizeof hist);
     for (k = 0, j = 0; k < n; k++) {
-        unsigned dir = CELL_DIR(k);
+        unsigned dir = walk_direction(occ, odir, n_occ, &j, cells[k]);
         if (dir < 180)
             hist[dir]++;
         else
@@ -700,12 +700,33 @@ size_t brki_window_one_turn(const brki_masker *mk, const uint8_t *sig,
                     turns[(t + d + 180) % 180] = 1;
     }
     for (k = 0, j = 0; k < n; k++) {
-        unsigned dir = CELL_DIR(k);
+        unsigned dir = walk_direction(occ, odir, n_occ, &j, cells[k]);
         if (dir >= 180 || sig[(dir + (unsigned)turn) % 180])
             cells[m++] = cells[k];
     }
-#undef CELL_DIR
     return m;
+}
+
+/* Registers a window of n cells of T (at->cells, next_window()): when R's
+ * walls run in few directions (nsig of them in sig), only its cells of one
+ * turn of them, and over that turn alone (brki_window_one_turn); counts
+ * it. */
+static brk_status try_window(brk_ctx *ctx, brki_masker *mk,
+                             const uint8_t *sig, int nsig,
+                             const brk_grid *reference,
+                             const uint8_t *weight, const brk_grid *map,
+                             size_t n, brki_sim_cache *cache, attempt *at)
+{
+    uint8_t turns[180];
+    brk_status st;
+    if (nsig)
+        n = brki_window_one_turn(mk, sig, at->cells, n, at->min_cells,
+                                 turns);
+    st = try_register(ctx, mk, reference, weight, map, n,
+                      nsig ? turns : NULL, cache, at);
+    if (st == BRK_OK)
+        at->windows++;
+    return st;
 }
 
 /* The share of the occupied cells labelled `label` (olab: the label of
@@ -817,7 +838,6 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     const uint64_t **near = NULL;
     uint16_t *olab = NULL;
     uint8_t sig[180]; /* R's wall directions (brki_window_turns) */
-    uint8_t win_turns[180]; /* a window's turns (brki_window_one_turn) */
     int turns;        /* how many; 0: windows keep all their cells */
     const uint32_t *occ;
     size_t n_occ, n_ref, remaining, min_cells, k, nw;
@@ -994,16 +1014,10 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
             if (!next_window(ctx, &sd, mk, w == 0, remaining, min_cells,
                              cells, &nw))
                 break;
-            if (turns)
-                nw = brki_window_one_turn(mk, sig, cells, nw, min_cells,
-                                          win_turns);
-            at.turns_now = turns ? win_turns : NULL;
-            st = try_register(ctx, mk, reference, ref_weight, map, nw,
-                              at.cache, &at);
-            at.turns_now = NULL;
+            st = try_window(ctx, mk, sig, turns, reference, ref_weight,
+                            map, nw, at.cache, &at);
             if (st != BRK_OK)
                 goto done;
-            at.windows++;
         }
         /* Still nothing but rejected registrations: once more the densest
          * window with the explained reference cells weighted down, which
@@ -1015,10 +1029,6 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         if (!kept && at.best_rejected && at.windows > 0 &&
             at.best_len >= min_cells && ew > WINDOW_WEIGHT &&
             next_window(ctx, &sd, mk, 1, remaining, min_cells, cells, &nw)) {
-            if (turns)
-                nw = brki_window_one_turn(mk, sig, cells, nw, min_cells,
-                                          win_turns);
-            at.turns_now = turns ? win_turns : NULL;
             brki_log(ctx, BRK_LOG_DEBUG,
                      "  once more against the reference with the explained "
                      "cells weighted down");
@@ -1029,12 +1039,10 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
                                   win_weight);
             nxr = 0;
             nx = 0;
-            st = try_register(ctx, mk, reference, win_weight, map, nw,
-                              at.win_cache, &at);
-            at.turns_now = NULL;
+            st = try_window(ctx, mk, sig, turns, reference, win_weight,
+                            map, nw, at.win_cache, &at);
             if (st != BRK_OK)
                 goto done;
-            at.windows++;
         }
         /* Nothing worth a partition in the windows tried: T as a whole
          * once more before the analysis ends there (what is left may be a

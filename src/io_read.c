@@ -157,17 +157,14 @@ void brki_classify_row(const brki_classify *c, const uint8_t *row,
                 stats->lut[v] = classify_value(c, (double)v, max);
             stats->lut_ready = 1;
         }
+        for (x = 0; x < width; x++)
+            out[x] = stats->lut[row[x]];
         /* grey 205 is counted only where brki_classify_warn() would tell
          * of it: when it reads as FREE */
         if (maxval == 255 && stats->lut[205] == BRK_CELL_FREE) {
-            for (x = 0; x < width; x++) {
-                out[x] = stats->lut[row[x]];
-                n205 += row[x] == 205;
-            }
-            stats->grey205 += n205;
-        } else {
             for (x = 0; x < width; x++)
-                out[x] = stats->lut[row[x]];
+                n205 += row[x] == 205;
+            stats->grey205 += n205;
         }
         return;
     }
