@@ -234,14 +234,15 @@ static int better(size_t len, int rejected, const attempt *at)
 }
 
 /* Registers the ncells map cells of at->cells against R (over the turns
- * of brki_map_part, NULL: all) and grows, over all of T, the region of
- * each ranked hypothesis; keeps the largest. */
+ * of brki_map_part, NULL: all; a window of T when piece is set) and grows,
+ * over all of T, the region of each ranked hypothesis; keeps the
+ * largest. */
 static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
                                const brk_grid *reference,
                                const uint8_t *ref_weight,
                                const brk_grid *map, size_t ncells,
-                               const uint8_t *turns, brki_sim_cache *cache,
-                               attempt *at)
+                               const uint8_t *turns, int piece,
+                               brki_sim_cache *cache, attempt *at)
 {
     brk_registration *reg = NULL;
     double t0 = brki_now();
@@ -254,6 +255,7 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
     part.cells = at->cells;
     part.ncells = ncells;
     part.turns = turns;
+    part.piece = piece;
     st = brki_register_arw_cached(ctx, reference, ref_weight, map, &part,
                                   NULL, cache, &reg);
     *at->reg_time += brki_now() - t0;
@@ -504,7 +506,7 @@ static brk_status try_whole_t(brk_ctx *ctx, brki_masker *mk,
     at->registrations++;
     return try_register(ctx, mk, reference, ref_weight, map,
                         list_t(occ, brki_masker_in_t(mk), n_occ, at->cells),
-                        NULL, at->cache, at);
+                        NULL, 0, at->cache, at);
 }
 
 /* The next window of T: around the unused block with the most cells of T
@@ -723,7 +725,7 @@ static brk_status try_window(brk_ctx *ctx, brki_masker *mk,
         n = brki_window_one_turn(mk, sig, at->cells, n, at->min_cells,
                                  turns);
     st = try_register(ctx, mk, reference, weight, map, n,
-                      nsig ? turns : NULL, cache, at);
+                      nsig ? turns : NULL, 1, cache, at);
     if (st == BRK_OK)
         at->windows++;
     return st;

@@ -948,7 +948,7 @@ static void polish(search *S, hyp *x, double su)
 /* ---- entry points ----------------------------------------------------- */
 
 static int choose_level(const brki_sim *s, int levels_param, int have,
-                        int *lowered)
+                        int piece, int *lowered)
 {
     double diag = sqrt((s->bx1 - s->bx0) * (s->bx1 - s->bx0) +
                        (s->by1 - s->by0) * (s->by1 - s->by0)) + 1.0;
@@ -969,7 +969,7 @@ static int choose_level(const brki_sim *s, int levels_param, int have,
     if (levels_param <= 0) {
         double rdiag = sqrt((double)s->rw * (double)s->rw +
                             (double)s->rh * (double)s->rh);
-        while (g > 1 && diag < DENSE_PART * rdiag &&
+        while (g > 1 && (piece || diag < DENSE_PART * rdiag) &&
                s->lv[g].wall_share > DENSE_SHARE) {
             g--;
             (*lowered)++;
@@ -1028,6 +1028,7 @@ brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
     part.cells = NULL;
     part.ncells = 0;
     part.turns = NULL;
+    part.piece = 0;
     return brki_register_arw_cached(ctx, reference, ref_weight, map, &part,
                                     initial, NULL, out);
 }
@@ -1099,7 +1100,11 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
     S.max_evals = brki_param(ctx, BRKI_P_MAX_EVALUATIONS);
     brki_rng_seed(&S.rng, ctx->seed, BRKI_RNG_STREAM);
     g = choose_level(&sim, (int)brki_param(ctx, BRKI_P_LEVELS),
-                     sim.nlevels, &lowered);
+                     sim.nlevels, part->piece, &lowered);
+    brki_log(ctx, BRK_LOG_DEBUG,
+             "register: %zu cells, global level %d (blocks of %d cells)%s",
+             sim.n0, g, 1 << g,
+             lowered ? ", taken finer for a dense reference" : "");
     K = (size_t)brki_param(ctx, BRKI_P_HYPOTHESES);
     nwalks = (int)brki_param(ctx, BRKI_P_ARW_RESTARTS);
     /* small maps (a part of a map, through map_mask) are cheap and

@@ -717,6 +717,7 @@ brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
     part.cells = NULL;
     part.ncells = 0;
     part.turns = NULL;
+    part.piece = 0;
     return brki_sim_init_cached(ctx, s, NULL, ref, ref_weight, map, &part,
                                 levels);
 }

@@ -145,6 +145,11 @@ typedef struct brki_map_part {
      * stage tries, where the cells' wall directions tell the turn up to
      * the symmetry of the reference's (brk_analyze's windows) */
     const uint8_t *turns;
+    /* nonzero: the cells are a piece picked out of a larger map
+     * (brk_analyze's windows), which takes the dense reference's finer
+     * global level whatever its extent: a few cells far out (what earlier
+     * rounds left behind) must not decide the level */
+    int piece;
 } brki_map_part;
 
 /* Prepares everything; levels is the number of levels wanted (>= 1), the

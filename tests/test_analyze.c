@@ -535,6 +535,7 @@ static void window_turns_registered(brk_ctx *ctx, const brk_grid *r,
     part.cells = cells;
     part.ncells = kept;
     part.turns = tu;
+    part.piece = 1;
     st = brki_register_arw_cached(ctx, r, NULL, b->map, &part, NULL, NULL,
                                   &reg);
     assert_true(st == BRK_OK || st == BRK_E_REJECTED);

@@ -469,6 +469,7 @@ static void test_register_arw_cells_and_cache_same_bits(void **state)
         part.cells = k == 3 ? NULL : cells[j]; /* once the mask alone */
         part.ncells = n[j];
         part.turns = NULL;
+        part.piece = 0;
         reg = NULL;
         brk_ctx_seed(ctx, 77);
         assert_status_ok(ctx, brki_register_arw_cached(ctx, ref, NULL, map,
@@ -643,6 +644,99 @@ static void test_register_arw_dense_windows(void **state)
         brk_registration_free(reg);
     }
     free(mask);
+    brk_grid_free(map);
+    brk_grid_free(ref);
+}
+
+/* The global level a registration logs ("global level %d"), -1 if none. */
+static void level_log(void *ud, brk_log_level level, const char *msg)
+{
+    const char *p = strstr(msg, "global level ");
+    (void)level;
+    if (p)
+        *(int *)ud = atoi(p + strlen("global level "));
+}
+
+/* One window of the dense building as brk_analyze registers it (listed
+ * cells, brki_map_part.piece set), with or without a few cells about the
+ * occupied cell farthest from it; returns the global level logged and sets
+ * *st and *p. */
+static int register_window(brk_ctx *ctx, const brk_grid *ref,
+                           const brk_grid *map, uint32_t *cells, int far,
+                           brk_status *st, brk_pose2 *p)
+{
+    size_t n = 0, nfar = 0, x, y, fx = 0, fy = 0;
+    double fd = 0.0;
+    brki_map_part part;
+    brk_registration *reg = NULL;
+    int level = -1;
+    for (y = 0; y < 1900; y++)
+        for (x = 0; x < 1900; x++)
+            if (brk_grid_get(map, x, y) == BRK_CELL_OCCUPIED &&
+                hypot((double)x - 1272.0, (double)y - 430.0) > fd) {
+                fd = hypot((double)x - 1272.0, (double)y - 430.0);
+                fx = x;
+                fy = y;
+            }
+    for (y = 0; y < 1900; y++)
+        for (x = 0; x < 1900; x++) {
+            int in = x >= 892 && x < 1652 && y >= 50 && y < 810;
+            int out = far && x + 30 >= fx && x <= fx + 30 && y + 30 >= fy &&
+                      y <= fy + 30;
+            if ((in || out) &&
+                brk_grid_get(map, x, y) == BRK_CELL_OCCUPIED) {
+                cells[n++] = (uint32_t)(y * 1900 + x);
+                nfar += (size_t)out;
+            }
+        }
+    /* the premise: a few cells far out, most in the window */
+    if (far)
+        assert_true(nfar >= 5 && nfar * 50 < n);
+    part.mask = NULL;
+    part.cells = cells;
+    part.ncells = n;
+    part.turns = NULL;
+    part.piece = 1;
+    brk_ctx_seed(ctx, 3);
+    brk_ctx_set_log(ctx, level_log, &level);
+    *st = brki_register_arw_cached(ctx, ref, NULL, map, &part, NULL, NULL,
+                                   &reg);
+    brk_ctx_set_log(ctx, NULL, NULL);
+    assert_non_null(reg);
+    brk_registration_pose(reg, p);
+    brk_registration_free(reg);
+    return level;
+}
+
+/* A window of brk_analyze with a few cells far out, which stretch its
+ * bounding box past the dense rule's bound (0.65 of the reference's
+ * diagonal), takes the same finer global level as without them, and
+ * registers. */
+static void test_register_arw_piece_far_cells(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *ref = dense_building(ctx, 1600, 1600, 5u);
+    brk_pose2 truth, p;
+    brk_grid *map = make_map(ctx, ref, 0.7, 40.0, -30.0, 1900, 1900, &truth);
+    uint32_t *cells = malloc(1900 * 1900 / 4 * sizeof *cells);
+    brk_status st;
+    int near_level, far_level;
+    double ax, ay, bx, by;
+    assert_non_null(cells);
+    near_level = register_window(ctx, ref, map, cells, 0, &st, &p);
+    far_level = register_window(ctx, ref, map, cells, 1, &st, &p);
+    assert_true(near_level >= 1);
+    assert_int_equal(far_level, near_level);
+    ax = cos(p.theta) * 1272 - sin(p.theta) * 430 + p.tx;
+    ay = sin(p.theta) * 1272 + cos(p.theta) * 430 + p.ty;
+    bx = cos(truth.theta) * 1272 - sin(truth.theta) * 430 + truth.tx;
+    by = sin(truth.theta) * 1272 + cos(truth.theta) * 430 + truth.ty;
+    if (st != BRK_OK || angle_error_deg(p.theta, truth.theta) > 0.5 ||
+        hypot(ax - bx, ay - by) > 3.0)
+        fail_msg("status %d, %.2f deg against %.2f deg; the window's "
+                 "centre %.1f cells off", (int)st, p.theta * 180.0 / PI,
+                 truth.theta * 180.0 / PI, hypot(ax - bx, ay - by));
+    free(cells);
     brk_grid_free(map);
     brk_grid_free(ref);
 }
@@ -909,6 +1003,7 @@ int main(void)
         cmocka_unit_test(test_register_arw_cells_and_cache_same_bits),
         cmocka_unit_test(test_register_arw_small_part),
         cmocka_unit_test(test_register_arw_dense_windows),
+        cmocka_unit_test(test_register_arw_piece_far_cells),
         cmocka_unit_test(test_register_arw_ref_weight),
         cmocka_unit_test(test_register_arw_resolution_mismatch),
         cmocka_unit_test(test_register_arw_initial_guess_limits),
