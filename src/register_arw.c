@@ -103,6 +103,10 @@ typedef struct search {
     double same_th, same_u;
     double none; /* score of a pose that puts every map block off R */
     const uint8_t *turns; /* brki_map_part's: the rotations tried first */
+    /* angle_range and shift_range about the guess: every stage stays
+     * inside (in_range); ar >= PI and sr <= 0 leave it open */
+    double ar, sr;
+    hyp guess;
     /* the last full evaluations, by pose: the best hypothesis is scored
      * once more for its parts at the end */
     hyp memo_h[MEMO];
@@ -125,6 +129,30 @@ static void from_pose(const brki_sim *s, const brk_pose2 *p, hyp *h)
     h->polished = 0;
     h->ux = c * s->cx - sn * s->cy + p->tx;
     h->uy = sn * s->cx + c * s->cy + p->ty;
+}
+
+/* h moved to the nearest pose within angle_range and shift_range of the
+ * guess, where every stage of the search stays: the global stage's
+ * lattice may reach a block beyond, the walks and the polish anywhere. */
+static void clamp_range(const search *S, hyp *h)
+{
+    if (S->ar < PI) {
+        double d = wrap(h->th - S->guess.th);
+        if (d > S->ar)
+            h->th = S->guess.th + S->ar;
+        else if (d < -S->ar)
+            h->th = S->guess.th - S->ar;
+    }
+    if (S->sr > 0.0) {
+        if (h->ux > S->guess.ux + S->sr)
+            h->ux = S->guess.ux + S->sr;
+        else if (h->ux < S->guess.ux - S->sr)
+            h->ux = S->guess.ux - S->sr;
+        if (h->uy > S->guess.uy + S->sr)
+            h->uy = S->guess.uy + S->sr;
+        else if (h->uy < S->guess.uy - S->sr)
+            h->uy = S->guess.uy - S->sr;
+    }
 }
 
 static double eval_level(search *S, int l, const hyp *h)
@@ -796,6 +824,7 @@ static void arw_level(search *S, walk *W, int l, hyp *x, long iters)
     size_t k;
     base[0] = f / s->radius;
     base[1] = base[2] = f;
+    clamp_range(S, x);
     x->score = eval_level(S, l, x);
     for (it = 0; it < iters && S->evals < S->max_evals; it++) {
         double z[3], d[3];
@@ -836,6 +865,7 @@ static void arw_level(search *S, walk *W, int l, hyp *x, long iters)
         y.th = x->th + d[0];
         y.ux = x->ux + d[1];
         y.uy = x->uy + d[2];
+        clamp_range(S, &y);
         y.score = eval_level(S, l, &y);
         if (y.score >= x->score) {
             double *slot = W->steps + 3 * W->head;
@@ -886,6 +916,7 @@ static void compass(search *S, hyp *x, double su, double su_min,
 {
     double sth = su / S->s->radius;
     int last = -1; /* the move just taken at this step, -1 if none */
+    clamp_range(S, x);
     x->score = f(S, x);
     while (su >= su_min && S->evals < S->max_evals) {
         hyp best = *x;
@@ -906,6 +937,7 @@ static void compass(search *S, hyp *x, double su, double su_min,
                 y.ux += sg * su;
             else
                 y.uy += sg * su;
+            clamp_range(S, &y);
             y.score = f(S, &y);
             if (y.score > best.score) {
                 best = y;
@@ -1140,6 +1172,9 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
             p0 = *initial;
         from_pose(&sim, &p0, &guess);
     }
+    S.ar = ar >= 180.0 ? PI : ar * DEG;
+    S.sr = sr;
+    S.guess = guess;
     S.same_th = 6.0 * DEG;
     S.same_u = 2.0 * sim.lv[g].f + 2.0;
     st = global_stage(&S, g, &guess, ar, sr, lowered ? DENSE_ROT : 1.0);

@@ -840,6 +840,49 @@ static void test_register_arw_initial_guess_limits(void **state)
     brk_grid_free(ref);
 }
 
+/* With angle_range and shift_range the result stays that close to the
+ * guess, also when the true pose lies outside: every stage of the search
+ * keeps to the range, not only the global one. */
+static void test_register_arw_initial_range_holds(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *ref = building(ctx, 200, 150, 17u);
+    brk_pose2 truth, p, guess;
+    brk_grid *map = make_map(ctx, ref, 0.9, 4.0, -4.0, 250, 250, &truth);
+    brk_registration *reg = NULL;
+    double cx = 0.0, cy = 0.0, n = 0.0, gx, gy, rx, ry;
+    size_t x, y;
+    brk_status st;
+    for (y = 0; y < map->height; y++)
+        for (x = 0; x < map->width; x++)
+            if (brk_grid_get(map, x, y) == BRK_CELL_OCCUPIED) {
+                cx += (double)x;
+                cy += (double)y;
+                n += 1.0;
+            }
+    cx /= n;
+    cy /= n;
+    guess = truth;
+    guess.theta += 30.0 * PI / 180;
+    guess.tx += 40;
+    assert_status_ok(ctx, brk_param_set(ctx, BRK_PARAM_ANGLE_RANGE, 4));
+    assert_status_ok(ctx, brk_param_set(ctx, BRK_PARAM_SHIFT_RANGE, 10));
+    st = brk_register_arw(ctx, ref, map, &guess, &reg);
+    assert_true(st == BRK_OK || st == BRK_E_REJECTED);
+    brk_registration_pose(reg, &p);
+    assert_true(angle_error_deg(p.theta, guess.theta) <= 4.0 + 1e-9);
+    /* the image of the map's centroid, where shift_range applies */
+    gx = cos(guess.theta) * cx - sin(guess.theta) * cy + guess.tx;
+    gy = sin(guess.theta) * cx + cos(guess.theta) * cy + guess.ty;
+    rx = cos(p.theta) * cx - sin(p.theta) * cy + p.tx;
+    ry = sin(p.theta) * cx + cos(p.theta) * cy + p.ty;
+    assert_true(fabs(rx - gx) <= 10.5 && fabs(ry - gy) <= 10.5);
+    brk_registration_free(reg);
+    brk_param_reset(ctx);
+    brk_grid_free(map);
+    brk_grid_free(ref);
+}
+
 static void test_register_arw_result_object(void **state)
 {
     brk_ctx *ctx = *state;
@@ -1007,6 +1050,7 @@ int main(void)
         cmocka_unit_test(test_register_arw_ref_weight),
         cmocka_unit_test(test_register_arw_resolution_mismatch),
         cmocka_unit_test(test_register_arw_initial_guess_limits),
+        cmocka_unit_test(test_register_arw_initial_range_holds),
         cmocka_unit_test(test_register_arw_result_object),
         cmocka_unit_test(test_register_arw_bad_arguments),
         cmocka_unit_test(test_register_arw_out_of_memory),

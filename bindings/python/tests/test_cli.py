@@ -73,10 +73,13 @@ def test_cli_register_json_bytes(brk_tool, map_pair):
     py = libbrk.register(ref, m, seed=3)
     assert cli.decode() == py.to_json()
     # with parameters and an initial guess (degrees on the command line)
+    # 6 degrees off the pose found, inside the range searched
+    guess = py.pose.theta_deg + 6.0
     cli = run(brk_tool, "register", "-s", 5, "-P", "dist_max=6", "-P",
-              "angle_range=10", "--initial", "20,3,-2", "--json", "-", ref, m)
+              "angle_range=10", "--initial", "%.17g,3,-2" % guess, "--json",
+              "-", ref, m)
     py = libbrk.register(ref, m, seed=5, dist_max=6, angle_range=10,
-                         initial=(np.radians(20.0), 3.0, -2.0),
+                         initial=(np.radians(guess), 3.0, -2.0),
                          accept_rejected=True)
     assert cli.decode() == py.to_json()
 
