@@ -3,8 +3,10 @@
  * (brk_perturb) through synthetic buildings of 500^2 to 2000^2 cells, with
  * n = 0..5 bumps; plus the target case of a 2000 x 2700 building.
  *
- *   bench_analyze [-s SEEDS] [-z SIZES] [-n MAXBUMPS] [-q]
+ *   bench_analyze [-s SEEDS] [-f FIRST] [-z SIZES] [-n MAXBUMPS] [-q]
  *     -s 3          seeds per case (default 2)
+ *     -f 9          the first seed (default 1): -f 9 -s 4 runs seeds 9..12,
+ *                   cases none of the tables above has seen
  *     -z 500,1000   building sides in cells (default 500,1000,1500,2000)
  *     -n 5          largest number of bumps (default 5)
  *     -q            no row per case, only the summaries
@@ -232,6 +234,7 @@ int main(int argc, char **argv)
 {
     size_t sides[16] = {500, 1000, 1500, 2000}, nsides = 4, maxb = 5;
     size_t seeds = 2, i, b, k, nrows = 0, exact = 0;
+    uint64_t first = 1;
     int quiet = 0, targets = 0, verbose = 0;
     brk_ctx *ctx;
     row *rows;
@@ -239,6 +242,8 @@ int main(int argc, char **argv)
     for (i = 1; i < (size_t)argc; i++) {
         if (strcmp(argv[i], "-s") == 0 && i + 1 < (size_t)argc)
             seeds = (size_t)atoi(argv[++i]);
+        else if (strcmp(argv[i], "-f") == 0 && i + 1 < (size_t)argc)
+            first = strtoull(argv[++i], NULL, 10);
         else if (strcmp(argv[i], "-n") == 0 && i + 1 < (size_t)argc)
             maxb = (size_t)atoi(argv[++i]);
         else if (strcmp(argv[i], "-q") == 0)
@@ -258,8 +263,9 @@ int main(int argc, char **argv)
                     p++;
             }
         } else {
-            fprintf(stderr, "usage: bench_analyze [-s SEEDS] [-z SIDES] "
-                            "[-n MAXBUMPS] [-q] [-T] [-v] [-w DIR]\n");
+            fprintf(stderr, "usage: bench_analyze [-s SEEDS] [-f FIRST] "
+                            "[-z SIDES] [-n MAXBUMPS] [-q] [-T] [-v] "
+                            "[-w DIR]\n");
             return 2;
         }
     }
@@ -284,7 +290,7 @@ int main(int argc, char **argv)
         for (k = 0; env && k < seeds; k++) {
             row *r = &rows[nrows];
             r->side = 1000;
-            if (run_case(ctx, env, 5, 1 + k, r) != 0)
+            if (run_case(ctx, env, 5, first + k, r) != 0)
                 continue;
             print_row(r, "1000^2");
             nrows++;
@@ -301,9 +307,10 @@ int main(int argc, char **argv)
                 row *r = &rows[nrows];
                 char what[32];
                 r->side = sides[i];
-                if (run_case(ctx, env, b, 1 + k, r) != 0)
+                if (run_case(ctx, env, b, first + k, r) != 0)
                     continue;
-                snprintf(what, sizeof what, "s%zu", k + 1);
+                snprintf(what, sizeof what, "s%llu",
+                         (unsigned long long)(first + k));
                 if (!quiet)
                     print_row(r, what);
                 fflush(stdout);
@@ -317,7 +324,7 @@ int main(int argc, char **argv)
         for (k = 0; env && k < seeds; k++) {
             row *r = &rows[nrows];
             r->side = 2700;
-            if (run_case(ctx, env, 3, 1 + k, r) != 0)
+            if (run_case(ctx, env, 3, first + k, r) != 0)
                 continue;
             print_row(r, "2000x2700");
             nrows++;
