@@ -709,6 +709,47 @@ size_t brki_window_one_turn(const brki_masker *mk, const uint8_t *sig,
     return m;
 }
 
+brk_status brki_drop_left_behind(brk_ctx *ctx, brki_masker *mk,
+                                 brk_report *rep, brk_pose2 *poses,
+                                 uint32_t *cells, size_t *n)
+{
+    const uint32_t *occ;
+    size_t n_occ = brki_masker_occupied(mk, &occ);
+    size_t words = brki_mask_near_words(mk), j, k;
+    uint64_t *bits = brki_alloc_n(&ctx->alloc, rep->n_parts * words,
+                                  sizeof *bits);
+    const uint64_t **near = brki_alloc_n(&ctx->alloc, rep->n_parts,
+                                         sizeof *near);
+    uint16_t *save = brki_alloc_n(&ctx->alloc, n_occ, sizeof *save);
+    brk_status st = BRK_OK;
+    *n = 0;
+    if (!bits || !near || !save) {
+        st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_analyze: out of memory");
+        goto done;
+    }
+    for (j = 0; j < rep->n_parts; j++) {
+        near[j] = bits + j * words;
+        brki_mask_near(mk, &rep->parts[j].pose, bits + j * words);
+        poses[j] = rep->parts[j].pose;
+    }
+    for (k = 0; k < n_occ; k++)
+        save[k] = rep->labels[occ[k]];
+    st = brki_mask_resolve(ctx, mk, poses, near, rep->n_parts, rep->labels);
+    for (k = 0; k < n_occ; k++) {
+        if (st == BRK_OK && save[k] == BRKI_LABEL_REMAINING &&
+            rep->labels[occ[k]] != BRKI_LABEL_REMAINING)
+            cells[(*n)++] = occ[k];
+        rep->labels[occ[k]] = save[k];
+    }
+    if (st == BRK_OK)
+        brki_mask_take(mk, cells, *n);
+done:
+    brki_free(&ctx->alloc, bits);
+    brki_free(&ctx->alloc, (void *)near);
+    brki_free(&ctx->alloc, save);
+    return st;
+}
+
 /* Registers a window of n cells of T (at->cells, next_window()): when R's
  * walls run in few directions (nsig of them in sig), only its cells of one
  * turn of them, and over that turn alone (brki_window_one_turn); counts
@@ -729,6 +770,31 @@ static brk_status try_window(brk_ctx *ctx, brki_masker *mk,
     if (st == BRK_OK)
         at->windows++;
     return st;
+}
+
+/* Windows of T, one after the other (next_window, try_window), up to
+ * MAX_WINDOWS, while the best region of the round is under `enough` cells
+ * or comes from a rejected registration. */
+static brk_status try_windows(brk_ctx *ctx, seeder *sd, brki_masker *mk,
+                              const uint8_t *sig, int nsig,
+                              const brk_grid *reference,
+                              const uint8_t *weight, const brk_grid *map,
+                              size_t remaining, size_t enough, attempt *at)
+{
+    size_t w, nw;
+    for (w = 0; w < MAX_WINDOWS &&
+                (at->best_len < enough || at->best_rejected);
+         w++) {
+        brk_status st;
+        if (!next_window(ctx, sd, mk, w == 0, remaining, at->min_cells,
+                         at->cells, &nw))
+            break;
+        st = try_window(ctx, mk, sig, nsig, reference, weight, map, nw,
+                        at->cache, at);
+        if (st != BRK_OK)
+            return st;
+    }
+    return BRK_OK;
 }
 
 /* The share of the occupied cells labelled `label` (olab: the label of
@@ -846,6 +912,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     size_t max_parts, max_rounds, round_no;
     double t_start, rr, mr, minfrac, reg_time = 0.0;
     size_t reg_calls = 0;
+    size_t dropped_at = 0; /* partitions found at the last drop_left_behind */
     int t_short = 0; /* a registration of T as a whole fell short (no
                         region worth taking, or rejected) */
     uint8_t ew;
@@ -952,7 +1019,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         attempt at;
         double t0 = brki_now();
         long target;
-        size_t w, enough;
+        size_t enough;
         int kept;
 
         if (remaining < min_cells || rep->n_parts >= max_parts)
@@ -1010,14 +1077,9 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
                 t_short = at.best_len < enough || at.best_rejected;
             }
         }
-        for (w = 0; !kept && w < MAX_WINDOWS &&
-                    (at.best_len < enough || at.best_rejected);
-             w++) {
-            if (!next_window(ctx, &sd, mk, w == 0, remaining, min_cells,
-                             cells, &nw))
-                break;
-            st = try_window(ctx, mk, sig, turns, reference, ref_weight,
-                            map, nw, at.cache, &at);
+        if (!kept) {
+            st = try_windows(ctx, &sd, mk, sig, turns, reference,
+                             ref_weight, map, remaining, enough, &at);
             if (st != BRK_OK)
                 goto done;
         }
@@ -1056,6 +1118,30 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
             st = try_whole_t(ctx, mk, reference, ref_weight, map, &at);
             if (st != BRK_OK)
                 goto done;
+        }
+        /* Still nothing, after windows and T as a whole: the cells left
+         * behind around the regions taken leave T (brki_drop_left_behind),
+         * once for each set of partitions found, and the windows are tried
+         * again on what is left. A partition that overlaps others on the
+         * map comes out so where every window held more leftovers than of
+         * it. */
+        if (!kept && at.best_len < min_cells && at.windows > 0 &&
+            rep->n_parts > dropped_at) {
+            size_t n_drop;
+            dropped_at = rep->n_parts;
+            st = brki_drop_left_behind(ctx, mk, rep, poses, cells, &n_drop);
+            if (st != BRK_OK)
+                goto done;
+            remaining -= n_drop;
+            brki_log(ctx, BRK_LOG_DEBUG,
+                     "  %zu cells left behind around the regions taken "
+                     "leave T; %zu remain", n_drop, remaining);
+            if (n_drop > 0) {
+                st = try_windows(ctx, &sd, mk, sig, turns, reference,
+                                 ref_weight, map, remaining, enough, &at);
+                if (st != BRK_OK)
+                    goto done;
+            }
         }
         region = at.region;
         best_region = at.best_region;

@@ -144,6 +144,18 @@ void brki_mask_explain(const brki_masker *m, const uint32_t *region,
 
 /* ---- windows (analyze.c) ------------------------------------------------- */
 
+/* The cells that earlier rounds left behind around their regions leave T
+ * (brki_mask_take): those the final labelling (brki_mask_resolve) would
+ * give to one of the partitions found so far (rep), by distance to R under
+ * its pose, reached from its cells. Their labels stay as they are
+ * (BRKI_LABEL_REMAINING), and the final labelling gives them out. Lists
+ * them into cells (room for every occupied cell) and sets *n; poses is
+ * scratch for rep->n_parts poses. Where the last partitions overlap others
+ * on the map, such cells are most of T, and every window mixes them in. */
+brk_status brki_drop_left_behind(brk_ctx *ctx, brki_masker *mk,
+                                 brk_report *rep, brk_pose2 *poses,
+                                 uint32_t *cells, size_t *n);
+
 /* The directions R's walls run in: sig[d] = 1 (d = 0..179 degrees) where
  * many occupied reference cells (rhist: brki_masker_ref_directions) have a
  * wall direction within 9 degrees of d. Returns how many degrees are

@@ -551,6 +551,81 @@ static void window_turns_registered(brk_ctx *ctx, const brk_grid *r,
     brk_registration_free(reg);
 }
 
+/* The cells an earlier round left behind next to its region leave T; the
+ * cells of a piece turned against it stay, and no label changes. */
+static void test_analyze_drop_left_behind(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *r = rooms(ctx, 320, 240, 3);
+    broken b;
+    piece p[2] = {{0, 0, 0, 0, 0, 0, 0, 0, 0, 0},
+                  {200, 0, 319, 239, 20.0, 200, 120, 4, -3, 0}};
+    brki_masker *mk = NULL;
+    brk_report *rep = NULL;
+    brki_report_part part;
+    brk_pose2 poses[1];
+    const uint32_t *occ;
+    const uint8_t *in_t;
+    uint32_t *taken, *cells;
+    uint16_t *before;
+    size_t n, k, nt = 0, nd = 0, band = 0, band_out = 0, other = 0,
+              other_out = 0;
+    break_map(ctx, r, p, 2, 360, 300, &b);
+    assert_status_ok(ctx, brki_masker_new(ctx, r, b.map, 0.0, 12.0, &mk));
+    assert_status_ok(ctx, brki_report_new(ctx, 360, 300, &rep));
+    n = brki_masker_occupied(mk, &occ);
+    taken = calloc(n, sizeof *taken);
+    cells = calloc(n, sizeof *cells);
+    before = calloc(n, sizeof *before);
+    assert_true(taken && cells && before);
+    /* piece 0 taken as partition 0, but for a band of its cells */
+    for (k = 0; k < n; k++) {
+        size_t x = occ[k] % 360;
+        if (b.labels[occ[k]] == 1 && (x < 150 || x >= 165)) {
+            rep->labels[occ[k]] = 1;
+            taken[nt++] = occ[k];
+        } else {
+            rep->labels[occ[k]] = BRKI_LABEL_REMAINING;
+        }
+        before[k] = rep->labels[occ[k]];
+    }
+    brki_mask_take(mk, taken, nt);
+    part.pose = b.truth[0];
+    part.cells = nt;
+    part.score = 0.0;
+    part.confidence = 1.0;
+    assert_status_ok(ctx, brki_report_add_part(ctx, rep, &part));
+    assert_status_ok(ctx,
+                     brki_drop_left_behind(ctx, mk, rep, poses, cells, &nd));
+    in_t = brki_masker_in_t(mk);
+    for (k = 0; k < nd; k++) /* listed: cells that were in T */
+        assert_int_equal(rep->labels[cells[k]], BRKI_LABEL_REMAINING);
+    for (k = 0; k < n; k++) {
+        assert_int_equal(rep->labels[occ[k]], before[k]);
+        if (before[k] != BRKI_LABEL_REMAINING) {
+            assert_int_equal(in_t[k], 0);
+        } else if (b.labels[occ[k]] == 1) {
+            band++;
+            band_out += !in_t[k];
+        } else {
+            other++;
+            other_out += !in_t[k];
+        }
+    }
+    assert_int_equal(band_out + other_out, nd);
+    assert_true(band > 100 && other > 1000);
+    if (band_out < 0.9 * (double)band || other_out > 0.1 * (double)other)
+        fail_msg("%zu of %zu band cells and %zu of %zu cells of the turned "
+                 "piece left T", band_out, band, other_out, other);
+    free(taken);
+    free(cells);
+    free(before);
+    brk_report_free(rep);
+    brki_masker_free(mk);
+    broken_free(&b);
+    brk_grid_free(r);
+}
+
 static void test_analyze_window_one_turn(void **state)
 {
     brk_ctx *ctx = *state;
@@ -1002,6 +1077,9 @@ int main(void)
                                         brk_test_ctx_setup,
                                         brk_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_analyze_mask_near,
+                                        brk_test_ctx_setup,
+                                        brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_analyze_drop_left_behind,
                                         brk_test_ctx_setup,
                                         brk_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_analyze_window_one_turn,
