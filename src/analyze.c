@@ -912,7 +912,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     size_t max_parts, max_rounds, round_no;
     double t_start, rr, mr, minfrac, reg_time = 0.0;
     size_t reg_calls = 0;
-    size_t dropped_at = 0; /* partitions found at the last drop_left_behind */
+    size_t dropped_at = 0; /* partitions at the last brki_drop_left_behind */
     int t_short = 0; /* a registration of T as a whole fell short (no
                         region worth taking, or rejected) */
     uint8_t ew;
