@@ -709,29 +709,44 @@ size_t brki_window_one_turn(const brki_masker *mk, const uint8_t *sig,
     return m;
 }
 
+/* Which occupied cells lie on R under each partition's transform
+ * (brki_mask_near), for merging and labelling, which ask it of every cell
+ * again and again: *bits gets rep->n_parts bit sets, (*near)[j] points at
+ * partition j's. The caller frees both, also on failure. */
+static brk_status near_parts(brk_ctx *ctx, const brki_masker *mk,
+                             const brk_report *rep, uint64_t **bits,
+                             const uint64_t ***near)
+{
+    size_t words = brki_mask_near_words(mk), j;
+    *bits = brki_alloc_n(&ctx->alloc, rep->n_parts * words, sizeof **bits);
+    *near = brki_alloc_n(&ctx->alloc, rep->n_parts, sizeof **near);
+    if (!*bits || !*near)
+        return brki_error(ctx, BRK_E_NO_MEMORY, "brk_analyze: out of memory");
+    for (j = 0; j < rep->n_parts; j++) {
+        (*near)[j] = *bits + j * words;
+        brki_mask_near(mk, &rep->parts[j].pose, *bits + j * words);
+    }
+    return BRK_OK;
+}
+
 brk_status brki_drop_left_behind(brk_ctx *ctx, brki_masker *mk,
                                  brk_report *rep, brk_pose2 *poses,
                                  uint32_t *cells, size_t *n)
 {
     const uint32_t *occ;
-    size_t n_occ = brki_masker_occupied(mk, &occ);
-    size_t words = brki_mask_near_words(mk), j, k;
-    uint64_t *bits = brki_alloc_n(&ctx->alloc, rep->n_parts * words,
-                                  sizeof *bits);
-    const uint64_t **near = brki_alloc_n(&ctx->alloc, rep->n_parts,
-                                         sizeof *near);
+    size_t n_occ = brki_masker_occupied(mk, &occ), j, k;
+    uint64_t *bits = NULL;
+    const uint64_t **near = NULL;
     uint16_t *save = brki_alloc_n(&ctx->alloc, n_occ, sizeof *save);
-    brk_status st = BRK_OK;
+    brk_status st;
     *n = 0;
-    if (!bits || !near || !save) {
+    st = near_parts(ctx, mk, rep, &bits, &near);
+    if (st == BRK_OK && !save)
         st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_analyze: out of memory");
+    if (st != BRK_OK)
         goto done;
-    }
-    for (j = 0; j < rep->n_parts; j++) {
-        near[j] = bits + j * words;
-        brki_mask_near(mk, &rep->parts[j].pose, bits + j * words);
+    for (j = 0; j < rep->n_parts; j++)
         poses[j] = rep->parts[j].pose;
-    }
     for (k = 0; k < n_occ; k++)
         save[k] = rep->labels[occ[k]];
     st = brki_mask_resolve(ctx, mk, poses, near, rep->n_parts, rep->labels);
@@ -1211,21 +1226,14 @@ resolve:
     if (st != BRK_OK)
         goto done;
     if (rep->n_parts > 0) {
-        /* which cells lie on R under each partition's transform: merging
-         * and the final labelling ask it of every cell, again and again */
-        size_t words = brki_mask_near_words(mk);
-        near_bits = brki_alloc_n(&ctx->alloc, rep->n_parts * words,
-                                 sizeof *near_bits);
-        near = brki_alloc_n(&ctx->alloc, rep->n_parts, sizeof *near);
+        st = near_parts(ctx, mk, rep, &near_bits, &near);
+        if (st != BRK_OK)
+            goto done;
         olab = brki_alloc_n(&ctx->alloc, n_occ, sizeof *olab);
-        if (!near_bits || !near || !olab) {
+        if (!olab) {
             st = brki_error(ctx, BRK_E_NO_MEMORY,
                             "brk_analyze: out of memory");
             goto done;
-        }
-        for (k = 0; k < rep->n_parts; k++) {
-            near[k] = near_bits + k * words;
-            brki_mask_near(mk, &rep->parts[k].pose, near_bits + k * words);
         }
         merge_alike(rep, occ, n_occ, olab, near);
         for (k = 0; k < rep->n_parts; k++)

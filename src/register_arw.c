@@ -104,7 +104,7 @@ typedef struct search {
     double none; /* score of a pose that puts every map block off R */
     const uint8_t *turns; /* brki_map_part's: the rotations tried first */
     /* angle_range and shift_range about the guess: every stage stays
-     * inside (in_range); ar >= PI and sr <= 0 leave it open */
+     * inside (clamp_range); ar >= PI and sr <= 0 leave it open */
     double ar, sr;
     hyp guess;
     /* the last full evaluations, by pose: the best hypothesis is scored
