@@ -127,6 +127,16 @@ static double angle_error_deg(double a, double b)
     return fabs(d) * 180.0 / PI;
 }
 
+/* How far apart the two transforms put map point (x, y), cells. */
+static double point_off(brk_pose2 a, brk_pose2 b, double x, double y)
+{
+    double ax = cos(a.theta) * x - sin(a.theta) * y + a.tx;
+    double ay = sin(a.theta) * x + cos(a.theta) * y + a.ty;
+    double bx = cos(b.theta) * x - sin(b.theta) * y + b.tx;
+    double by = sin(b.theta) * x + cos(b.theta) * y + b.ty;
+    return hypot(ax - bx, ay - by);
+}
+
 /* Largest displacement between the two transforms over the occupied cells
  * of the map (cells). */
 static double cell_error(const brk_grid *map, brk_pose2 a, brk_pose2 b)
@@ -136,11 +146,7 @@ static double cell_error(const brk_grid *map, brk_pose2 a, brk_pose2 b)
     for (y = 0; y < brk_grid_height(map); y++)
         for (x = 0; x < brk_grid_width(map); x++)
             if (brk_grid_get(map, x, y) == BRK_CELL_OCCUPIED) {
-                double ax = cos(a.theta) * x - sin(a.theta) * y + a.tx;
-                double ay = sin(a.theta) * x + cos(a.theta) * y + a.ty;
-                double bx = cos(b.theta) * x - sin(b.theta) * y + b.tx;
-                double by = sin(b.theta) * x + cos(b.theta) * y + b.ty;
-                double d = sqrt((ax - bx) * (ax - bx) + (ay - by) * (ay - by));
+                double d = point_off(a, b, (double)x, (double)y);
                 if (d > worst)
                     worst = d;
             }
@@ -521,13 +527,7 @@ static void test_register_arw_small_part(void **state)
     for (y = 0; y < 300; y++)
         for (x = 0; x < 300; x++)
             if (mask[y * 300 + x]) {
-                double ax = cos(p.theta) * x - sin(p.theta) * y + p.tx;
-                double ay = sin(p.theta) * x + cos(p.theta) * y + p.ty;
-                double bx = cos(truth.theta) * x - sin(truth.theta) * y +
-                            truth.tx;
-                double by = sin(truth.theta) * x + cos(truth.theta) * y +
-                            truth.ty;
-                double d = hypot(ax - bx, ay - by);
+                double d = point_off(p, truth, (double)x, (double)y);
                 if (d > worst)
                     worst = d;
             }
@@ -615,7 +615,7 @@ static void test_register_arw_dense_windows(void **state)
         size_t part = 0;
         brk_registration *reg = NULL;
         brk_status st;
-        double ax, ay, bx, by;
+        double off;
         memset(mask, 0, 1900 * 1900);
         for (y = cy - 380; y < cy + 380; y++)
             for (x = cx - 380; x < cx + 380; x++)
@@ -629,18 +629,15 @@ static void test_register_arw_dense_windows(void **state)
         st = brk_register_arw_masked(ctx, ref, NULL, map, mask, NULL, &reg);
         assert_non_null(reg);
         brk_registration_pose(reg, &p);
-        ax = cos(p.theta) * cx - sin(p.theta) * cy + p.tx;
-        ay = sin(p.theta) * cx + cos(p.theta) * cy + p.ty;
-        bx = cos(truth.theta) * cx - sin(truth.theta) * cy + truth.tx;
-        by = sin(truth.theta) * cx + cos(truth.theta) * cy + truth.ty;
+        off = point_off(p, truth, (double)cx, (double)cy);
         if (st != BRK_OK || angle_error_deg(p.theta, truth.theta) > 0.5 ||
-            hypot(ax - bx, ay - by) > 3.0)
+            off > 3.0)
             fail_msg("window at (%ld, %ld), %zu cells: status %d, %.2f deg "
                      "(%.1f, %.1f) against %.2f deg (%.1f, %.1f); its "
                      "centre %.1f cells off",
                      cx, cy, part, (int)st, p.theta * 180.0 / PI, p.tx,
                      p.ty, truth.theta * 180.0 / PI, truth.tx, truth.ty,
-                     hypot(ax - bx, ay - by));
+                     off);
         brk_registration_free(reg);
     }
     free(mask);
@@ -670,7 +667,7 @@ static int register_window(brk_ctx *ctx, const brk_grid *ref,
     brki_map_part part;
     brk_registration *reg = NULL;
     int level = -1;
-    for (y = 0; y < 1900; y++)
+    for (y = 0; far && y < 1900; y++)
         for (x = 0; x < 1900; x++)
             if (brk_grid_get(map, x, y) == BRK_CELL_OCCUPIED &&
                 hypot((double)x - 1272.0, (double)y - 430.0) > fd) {
@@ -721,21 +718,18 @@ static void test_register_arw_piece_far_cells(void **state)
     uint32_t *cells = malloc(1900 * 1900 / 4 * sizeof *cells);
     brk_status st;
     int near_level, far_level;
-    double ax, ay, bx, by;
+    double off;
     assert_non_null(cells);
     near_level = register_window(ctx, ref, map, cells, 0, &st, &p);
     far_level = register_window(ctx, ref, map, cells, 1, &st, &p);
     assert_true(near_level >= 1);
     assert_int_equal(far_level, near_level);
-    ax = cos(p.theta) * 1272 - sin(p.theta) * 430 + p.tx;
-    ay = sin(p.theta) * 1272 + cos(p.theta) * 430 + p.ty;
-    bx = cos(truth.theta) * 1272 - sin(truth.theta) * 430 + truth.tx;
-    by = sin(truth.theta) * 1272 + cos(truth.theta) * 430 + truth.ty;
+    off = point_off(p, truth, 1272.0, 430.0);
     if (st != BRK_OK || angle_error_deg(p.theta, truth.theta) > 0.5 ||
-        hypot(ax - bx, ay - by) > 3.0)
+        off > 3.0)
         fail_msg("status %d, %.2f deg against %.2f deg; the window's "
                  "centre %.1f cells off", (int)st, p.theta * 180.0 / PI,
-                 truth.theta * 180.0 / PI, hypot(ax - bx, ay - by));
+                 truth.theta * 180.0 / PI, off);
     free(cells);
     brk_grid_free(map);
     brk_grid_free(ref);
