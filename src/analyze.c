@@ -735,6 +735,7 @@ brk_status brki_drop_left_behind(brk_ctx *ctx, brki_masker *mk,
 {
     const uint32_t *occ;
     size_t n_occ = brki_masker_occupied(mk, &occ), j, k;
+    const uint8_t *in_t = brki_masker_in_t(mk);
     uint64_t *bits = NULL;
     const uint64_t **near = NULL;
     uint16_t *save = brki_alloc_n(&ctx->alloc, n_occ, sizeof *save);
@@ -751,7 +752,7 @@ brk_status brki_drop_left_behind(brk_ctx *ctx, brki_masker *mk,
         save[k] = rep->labels[occ[k]];
     st = brki_mask_resolve(ctx, mk, poses, near, rep->n_parts, rep->labels);
     for (k = 0; k < n_occ; k++) {
-        if (st == BRK_OK && save[k] == BRKI_LABEL_REMAINING &&
+        if (st == BRK_OK && save[k] == BRKI_LABEL_REMAINING && in_t[k] &&
             rep->labels[occ[k]] != BRKI_LABEL_REMAINING)
             cells[(*n)++] = occ[k];
         rep->labels[occ[k]] = save[k];

@@ -149,7 +149,8 @@ void brki_mask_explain(const brki_masker *m, const uint32_t *region,
  * give to one of the partitions found so far (rep), by distance to R under
  * its pose, reached from its cells. Their labels stay as they are
  * (BRKI_LABEL_REMAINING), and the final labelling gives them out. Lists
- * them into cells (room for every occupied cell) and sets *n; poses is
+ * those that were still in T (a later call lists none of an earlier one's)
+ * into cells (room for every occupied cell) and sets *n; poses is
  * scratch for rep->n_parts poses. Where the last partitions overlap others
  * on the map, such cells are most of T, and every window mixes them in. */
 brk_status brki_drop_left_behind(brk_ctx *ctx, brki_masker *mk,

@@ -617,6 +617,11 @@ static void test_analyze_drop_left_behind(void **state)
     if (band_out < 0.9 * (double)band || other_out > 0.1 * (double)other)
         fail_msg("%zu of %zu band cells and %zu of %zu cells of the turned "
                  "piece left T", band_out, band, other_out, other);
+    /* once more: the cells that left T are not listed again (brk_analyze
+     * takes the count off the cells remaining in T) */
+    assert_status_ok(ctx,
+                     brki_drop_left_behind(ctx, mk, rep, poses, cells, &nd));
+    assert_int_equal(nd, 0);
     free(taken);
     free(cells);
     free(before);
