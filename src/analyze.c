@@ -21,8 +21,9 @@
  *     the region leaves T and becomes partition k (or joins the partition
  *     found earlier under the same transform: one rigid piece may take
  *     more than one round when it is cut by gaps)
- *   until the largest region is smaller than the minimum partition size or
- *   max_partitions are found. A rejected registration is still masked; its
+ *   until the largest region is smaller than the minimum partition size
+ *   (TENTATIVE of it in a round after the cells left behind around the
+ *   regions taken left T) or max_partitions are found. A rejected registration is still masked; its
  *   region has to win on size (see brk_analyze(3)).
  *
  * Afterwards partitions found twice (the second time under a transform that
@@ -41,6 +42,9 @@
 #ifndef MERGE_SHARE
 #define MERGE_SHARE 0.6 /* share of a partition that another's transform  */
 #endif                  /* must explain for the two to be one piece       */
+#ifndef TENTATIVE
+#define TENTATIVE 0.75 /* share of the minimum size that a region needs in */
+#endif                 /* a round whose leftovers left T (brk_analyze)     */
 
 /* Largest displacement, over the corners of the region's bounding box,
  * between placing it with pose a and with pose b (cells). */
@@ -1035,7 +1039,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         attempt at;
         double t0 = brki_now();
         long target;
-        size_t enough;
+        size_t enough, take_min;
         int kept;
 
         if (remaining < min_cells || rep->n_parts >= max_parts)
@@ -1141,9 +1145,10 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
          * again on what is left. A partition that overlaps others on the
          * map comes out so where every window held more leftovers than of
          * it. */
+        take_min = min_cells;
         if (!kept && at.best_len < min_cells && at.windows > 0 &&
             rep->n_parts > dropped_at) {
-            size_t n_drop;
+            size_t n_drop, before = at.best_len;
             dropped_at = rep->n_parts;
             st = brki_drop_left_behind(ctx, mk, rep, poses, cells, &n_drop);
             if (st != BRK_OK)
@@ -1157,12 +1162,26 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
                                  ref_weight, map, remaining, enough, &at);
                 if (st != BRK_OK)
                     goto done;
+                /* A partition that overlaps others grows short of its
+                 * size: where two are drawn over each other a cell's wall
+                 * direction mixes both, and growing checks directions.
+                 * When the windows on what is left grew a larger region
+                 * than before, a region of TENTATIVE times the minimum
+                 * size is taken; the final labelling, which does not check
+                 * directions, keeps it only at the minimum size. */
+                if (at.best_len > before) {
+                    take_min = (size_t)ceil(TENTATIVE * (double)min_cells);
+                    brki_log(ctx, BRK_LOG_DEBUG,
+                             "  the windows grew a region of %zu cells "
+                             "(%zu before): %zu are enough this round",
+                             at.best_len, before, take_min);
+                }
             }
         }
         region = at.region;
         best_region = at.best_region;
         keep_pending(pend, &npend, &at,
-                     at.best_len >= min_cells ? &at.best_pose : NULL);
+                     at.best_len >= take_min ? &at.best_pose : NULL);
         rd.score = at.best_score;
         rd.region_cells = (double)at.best_len;
         rd.confidence = at.confidence;
@@ -1172,7 +1191,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
          * found earlier against a new one), and the region decides between
          * them. The loop ends when no hypothesis grows a region of the
          * minimum partition size. */
-        if (at.best_len < min_cells) {
+        if (at.best_len < take_min) {
             rd.time = brki_now() - t0;
             brki_log(ctx, BRK_LOG_INFO,
                      "round %zu: largest consistent region %zu cells, under "

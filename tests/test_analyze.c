@@ -8,11 +8,6 @@
 
 #define PI 3.14159265358979323846
 
-#ifdef BRK_DEV_FAKE_REG
-extern brk_pose2 fake_cands[16];
-extern size_t fake_n;
-#endif
-
 /* ---- a room-like reference ---------------------------------------------- */
 
 /* A small LCG for the layouts, independent of the library's PRNG. */
@@ -184,11 +179,6 @@ static void break_map(brk_ctx *ctx, const brk_grid *ref, const piece *pieces,
                 if (pieces[k].again && inside(&pieces[k], x, y))
                     draw(b, k, &pieces[k], (double)x, (double)y);
         }
-#ifdef BRK_DEV_FAKE_REG
-    fake_n = n;
-    for (k = 0; k < n; k++)
-        fake_cands[k] = b->truth[k];
-#endif
 }
 
 static void broken_free(broken *b)
@@ -726,10 +716,6 @@ static void test_analyze_salt_and_pepper_is_whole(void **state)
             else if (!occ && v < 3) /* salt: 0.3% of the free cells */
                 brk_grid_set(m, x, y, BRK_CELL_OCCUPIED);
         }
-#ifdef BRK_DEV_FAKE_REG
-    fake_n = 1;
-    memset(fake_cands, 0, sizeof fake_cands);
-#endif
     assert_status_ok(ctx, brk_analyze(ctx, r, m, &rep));
     assert_int_equal(brk_report_n_bn(rep), 0);
     assert_true(brk_report_partition(rep, 0, BRK_PART_FRACTION) > 0.8);
@@ -930,10 +916,6 @@ static void test_analyze_labels_strided(void **state)
     brk_report *rep = NULL;
     uint16_t *a, *b;
     size_t x, y;
-#ifdef BRK_DEV_FAKE_REG
-    fake_n = 1;
-    memset(fake_cands, 0, sizeof fake_cands);
-#endif
     assert_status_ok(ctx, brk_analyze(ctx, r, r, &rep));
     a = malloc(90 * 70 * sizeof *a);
     b = malloc(90 * 70 * sizeof *b);
@@ -971,10 +953,6 @@ static void test_analyze_real_maps_self(void **state)
         snprintf(path, sizeof path, "%s/%s", dir, maps[i]);
         if (brk_grid_read(ctx, path, &g) != BRK_OK)
             continue;
-#ifdef BRK_DEV_FAKE_REG
-        fake_n = 1;
-        memset(fake_cands, 0, sizeof fake_cands);
-#endif
         assert_status_ok(ctx, brk_analyze(ctx, g, g, &rep));
         if (brk_report_n_bn(rep) != 0)
             fail_msg("%s against itself: n_bn %u", path,
@@ -1057,6 +1035,17 @@ static void test_analyze_perturbed_three_bumps(void **state)
               3, 2);
 }
 
+/* Five bumps through a bookstore and through a house: in each, the region
+ * of the last partition grows short of the minimum size, also once the
+ * cells left behind leave T, where the final labelling gives the partition
+ * more (the region of three quarters of the minimum size, brk_analyze(3)).
+ */
+static void test_analyze_perturbed_five_bumps(void **state)
+{
+    perturbed(*state, "examples/aws-bookstore/map.yaml", 5, 13);
+    perturbed(*state, "examples/aws-small-house/map.yaml", 5, 9);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1116,6 +1105,9 @@ int main(void)
                                         brk_test_ctx_setup,
                                         brk_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_analyze_perturbed_three_bumps,
+                                        brk_test_ctx_setup,
+                                        brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_analyze_perturbed_five_bumps,
                                         brk_test_ctx_setup,
                                         brk_test_ctx_teardown),
     };
