@@ -23,8 +23,9 @@
  *     more than one round when it is cut by gaps)
  *   until the largest region is smaller than the minimum partition size
  *   (TENTATIVE of it in a round after the cells left behind around the
- *   regions taken left T) or max_partitions are found. A rejected registration is still masked; its
- *   region has to win on size (see brk_analyze(3)).
+ *   regions taken left T) or max_partitions are found. A rejected
+ *   registration is still masked; its region has to win on size (see
+ *   brk_analyze(3)).
  *
  * Afterwards partitions found twice (the second time under a transform that
  * fits by symmetry) are merged, cells that lie on R under two partitions'

@@ -134,24 +134,21 @@ static void from_pose(const brki_sim *s, const brk_pose2 *p, hyp *h)
 /* h moved to the nearest pose within angle_range and shift_range of the
  * guess, where every stage of the search stays: the global stage's
  * lattice may reach a block beyond, the walks and the polish anywhere. */
+static double within(double v, double c, double r)
+{
+    return v > c + r ? c + r : v < c - r ? c - r : v;
+}
+
 static void clamp_range(const search *S, hyp *h)
 {
     if (S->ar < PI) {
         double d = wrap(h->th - S->guess.th);
-        if (d > S->ar)
-            h->th = S->guess.th + S->ar;
-        else if (d < -S->ar)
-            h->th = S->guess.th - S->ar;
+        if (d > S->ar || d < -S->ar)
+            h->th = S->guess.th + within(d, 0.0, S->ar);
     }
     if (S->sr > 0.0) {
-        if (h->ux > S->guess.ux + S->sr)
-            h->ux = S->guess.ux + S->sr;
-        else if (h->ux < S->guess.ux - S->sr)
-            h->ux = S->guess.ux - S->sr;
-        if (h->uy > S->guess.uy + S->sr)
-            h->uy = S->guess.uy + S->sr;
-        else if (h->uy < S->guess.uy - S->sr)
-            h->uy = S->guess.uy - S->sr;
+        h->ux = within(h->ux, S->guess.ux, S->sr);
+        h->uy = within(h->uy, S->guess.uy, S->sr);
     }
 }
 
