@@ -289,6 +289,16 @@ static void check_against(const brk_report *rep, const broken *b)
 
 /* ---- tests -------------------------------------------------------------- */
 
+/* A building of 320 x 240 cells whose right part the 360 x 300 map draws
+ * turned by 20 degrees about the point where the robot bumped. */
+static void right_part_turned(brk_ctx *ctx, brk_grid **r, broken *b)
+{
+    static const piece p[2] = {{0, 0, 0, 0, 0, 0, 0, 0, 0, 0},
+                               {200, 0, 319, 239, 20.0, 200, 120, 4, -3, 0}};
+    *r = rooms(ctx, 320, 240, 3);
+    break_map(ctx, *r, p, 2, 360, 300, b);
+}
+
 /* The sampled estimate that spares growing hypotheses that cannot win
  * follows the exact number of agreeing cells: all of R under the identity,
  * none far off, and a share in between for a part of the map. */
@@ -546,10 +556,8 @@ static void window_turns_registered(brk_ctx *ctx, const brk_grid *r,
 static void test_analyze_drop_left_behind(void **state)
 {
     brk_ctx *ctx = *state;
-    brk_grid *r = rooms(ctx, 320, 240, 3);
+    brk_grid *r = NULL;
     broken b;
-    piece p[2] = {{0, 0, 0, 0, 0, 0, 0, 0, 0, 0},
-                  {200, 0, 319, 239, 20.0, 200, 120, 4, -3, 0}};
     brki_masker *mk = NULL;
     brk_report *rep = NULL;
     brki_report_part part;
@@ -560,7 +568,7 @@ static void test_analyze_drop_left_behind(void **state)
     uint16_t *before;
     size_t n, k, nt = 0, nd = 0, band = 0, band_out = 0, other = 0,
               other_out = 0;
-    break_map(ctx, r, p, 2, 360, 300, &b);
+    right_part_turned(ctx, &r, &b);
     assert_status_ok(ctx, brki_masker_new(ctx, r, b.map, 0.0, 12.0, &mk));
     assert_status_ok(ctx, brki_report_new(ctx, 360, 300, &rep));
     n = brki_masker_occupied(mk, &occ);
@@ -753,14 +761,10 @@ static void test_analyze_global_frame_is_whole(void **state)
 static void test_analyze_one_room_turned(void **state)
 {
     brk_ctx *ctx = *state;
-    brk_grid *r = rooms(ctx, 320, 240, 3);
+    brk_grid *r = NULL;
     broken b;
-    /* The right part of the building turned by 20 degrees about the point
-     * where the robot bumped. */
-    piece p[2] = {{0, 0, 0, 0, 0, 0, 0, 0, 0, 0},
-                  {200, 0, 319, 239, 20.0, 200, 120, 4, -3, 0}};
     brk_report *rep = NULL;
-    break_map(ctx, r, p, 2, 360, 300, &b);
+    right_part_turned(ctx, &r, &b);
     assert_status_ok(ctx, brk_analyze(ctx, r, b.map, &rep));
     check_against(rep, &b);
     check_labels(rep, b.map);

@@ -585,6 +585,22 @@ static brk_grid *dense_building(brk_ctx *ctx, size_t w, size_t h,
     return g;
 }
 
+/* A window of the dense building centred at (cx, cy), registered: status
+ * OK, the rotation within 0.5 degrees, the centre within 3 cells of where
+ * the true pose puts it. */
+static void check_window(brk_status st, brk_pose2 p, brk_pose2 truth,
+                         double cx, double cy)
+{
+    double off = point_off(p, truth, cx, cy);
+    if (st != BRK_OK || angle_error_deg(p.theta, truth.theta) > 0.5 ||
+        off > 3.0)
+        fail_msg("window at (%.0f, %.0f): status %d, %.2f deg (%.1f, "
+                 "%.1f) against %.2f deg (%.1f, %.1f); its centre %.1f "
+                 "cells off",
+                 cx, cy, (int)st, p.theta * 180.0 / PI, p.tx, p.ty,
+                 truth.theta * 180.0 / PI, truth.tx, truth.ty, off);
+}
+
 /* Windows of a large building of small rooms (parts of the map, as
  * brk_analyze registers them): on the level their size alone would give
  * (blocks of 64 cells), nearly every block of R holds a wall, and the
@@ -615,7 +631,6 @@ static void test_register_arw_dense_windows(void **state)
         size_t part = 0;
         brk_registration *reg = NULL;
         brk_status st;
-        double off;
         memset(mask, 0, 1900 * 1900);
         for (y = cy - 380; y < cy + 380; y++)
             for (x = cx - 380; x < cx + 380; x++)
@@ -629,15 +644,7 @@ static void test_register_arw_dense_windows(void **state)
         st = brk_register_arw_masked(ctx, ref, NULL, map, mask, NULL, &reg);
         assert_non_null(reg);
         brk_registration_pose(reg, &p);
-        off = point_off(p, truth, (double)cx, (double)cy);
-        if (st != BRK_OK || angle_error_deg(p.theta, truth.theta) > 0.5 ||
-            off > 3.0)
-            fail_msg("window at (%ld, %ld), %zu cells: status %d, %.2f deg "
-                     "(%.1f, %.1f) against %.2f deg (%.1f, %.1f); its "
-                     "centre %.1f cells off",
-                     cx, cy, part, (int)st, p.theta * 180.0 / PI, p.tx,
-                     p.ty, truth.theta * 180.0 / PI, truth.tx, truth.ty,
-                     off);
+        check_window(st, p, truth, (double)cx, (double)cy);
         brk_registration_free(reg);
     }
     free(mask);
@@ -718,18 +725,12 @@ static void test_register_arw_piece_far_cells(void **state)
     uint32_t *cells = malloc(1900 * 1900 / 4 * sizeof *cells);
     brk_status st;
     int near_level, far_level;
-    double off;
     assert_non_null(cells);
     near_level = register_window(ctx, ref, map, cells, 0, &st, &p);
     far_level = register_window(ctx, ref, map, cells, 1, &st, &p);
     assert_true(near_level >= 1);
     assert_int_equal(far_level, near_level);
-    off = point_off(p, truth, 1272.0, 430.0);
-    if (st != BRK_OK || angle_error_deg(p.theta, truth.theta) > 0.5 ||
-        off > 3.0)
-        fail_msg("status %d, %.2f deg against %.2f deg; the window's "
-                 "centre %.1f cells off", (int)st, p.theta * 180.0 / PI,
-                 truth.theta * 180.0 / PI, off);
+    check_window(st, p, truth, 1272.0, 430.0);
     free(cells);
     brk_grid_free(map);
     brk_grid_free(ref);
