@@ -17,11 +17,21 @@ labels.png:
            from the absolute transforms (map -> reference) of both sides
   time     wall-clock seconds of brk analyze
 
+--sizes adds a table of the true partitions by size: how many of them were
+found, a true partition counting as found when the matching above pairs it
+with a found partition whose rotation is within 5 degrees of its own. A
+partition whose rotation is within 3 degrees of another true partition's
+is counted apart ("near"): under the mask's distance tolerance two such
+pieces can be one rigid piece to the analysis.
+
 Standard library only. Usage:
 
   bench/eval_analyze.py [--brk build/brk] [--maps ../shared/maps]
                         [--bumps 0,1,2,3,4,5] [--seeds 1,2,3] [--all]
                         [--work DIR] [-P name=value ...] [--truth-as-result]
+                        [--sizes] [--json FILE]
+
+Seeds and bumps are lists of numbers and ranges: --seeds 1-30,41.
 
 --all adds the large maps; -P passes parameters to both commands;
 --truth-as-result scores the truth against itself (checks this script).
@@ -142,6 +152,48 @@ def score_labels(truth_rows, found_rows, n_truth, n_found):
     return (good / total if total else float("nan")), match
 
 
+def numbers(text):
+    """[1, 2, 3, 7] from "1-3,7"."""
+    out = []
+    for part in text.split(","):
+        if not part:
+            continue
+        lo, _, hi = part.partition("-")
+        out += list(range(int(lo), int(hi or lo) + 1))
+    return out
+
+
+FOUND_DEG = 5.0  # a matched partition this close in rotation is found
+NEAR_DEG = 3.0   # true partitions this close in rotation are "near"
+SIZE_BINS = [(0, 100), (100, 200), (200, 400), (400, 800), (800, None)]
+SHARE_BINS = [(0.0, 0.03), (0.03, 0.05), (0.05, 0.10), (0.10, None)]
+
+
+def size_table(parts):
+    """Prints found/total of the true partitions by cells and by share."""
+    def line(label, sel):
+        far = [p for p in sel if not p["near"]]
+        near = [p for p in sel if p["near"]]
+        print("%-14s %5d/%-5d %6s   %5d/%-5d" % (
+            label, sum(p["found"] for p in far), len(far),
+            "%.0f%%" % (100.0 * sum(p["found"] for p in far) / len(far))
+            if far else "-",
+            sum(p["found"] for p in near), len(near)))
+    print("true partitions found (rotation within %g deg of the truth); "
+          "near: within %g deg of another true partition" %
+          (FOUND_DEG, NEAR_DEG))
+    print("%-14s %11s %6s   %11s" % ("cells", "found", "", "near"))
+    for lo, hi in SIZE_BINS:
+        line("%d-%s" % (lo, hi - 1 if hi else ""),
+             [p for p in parts if p["cells"] >= lo and
+              (hi is None or p["cells"] < hi)])
+    print("%-14s %11s %6s   %11s" % ("share", "found", "", "near"))
+    for lo, hi in SHARE_BINS:
+        line("%g-%s%%" % (100 * lo, "%g" % (100 * hi) if hi else ""),
+             [p for p in parts if p["share"] >= lo and
+              (hi is None or p["share"] < hi)])
+
+
 def run(cmd, **kw):
     t0 = time.monotonic()
     p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
@@ -162,14 +214,16 @@ def main():
     ap.add_argument("-P", action="append", default=[], dest="params")
     ap.add_argument("--truth-as-result", action="store_true")
     ap.add_argument("--json", default="", help="also write the rows here")
+    ap.add_argument("--sizes", action="store_true",
+                    help="table of the true partitions found, by size")
     a = ap.parse_args()
 
     maps = MAPS + (LARGE_MAPS if a.all else [])
     if a.only:
         names = set(a.only.split(","))
         maps = [m for m in MAPS + LARGE_MAPS if m[0] in names]
-    bumps = [int(x) for x in a.bumps.split(",") if x]
-    seeds = [int(x) for x in a.seeds.split(",") if x]
+    bumps = numbers(a.bumps)
+    seeds = numbers(a.seeds)
     if not os.path.exists(os.path.join(a.maps, "SOURCES.md")):
         print("eval_analyze: no maps at %s (set --maps)" % a.maps,
               file=sys.stderr)
@@ -192,7 +246,7 @@ def main():
                                                p.returncode),
                   file=sys.stderr)
 
-    rows = []
+    rows, parts = [], []
     head = ("%-22s %5s %4s %8s %6s %6s %5s %7s %8s %7s" %
             ("map", "bumps", "seed", "true_nbn", "found", "exact", "cells",
              "rot_deg", "analyze_s", "gen_s"))
@@ -256,13 +310,24 @@ def main():
                         match = {i + 1: i + 1 for i in range(
                             min(len(truth["partitions"]),
                                 len(found["partitions"])))}
-                    errs = []
+                    errs = {}
                     for t, f in match.items():
                         tp = truth["partitions"][t - 1]["absolute"]
                         fp = found["partitions"][f - 1]["absolute"]
-                        errs.append(abs(wrap_deg(fp["theta_deg"] -
-                                                 tp["theta_deg"])))
-                    row["rot_err_deg"] = max(errs) if errs else None
+                        errs[t] = abs(wrap_deg(fp["theta_deg"] -
+                                               tp["theta_deg"]))
+                    row["rot_err_deg"] = (max(errs.values()) if errs
+                                          else None)
+                    tps = truth["partitions"]
+                    for t, tp in enumerate(tps, 1):
+                        th = tp["absolute"]["theta_deg"]
+                        parts.append({
+                            "cells": tp["cells"], "share": tp["fraction"],
+                            "found": errs.get(t, 180.0) <= FOUND_DEG,
+                            "near": any(
+                                abs(wrap_deg(q["absolute"]["theta_deg"] -
+                                             th)) <= NEAR_DEG
+                                for q in tps if q is not tp)})
                 rows.append(row)
 
                 def fmt(v, f):
@@ -296,6 +361,8 @@ def main():
         print("analyze time total %.1f s, mean %.2f s" % (
             sum(r["analyze_s"] for r in done),
             sum(r["analyze_s"] for r in done) / len(done)))
+        if a.sizes and parts:
+            size_table(parts)
     if a.json:
         with open(a.json, "w") as f:
             json.dump(rows, f, indent=1)
