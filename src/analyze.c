@@ -14,7 +14,9 @@
  *                                around its densest unexplained parts
  *                                (only their cells of one turn of R's wall
  *                                directions, when R's walls run in few,
- *                                and then only that turn is tried)
+ *                                and then only that turn is tried; and
+ *                                only their cells that no partition found
+ *                                so far explains, when enough are left)
  *     mask: grow the cells of T that agree with R under the transform into
  *           the largest consistent region (mask.c); of the registrations'
  *           ranked hypotheses the one with the largest region is taken
@@ -185,6 +187,7 @@ typedef struct attempt {
     pending seen[2 * MAX_PENDING]; /* this round's proposals */
     size_t nseen;
     size_t registrations; /* of T as a whole, this round (0 or 1) */
+    const brk_report *rep; /* the partitions found so far */
 } attempt;
 
 /* Notes a proposal of this round (the largest ones are kept). */
@@ -771,6 +774,41 @@ done:
     return st;
 }
 
+#ifndef UNEXPLAINED_MIN
+#define UNEXPLAINED_MIN 2     /* minimum partitions a window keeps, */
+#endif                        /* and at least so many cells:        */
+#ifndef UNEXPLAINED_FLOOR
+#define UNEXPLAINED_FLOOR 400
+#endif
+
+/* A window's cells less those that lie on R under the transform of a
+ * partition found so far: cells an earlier round left behind around its
+ * region, which in a window of a new partition pull its registration
+ * towards the old transform. Only when at least UNEXPLAINED_MIN minimum
+ * partitions and UNEXPLAINED_FLOOR cells are left; a smaller window keeps
+ * them all (its registration is less certain with fewer cells, and a
+ * partition a few degrees from a found one loses its cells to the filter:
+ * bench/README.md). Returns the new count of at->cells. */
+static size_t unexplained_only(brk_ctx *ctx, const brki_masker *mk,
+                               attempt *at, size_t n)
+{
+    brk_pose2 poses[64];
+    size_t k, m, np = at->rep->n_parts < 64 ? at->rep->n_parts : 64;
+    uint32_t *keep = at->region; /* scratch: regions are grown afresh */
+    for (k = 0; k < np; k++)
+        poses[k] = at->rep->parts[k].pose;
+    memcpy(keep, at->cells, n * sizeof *keep);
+    m = brki_mask_unexplained(mk, poses, np, keep, n);
+    if (m < UNEXPLAINED_MIN * at->min_cells || m < UNEXPLAINED_FLOOR ||
+        m == n)
+        return n;
+    brki_log(ctx, BRK_LOG_DEBUG,
+             "  window: %zu of its %zu cells lie on R under no partition "
+             "found; those are registered", m, n);
+    memcpy(at->cells, keep, m * sizeof *keep);
+    return m;
+}
+
 /* Registers a window of n cells of T (at->cells, next_window()): when R's
  * walls run in few directions (nsig of them in sig), only its cells of one
  * turn of them, and over that turn alone (brki_window_one_turn); counts
@@ -783,6 +821,8 @@ static brk_status try_window(brk_ctx *ctx, brki_masker *mk,
 {
     uint8_t turns[180];
     brk_status st;
+    if (at->rep->n_parts > 0)
+        n = unexplained_only(ctx, mk, at, n);
     if (nsig)
         n = brki_window_one_turn(mk, sig, at->cells, n, at->min_cells,
                                  turns);
@@ -1056,6 +1096,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         at.min_cells = min_cells;
         at.best_score = NAN;
         at.confidence = NAN;
+        at.rep = rep;
         /* T as a whole first; when no hypothesis of that grows a region of
          * the minimum size, windows of T around its densest parts (a
          * registration of several partitions at once often locks onto

@@ -108,6 +108,12 @@ const uint8_t *brki_masker_in_t(const brki_masker *m);
 size_t brki_mask_grow(brki_masker *m, const brk_pose2 *pose,
                       uint32_t *region);
 
+/* Keeps of the n occupied cells `cells` (ascending cell indices) those
+ * that agree under none of the n_poses poses (at most 64 are looked at),
+ * in place, in their order; returns how many. */
+size_t brki_mask_unexplained(const brki_masker *m, const brk_pose2 *poses,
+                             size_t n_poses, uint32_t *cells, size_t n);
+
 /* An estimate of how many cells brki_mask_grow() could take at most under
  * `pose`: the cells of T that agree, counted on every stride-th occupied
  * cell and scaled up. */

@@ -714,6 +714,29 @@ size_t brki_mask_grow(brki_masker *m, const brk_pose2 *pose,
     return n_region;
 }
 
+size_t brki_mask_unexplained(const brki_masker *m, const brk_pose2 *poses,
+                             size_t n_poses, uint32_t *cells, size_t n)
+{
+    prepared pp[64];
+    size_t k, j, out = 0, jo = 0;
+    if (n_poses > 64)
+        n_poses = 64;
+    for (j = 0; j < n_poses; j++)
+        prepare(&pp[j], &poses[j]);
+    for (k = 0; k < n; k++) {
+        int ex = 0;
+        /* occ is ascending as well: one walk finds every cell's number */
+        while (jo < m->n_occ && m->occ[jo] < cells[k])
+            jo++;
+        if (jo < m->n_occ && m->occ[jo] == cells[k])
+            for (j = 0; j < n_poses && !ex; j++)
+                ex = agrees_k(m, jo, &pp[j]);
+        if (!ex)
+            cells[out++] = cells[k];
+    }
+    return out;
+}
+
 size_t brki_mask_estimate(const brki_masker *m, const brk_pose2 *pose,
                           size_t stride)
 {

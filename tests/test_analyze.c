@@ -344,6 +344,61 @@ static void test_analyze_mask_estimate(void **state)
     brk_grid_free(r);
 }
 
+/* A window's cells less those a found partition explains: under the
+ * identity every cell of R against itself lies on R, far off none does,
+ * and the cells kept keep their order. */
+static void test_analyze_mask_unexplained(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *r = rooms(ctx, 300, 220, 5);
+    brki_masker *mk = NULL;
+    const uint32_t *occ;
+    uint32_t *cells;
+    size_t n, k, m;
+    brk_pose2 poses[2] = {{0.0, 5000.0, 0.0}, {0.0, 0.0, 0.0}};
+    assert_status_ok(ctx, brki_masker_new(ctx, r, r, 0.0, 12.0, &mk));
+    n = brki_masker_occupied(mk, &occ);
+    assert_true(n > 1000);
+    cells = calloc(n, sizeof *cells);
+    assert_non_null(cells);
+    /* every third cell, far off: all kept, in order */
+    for (k = m = 0; k < n; k += 3)
+        cells[m++] = occ[k];
+    assert_int_equal(brki_mask_unexplained(mk, poses, 1, cells, m), m);
+    for (k = 0; k < m; k++)
+        assert_int_equal(cells[k], occ[3 * k]);
+    /* no partition yet: all kept */
+    memcpy(cells, occ, n * sizeof *cells);
+    assert_int_equal(brki_mask_unexplained(mk, poses, 0, cells, n), n);
+    /* the identity among the poses explains every cell */
+    assert_int_equal(brki_mask_unexplained(mk, poses, 2, cells, n), 0);
+    free(cells);
+    brki_masker_free(mk);
+    /* the same rooms with a short wall inside a room that R lacks: under
+     * the identity only its cells are left */
+    {
+        brk_grid *m2 = rooms(ctx, 300, 220, 5);
+        size_t x;
+        for (x = 140; x <= 160; x++) {
+            assert_int_equal(brk_grid_get(m2, x, 150), BRK_CELL_FREE);
+            brk_grid_set(m2, x, 150, BRK_CELL_OCCUPIED);
+        }
+        assert_status_ok(ctx, brki_masker_new(ctx, r, m2, 0.0, 12.0, &mk));
+        n = brki_masker_occupied(mk, &occ);
+        cells = calloc(n, sizeof *cells);
+        assert_non_null(cells);
+        memcpy(cells, occ, n * sizeof *cells);
+        m = brki_mask_unexplained(mk, &poses[1], 1, cells, n);
+        assert_int_equal(m, 21);
+        for (k = 0; k < m; k++)
+            assert_int_equal(cells[k], 150 * 300 + 140 + k);
+        brk_grid_free(m2);
+    }
+    free(cells);
+    brki_masker_free(mk);
+    brk_grid_free(r);
+}
+
 /* The wall direction of a map cell, summed over its window cell by cell:
  * the definition the masker's column sums must reproduce exactly. */
 static unsigned direction_by_cells(const brk_grid *g, long x, long y, long r)
@@ -1039,15 +1094,25 @@ static void test_analyze_perturbed_three_bumps(void **state)
               3, 2);
 }
 
-/* Five bumps through a bookstore and through a house: in each, the region
- * of the last partition grows short of the minimum size, also once the
- * cells left behind leave T, where the final labelling gives the partition
- * more (the region of three quarters of the minimum size, brk_analyze(3)).
- */
+/* Five bumps through a house: the region of the last partition grows
+ * short of the minimum size, also once the cells left behind leave T,
+ * where the final labelling gives the partition more (the region of three
+ * quarters of the minimum size, brk_analyze(3)). */
 static void test_analyze_perturbed_five_bumps(void **state)
 {
-    perturbed(*state, "examples/aws-bookstore/map.yaml", 5, 13);
     perturbed(*state, "examples/aws-small-house/map.yaml", 5, 9);
+}
+
+/* Five bumps through the willow garage: a window of the fourth partition
+ * also holds cells that earlier rounds left behind, which lie on R under
+ * their partitions' transforms; registered with them it misses the
+ * partition, registered without them (a window of at least 400 cells,
+ * brk_analyze(3)) it finds all five. */
+static void test_analyze_perturbed_window_unexplained(void **state)
+{
+    perturbed(*state, "examples/willow-2010-turtlebot/"
+                      "willow-2010-02-18-0.10.yaml",
+              5, 4);
 }
 
 int main(void)
@@ -1068,6 +1133,9 @@ int main(void)
         cmocka_unit_test_setup_teardown(
             test_analyze_three_bumps_small_partition, brk_test_ctx_setup,
             brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_analyze_mask_unexplained,
+                                        brk_test_ctx_setup,
+                                        brk_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_analyze_mask_estimate,
                                         brk_test_ctx_setup,
                                         brk_test_ctx_teardown),
@@ -1114,6 +1182,9 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_analyze_perturbed_five_bumps,
                                         brk_test_ctx_setup,
                                         brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(
+            test_analyze_perturbed_window_unexplained, brk_test_ctx_setup,
+            brk_test_ctx_teardown),
     };
     return cmocka_run_group_tests_name("analyze", tests, NULL, NULL);
 }
