@@ -188,6 +188,7 @@ typedef struct attempt {
     size_t nseen;
     size_t registrations; /* of T as a whole, this round (0 or 1) */
     const brk_report *rep; /* the partitions found so far */
+    brk_pose2 *poses;      /* room for their poses (max_partitions) */
 } attempt;
 
 /* Notes a proposal of this round (the largest ones are kept). */
@@ -783,22 +784,21 @@ done:
 
 /* A window's cells less those that lie on R under the transform of a
  * partition found so far: cells an earlier round left behind around its
- * region, which in a window of a new partition pull its registration
- * towards the old transform. Only when at least UNEXPLAINED_MIN minimum
+ * region, which belong to a partition already found while the window
+ * looks for a new one. Only when at least UNEXPLAINED_MIN minimum
  * partitions and UNEXPLAINED_FLOOR cells are left; a smaller window keeps
- * them all (its registration is less certain with fewer cells, and a
- * partition a few degrees from a found one loses its cells to the filter:
+ * them all (without the floor the small maps lost cases: a partition a
+ * few degrees from a found one loses its cells to the test,
  * bench/README.md). Returns the new count of at->cells. */
 static size_t unexplained_only(brk_ctx *ctx, const brki_masker *mk,
                                attempt *at, size_t n)
 {
-    brk_pose2 poses[64];
-    size_t k, m, np = at->rep->n_parts < 64 ? at->rep->n_parts : 64;
+    size_t k, m;
     uint32_t *keep = at->region; /* scratch: regions are grown afresh */
-    for (k = 0; k < np; k++)
-        poses[k] = at->rep->parts[k].pose;
+    for (k = 0; k < at->rep->n_parts; k++)
+        at->poses[k] = at->rep->parts[k].pose;
     memcpy(keep, at->cells, n * sizeof *keep);
-    m = brki_mask_unexplained(mk, poses, np, keep, n);
+    m = brki_mask_unexplained(mk, at->poses, at->rep->n_parts, keep, n);
     if (m < UNEXPLAINED_MIN * at->min_cells || m < UNEXPLAINED_FLOOR ||
         m == n)
         return n;
@@ -1097,6 +1097,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         at.best_score = NAN;
         at.confidence = NAN;
         at.rep = rep;
+        at.poses = poses;
         /* T as a whole first; when no hypothesis of that grows a region of
          * the minimum size, windows of T around its densest parts (a
          * registration of several partitions at once often locks onto

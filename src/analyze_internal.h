@@ -109,8 +109,8 @@ size_t brki_mask_grow(brki_masker *m, const brk_pose2 *pose,
                       uint32_t *region);
 
 /* Keeps of the n occupied cells `cells` (ascending cell indices) those
- * that agree under none of the n_poses poses (at most 64 are looked at),
- * in place, in their order; returns how many. */
+ * that agree under none of the n_poses poses, in place, in their order;
+ * returns how many. */
 size_t brki_mask_unexplained(const brki_masker *m, const brk_pose2 *poses,
                              size_t n_poses, uint32_t *cells, size_t n);
 

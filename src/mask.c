@@ -717,24 +717,23 @@ size_t brki_mask_grow(brki_masker *m, const brk_pose2 *pose,
 size_t brki_mask_unexplained(const brki_masker *m, const brk_pose2 *poses,
                              size_t n_poses, uint32_t *cells, size_t n)
 {
-    prepared pp[64];
-    size_t k, j, out = 0, jo = 0;
-    if (n_poses > 64)
-        n_poses = 64;
-    for (j = 0; j < n_poses; j++)
-        prepare(&pp[j], &poses[j]);
-    for (k = 0; k < n; k++) {
-        int ex = 0;
-        /* occ is ascending as well: one walk finds every cell's number */
-        while (jo < m->n_occ && m->occ[jo] < cells[k])
-            jo++;
-        if (jo < m->n_occ && m->occ[jo] == cells[k])
-            for (j = 0; j < n_poses && !ex; j++)
-                ex = agrees_k(m, jo, &pp[j]);
-        if (!ex)
-            cells[out++] = cells[k];
+    size_t j, k, out;
+    /* pose by pose, the cells that pose explains go */
+    for (j = 0; j < n_poses && n > 0; j++) {
+        prepared p;
+        size_t jo = 0;
+        prepare(&p, &poses[j]);
+        for (k = out = 0; k < n; k++) {
+            /* occ is ascending as well: one walk finds every cell's number */
+            while (jo < m->n_occ && m->occ[jo] < cells[k])
+                jo++;
+            if (jo == m->n_occ || m->occ[jo] != cells[k] ||
+                !agrees_k(m, jo, &p))
+                cells[out++] = cells[k];
+        }
+        n = out;
     }
-    return out;
+    return n;
 }
 
 size_t brki_mask_estimate(const brki_masker *m, const brk_pose2 *pose,
