@@ -1075,6 +1075,8 @@ static void perturbed(brk_ctx *ctx, const char *env_path, unsigned bumps,
     brk_grid_free(env);
 }
 
+#define WILLOW "examples/willow-2010-turtlebot/willow-2010-02-18-0.10.yaml"
+
 static void test_analyze_perturbed_one_bump(void **state)
 {
     perturbed(*state, "examples/aws-small-house/map.yaml", 1, 1);
@@ -1082,16 +1084,12 @@ static void test_analyze_perturbed_one_bump(void **state)
 
 static void test_analyze_perturbed_two_bumps(void **state)
 {
-    perturbed(*state, "examples/willow-2010-turtlebot/"
-                      "willow-2010-02-18-0.10.yaml",
-              2, 1);
+    perturbed(*state, WILLOW, 2, 1);
 }
 
 static void test_analyze_perturbed_three_bumps(void **state)
 {
-    perturbed(*state, "examples/willow-2010-turtlebot/"
-                      "willow-2010-02-18-0.10.yaml",
-              3, 2);
+    perturbed(*state, WILLOW, 3, 2);
 }
 
 /* Five bumps through a house: the region of the last partition grows
@@ -1103,16 +1101,16 @@ static void test_analyze_perturbed_five_bumps(void **state)
     perturbed(*state, "examples/aws-small-house/map.yaml", 5, 9);
 }
 
-/* Five bumps through the willow garage: a window of the fourth partition
- * also holds cells that earlier rounds left behind, which lie on R under
- * their partitions' transforms; registered with them it misses the
- * partition, registered without them (a window of at least 400 cells,
- * brk_analyze(3)) it finds all five. */
+/* Five bumps through the willow garage, with the windows that register
+ * only the cells no partition found so far explains (brk_analyze(3)):
+ * such windows take partitions 1 to 4, the last partition (273 cells) is
+ * then found in round 5: n_BN 5, as true. With every window whole the
+ * analysis ends at n_BN 4 (the round that finds the last one registers
+ * whole windows: the test acts through the regions of the rounds before,
+ * bench/README.md). */
 static void test_analyze_perturbed_window_unexplained(void **state)
 {
-    perturbed(*state, "examples/willow-2010-turtlebot/"
-                      "willow-2010-02-18-0.10.yaml",
-              5, 4);
+    perturbed(*state, WILLOW, 5, 4);
 }
 
 int main(void)
