@@ -36,6 +36,9 @@
 #ifndef RATE_MIN           /* local agreement rate of a consistent region */
 #define RATE_MIN 0.5
 #endif
+#ifndef ISLAND_GAPS        /* smallest component of a region, in gaps     */
+#define ISLAND_GAPS 1
+#endif
 
 struct brki_masker {
     brk_allocator alloc;
@@ -413,7 +416,7 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
         m->dist_tol = clampi((int)ceil(mask_dist), 1, DIST_CAP - 1);
     else
         m->dist_tol = clampi((int)ceil(s) + 1, 2, 16);
-    m->min_island = (size_t)(2 * m->gap);
+    m->min_island = (size_t)(ISLAND_GAPS * m->gap);
     m->block = clampi(4 * m->gap, 8, 64);
     m->bw = (m->mw + (size_t)m->block - 1) / (size_t)m->block;
     m->bh = (m->mh + (size_t)m->block - 1) / (size_t)m->block;
@@ -685,8 +688,10 @@ size_t brki_mask_grow(brki_masker *m, const brk_pose2 *pose,
     /* Connected components (gaps up to m->gap bridged), in raster order of
      * their first cell. The region is every component of at least
      * min_island cells - one partition is everything the robot saw between
-     * two bumps, furniture and far walls included - and always the largest
-     * one; specks smaller than that stay in T. */
+     * two bumps, furniture and far walls included, and a short stretch of
+     * the path sees far walls as pieces of a few cells - and always the
+     * largest one; single specks stay in T (twice the gap lost small
+     * partitions, bench/README.md). */
     for (k = 0; k < n_cand; k++) {
         uint32_t seed = m->occ[m->cand[k]];
         size_t start = tail, head = tail;

@@ -1092,25 +1092,32 @@ static void test_analyze_perturbed_three_bumps(void **state)
     perturbed(*state, WILLOW, 3, 2);
 }
 
-/* Five bumps through a house: the region of the last partition grows
- * short of the minimum size, also once the cells left behind leave T,
- * where the final labelling gives the partition more (the region of three
- * quarters of the minimum size, brk_analyze(3)). */
+/* Five bumps through a bookstore. Its smallest partition, 112 cells
+ * (3.1 %), is what the robot saw from a short stretch of its path, and
+ * far walls come out of its scans as pieces of two or three cells. A
+ * region keeps every piece of at least the gap (2 cells here): with
+ * pieces of twice the gap, as regions were first grown, that partition
+ * grew to 24 cells and the analysis ended at n_BN 4. Now it grows to 69
+ * cells, short of the minimum of 72 but, once the cells left behind have
+ * left T, above the three quarters of it that are then enough (the final
+ * labelling gives it more). Fails with -DISLAND_GAPS=2 and with
+ * -DTENTATIVE=1.0 (both n_BN 4). */
 static void test_analyze_perturbed_five_bumps(void **state)
 {
-    perturbed(*state, "examples/aws-small-house/map.yaml", 5, 9);
+    perturbed(*state, "examples/aws-bookstore/map.yaml", 5, 13);
 }
 
 /* Five bumps through the willow garage, with the windows that register
  * only the cells no partition found so far explains (brk_analyze(3)):
- * such windows take partitions 1 to 4, the last partition (273 cells) is
- * then found in round 5: n_BN 5, as true. With every window whole the
- * analysis ends at n_BN 4 (the round that finds the last one registers
- * whole windows: the test acts through the regions of the rounds before,
- * bench/README.md). */
+ * n_BN 5, as true; with every window whole (-DUNEXPLAINED_FLOOR=1000000000)
+ * the analysis ends at n_BN 4. The test acts through the regions of the
+ * rounds before (from round 1 on they come out slightly different; round
+ * 2 takes its partition at -8.21 degrees instead of -8.40), after which
+ * the last round's windows grow the last partition to 260 cells instead
+ * of 134 (bench/README.md). */
 static void test_analyze_perturbed_window_unexplained(void **state)
 {
-    perturbed(*state, WILLOW, 5, 4);
+    perturbed(*state, WILLOW, 5, 8);
 }
 
 int main(void)
