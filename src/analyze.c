@@ -977,6 +977,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     int t_short = 0; /* a registration of T as a whole fell short (no
                         region worth taking, or rejected) */
     uint8_t ew;
+    int weighted; /* ref_weight is made (else NULL: every weight 255) */
     pending pend[MAX_PENDING];
     size_t npend = 0;
 
@@ -1033,8 +1034,15 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     sd.used = brki_malloc(&ctx->alloc, sd.bw * sd.bh);
     sd.v = brki_alloc_n(&ctx->alloc, sd.bw * sd.bh, sizeof *sd.v);
     sd.taken3 = brki_alloc_n(&ctx->alloc, sd.bw * sd.bh, sizeof *sd.taken3);
-    ref_weight = brki_malloc(&ctx->alloc, reference->width * reference->height);
-    win_weight = brki_malloc(&ctx->alloc, reference->width * reference->height);
+    ew = (uint8_t)floor(brki_param(ctx, BRKI_P_EXPLAINED_WEIGHT) * 255.0 +
+                        0.5);
+    /* Weights of 255 everywhere register as no weights (similarity.c),
+     * except under a dist_max below 2: then none are made, which spares
+     * the registrations a copy and a comparison of a byte a cell. */
+    weighted = ew < 255 || brki_param(ctx, BRKI_P_DIST_MAX) < 2.0;
+    if (weighted)
+        ref_weight =
+            brki_malloc(&ctx->alloc, reference->width * reference->height);
     region = brki_alloc_n(&ctx->alloc, n_occ, sizeof *region);
     best_region = brki_alloc_n(&ctx->alloc, n_occ, sizeof *best_region);
     cells = brki_alloc_n(&ctx->alloc, n_occ, sizeof *cells);
@@ -1043,7 +1051,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     poses = brki_alloc_n(&ctx->alloc, max_parts, sizeof *poses);
     max_rounds = 2 * max_parts + 8;
     xr = brki_alloc_n(&ctx->alloc, max_rounds, sizeof *xr);
-    if (!ref_weight || !win_weight || !region || !best_region || !xcells ||
+    if ((weighted && !ref_weight) || !region || !best_region || !xcells ||
         !xr ||
         !poses || !cells ||
         !sd.count || !sd.taken || !sd.used || !sd.v || !sd.taken3) {
@@ -1052,16 +1060,14 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
                         map->width, map->height);
         goto done;
     }
-    memset(ref_weight, 255, reference->width * reference->height);
-    memset(win_weight, 255, reference->width * reference->height);
+    if (weighted)
+        memset(ref_weight, 255, reference->width * reference->height);
     for (k = 0; k < n_occ; k++)
         rep->labels[occ[k]] = BRKI_LABEL_REMAINING;
     minfrac = ceil(brki_param(ctx, BRKI_P_MIN_PARTITION) * (double)n_occ);
     min_cells = (size_t)brki_param(ctx, BRKI_P_MIN_PARTITION_CELLS);
     if (minfrac > (double)min_cells)
         min_cells = (size_t)minfrac;
-    ew = (uint8_t)floor(brki_param(ctx, BRKI_P_EXPLAINED_WEIGHT) * 255.0 +
-                        0.5);
     remaining = n_occ;
     brki_log(ctx, BRK_LOG_INFO,
              "analyze: %zu occupied cells, partitions of at least %zu "
@@ -1159,6 +1165,16 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
             brki_log(ctx, BRK_LOG_DEBUG,
                      "  once more against the reference with the explained "
                      "cells weighted down");
+            if (!win_weight) { /* most analyses never come here */
+                win_weight = brki_malloc(&ctx->alloc, reference->width *
+                                                          reference->height);
+                if (!win_weight) {
+                    st = brki_error(ctx, BRK_E_NO_MEMORY,
+                                    "brk_analyze: out of memory");
+                    goto done;
+                }
+                memset(win_weight, 255, reference->width * reference->height);
+            }
             for (k = 0; k < nxr; k++)
                 brki_mask_explain(mk, xcells + xr[k].off, xr[k].len,
                                   &xr[k].pose,
