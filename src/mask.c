@@ -690,8 +690,8 @@ size_t brki_mask_grow(brki_masker *m, const brk_pose2 *pose,
      * min_island cells - one partition is everything the robot saw between
      * two bumps, furniture and far walls included, and a short stretch of
      * the path sees far walls as pieces of a few cells - and always the
-     * largest one; single specks stay in T (twice the gap lost small
-     * partitions, bench/README.md). */
+     * largest one; smaller pieces (single cells on drawn maps) stay in T
+     * (twice the gap lost small partitions, bench/README.md). */
     for (k = 0; k < n_cand; k++) {
         uint32_t seed = m->occ[m->cand[k]];
         size_t start = tail, head = tail;

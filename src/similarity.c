@@ -399,8 +399,8 @@ static brk_status ref_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
                         "cell%s", ref_weight ? " of nonzero weight" : "");
         goto done;
     }
-    /* Every weight 255 (brk_analyze's default ref_weight) is the same as
-     * no ref_weight: cost <= 1 tells the inliers, and the coarse levels
+    /* Every weight 255 is the same as no ref_weight (brk_analyze then
+     * passes none): cost <= 1 tells the inliers, and the coarse levels
      * take the plain transform. */
     full = !ref_weight || (nw == 1 && seen[255]);
     if (s->dist_max < 2.0)
