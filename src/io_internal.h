@@ -26,6 +26,11 @@ typedef struct brki_classify_stats {
     int eight_bit;  /* 1 when maxval was 255 */
     int lut_ready;  /* lut holds the cells of the 256 8-bit grey values */
     uint8_t lut[256];
+    /* lut as runs, when it has at most three: values up to run_end[0] are
+     * run_code[0], up to run_end[1] run_code[1], the rest run_code[2] (a
+     * comparison a cell, which vectorizes where a table lookup does not) */
+    int runs_ok;
+    uint8_t run_end[2], run_code[3];
 } brki_classify_stats;
 
 /* Resets the counts (and the table) before a decoder's first row. */

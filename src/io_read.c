@@ -137,6 +137,49 @@ void brki_classify_begin(brki_classify_stats *stats)
     memset(stats, 0, sizeof *stats);
 }
 
+/* Whether stats->lut is at most three runs of one code each (a threshold
+ * classification always is), and which. */
+static void lut_runs(brki_classify_stats *st)
+{
+    int v, n = 0;
+    st->run_end[0] = st->run_end[1] = 255;
+    st->run_code[0] = st->run_code[1] = st->run_code[2] = st->lut[0];
+    for (v = 1; v < 256; v++) {
+        if (st->lut[v] == st->lut[v - 1])
+            continue;
+        if (n == 2) {
+            st->runs_ok = 0;
+            return;
+        }
+        st->run_end[n] = (uint8_t)(v - 1);
+        st->run_code[++n] = st->lut[v];
+        if (n == 1)
+            st->run_code[2] = st->lut[v];
+    }
+    st->runs_ok = 1;
+}
+
+BRKI_HOT static void classify_runs(const uint8_t *restrict row, size_t n,
+                                   const uint8_t *end, const uint8_t *code,
+                                   uint8_t *restrict out)
+{
+    uint8_t e0 = end[0], e1 = end[1], c0 = code[0], c1 = code[1],
+            c2 = code[2];
+    size_t x;
+    for (x = 0; x < n; x++) {
+        uint8_t v = row[x];
+        out[x] = v <= e0 ? c0 : v <= e1 ? c1 : c2;
+    }
+}
+
+BRKI_HOT static size_t count_205(const uint8_t *row, size_t n)
+{
+    size_t x, k = 0;
+    for (x = 0; x < n; x++)
+        k += row[x] == 205;
+    return k;
+}
+
 void brki_classify_row(const brki_classify *c, const uint8_t *row,
                        size_t width, int channels, int bytes, unsigned maxval,
                        uint8_t *out, brki_classify_stats *stats)
@@ -150,22 +193,22 @@ void brki_classify_row(const brki_classify *c, const uint8_t *row,
     if (channels == 1 && bytes == 1 && width >= 256) {
         /* 8-bit grey, the usual map: a table of the 256 values, made on
          * the image's first such row */
-        size_t n205 = 0;
         if (!stats->lut_ready) {
             int v;
             for (v = 0; v < 256; v++)
                 stats->lut[v] = classify_value(c, (double)v, max);
+            lut_runs(stats);
             stats->lut_ready = 1;
         }
-        for (x = 0; x < width; x++)
-            out[x] = stats->lut[row[x]];
+        if (stats->runs_ok)
+            classify_runs(row, width, stats->run_end, stats->run_code, out);
+        else
+            for (x = 0; x < width; x++)
+                out[x] = stats->lut[row[x]];
         /* grey 205 is counted only where brki_classify_warn() would tell
          * of it: when it reads as FREE */
-        if (maxval == 255 && stats->lut[205] == BRK_CELL_FREE) {
-            for (x = 0; x < width; x++)
-                n205 += row[x] == 205;
-            stats->grey205 += n205;
-        }
+        if (maxval == 255 && stats->lut[205] == BRK_CELL_FREE)
+            stats->grey205 += count_205(row, width);
         return;
     }
     for (x = 0; x < width; x++) {

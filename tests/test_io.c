@@ -818,6 +818,57 @@ static void test_io_yaml_thresholds_negate_modes(void **state)
     brk_grid_free(g);
 }
 
+/* Rows of 256 cells or more are classified by runs of the 256 grey
+ * values (io_read.c): every value, under thresholds, negate and raw, as
+ * the formula of each mode gives it. */
+static void test_io_yaml_wide_rows_every_grey(void **state)
+{
+    io_state *s = *state;
+    static const struct {
+        const char *yaml;
+        int negate, raw;
+        double occ, fr;
+    } cases[] = {
+        {"occupied_thresh: 0.65\nfree_thresh: 0.196\n", 0, 0, 0.65, 0.196},
+        {"occupied_thresh: 0.9\nfree_thresh: 0.5\n", 0, 0, 0.9, 0.5},
+        {"negate: 1\noccupied_thresh: 0.65\nfree_thresh: 0.196\n", 1, 0,
+         0.65, 0.196},
+        {"occupied_thresh: 0.5\nfree_thresh: 0.5\n", 0, 0, 0.5, 0.5},
+        {"mode: raw\nnegate: 1\noccupied_thresh: 0.65\n"
+         "free_thresh: 0.196\n", 1, 1, 0.65, 0.196},
+    };
+    unsigned char v[600];
+    char text[256];
+    size_t x, k;
+    for (x = 0; x < sizeof v; x++)
+        v[x] = (unsigned char)(x * 7 % 256);
+    write_row_pgm(s, 0, "row.pgm", v, sizeof v);
+    for (k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        brk_grid *g;
+        snprintf(text, sizeof text, "image: row.pgm\nresolution: 1\n%s",
+                 cases[k].yaml);
+        g = read_yaml_text(s, text);
+        for (x = 0; x < sizeof v; x++) {
+            double p = cases[k].negate ? v[x] / 255.0 : (255 - v[x]) / 255.0;
+            int want = BRK_CELL_UNKNOWN;
+            if (cases[k].raw) {
+                if (v[x] <= 100 && v[x] > cases[k].occ * 100.0)
+                    want = BRK_CELL_OCCUPIED;
+                else if (v[x] < cases[k].fr * 100.0)
+                    want = BRK_CELL_FREE;
+            } else if (p > cases[k].occ) {
+                want = BRK_CELL_OCCUPIED;
+            } else if (p < cases[k].fr) {
+                want = BRK_CELL_FREE;
+            }
+            if (brk_grid_get(g, x, 0) != want)
+                fail_msg("case %zu: grey %d is %d, want %d", k, v[x],
+                         brk_grid_get(g, x, 0), want);
+        }
+        brk_grid_free(g);
+    }
+}
+
 static void test_io_yaml_scale_mode_alpha(void **state)
 {
     io_state *s = *state;
@@ -1270,6 +1321,7 @@ int main(void)
         T(test_io_pgm_truncated_and_forged),
         T(test_io_missing_file),
         T(test_io_yaml_thresholds_negate_modes),
+        T(test_io_yaml_wide_rows_every_grey),
         T(test_io_yaml_scale_mode_alpha),
         T(test_io_yaml_tolerates_syntax),
         T(test_io_yaml_refuses_absurd),
