@@ -229,10 +229,11 @@ void brki_dt_l1_tuned(const uint8_t *mask, size_t w, size_t h,
                       uint32_t max_dist, uint32_t *out, size_t band_rows,
                       size_t strip_cols);
 
-/* The same, min(d, max_dist), into 16 bits a cell: rows first, then
- * columns, which suits sparse masks and small max_dist (the map side of a
- * registration: brki_sim's mdt). */
-void brki_dt_l1_u16(const uint8_t *mask, size_t w, size_t h,
+/* The same, min(d, max_dist), into 16 bits a cell, for a mask of a bit a
+ * cell (bit x & 63 of word x >> 6 of the row; rows of `words` words, bits
+ * past w clear): rows first, then columns, which suits sparse masks and
+ * small max_dist (the map side of a registration: brki_sim's mdt). */
+void brki_dt_l1_u16(const uint64_t *bits, size_t words, size_t w, size_t h,
                     uint16_t max_dist, uint16_t *out);
 
 /* Atomic output (io_write.c): opens a temporary file beside `path`;

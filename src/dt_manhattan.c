@@ -790,19 +790,42 @@ BRKI_HOT static void dt16_fill(uint16_t *restrict out, size_t w, uint16_t v)
         out[x] = v;
 }
 
-/* min(cap, d) where d is the distance along row `m` (w cells) to its
- * nearest set cell; cap everywhere when none is set. Each set cell writes
- * the ramp to its right up to the next one, and to its left as long as
- * that is below what the ramp of the one before wrote. */
-static void dt16_row(const uint8_t *m, size_t w, uint16_t cap, uint16_t *out)
+/* The first set bit of row m at x or after it, end when none is. */
+static size_t next_bit(const uint64_t *m, size_t x, size_t end)
 {
-    size_t x = brki_next_set(m, 0, w), nx, d;
+    size_t i = x >> 6;
+    uint64_t v;
+    if (x >= end)
+        return end;
+    v = m[i] & (~(uint64_t)0 << (x & 63));
+    while (!v) {
+        if (++i << 6 >= end)
+            return end;
+        v = m[i];
+    }
+#if defined(__GNUC__) || defined(__clang__)
+    x = (i << 6) + (size_t)__builtin_ctzll(v);
+#else
+    for (x = i << 6; !(v & 1u); v >>= 1)
+        x++;
+#endif
+    return x < end ? x : end;
+}
+
+/* min(cap, d) where d is the distance along row `m` (w cells, a bit each)
+ * to its nearest set cell; cap everywhere when none is set. Each set cell
+ * writes the ramp to its right up to the next one, and to its left as
+ * long as that is below what the ramp of the one before wrote. */
+static void dt16_row(const uint64_t *m, size_t w, uint16_t cap,
+                     uint16_t *out)
+{
+    size_t x = next_bit(m, 0, w), nx, d;
     dt16_fill(out, w, cap);
     for (; x < w; x = nx) {
         out[x] = 0;
         for (d = 1; d <= x && d < out[x - d]; d++)
             out[x - d] = (uint16_t)d;
-        nx = brki_next_set(m, x + 1, w);
+        nx = next_bit(m, x + 1, w);
         for (d = 1; d < cap && x + d < nx; d++)
             out[x + d] = (uint16_t)d;
     }
@@ -820,7 +843,7 @@ BRKI_HOT static void dt16_down(uint16_t *restrict row,
     }
 }
 
-void brki_dt_l1_u16(const uint8_t *mask, size_t w, size_t h,
+void brki_dt_l1_u16(const uint64_t *bits, size_t words, size_t w, size_t h,
                     uint16_t max_dist, uint16_t *out)
 {
     size_t y;
@@ -828,7 +851,7 @@ void brki_dt_l1_u16(const uint8_t *mask, size_t w, size_t h,
         return;
     /* L1 is separable: the distance along each row, then across rows */
     for (y = 0; y < h; y++) {
-        dt16_row(mask + y * w, w, max_dist, out + y * w);
+        dt16_row(bits + y * words, w, max_dist, out + y * w);
         if (y > 0) /* while the row is in the cache */
             dt16_down(out + y * w, out + (y - 1) * w, w);
     }

@@ -695,17 +695,28 @@ static brk_status tile_cells(brki_sim *s, size_t x0, size_t y0, size_t x1,
     return BRK_OK;
 }
 
+/* The participation image: a bit a cell, rows of ws words. */
+static void set_bit(uint64_t *b, size_t ws, size_t x, size_t y)
+{
+    b[y * ws + (x >> 6)] |= (uint64_t)1 << (x & 63);
+}
+
+static int get_bit(const uint64_t *b, size_t ws, size_t x, size_t y)
+{
+    return (int)(b[y * ws + (x >> 6)] >> (x & 63) & 1u);
+}
+
 /* Takes map cell (x, y) as participating cell *i of s: its coordinates,
  * the centroid's sums and the participation image wv. */
-static void add_cell(brki_sim *s, uint8_t *wv, size_t x, size_t y,
-                     size_t *i, double *sx, double *sy)
+static void add_cell(brki_sim *s, uint64_t *wv, size_t ws, size_t x,
+                     size_t y, size_t *i, double *sx, double *sy)
 {
     s->mx[*i] = (double)x;
     s->my[*i] = (double)y;
     (*i)++;
     *sx += (double)x;
     *sy += (double)y;
-    wv[(y - s->mdy0) * s->mdw + (x - s->mdx0)] = 1;
+    set_bit(wv, ws, x - s->mdx0, y - s->mdy0);
 }
 
 brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
@@ -734,7 +745,9 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
     size_t ncells = cells ? part->ncells : 0, k;
     int wv_borrowed = 0;
     size_t x, y, i;
-    uint8_t *wv = NULL, *rowbuf = NULL, *iso = NULL;
+    uint64_t *wv = NULL; /* participation, a bit a cell of mdt's window */
+    size_t ws = 0;       /* its words a row */
+    uint8_t *rowbuf = NULL, *iso = NULL;
     double *cpx = NULL, *cpy = NULL;
     brki_sim_level coarse0;
     brk_status st = BRK_OK;
@@ -811,6 +824,7 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
     s->mdy0 = y0 > D ? y0 - D : 0;
     s->mdw = (x1 + D < s->mw ? x1 + D + 1 : s->mw) - s->mdx0;
     s->mdh = (y1 + D < s->mh ? y1 + D + 1 : s->mh) - s->mdy0;
+    ws = (s->mdw + 63) / 64;
     if (!cells) {
         s->mx = brki_alloc_n(a, s->n0, sizeof *s->mx);
         s->my = brki_alloc_n(a, s->n0, sizeof *s->my);
@@ -823,11 +837,11 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
                                s->mdw * s->mdh, sizeof *s->mdt, 0);
         s->mdt_borrowed = s->mdt != NULL;
         wv = cache_scratch(a, (void **)&cache->part, &cache->part_cap,
-                           s->mdw * s->mdh, 1, 1);
+                           ws * s->mdh, sizeof *wv, 1);
         wv_borrowed = wv != NULL;
     } else {
         s->mdt = brki_alloc_n(a, s->mdw * s->mdh, sizeof *s->mdt);
-        wv = brki_calloc(a, s->mdw * s->mdh, 1);
+        wv = brki_calloc(a, ws * s->mdh, sizeof *wv);
     }
     if (!s->mx || !s->my || !s->mdt || !wv) {
         st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out of "
@@ -838,8 +852,8 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
     for (; cells && i < s->n0; i++) {
         sx += s->mx[i];
         sy += s->my[i];
-        wv[((size_t)s->my[i] - s->mdy0) * s->mdw +
-           ((size_t)s->mx[i] - s->mdx0)] = 1;
+        set_bit(wv, ws, (size_t)s->mx[i] - s->mdx0,
+                (size_t)s->my[i] - s->mdy0);
     }
     for (y = y0; !cells && y <= y1; y++) {
         const uint8_t *mrow = map_mask ? map_mask + y * s->mw : NULL;
@@ -853,7 +867,7 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
                 (x = brki_next_set(mrow, x, x1 + 1)) > x1)
                 break;
             if (row[x] == BRK_CELL_OCCUPIED) {
-                add_cell(s, wv, x, y, &i, &sx, &sy);
+                add_cell(s, wv, ws, x, y, &i, &sx, &sy);
             }
         }
     }
@@ -874,7 +888,7 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
         st = brki_error(ctx, st, "brk_register_arw: out of memory");
         goto done;
     }
-    brki_dt_l1_u16(wv, s->mdw, s->mdh, (uint16_t)s->dist_max, s->mdt);
+    brki_dt_l1_u16(wv, ws, s->mdw, s->mdh, (uint16_t)s->dist_max, s->mdt);
     /* The coarse levels leave out isolated cells (no other participating
      * cell in the 5 x 5 square about them: salt noise; the dots of a sparse
      * map's walls lie closer together), unless most cells are isolated. */
@@ -901,7 +915,7 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
                 long xx = cx + nb[q][0], yy = cy + nb[q][1];
                 if (xx >= 0 && yy >= 0 && xx < (long)s->mdw &&
                     yy < (long)s->mdh &&
-                    wv[(size_t)yy * s->mdw + (size_t)xx])
+                    get_bit(wv, ws, (size_t)xx, (size_t)yy))
                     alone = 0;
             }
             iso[i] = (uint8_t)alone;
@@ -912,8 +926,8 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
     }
     if (wv_borrowed) { /* the scratch goes back zeroed */
         for (i = 0; i < s->n0; i++)
-            wv[((size_t)s->my[i] - s->mdy0) * s->mdw +
-               ((size_t)s->mx[i] - s->mdx0)] = 0;
+            wv[((size_t)s->my[i] - s->mdy0) * ws +
+               (((size_t)s->mx[i] - s->mdx0) >> 6)] = 0;
     } else {
         brki_free(a, wv);
     }
@@ -990,7 +1004,7 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
     }
 done:
     if (wv_borrowed && wv)
-        memset(wv, 0, s->mdw * s->mdh); /* an error on the way */
+        memset(wv, 0, ws * s->mdh * sizeof *wv); /* an error on the way */
     else
         brki_free(a, wv);
     brki_free(a, rowbuf);

@@ -94,11 +94,11 @@ typedef struct brki_sim_cache {
     int valid;
     /* Scratch of the map side, kept between registrations so that the
      * large windows of T as a whole are not allocated (and faulted in)
-     * anew each time: mdt, and the participation image, zero between
-     * uses. Capacities in elements. */
+     * anew each time: mdt, and the participation image (a bit a cell),
+     * zero between uses. Capacities in elements. */
     uint16_t *mdt;
     size_t mdt_cap;
-    uint8_t *part;
+    uint64_t *part;
     size_t part_cap;
     /* Scratch of a build of the reference side (rw x rh each), and the
      * size it was made for; a rebuild for a reference of the same size

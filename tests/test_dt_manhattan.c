@@ -279,8 +279,18 @@ static void test_dt_l1_u16_brute(void **state)
         assert_non_null(got16);
         random_codes(&rng, codes, t, n, dens);
         brute(t, w, h, maxd > 65535 ? 65535 : maxd, want);
-        brki_dt_l1_u16(t, w, h, (uint16_t)(maxd > 65535 ? 65535 : maxd),
-                       got16);
+        {
+            size_t words = (w + 63) / 64, x, y;
+            uint64_t *bits = calloc(words * h + 1, sizeof *bits);
+            assert_non_null(bits);
+            for (y = 0; y < h; y++)
+                for (x = 0; x < w; x++)
+                    if (t[y * w + x])
+                        bits[y * words + x / 64] |= (uint64_t)1 << (x % 64);
+            brki_dt_l1_u16(bits, words, w, h,
+                           (uint16_t)(maxd > 65535 ? 65535 : maxd), got16);
+            free(bits);
+        }
         for (i = 0; i < n; i++)
             got[i] = got16[i];
         assert_same(got, want, w, h, "16 bits");
