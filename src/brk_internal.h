@@ -235,6 +235,9 @@ void brki_dt_l1_tuned(const uint8_t *mask, size_t w, size_t h,
  * small max_dist (the map side of a registration: brki_sim's mdt). */
 void brki_dt_l1_u16(const uint64_t *bits, size_t words, size_t w, size_t h,
                     uint16_t max_dist, uint16_t *out);
+/* The same into 8 bits a cell, for max_dist <= 255. */
+void brki_dt_l1_u8(const uint64_t *bits, size_t words, size_t w, size_t h,
+                   uint8_t max_dist, uint8_t *out);
 
 /* Atomic output (io_write.c): opens a temporary file beside `path`;
  * brki_out_commit() closes it and renames it into place, brki_out_abort()

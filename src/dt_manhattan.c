@@ -781,14 +781,7 @@ brk_status brk_dt_manhattan(brk_ctx *ctx, const brk_grid *grid,
     return BRK_OK;
 }
 
-/* ---- small capped transform into 16 bits ------------------------------- */
-
-BRKI_HOT static void dt16_fill(uint16_t *restrict out, size_t w, uint16_t v)
-{
-    size_t x;
-    for (x = 0; x < w; x++)
-        out[x] = v;
-}
+/* ---- small capped transforms into 8 and 16 bits ------------------------ */
 
 /* The first set bit of row m at x or after it, end when none is. */
 static size_t next_bit(const uint64_t *m, size_t x, size_t end)
@@ -812,49 +805,60 @@ static size_t next_bit(const uint64_t *m, size_t x, size_t end)
     return x < end ? x : end;
 }
 
-/* min(cap, d) where d is the distance along row `m` (w cells, a bit each)
- * to its nearest set cell; cap everywhere when none is set. Each set cell
- * writes the ramp to its right up to the next one, and to its left as
- * long as that is below what the ramp of the one before wrote. */
-static void dt16_row(const uint64_t *m, size_t w, uint16_t cap,
-                     uint16_t *out)
-{
-    size_t x = next_bit(m, 0, w), nx, d;
-    dt16_fill(out, w, cap);
-    for (; x < w; x = nx) {
-        out[x] = 0;
-        for (d = 1; d <= x && d < out[x - d]; d++)
-            out[x - d] = (uint16_t)d;
-        nx = next_bit(m, x + 1, w);
-        for (d = 1; d < cap && x + d < nx; d++)
-            out[x + d] = (uint16_t)d;
+/* One transform for each cell type T (suffix N, largest value MAXV):
+ *  - dtN_row: min(cap, d) where d is the distance along row `m` (w cells,
+ *    a bit each) to its nearest set cell; cap everywhere when none is set.
+ *    Each set cell writes the ramp to its right up to the next one, and to
+ *    its left as long as that is below what the ramp of the one before
+ *    wrote.
+ *  - dtN_down: row = min(row, near + 1), element by element; row holds no
+ *    more than the cap, so near + 1 need only saturate (at MAXV) to keep
+ *    it there.
+ *  - brki_dt_l1_uN: rows first, then two passes across them (L1 is
+ *    separable). */
+#define BRKI_DT_SMALL(T, N, MAXV)                                           \
+    BRKI_HOT static void dt##N##_fill(T *restrict out, size_t w, T v)      \
+    {                                                                       \
+        size_t x;                                                           \
+        for (x = 0; x < w; x++)                                             \
+            out[x] = v;                                                     \
+    }                                                                       \
+    static void dt##N##_row(const uint64_t *m, size_t w, T cap, T *out)    \
+    {                                                                       \
+        size_t x = next_bit(m, 0, w), nx, d;                                \
+        dt##N##_fill(out, w, cap);                                          \
+        for (; x < w; x = nx) {                                             \
+            out[x] = 0;                                                     \
+            for (d = 1; d <= x && d < out[x - d]; d++)                      \
+                out[x - d] = (T)d;                                          \
+            nx = next_bit(m, x + 1, w);                                     \
+            for (d = 1; d < cap && x + d < nx; d++)                         \
+                out[x + d] = (T)d;                                          \
+        }                                                                   \
+    }                                                                       \
+    BRKI_HOT static void dt##N##_down(T *restrict row,                     \
+                                      const T *restrict near, size_t w)    \
+    {                                                                       \
+        size_t x;                                                           \
+        for (x = 0; x < w; x++) {                                           \
+            T v = (T)(near[x] + (near[x] != (MAXV)));                       \
+            row[x] = row[x] < v ? row[x] : v;                               \
+        }                                                                   \
+    }                                                                       \
+    void brki_dt_l1_u##N(const uint64_t *bits, size_t words, size_t w,      \
+                         size_t h, T max_dist, T *out)                      \
+    {                                                                       \
+        size_t y;                                                           \
+        if (!w || !h)                                                       \
+            return;                                                         \
+        for (y = 0; y < h; y++) {                                           \
+            dt##N##_row(bits + y * words, w, max_dist, out + y * w);        \
+            if (y > 0) /* while the row is in the cache */                  \
+                dt##N##_down(out + y * w, out + (y - 1) * w, w);            \
+        }                                                                   \
+        for (y = h - 1; y-- > 0;)                                           \
+            dt##N##_down(out + y * w, out + (y + 1) * w, w);                \
     }
-}
 
-/* row = min(row, near + 1), element by element; row holds no more than
- * the cap, so near + 1 need only saturate (at 65535) to keep it there */
-BRKI_HOT static void dt16_down(uint16_t *restrict row,
-                               const uint16_t *restrict near, size_t w)
-{
-    size_t x;
-    for (x = 0; x < w; x++) {
-        uint16_t v = (uint16_t)(near[x] + (near[x] != 0xffffu));
-        row[x] = row[x] < v ? row[x] : v;
-    }
-}
-
-void brki_dt_l1_u16(const uint64_t *bits, size_t words, size_t w, size_t h,
-                    uint16_t max_dist, uint16_t *out)
-{
-    size_t y;
-    if (!w || !h)
-        return;
-    /* L1 is separable: the distance along each row, then across rows */
-    for (y = 0; y < h; y++) {
-        dt16_row(bits + y * words, w, max_dist, out + y * w);
-        if (y > 0) /* while the row is in the cache */
-            dt16_down(out + y * w, out + (y - 1) * w, w);
-    }
-    for (y = h - 1; y-- > 0;)
-        dt16_down(out + y * w, out + (y + 1) * w, w);
-}
+BRKI_DT_SMALL(uint8_t, 8, 0xffu)
+BRKI_DT_SMALL(uint16_t, 16, 0xffffu)

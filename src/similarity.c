@@ -134,8 +134,10 @@ void brki_sim_free(brki_sim *s)
     brki_free(a, s->my);
     brki_free(a, s->ex);
     brki_free(a, s->ey);
-    if (!s->mdt_borrowed)
+    if (!s->mdt_borrowed) {
         brki_free(a, s->mdt);
+        brki_free(a, s->mdt8);
+    }
     memset(s, 0, sizeof *s);
 }
 
@@ -747,6 +749,7 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
     size_t x, y, i;
     uint64_t *wv = NULL; /* participation, a bit a cell of mdt's window */
     size_t ws = 0;       /* its words a row */
+    size_t esz;          /* bytes of an mdt cell */
     uint8_t *rowbuf = NULL, *iso = NULL;
     double *cpx = NULL, *cpy = NULL;
     brki_sim_level coarse0;
@@ -825,6 +828,7 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
     s->mdw = (x1 + D < s->mw ? x1 + D + 1 : s->mw) - s->mdx0;
     s->mdh = (y1 + D < s->mh ? y1 + D + 1 : s->mh) - s->mdy0;
     ws = (s->mdw + 63) / 64;
+    esz = s->dist_max <= 255.0 ? 1 : sizeof *s->mdt;
     if (!cells) {
         s->mx = brki_alloc_n(a, s->n0, sizeof *s->mx);
         s->my = brki_alloc_n(a, s->n0, sizeof *s->my);
@@ -833,17 +837,24 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
         if (cache->alloc && cache->alloc != a)
             brki_sim_cache_free(cache); /* another context's */
         cache->alloc = a;
-        s->mdt = cache_scratch(a, (void **)&cache->mdt, &cache->mdt_cap,
-                               s->mdw * s->mdh, sizeof *s->mdt, 0);
-        s->mdt_borrowed = s->mdt != NULL;
+        void *d = cache_scratch(a, &cache->mdt, &cache->mdt_cap,
+                                s->mdw * s->mdh, esz, 0);
+        if (esz == 1)
+            s->mdt8 = d;
+        else
+            s->mdt = d;
+        s->mdt_borrowed = d != NULL;
         wv = cache_scratch(a, (void **)&cache->part, &cache->part_cap,
                            ws * s->mdh, sizeof *wv, 1);
         wv_borrowed = wv != NULL;
     } else {
-        s->mdt = brki_alloc_n(a, s->mdw * s->mdh, sizeof *s->mdt);
+        if (esz == 1)
+            s->mdt8 = brki_malloc(a, s->mdw * s->mdh);
+        else
+            s->mdt = brki_alloc_n(a, s->mdw * s->mdh, sizeof *s->mdt);
         wv = brki_calloc(a, ws * s->mdh, sizeof *wv);
     }
-    if (!s->mx || !s->my || !s->mdt || !wv) {
+    if (!s->mx || !s->my || (!s->mdt && !s->mdt8) || !wv) {
         st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out of "
                         "memory (%zu x %zu map)", s->mw, s->mh);
         goto done;
@@ -888,7 +899,11 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
         st = brki_error(ctx, st, "brk_register_arw: out of memory");
         goto done;
     }
-    brki_dt_l1_u16(wv, ws, s->mdw, s->mdh, (uint16_t)s->dist_max, s->mdt);
+    if (s->mdt8)
+        brki_dt_l1_u8(wv, ws, s->mdw, s->mdh, (uint8_t)s->dist_max, s->mdt8);
+    else
+        brki_dt_l1_u16(wv, ws, s->mdw, s->mdh, (uint16_t)s->dist_max,
+                       s->mdt);
     /* The coarse levels leave out isolated cells (no other participating
      * cell in the 5 x 5 square about them: salt noise; the dots of a sparse
      * map's walls lie closer together), unless most cells are isolated. */
@@ -1217,8 +1232,8 @@ void brki_sim_eval_thin(const brki_sim *s, const brk_pose2 *pose,
                               pose->tx, pose->ty, ox, oy, MW, MH, cx, cy);
                     for (i = 0; i < m; i++)
                         if (cx[i] >= 0) {
-                            uint32_t d = s->mdt[(size_t)cy[i] * s->mdw +
-                                                (size_t)cx[i]];
+                            uint32_t d = brki_sim_mdt(
+                                s, (size_t)cy[i] * s->mdw + (size_t)cx[i]);
                             if (d < dmax)
                                 d_ref += s->refw[k + i * rstride] *
                                          (double)d;
@@ -1271,9 +1286,10 @@ static double bilinear(const float *img, size_t w, size_t h, double x,
            fy * ((1 - fx) * v01 + fx * v11);
 }
 
-static double bilinear_u16(const uint16_t *img, size_t w, size_t h, double x,
-                           double y, double cap)
+static double bilinear_mdt(const brki_sim *s, double x, double y,
+                           double cap)
 {
+    size_t w = s->mdw, h = s->mdh;
     double fx, fy, v[4];
     size_t ix, iy, k;
     if (!(x >= 0.0 && y >= 0.0 && x < (double)(w - 1) &&
@@ -1283,10 +1299,10 @@ static double bilinear_u16(const uint16_t *img, size_t w, size_t h, double x,
     iy = (size_t)y;
     fx = x - (double)ix;
     fy = y - (double)iy;
-    v[0] = img[iy * w + ix];
-    v[1] = img[iy * w + ix + 1];
-    v[2] = img[(iy + 1) * w + ix];
-    v[3] = img[(iy + 1) * w + ix + 1];
+    v[0] = brki_sim_mdt(s, iy * w + ix);
+    v[1] = brki_sim_mdt(s, iy * w + ix + 1);
+    v[2] = brki_sim_mdt(s, (iy + 1) * w + ix);
+    v[3] = brki_sim_mdt(s, (iy + 1) * w + ix + 1);
     for (k = 0; k < 4; k++)
         if (v[k] > cap)
             v[k] = cap;
@@ -1317,8 +1333,7 @@ double brki_sim_eval_smooth(const brki_sim *s, const brk_pose2 *pose,
                     double ry = s->refy[k] - pose->ty;
                     double mx = c * rx + sn * ry - ox;
                     double my = -sn * rx + c * ry - oy;
-                    double d = bilinear_u16(s->mdt, s->mdw, s->mdh, mx, my,
-                                            dm);
+                    double d = bilinear_mdt(s, mx, my, dm);
                     if (d < dm)
                         dref += s->refw[k] * d;
                 }

@@ -70,12 +70,14 @@ typedef struct brki_sim {
                         patch, not along lines across its rows           */
     uint16_t *mdt;  /* min(dist_max, L1 distance to a participating cell),
                        on the window mdx0, mdy0, mdw x mdh of the map      */
+    uint8_t *mdt8;  /* the same in 8 bits when dist_max <= 255 (mdt then
+                       NULL; brki_sim_mdt() reads either)                 */
     size_t mdx0, mdy0, mdw, mdh;
     double cx, cy;  /* centroid of the participating cells                */
     double radius;  /* their RMS distance from the centroid (>= 1)        */
     double bx0, by0, bx1, by1; /* their bounding box                     */
     int ref_borrowed; /* the reference side belongs to a brki_sim_cache  */
-    int mdt_borrowed; /* mdt is the cache's scratch                      */
+    int mdt_borrowed; /* mdt or mdt8 is the cache's scratch             */
 } brki_sim;
 
 /* The reference side of a brki_sim (cost, agreement weights, flags,
@@ -95,9 +97,9 @@ typedef struct brki_sim_cache {
     /* Scratch of the map side, kept between registrations so that the
      * large windows of T as a whole are not allocated (and faulted in)
      * anew each time: mdt, and the participation image (a bit a cell),
-     * zero between uses. Capacities in elements. */
-    uint16_t *mdt;
-    size_t mdt_cap;
+     * zero between uses. Capacities in elements, but mdt's in bytes. */
+    void *mdt;           /* a brki_sim's mdt or mdt8                      */
+    size_t mdt_cap;      /* bytes                                         */
     uint64_t *part;
     size_t part_cap;
     /* Scratch of a build of the reference side (rw x rh each), and the
@@ -108,6 +110,12 @@ typedef struct brki_sim_cache {
     size_t scratch_n;
 } brki_sim_cache;
 void brki_sim_cache_free(brki_sim_cache *c);
+
+/* mdt at element j (of row y, column x: j = y * mdw + x). */
+static inline uint32_t brki_sim_mdt(const brki_sim *s, size_t j)
+{
+    return s->mdt8 ? s->mdt8[j] : s->mdt[j];
+}
 
 #define BRKI_SIM_BUCKET 32
 /* Largest number of points a level keeps for the search. */

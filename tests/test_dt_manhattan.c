@@ -259,7 +259,7 @@ static void test_dt_manhattan_truncation(void **state)
 
 /* The 16-bit transform of the registration's map side: what brute force
  * gives, truncated, for caps from 0 to the largest a uint16_t holds. */
-static void test_dt_l1_u16_brute(void **state)
+static void test_dt_l1_small_brute(void **state)
 {
     brk_ctx *ctx = *state;
     brki_rng rng;
@@ -272,6 +272,7 @@ static void test_dt_l1_u16_brute(void **state)
         uint32_t maxd = it % 6 == 0   ? 65535
                         : it % 6 == 1 ? (uint32_t)(w + h)
                         : it % 11 == 2 ? 0
+                        : it % 13 == 3 ? 255 /* the 8-bit cap */
                                        : 1 + brki_rng_below(&rng, 30);
         uint8_t *codes = malloc(n), *t = malloc(n);
         uint16_t *got16 = malloc(n * 2);
@@ -289,11 +290,20 @@ static void test_dt_l1_u16_brute(void **state)
                         bits[y * words + x / 64] |= (uint64_t)1 << (x % 64);
             brki_dt_l1_u16(bits, words, w, h,
                            (uint16_t)(maxd > 65535 ? 65535 : maxd), got16);
+            for (i = 0; i < n; i++)
+                got[i] = got16[i];
+            assert_same(got, want, w, h, "16 bits");
+            if (maxd <= 255) { /* the 8-bit transform */
+                uint8_t *got8 = malloc(n);
+                assert_non_null(got8);
+                brki_dt_l1_u8(bits, words, w, h, (uint8_t)maxd, got8);
+                for (i = 0; i < n; i++)
+                    got[i] = got8[i];
+                assert_same(got, want, w, h, "8 bits");
+                free(got8);
+            }
             free(bits);
         }
-        for (i = 0; i < n; i++)
-            got[i] = got16[i];
-        assert_same(got, want, w, h, "16 bits");
         free(codes);
         free(t);
         free(got16);
@@ -689,7 +699,7 @@ int main(void)
         cmocka_unit_test(test_dt_manhattan_single_obstacle),
         cmocka_unit_test(test_dt_manhattan_empty_and_full),
         cmocka_unit_test(test_dt_manhattan_truncation),
-        cmocka_unit_test(test_dt_l1_u16_brute),
+        cmocka_unit_test(test_dt_l1_small_brute),
         cmocka_unit_test(test_dt_manhattan_bands),
         cmocka_unit_test(test_dt_manhattan_large),
         cmocka_unit_test(test_dt_manhattan_every_byte_pattern),
