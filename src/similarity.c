@@ -18,6 +18,7 @@
 #include "similarity.h"
 
 #include <math.h>
+#include <stddef.h>
 #include <string.h>
 
 
@@ -49,6 +50,25 @@ static void wdt_l1(float *c, size_t w, size_t h, float cap)
                 v = down[x] + 1.0f;
             row[x] = v < cap ? v : cap;
         }
+    }
+}
+
+/* The loops of ref_cost. */
+BRKI_HOT static void mask_of_weight(const uint8_t *restrict wv, size_t n,
+                                    uint8_t w, uint8_t *restrict out)
+{
+    size_t i;
+    for (i = 0; i < n; i++)
+        out[i] = wv[i] == w;
+}
+
+BRKI_HOT static void lower_cost(const uint32_t *restrict dt, size_t n,
+                                float pen, float *restrict cost)
+{
+    size_t i;
+    for (i = 0; i < n; i++) {
+        float c = (float)dt[i] + pen;
+        cost[i] = c < cost[i] ? c : cost[i];
     }
 }
 
@@ -92,14 +112,9 @@ static int ref_cost(const brki_sim *s, const uint8_t *wv, size_t nw,
         if (!seen[w])
             continue;
         pen = (float)((1.0 - w / 255.0) * s->dist_max);
-        for (i = 0; i < n; i++)
-            scratch[i] = wv[i] == w;
+        mask_of_weight(wv, n, (uint8_t)w, scratch);
         brki_dt_l1(scratch, s->rw, s->rh, (uint32_t)s->dist_max, dt);
-        for (i = 0; i < n; i++) {
-            float c = (float)dt[i] + pen;
-            if (c < cost[i])
-                cost[i] = c;
-        }
+        lower_cost(dt, n, pen, cost);
     }
     return 0;
 }
@@ -208,25 +223,41 @@ static brk_status build_ref_level(brk_ctx *ctx, brki_sim *s, int l,
     return BRK_OK;
 }
 
+/* One row of halve(): out[x] the largest (max) or the union (else) of
+ * r0 and r1 at 2x and 2x + 1 (2x alone at the end of an odd row). out may
+ * be r0 itself: it never overtakes what is still to be read. */
+BRKI_HOT static void halve_row(const uint8_t *r0, const uint8_t *r1, size_t w,
+                               uint8_t *out, int max)
+{
+    size_t x, n = w / 2;
+    if (max) {
+        for (x = 0; x < n; x++) {
+            uint8_t a = r0[2 * x] > r0[2 * x + 1] ? r0[2 * x] : r0[2 * x + 1];
+            uint8_t b = r1[2 * x] > r1[2 * x + 1] ? r1[2 * x] : r1[2 * x + 1];
+            out[x] = a > b ? a : b;
+        }
+        if (w & 1u)
+            out[n] = r0[2 * n] > r1[2 * n] ? r0[2 * n] : r1[2 * n];
+    } else {
+        for (x = 0; x < n; x++)
+            out[x] = (uint8_t)(r0[2 * x] | r0[2 * x + 1] | r1[2 * x] |
+                               r1[2 * x + 1]);
+        if (w & 1u)
+            out[n] = (uint8_t)(r0[2 * n] | r1[2 * n]);
+    }
+}
+
 /* Halves block weights and flags: (w, h) -> (ceil(w/2), ceil(h/2)), in
  * place (the output never overtakes the input). */
 static void halve(uint8_t *bw8, uint8_t *bf, size_t w, size_t h, size_t *ow,
                   size_t *oh)
 {
-    size_t nw = (w + 1) / 2, nh = (h + 1) / 2, x, y;
-    for (y = 0; y < nh; y++)
-        for (x = 0; x < nw; x++) {
-            uint8_t m = 0, fl = 0;
-            size_t a, b;
-            for (b = 2 * y; b < 2 * y + 2 && b < h; b++)
-                for (a = 2 * x; a < 2 * x + 2 && a < w; a++) {
-                    if (bw8[b * w + a] > m)
-                        m = bw8[b * w + a];
-                    fl |= bf[b * w + a];
-                }
-            bw8[y * nw + x] = m;
-            bf[y * nw + x] = fl;
-        }
+    size_t nw = (w + 1) / 2, nh = (h + 1) / 2, y;
+    for (y = 0; y < nh; y++) {
+        size_t b1 = 2 * y + 1 < h ? 2 * y + 1 : 2 * y; /* the last row alone */
+        halve_row(bw8 + 2 * y * w, bw8 + b1 * w, w, bw8 + y * nw, 1);
+        halve_row(bf + 2 * y * w, bf + b1 * w, w, bf + y * nw, 0);
+    }
     *ow = nw;
     *oh = nh;
 }
@@ -310,6 +341,113 @@ static brk_status build_map_level(brk_ctx *ctx, brki_sim *s, int l,
     return BRK_OK;
 }
 
+/* The passes of ref_init over the reference's cells, level 0. */
+
+/* A row of the reference's cell codes as weights (wrow's, or 255 without
+ * it, on occupied cells; 0 elsewhere) and flags. */
+BRKI_HOT static void ref_row(const uint8_t *restrict row,
+                             const uint8_t *restrict wrow, size_t w,
+                             uint8_t *restrict wo, uint8_t *restrict fo)
+{
+    size_t x;
+    for (x = 0; x < w; x++) {
+        uint8_t occ = row[x] == BRK_CELL_OCCUPIED;
+        uint8_t fr = row[x] == BRK_CELL_FREE;
+        wo[x] = (uint8_t)(occ * 255u);
+        fo[x] = (uint8_t)((occ | fr) * BRKI_SIM_KNOWN + fr * BRKI_SIM_FREE);
+    }
+    if (wrow)
+        for (x = 0; x < w; x++)
+            wo[x] = wo[x] ? wrow[x] : 0;
+}
+
+/* ref_cost's integer distances d (in cost's memory) as min(dm, d + pen). */
+BRKI_HOT static void int_cost(float *cost, size_t n, float pen, float dm)
+{
+    size_t i;
+    for (i = 0; i < n; i++) {
+        uint32_t d;
+        float c;
+        memcpy(&d, &cost[i], sizeof d);
+        c = (float)d + pen;
+        cost[i] = c < dm ? c : dm;
+    }
+}
+
+/* BRKI_SIM_INLIER into the flags bf: dt <= 1 (the distance to a cell of
+ * any nonzero weight), or cost <= 1 when dt is NULL (every weight the
+ * same). */
+BRKI_HOT static void inlier_flags(const float *restrict cost,
+                                  const uint32_t *restrict dt, size_t n,
+                                  uint8_t *restrict bf)
+{
+    size_t i;
+    if (dt)
+        for (i = 0; i < n; i++)
+            bf[i] |= dt[i] <= 1u ? BRKI_SIM_INLIER : 0;
+    else
+        for (i = 0; i < n; i++)
+            bf[i] |= cost[i] <= 1.0f ? BRKI_SIM_INLIER : 0;
+}
+
+BRKI_HOT static void pack_cells(const float *restrict cost,
+                                const uint8_t *restrict wv,
+                                const uint8_t *restrict bf, size_t n,
+                                brki_sim_rcell *restrict rc)
+{
+    size_t i;
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+    if (sizeof *rc == 8 && offsetof(brki_sim_rcell, w) == 4 &&
+        offsetof(brki_sim_rcell, fl) == 5) {
+        /* a cell as one 64-bit word, which the compiler vectorizes */
+        for (i = 0; i < n; i++) {
+            uint32_t cb;
+            uint64_t v;
+            memcpy(&cb, &cost[i], sizeof cb);
+            v = cb | (uint64_t)wv[i] << 32 | (uint64_t)bf[i] << 40;
+            memcpy(&rc[i], &v, sizeof v);
+        }
+        return;
+    }
+#endif
+    for (i = 0; i < n; i++) {
+        rc[i].cost = cost[i];
+        rc[i].w = wv[i];
+        rc[i].fl = bf[i];
+        rc[i].pad[0] = rc[i].pad[1] = 0;
+    }
+}
+
+/* The value of a map cell landing on each cell: -cost + c_lock * agree,
+ * where agree is the share of the cell's weight, or -1 on known free
+ * cells of weight 0. v is cost's memory. */
+BRKI_HOT static void level0_values(const uint8_t *restrict wv,
+                                   const uint8_t *restrict bf,
+                                   const double *share, double c_lock,
+                                   size_t n, float *v)
+{
+    size_t i;
+    for (i = 0; i < n; i++) {
+        double agree = share[wv[i]];
+        if (!wv[i] && (bf[i] & BRKI_SIM_FREE))
+            agree = -1.0;
+        v[i] = (float)(-v[i] + c_lock * agree);
+    }
+}
+
+BRKI_HOT static void count_known(const uint8_t *bf, size_t n, size_t *known,
+                                 size_t *kin)
+{
+    size_t i, k = 0, ki = 0;
+    for (i = 0; i < n; i++) {
+        k += (bf[i] & BRKI_SIM_KNOWN) != 0;
+        ki += (bf[i] & (BRKI_SIM_KNOWN | BRKI_SIM_INLIER)) ==
+              (BRKI_SIM_KNOWN | BRKI_SIM_INLIER);
+    }
+    *known = k;
+    *kin = ki;
+}
+
 /* The reference side (level 0 and coarse levels 1..levels-1 as far as the
  * grid halves): s->rw .. s->bstart, s->lv[l].f, w, h, v, vout, s->nlevels.
  * Depends on the reference, ref_weight, dist_max and c_lock only. When s
@@ -373,21 +511,11 @@ static brk_status ref_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
         const uint8_t *wrow = ref_weight ? ref_weight + y * s->rw : NULL;
         uint8_t *wo = wv + y * s->rw, *fo = bf + y * s->rw;
         size_t *bcount = s->bstart + (y / BRKI_SIM_BUCKET) * s->bw + 1;
-        for (x = 0; x < s->rw; x++) {
-            int c = row[x];
-            uint8_t wt = 0, fl = 0;
-            if (c == BRK_CELL_OCCUPIED) {
-                wt = wrow ? wrow[x] : 255;
-                fl = BRKI_SIM_KNOWN;
-                if (wt) {
-                    bcount[x / BRKI_SIM_BUCKET]++;
-                    seen[wt] = 1;
-                }
-            } else if (c == BRK_CELL_FREE) {
-                fl = BRKI_SIM_KNOWN | BRKI_SIM_FREE;
-            }
-            wo[x] = wt;
-            fo[x] = fl;
+        ref_row(row, wrow, s->rw, wo, fo);
+        for (x = brki_next_set(wo, 0, s->rw); x < s->rw;
+             x = brki_next_set(wo, x + 1, s->rw)) {
+            bcount[x / BRKI_SIM_BUCKET]++;
+            seen[wo[x]] = 1;
         }
     }
     for (w = 1; w < 256; w++)
@@ -451,40 +579,23 @@ static brk_status ref_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
         goto done;
     }
     memcpy(fill, s->bstart, (s->bw * s->bh + 1) * sizeof *fill);
-    /* one pass: each cell's cost, flags and value, and the bucket of each
-     * cell of nonzero weight */
-    for (y = 0, i = 0; y < s->rh; y++) {
+    /* each cell's cost, flags and value in passes simple enough to
+     * vectorize, then the bucket of each cell of nonzero weight */
+    if (ints)
+        int_cost(cost, n, pen, dm);
+    inlier_flags(cost, full ? NULL : dt, n, bf);
+    pack_cells(cost, wv, bf, n, s->rc);
+    level0_values(wv, bf, share, s->c_lock, n, s->lv[0].v);
+    count_known(bf, n, &known, &kin);
+    for (y = 0; y < s->rh; y++) {
         size_t *frow = fill + (y / BRKI_SIM_BUCKET) * s->bw;
-        for (x = 0; x < s->rw; x++, i++) {
-            uint8_t fl = bf[i], wt = wv[i];
-            float c = cost[i];
-            double agree = share[wt];
-            if (ints) {
-                uint32_t d;
-                memcpy(&d, &cost[i], sizeof d);
-                c = (float)d + pen;
-                c = c < dm ? c : dm;
-            }
-            if (!full ? dt[i] <= 1u : c <= 1.0f)
-                fl |= BRKI_SIM_INLIER;
-            s->rc[i].cost = c;
-            s->rc[i].w = wt;
-            s->rc[i].fl = fl;
-            s->rc[i].pad[0] = s->rc[i].pad[1] = 0;
-            bf[i] = fl; /* the flags again, for the coarse levels */
-            if (fl & BRKI_SIM_KNOWN) {
-                known++;
-                kin += (fl & BRKI_SIM_INLIER) != 0;
-            }
-            if (!wt && (fl & BRKI_SIM_FREE))
-                agree = -1.0;
-            s->lv[0].v[i] = (float)(-c + s->c_lock * agree);
-            if (wt) {
-                size_t k = frow[x / BRKI_SIM_BUCKET]++;
-                s->refx[k] = (int32_t)x;
-                s->refy[k] = (int32_t)y;
-                s->refw[k] = s->agr[wt];
-            }
+        const uint8_t *wrow = wv + y * s->rw;
+        for (x = brki_next_set(wrow, 0, s->rw); x < s->rw;
+             x = brki_next_set(wrow, x + 1, s->rw)) {
+            size_t k = frow[x / BRKI_SIM_BUCKET]++;
+            s->refx[k] = (int32_t)x;
+            s->refy[k] = (int32_t)y;
+            s->refw[k] = s->agr[wrow[x]];
         }
     }
     brki_free(a, fill);
