@@ -120,6 +120,15 @@ static double median_spacing(const uint8_t *occ, size_t w, size_t h,
         for (x = brki_next_set(occ + y * w, 0, w); x < w;
              x = brki_next_set(occ + y * w, x + 1, w)) {
             int found = SPACING_MAX + 1;
+            if (x > 0 && y > 0 && x + 1 < w && y + 1 < h) {
+                /* ring 1 off the border, the common case, at once */
+                const uint8_t *u = occ + (y - 1) * w + x - 1;
+                const uint8_t *c = u + w, *b = c + w;
+                if (u[0] | u[1] | u[2] | c[0] | c[2] | b[0] | b[1] | b[2]) {
+                    hist[1]++;
+                    continue;
+                }
+            }
             for (d = 1; d <= SPACING_MAX && found > SPACING_MAX; d++) {
                 long yy, xx;
                 long y0 = (long)y - d, y1 = (long)y + d;
