@@ -178,8 +178,11 @@ typedef struct attempt {
     double best_score, confidence;
     int best_rejected; /* the best region came from a rejected registration */
     size_t windows;
-    brki_sim_cache *cache;     /* reference side, for ref_weight        */
-    brki_sim_cache *win_cache; /* the same for the windows' win_weight  */
+    /* The reference side of the registrations, for ref_weight and for
+     * the windows' win_weight alike: rebuilt in place when the weights
+     * change (a second cache for win_weight cost more in first touches of
+     * its memory than the rebuilds it saves) */
+    brki_sim_cache *cache;
     double *reg_time; /* seconds spent registering, whole run */
     size_t *reg_calls;
     uint32_t *cells;     /* room for n_occ: the cells to register     */
@@ -960,7 +963,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     explained *xr = NULL;
     size_t nx = 0, nxr = 0;
     seeder sd;
-    brki_sim_cache cache, win_cache;
+    brki_sim_cache cache;
     uint32_t *region = NULL, *best_region = NULL, *cells = NULL;
     brk_pose2 *poses = NULL;
     uint64_t *near_bits = NULL; /* brki_mask_near() of each partition */
@@ -983,7 +986,6 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
 
     memset(&sd, 0, sizeof sd);
     memset(&cache, 0, sizeof cache);
-    memset(&win_cache, 0, sizeof win_cache);
     if (!out)
         return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
                           "brk_analyze: out is NULL");
@@ -1093,7 +1095,6 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
             break;
         memset(&at, 0, sizeof at);
         at.cache = &cache;
-        at.win_cache = &win_cache;
         at.reg_time = &reg_time;
         at.reg_calls = &reg_calls;
         at.region = region;
@@ -1183,7 +1184,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
             nxr = 0;
             nx = 0;
             st = try_window(ctx, mk, sig, turns, reference, win_weight,
-                            map, nw, at.win_cache, &at);
+                            map, nw, at.cache, &at);
             if (st != BRK_OK)
                 goto done;
         }
@@ -1352,7 +1353,6 @@ done:
     brki_free(&ctx->alloc, olab);
     brki_masker_free(mk);
     brki_sim_cache_free(&cache);
-    brki_sim_cache_free(&win_cache);
     if (st != BRK_OK) {
         brk_report_free(rep);
         return st;

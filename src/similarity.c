@@ -685,8 +685,9 @@ static int cache_fits(const brki_sim_cache *c, const brk_ctx *ctx,
 
 /* (Re)builds the cache for these inputs, every level. The images of an
  * earlier build for a reference of the same size are filled anew, not
- * allocated again (brk_analyze rebuilds its windows' cache each time a
- * round explains reference cells). */
+ * allocated again (brk_analyze rebuilds its cache for each window it
+ * registers against the explained cells weighted down, and again for the
+ * registrations after it). */
 static brk_status cache_build(brk_ctx *ctx, brki_sim_cache *c,
                               const brk_grid *ref, const uint8_t *ref_weight)
 {

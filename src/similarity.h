@@ -84,10 +84,11 @@ typedef struct brki_sim {
  * bucketed cells, the value images of every level), kept between
  * registrations against the same reference: brk_analyze registers T and
  * its windows against one reference whose weights change only when a
- * round explains reference cells (never with explained_weight = 1). The
- * cache is rebuilt when the reference, its weights (compared byte by
- * byte), dist_max or c_lock differ from the last build. Zero it before
- * first use. */
+ * round explains reference cells (never with explained_weight = 1), or
+ * for the one window a round may register against the explained cells
+ * weighted down. The cache is rebuilt, in its own memory, when the
+ * reference, its weights (compared byte by byte), dist_max or c_lock
+ * differ from the last build. Zero it before first use. */
 typedef struct brki_sim_cache {
     const brk_allocator *alloc;
     brki_sim ref;        /* reference fields only                        */

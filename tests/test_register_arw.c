@@ -496,6 +496,71 @@ static void test_register_arw_cells_and_cache_same_bits(void **state)
     brk_grid_free(ref);
 }
 
+/* One cache for registrations against changing reference weights (what
+ * brk_analyze does for its window against the explained cells weighted
+ * down): each rebuild in the cache's own memory gives the same bytes as a
+ * registration without a cache, whatever weights the cache held before,
+ * among them weights of 0 (fewer reference cells than the build before). */
+static void test_register_arw_cache_weights_alternate(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *ref = building(ctx, 220, 160, 31u);
+    brk_pose2 t;
+    brk_grid *map = make_map(ctx, ref, 0.7, -4.0, 5.0, 260, 260, &t);
+    brk_registration *reg = NULL;
+    uint8_t *w[3];
+    char want[3][4096], got[4096];
+    size_t x, y, k, j;
+    brki_sim_cache cache;
+    brki_map_part part;
+    const int order[7] = {0, 1, 0, 2, 1, 1, 0};
+    memset(&cache, 0, sizeof cache);
+    w[0] = NULL;
+    w[1] = malloc(220 * 160);
+    w[2] = malloc(220 * 160);
+    assert_non_null(w[1]);
+    assert_non_null(w[2]);
+    /* the left half lowered to 64 of 255, or the left strip to nothing */
+    for (y = 0; y < 160; y++)
+        for (x = 0; x < 220; x++) {
+            w[1][y * 220 + x] = x < 110 ? 64 : 255;
+            w[2][y * 220 + x] = x < 40 ? 0 : 255;
+        }
+    for (j = 0; j < 3; j++) {
+        brk_ctx_seed(ctx, 78);
+        assert_status_ok(ctx, brk_register_arw_masked(ctx, ref, w[j], map,
+                                                      NULL, NULL, &reg));
+        assert_true(brk_registration_json(reg, 0.05, want[j],
+                                          sizeof want[j]) < sizeof want[j]);
+        brk_registration_free(reg);
+    }
+    assert_true(strcmp(want[0], want[1]) != 0);
+    assert_true(strcmp(want[1], want[2]) != 0);
+    for (k = 0; k < 7; k++) {
+        j = (size_t)order[k];
+        part.mask = NULL;
+        part.cells = NULL;
+        part.ncells = 0;
+        part.turns = NULL;
+        part.piece = 0;
+        reg = NULL;
+        brk_ctx_seed(ctx, 78);
+        assert_status_ok(ctx, brki_register_arw_cached(ctx, ref, w[j], map,
+                                                       &part, NULL, &cache,
+                                                       &reg));
+        assert_true(brk_registration_json(reg, 0.05, got, sizeof got) <
+                    sizeof got);
+        assert_string_equal(want[j], got);
+        brk_registration_free(reg);
+    }
+    brki_sim_cache_free(&cache);
+    brk_ctx_seed(ctx, 42);
+    free(w[1]);
+    free(w[2]);
+    brk_grid_free(map);
+    brk_grid_free(ref);
+}
+
 /* A small part - the occupied cells within a disc, about 6% of the map -
  * registers through map_mask (what brk_analyze does with what is left). */
 static void test_register_arw_small_part(void **state)
@@ -1039,6 +1104,7 @@ int main(void)
         cmocka_unit_test(test_register_arw_rejects_empty),
         cmocka_unit_test(test_register_arw_map_mask),
         cmocka_unit_test(test_register_arw_cells_and_cache_same_bits),
+        cmocka_unit_test(test_register_arw_cache_weights_alternate),
         cmocka_unit_test(test_register_arw_small_part),
         cmocka_unit_test(test_register_arw_dense_windows),
         cmocka_unit_test(test_register_arw_piece_far_cells),
