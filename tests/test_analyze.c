@@ -1026,8 +1026,9 @@ static void test_analyze_real_maps_self(void **state)
 /* Broken maps of the paper's kind from brk_perturb (a simulated lidar
  * robot with bump noise through a real building, in the repository's
  * examples/): n_BN exactly, partition sizes within 3 points of the truth. */
-static void perturbed(brk_ctx *ctx, const char *env_path, unsigned bumps,
-                      uint64_t seed)
+/* Returns 0 when env_path cannot be read (the test is then skipped). */
+static int perturbed(brk_ctx *ctx, const char *env_path, unsigned bumps,
+                     uint64_t seed)
 {
     brk_grid *env = NULL;
     brk_scenario *sc = NULL;
@@ -1036,7 +1037,7 @@ static void perturbed(brk_ctx *ctx, const char *env_path, unsigned bumps,
     size_t n, i;
     if (brk_grid_read(ctx, env_path, &env) != BRK_OK) {
         print_message("skipping %s: %s\n", env_path, brk_ctx_last_error(ctx));
-        return;
+        return 0;
     }
     brk_ctx_seed(ctx, seed);
     /* the generator's parameters as this test was written against */
@@ -1073,6 +1074,7 @@ static void perturbed(brk_ctx *ctx, const char *env_path, unsigned bumps,
     brk_report_free(rep);
     brk_scenario_free(sc);
     brk_grid_free(env);
+    return 1;
 }
 
 #define WILLOW "examples/willow-2010-turtlebot/willow-2010-02-18-0.10.yaml"
@@ -1118,6 +1120,31 @@ static void test_analyze_perturbed_five_bumps(void **state)
 static void test_analyze_perturbed_window_unexplained(void **state)
 {
     perturbed(*state, WILLOW, 5, 8);
+}
+
+static void count_weighted(void *userdata, brk_log_level level,
+                           const char *message)
+{
+    (void)level;
+    if (strstr(message, "explained cells weighted down"))
+        ++*(int *)userdata;
+}
+
+/* Three bumps through a small house, a case whose analysis registers a
+ * window once more against the reference with the explained cells
+ * weighted down (brk_analyze(3)): the weights made only then, and the one
+ * registration cache rebuilt for them and again for the registrations
+ * after. The analysis is right (n_BN 3, sizes within 3 points), and the
+ * test fails if that window is no longer reached, or (under the sanitizers
+ * and valgrind of .ci/run) if its memory is misused. */
+static void test_analyze_perturbed_weighted_window(void **state)
+{
+    brk_ctx *ctx = *state;
+    int n = 0, ran;
+    brk_ctx_set_log(ctx, count_weighted, &n);
+    ran = perturbed(ctx, "examples/aws-small-house/map.yaml", 3, 6);
+    brk_ctx_set_log(ctx, NULL, NULL);
+    assert_true(!ran || n >= 1);
 }
 
 int main(void)
@@ -1189,6 +1216,9 @@ int main(void)
                                         brk_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(
             test_analyze_perturbed_window_unexplained, brk_test_ctx_setup,
+            brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(
+            test_analyze_perturbed_weighted_window, brk_test_ctx_setup,
             brk_test_ctx_teardown),
     };
     return cmocka_run_group_tests_name("analyze", tests, NULL, NULL);
