@@ -390,6 +390,7 @@ BRKI_HOT static void inlier_flags(const float *restrict cost,
             bf[i] |= cost[i] <= 1.0f ? BRKI_SIM_INLIER : 0;
 }
 
+/* The level-0 cells packed (brki_sim_rcell): cost, weight and flags. */
 BRKI_HOT static void pack_cells(const float *restrict cost,
                                 const uint8_t *restrict wv,
                                 const uint8_t *restrict bf, size_t n,
