@@ -245,6 +245,19 @@ static int better(size_t len, int rejected, const attempt *at)
     return len > at->best_len;
 }
 
+/* Hypothesis h of reg's nh (its result alone when it has none): 0 when
+ * it cannot be read. */
+static int reg_hypothesis(const brk_registration *reg, size_t nh, size_t h,
+                          brk_pose2 *pose, double *score)
+{
+    if (nh == 0) {
+        brk_registration_pose(reg, pose);
+        *score = brk_registration_get(reg, BRK_REG_SCORE);
+        return 1;
+    }
+    return brk_registration_hypothesis(reg, h, pose, score) == BRK_OK;
+}
+
 /* Registers the ncells map cells of at->cells against R (over the turns
  * of brki_map_part, NULL: all; a window of T when piece is set) and grows,
  * over all of T, the region of each ranked hypothesis; keeps the
@@ -284,13 +297,8 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
         brk_pose2 pose;
         double score;
         size_t len;
-        if (nh == 0) {
-            brk_registration_pose(reg, &pose);
-            score = brk_registration_get(reg, BRK_REG_SCORE);
-        } else if (brk_registration_hypothesis(reg, h, &pose, &score) !=
-                   BRK_OK) {
+        if (!reg_hypothesis(reg, nh, h, &pose, &score))
             continue;
-        }
         /* A hypothesis whose agreeing cells, estimated on a sample, come
          * nowhere near what it needs to beat the best region so far is not
          * grown: its region could not win (a region is made of agreeing
@@ -949,6 +957,140 @@ static void merge_alike(brk_report *r, const uint32_t *occ, size_t n_occ,
     }
 }
 
+#ifndef ALIAS_SMALL
+#define ALIAS_SMALL 4 /* pairs of partitions under this many minimum sizes */
+#endif
+#ifndef ALIAS_SHARE
+#define ALIAS_SHARE 0.75 /* share of each that one pose must explain       */
+#endif
+#ifndef ALIAS_TURN
+#define ALIAS_TURN 3.0 /* degrees: how far each one's turn may be from that
+                          pose's turn plus a multiple of 90 degrees       */
+#endif
+
+/* How far turn a is from turn b plus the nearest multiple of 90 degrees,
+ * in degrees. */
+static double off_quarter(double a, double b)
+{
+    double d = fmod(fabs(a - b) * 180.0 / PI, 90.0);
+    return d > 45.0 ? 90.0 - d : d;
+}
+
+/* Two small partitions that are pieces of one: where rooms are alike, a
+ * piece fits R turned by 90 or 180 degrees as well as in place, and two
+ * pieces of one partition come out as two partitions under two aliases of
+ * its pose. The cells of each pair of partitions under ALIAS_SMALL times
+ * the minimum size (partition 0 aside) are registered together; when one
+ * hypothesis lays ALIAS_SHARE of the cells of each onto R, and the turn of
+ * each is that hypothesis' turn plus a multiple of 90 degrees (within
+ * ALIAS_TURN: an alias of it), the two are one partition under that pose.
+ * A pose that merely fits two small pieces at once (a few dozen cells on a
+ * small map fit many poses) is no such alias. */
+static brk_status merge_aliases(brk_ctx *ctx, brki_masker *mk,
+                                const brk_grid *reference,
+                                const brk_grid *map, brk_report *r,
+                                const uint32_t *occ, size_t n_occ,
+                                uint32_t *cells, uint32_t *scratch,
+                                size_t min_cells, brki_sim_cache *cache)
+{
+    size_t i, j, k;
+    if (ALIAS_SMALL <= 0)
+        return BRK_OK;
+    for (i = 1; i < r->n_parts; i++)
+        for (j = i + 1; j < r->n_parts; j++) {
+            brk_registration *reg = NULL;
+            brki_map_part part;
+            brk_status st;
+            size_t n = 0, ni = 0, nj = 0, nh, h, best_e = 0;
+            brk_pose2 best;
+            int have = 0;
+            memset(&best, 0, sizeof best);
+            if (r->parts[i].cells >= ALIAS_SMALL * min_cells ||
+                r->parts[j].cells >= ALIAS_SMALL * min_cells)
+                continue;
+            /* two aliases of one pose are a multiple of 90 degrees apart
+             * (the test below, which this spares a registration) */
+            if (off_quarter(r->parts[i].pose.theta, r->parts[j].pose.theta) >
+                2.0 * ALIAS_TURN)
+                continue;
+            for (k = 0; k < n_occ; k++) {
+                uint16_t l = r->labels[occ[k]];
+                if (l == i + 1 || l == j + 1)
+                    cells[n++] = occ[k];
+            }
+            part.mask = NULL;
+            part.cells = cells;
+            part.ncells = n;
+            part.turns = NULL;
+            part.piece = 1;
+            brki_log(ctx, BRK_LOG_DEBUG,
+                     "  partitions %zu and %zu registered together, for an "
+                     "alias", i, j);
+            st = brki_register_arw_cached(ctx, reference, NULL, map, &part,
+                                          NULL, cache, &reg);
+            if (st == BRK_E_EMPTY)
+                continue;
+            if (st != BRK_OK && st != BRK_E_REJECTED)
+                return st;
+            nh = brk_registration_hypothesis_count(reg);
+            for (h = 0; h < (nh ? nh : 1); h++) {
+                brk_pose2 pose;
+                double score;
+                size_t ei = 0, ej = 0, m = 0, q;
+                if (!reg_hypothesis(reg, nh, h, &pose, &score))
+                    continue;
+                if (off_quarter(r->parts[i].pose.theta, pose.theta) >
+                        ALIAS_TURN ||
+                    off_quarter(r->parts[j].pose.theta, pose.theta) >
+                        ALIAS_TURN)
+                    continue;
+                /* the cells of i under pose, then those of j */
+                for (q = 0; q < n; q++)
+                    if (r->labels[cells[q]] == i + 1)
+                        scratch[m++] = cells[q];
+                ni = m;
+                ei = ni - brki_mask_unexplained(mk, &pose, 1, scratch, m);
+                for (q = m = 0; q < n; q++)
+                    if (r->labels[cells[q]] == j + 1)
+                        scratch[m++] = cells[q];
+                nj = m;
+                ej = nj - brki_mask_unexplained(mk, &pose, 1, scratch, m);
+                if ((double)ei >= ALIAS_SHARE * (double)ni &&
+                    (double)ej >= ALIAS_SHARE * (double)nj &&
+                    ei + ej > best_e) {
+                    best_e = ei + ej;
+                    best = pose;
+                    have = 1;
+                }
+            }
+            brk_registration_free(reg);
+            if (!have)
+                continue;
+            brki_log(ctx, BRK_LOG_DEBUG,
+                     "  partitions %zu and %zu (%zu and %zu cells) are one "
+                     "under %.2f deg, (%.1f, %.1f): %zu of their cells agree",
+                     i, j, ni, nj, best.theta * 180.0 / PI, best.tx, best.ty,
+                     best_e);
+            r->parts[i].pose = best;
+            r->parts[i].cells += r->parts[j].cells;
+            for (k = 0; k < n_occ; k++) {
+                uint16_t *l = &r->labels[occ[k]];
+                if (*l == BRK_LABEL_UNASSIGNED || *l == BRK_LABEL_NONE ||
+                    *l == BRKI_LABEL_REMAINING)
+                    continue;
+                if (*l == j + 1)
+                    *l = (uint16_t)(i + 1);
+                else if (*l > j + 1)
+                    (*l)--;
+            }
+            for (k = j; k + 1 < r->n_parts; k++)
+                r->parts[k] = r->parts[k + 1];
+            r->n_parts--;
+            j = i; /* i has grown: its pairs again */
+        }
+    return BRK_OK;
+}
+
 brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
                        const brk_grid *map, brk_report **out)
 {
@@ -1305,6 +1447,12 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
 resolve:
     if (st != BRK_OK)
         goto done;
+    if (rep->n_parts > 2) {
+        st = merge_aliases(ctx, mk, reference, map, rep, occ, n_occ, cells,
+                           region, min_cells, &cache);
+        if (st != BRK_OK)
+            goto done;
+    }
     if (rep->n_parts > 0) {
         st = near_parts(ctx, mk, rep, &near_bits, &near);
         if (st != BRK_OK)

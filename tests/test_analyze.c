@@ -1122,6 +1122,18 @@ static void test_analyze_perturbed_window_unexplained(void **state)
     perturbed(*state, WILLOW, 5, 8);
 }
 
+/* Four bumps through a small house, whose rooms are rectangles. Its
+ * partition turned by -130.12 degrees (265 cells, 10.8 %) comes out as two
+ * pieces, each under an alias of its pose turned by 90 degrees (-41.48 and
+ * -41.34 degrees, with different shifts). Registered together, the two
+ * pieces give -130.10 degrees, under which 199 of their 211 cells agree,
+ * and they are one partition: n_BN 4, as true. Fails with -DALIAS_SMALL=0,
+ * which never registers pairs (n_BN 5). */
+static void test_analyze_perturbed_alias_pieces(void **state)
+{
+    perturbed(*state, "examples/aws-small-house/map.yaml", 4, 5);
+}
+
 static void count_weighted(void *userdata, brk_log_level level,
                            const char *message)
 {
@@ -1219,6 +1231,9 @@ int main(void)
             brk_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(
             test_analyze_perturbed_weighted_window, brk_test_ctx_setup,
+            brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(
+            test_analyze_perturbed_alias_pieces, brk_test_ctx_setup,
             brk_test_ctx_teardown),
     };
     return cmocka_run_group_tests_name("analyze", tests, NULL, NULL);
