@@ -885,6 +885,35 @@ static double share(const uint16_t *olab, size_t n_occ, uint16_t label,
     return n ? (double)a / (double)n : 0.0;
 }
 
+/* Partition drop joins partition keep (keep < drop): its cells and
+ * labels go to keep, and the partitions after it move up one. olab (the
+ * labels of the occupied cells) and near follow when not NULL. The
+ * caller chooses keep's transform. */
+static void join_parts(brk_report *r, const uint32_t *occ, size_t n_occ,
+                       size_t keep, size_t drop, uint16_t *olab,
+                       const uint64_t **near)
+{
+    size_t k;
+    r->parts[keep].cells += r->parts[drop].cells;
+    for (k = 0; k < n_occ; k++) {
+        uint16_t *l = &r->labels[occ[k]];
+        if (*l == BRK_LABEL_UNASSIGNED || *l == BRK_LABEL_NONE)
+            continue; /* BRKI_LABEL_REMAINING as well */
+        if (*l == drop + 1)
+            *l = (uint16_t)(keep + 1);
+        else if (*l > drop + 1)
+            (*l)--;
+        if (olab)
+            olab[k] = *l;
+    }
+    for (k = drop; k + 1 < r->n_parts; k++) {
+        r->parts[k] = r->parts[k + 1];
+        if (near)
+            near[k] = near[k + 1];
+    }
+    r->n_parts--;
+}
+
 /* One partition is one rigid piece: a partition whose cells mostly lie on R
  * under another partition's transform as well is the same piece, found
  * under a second transform that also fits part of it (symmetric structure:
@@ -938,22 +967,7 @@ static void merge_alike(brk_report *r, const uint32_t *occ, size_t n_occ,
             r->parts[keep].confidence = r->parts[ci].confidence;
             near[keep] = near[ci];
         }
-        r->parts[keep].cells = r->parts[ci].cells + r->parts[cj].cells;
-        for (k = 0; k < n_occ; k++) {
-            uint16_t *l = &r->labels[occ[k]];
-            if (*l == BRK_LABEL_UNASSIGNED || *l == BRK_LABEL_NONE)
-                continue;
-            if (*l == drop + 1)
-                *l = (uint16_t)(keep + 1);
-            else if (*l > drop + 1)
-                (*l)--;
-            olab[k] = *l;
-        }
-        for (k = drop; k + 1 < r->n_parts; k++) {
-            r->parts[k] = r->parts[k + 1];
-            near[k] = near[k + 1];
-        }
-        r->n_parts--;
+        join_parts(r, occ, n_occ, keep, drop, olab, near);
     }
 }
 
@@ -994,8 +1008,6 @@ static brk_status merge_aliases(brk_ctx *ctx, brki_masker *mk,
                                 size_t min_cells, brki_sim_cache *cache)
 {
     size_t i, j, k;
-    if (ALIAS_SMALL <= 0)
-        return BRK_OK;
     for (i = 1; i < r->n_parts; i++)
         for (j = i + 1; j < r->n_parts; j++) {
             brk_registration *reg = NULL;
@@ -1072,20 +1084,7 @@ static brk_status merge_aliases(brk_ctx *ctx, brki_masker *mk,
                      i, j, ni, nj, best.theta * 180.0 / PI, best.tx, best.ty,
                      best_e);
             r->parts[i].pose = best;
-            r->parts[i].cells += r->parts[j].cells;
-            for (k = 0; k < n_occ; k++) {
-                uint16_t *l = &r->labels[occ[k]];
-                if (*l == BRK_LABEL_UNASSIGNED || *l == BRK_LABEL_NONE ||
-                    *l == BRKI_LABEL_REMAINING)
-                    continue;
-                if (*l == j + 1)
-                    *l = (uint16_t)(i + 1);
-                else if (*l > j + 1)
-                    (*l)--;
-            }
-            for (k = j; k + 1 < r->n_parts; k++)
-                r->parts[k] = r->parts[k + 1];
-            r->n_parts--;
+            join_parts(r, occ, n_occ, i, j, NULL, NULL);
             j = i; /* i has grown: its pairs again */
         }
     return BRK_OK;
