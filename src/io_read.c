@@ -153,8 +153,6 @@ static void lut_runs(brki_classify_stats *st)
         }
         st->run_end[n] = (uint8_t)(v - 1);
         st->run_code[++n] = st->lut[v];
-        if (n == 1)
-            st->run_code[2] = st->lut[v];
     }
     st->runs_ok = 1;
 }
