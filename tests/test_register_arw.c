@@ -421,6 +421,24 @@ static void test_register_arw_map_mask(void **state)
     brk_grid_free(ref);
 }
 
+/* brki_register_arw_cached() of part with cache under seed gives the
+ * JSON want. */
+static void expect_cached(brk_ctx *ctx, const brk_grid *ref,
+                          const uint8_t *weight, const brk_grid *map,
+                          const brki_map_part *part, brki_sim_cache *cache,
+                          uint64_t seed, const char *want)
+{
+    brk_registration *reg = NULL;
+    char got[4096];
+    brk_ctx_seed(ctx, seed);
+    assert_status_ok(ctx, brki_register_arw_cached(ctx, ref, weight, map,
+                                                   part, NULL, cache, &reg));
+    assert_true(brk_registration_json(reg, 0.05, got, sizeof got) <
+                sizeof got);
+    assert_string_equal(want, got);
+    brk_registration_free(reg);
+}
+
 /* brk_analyze registers T through a list of cells and a cache kept
  * between registrations (reference side and map-side scratch): the same
  * bytes as brk_register_arw_masked() with the equivalent mask, whether the
@@ -434,7 +452,7 @@ static void test_register_arw_cells_and_cache_same_bits(void **state)
     brk_registration *reg = NULL;
     uint8_t *mask[2];
     uint32_t *cells[2];
-    char want[2][4096], got[4096];
+    char want[2][4096];
     size_t x, y, n[2] = {0, 0}, k, j;
     brki_sim_cache cache;
     brki_map_part part;
@@ -476,15 +494,7 @@ static void test_register_arw_cells_and_cache_same_bits(void **state)
         part.ncells = n[j];
         part.turns = NULL;
         part.piece = 0;
-        reg = NULL;
-        brk_ctx_seed(ctx, 77);
-        assert_status_ok(ctx, brki_register_arw_cached(ctx, ref, NULL, map,
-                                                       &part, NULL, &cache,
-                                                       &reg));
-        assert_true(brk_registration_json(reg, 0.05, got, sizeof got) <
-                    sizeof got);
-        assert_string_equal(want[j], got);
-        brk_registration_free(reg);
+        expect_cached(ctx, ref, NULL, map, &part, &cache, 77, want[j]);
     }
     brki_sim_cache_free(&cache);
     brk_ctx_seed(ctx, 42);
@@ -509,7 +519,7 @@ static void test_register_arw_cache_weights_alternate(void **state)
     brk_grid *map = make_map(ctx, ref, 0.7, -4.0, 5.0, 260, 260, &t);
     brk_registration *reg = NULL;
     uint8_t *w[3];
-    char want[3][4096], got[4096];
+    char want[3][4096];
     size_t x, y, k, j;
     brki_sim_cache cache;
     brki_map_part part;
@@ -543,15 +553,7 @@ static void test_register_arw_cache_weights_alternate(void **state)
         part.ncells = 0;
         part.turns = NULL;
         part.piece = 0;
-        reg = NULL;
-        brk_ctx_seed(ctx, 78);
-        assert_status_ok(ctx, brki_register_arw_cached(ctx, ref, w[j], map,
-                                                       &part, NULL, &cache,
-                                                       &reg));
-        assert_true(brk_registration_json(reg, 0.05, got, sizeof got) <
-                    sizeof got);
-        assert_string_equal(want[j], got);
-        brk_registration_free(reg);
+        expect_cached(ctx, ref, w[j], map, &part, &cache, 78, want[j]);
     }
     brki_sim_cache_free(&cache);
     brk_ctx_seed(ctx, 42);
