@@ -1004,7 +1004,7 @@ static void test_analyze_real_maps_self(void **state)
     const char *dir = brk_test_shared_maps();
     size_t i;
     if (!dir)
-        dir = "examples"; /* two of them are in the repository */
+        dir = "examples"; /* all three are in the repository */
     for (i = 0; i < sizeof maps / sizeof *maps; i++) {
         char path[4200];
         brk_grid *g = NULL;
