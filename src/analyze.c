@@ -23,9 +23,8 @@
  *     the region leaves T and becomes partition k (or joins the partition
  *     found earlier under the same transform: one rigid piece may take
  *     more than one round when it is cut by gaps)
- *   until the largest region is smaller than the minimum partition size
- *   (TENTATIVE of it in a round after the cells left behind around the
- *   regions taken left T) or max_partitions are found. A rejected
+ *   until the largest region is smaller than TENTATIVE of the minimum
+ *   partition size or max_partitions are found. A rejected
  *   registration is still masked; its region has to win on size (see
  *   brk_analyze(3)).
  *
@@ -46,8 +45,8 @@
 #define MERGE_SHARE 0.6 /* share of a partition that another's transform  */
 #endif                  /* must explain for the two to be one piece       */
 #ifndef TENTATIVE
-#define TENTATIVE 0.75 /* share of the minimum size that a region needs in */
-#endif                 /* a round whose leftovers left T (brk_analyze)     */
+#define TENTATIVE 0.75 /* share of the minimum size that a round's region */
+#endif                 /* needs (brk_analyze)                            */
 
 /* Largest displacement, over the corners of the region's bounding box,
  * between placing it with pose a and with pose b (cells). */
@@ -1113,7 +1112,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     uint8_t sig[180]; /* R's wall directions (brki_window_turns) */
     int turns;        /* how many; 0: windows keep all their cells */
     const uint32_t *occ;
-    size_t n_occ, n_ref, remaining, min_cells, k, nw;
+    size_t n_occ, n_ref, remaining, min_cells, take_min, k, nw;
     size_t max_parts, max_rounds, round_no;
     double t_start, rr, mr, minfrac, reg_time = 0.0;
     size_t reg_calls = 0;
@@ -1211,11 +1210,19 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     min_cells = (size_t)brki_param(ctx, BRKI_P_MIN_PARTITION_CELLS);
     if (minfrac > (double)min_cells)
         min_cells = (size_t)minfrac;
+    /* A partition grows short of its size in its regions: growing checks
+     * wall directions, which mix where partitions are drawn over each
+     * other, and a region ends at gaps wider than the masker's. So a round
+     * takes a region of TENTATIVE times the minimum size, and the final
+     * labelling, which checks neither, keeps the partition only at the
+     * minimum size (bench/README.md has the figures). */
+    take_min = (size_t)ceil(TENTATIVE * (double)min_cells);
     remaining = n_occ;
     brki_log(ctx, BRK_LOG_INFO,
              "analyze: %zu occupied cells, partitions of at least %zu "
-             "cells; mask within %d cells, gaps up to %d",
-             n_occ, min_cells, brki_masker_dist_tol(mk), brki_masker_gap(mk));
+             "cells (regions of %zu); mask within %d cells, gaps up to %d",
+             n_occ, min_cells, take_min, brki_masker_dist_tol(mk),
+             brki_masker_gap(mk));
     brki_log(ctx, BRK_LOG_DEBUG, "analyze: masker set up in %.3f s",
              brki_now() - t_start);
     if (turns)
@@ -1229,7 +1236,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         attempt at;
         double t0 = brki_now();
         long target;
-        size_t enough, take_min;
+        size_t enough;
         int kept;
 
         if (remaining < min_cells || rep->n_parts >= max_parts)
@@ -1346,10 +1353,9 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
          * again on what is left. A partition that overlaps others on the
          * map comes out so where every window held more leftovers than of
          * it. */
-        take_min = min_cells;
         if (!kept && at.best_len < min_cells && at.windows > 0 &&
             rep->n_parts > dropped_at) {
-            size_t n_drop, before = at.best_len;
+            size_t n_drop;
             dropped_at = rep->n_parts;
             st = brki_drop_left_behind(ctx, mk, rep, poses, cells, &n_drop);
             if (st != BRK_OK)
@@ -1363,20 +1369,6 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
                                  ref_weight, map, remaining, enough, &at);
                 if (st != BRK_OK)
                     goto done;
-                /* A partition that overlaps others grows short of its
-                 * size: where two are drawn over each other a cell's wall
-                 * direction mixes both, and growing checks directions.
-                 * When the windows on what is left grew a larger region
-                 * than before, a region of TENTATIVE times the minimum
-                 * size is taken; the final labelling, which does not check
-                 * directions, keeps it only at the minimum size. */
-                if (at.best_len > before) {
-                    take_min = (size_t)ceil(TENTATIVE * (double)min_cells);
-                    brki_log(ctx, BRK_LOG_DEBUG,
-                             "  the windows grew a region of %zu cells "
-                             "(%zu before): %zu are enough this round",
-                             at.best_len, before, take_min);
-                }
             }
         }
         region = at.region;
@@ -1390,14 +1382,15 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         /* A rejected registration is still masked: rejection often means
          * that two hypotheses score alike (the leftovers of a partition
          * found earlier against a new one), and the region decides between
-         * them. The loop ends when no hypothesis grows a region of the
-         * minimum partition size. */
+         * them. The loop ends when no hypothesis grows a region of
+         * take_min cells. */
         if (at.best_len < take_min) {
             rd.time = brki_now() - t0;
             brki_log(ctx, BRK_LOG_INFO,
                      "round %zu: largest consistent region %zu cells, under "
-                     "the minimum partition size (%zu registrations)",
-                     round_no, at.best_len, at.windows + at.registrations);
+                     "the %zu a round needs (%zu registrations)",
+                     round_no, at.best_len, take_min,
+                     at.windows + at.registrations);
             st = brki_report_add_round(ctx, rep, &rd);
             goto resolve;
         }

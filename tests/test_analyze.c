@@ -1100,10 +1100,9 @@ static void test_analyze_perturbed_three_bumps(void **state)
  * region keeps every piece of at least the gap (2 cells here): with
  * pieces of twice the gap, as regions were first grown, that partition
  * grew to 24 cells and the analysis ended at n_BN 4. Now it grows to 69
- * cells, short of the minimum of 72 but, once the cells left behind have
- * left T, above the three quarters of it that are then enough (the final
- * labelling gives it more). Fails with -DISLAND_GAPS=2 and with
- * -DTENTATIVE=1.0 (both n_BN 4). */
+ * cells, short of the minimum of 72 but above the three quarters of it
+ * that a round takes (the final labelling gives it more). Fails with
+ * -DISLAND_GAPS=2 and with -DTENTATIVE=1.0 (both n_BN 4). */
 static void test_analyze_perturbed_five_bumps(void **state)
 {
     perturbed(*state, "examples/aws-bookstore/map.yaml", 5, 13);
@@ -1132,6 +1131,19 @@ static void test_analyze_perturbed_window_unexplained(void **state)
 static void test_analyze_perturbed_alias_pieces(void **state)
 {
     perturbed(*state, "examples/aws-small-house/map.yaml", 4, 5);
+}
+
+/* Five bumps through the willow garage. Its last partition, 351 cells
+ * turned by -7.80 degrees, is registered at its true pose in the last
+ * round, by a window whose registration is rejected, and its region grows
+ * to 196 cells: under the minimum of 254 (growing checks wall directions
+ * and ends at gaps), above the three quarters of it (191) that a round
+ * takes. The final labelling gives it 337 cells: n_BN 5, as true. Fails
+ * with -DTENTATIVE=1.0 (n_BN 4), as it did when only a round after the
+ * cells left behind had left T took three quarters. */
+static void test_analyze_perturbed_tentative_region(void **state)
+{
+    perturbed(*state, WILLOW, 5, 5);
 }
 
 static void count_weighted(void *userdata, brk_log_level level,
@@ -1234,6 +1246,9 @@ int main(void)
             brk_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(
             test_analyze_perturbed_alias_pieces, brk_test_ctx_setup,
+            brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(
+            test_analyze_perturbed_tentative_region, brk_test_ctx_setup,
             brk_test_ctx_teardown),
     };
     return cmocka_run_group_tests_name("analyze", tests, NULL, NULL);
