@@ -976,6 +976,13 @@ static void merge_alike(brk_report *r, const uint32_t *occ, size_t n_occ,
 #ifndef ALIAS_SHARE
 #define ALIAS_SHARE 0.75 /* share of each that one pose must explain       */
 #endif
+#ifndef TENT_PAIRS
+#define TENT_PAIRS 1 /* 0: no pairs with a partition taken under the     */
+#endif               /* minimum size (for tests of what they do)          */
+#ifndef TENT_TURN
+#define TENT_TURN 2.0 /* such a partition's turn may be this many times   */
+#endif                /* ALIAS_TURN from the pose's (its pose is a small  */
+                      /* piece's, less certain)                            */
 #ifndef ALIAS_TURN
 #define ALIAS_TURN 3.0 /* degrees: how far each one's turn may be from that
                           pose's turn plus a multiple of 90 degrees       */
@@ -998,16 +1005,23 @@ static double off_quarter(double a, double b)
  * each is that hypothesis' turn plus a multiple of 90 degrees (within
  * ALIAS_TURN: an alias of it), the two are one partition under that pose.
  * A pose that merely fits two small pieces at once (a few dozen cells on a
- * small map fit many poses) is no such alias. */
+ * small map fit many poses) is no such alias.
+ * A partition whose first region was under the minimum size (tent[], a
+ * round takes TENTATIVE of it) pairs so with every other partition,
+ * partition 0 and large ones included, and its own turn may be off by
+ * TENT_TURN times as much: such a region is often a piece of a partition
+ * found under a pose a little off, placed by a pose of its own that fits
+ * it alone. */
 static brk_status merge_aliases(brk_ctx *ctx, brki_masker *mk,
                                 const brk_grid *reference,
                                 const brk_grid *map, brk_report *r,
                                 const uint32_t *occ, size_t n_occ,
                                 uint32_t *cells, uint32_t *scratch,
-                                size_t min_cells, brki_sim_cache *cache)
+                                size_t min_cells, uint8_t *tent,
+                                brki_sim_cache *cache)
 {
     size_t i, j, k;
-    for (i = 1; i < r->n_parts; i++)
+    for (i = 0; i < r->n_parts; i++)
         for (j = i + 1; j < r->n_parts; j++) {
             brk_registration *reg = NULL;
             brki_map_part part;
@@ -1015,9 +1029,13 @@ static brk_status merge_aliases(brk_ctx *ctx, brki_masker *mk,
             size_t n = 0, ni = 0, nj = 0, nh, h, best_e = 0;
             brk_pose2 best;
             int have = 0;
+            int tp = TENT_PAIRS && (tent[i] || tent[j]);
+            double turn_i = ALIAS_TURN * (tp && tent[i] ? TENT_TURN : 1.0);
+            double turn_j = ALIAS_TURN * (tp && tent[j] ? TENT_TURN : 1.0);
             memset(&best, 0, sizeof best);
-            if (r->parts[i].cells >= ALIAS_SMALL * min_cells ||
-                r->parts[j].cells >= ALIAS_SMALL * min_cells)
+            if (!tp && (i == 0 ||
+                        r->parts[i].cells >= ALIAS_SMALL * min_cells ||
+                        r->parts[j].cells >= ALIAS_SMALL * min_cells))
                 continue;
             /* two aliases of one pose are a multiple of 90 degrees apart
              * (the test below, which this spares a registration) */
@@ -1035,8 +1053,9 @@ static brk_status merge_aliases(brk_ctx *ctx, brki_masker *mk,
             part.turns = NULL;
             part.piece = 1;
             brki_log(ctx, BRK_LOG_DEBUG,
-                     "  partitions %zu and %zu registered together, for an "
-                     "alias", i, j);
+                     "  partitions %zu and %zu registered together, %s", i, j,
+                     tp ? "one of them taken under the minimum size"
+                        : "for an alias");
             st = brki_register_arw_cached(ctx, reference, NULL, map, &part,
                                           NULL, cache, &reg);
             if (st == BRK_E_EMPTY)
@@ -1051,9 +1070,9 @@ static brk_status merge_aliases(brk_ctx *ctx, brki_masker *mk,
                 if (!reg_hypothesis(reg, nh, h, &pose, &score))
                     continue;
                 if (off_quarter(r->parts[i].pose.theta, pose.theta) >
-                        ALIAS_TURN ||
+                        turn_i ||
                     off_quarter(r->parts[j].pose.theta, pose.theta) >
-                        ALIAS_TURN)
+                        turn_j)
                     continue;
                 /* the cells of i under pose, then those of j */
                 for (q = 0; q < n; q++)
@@ -1084,6 +1103,9 @@ static brk_status merge_aliases(brk_ctx *ctx, brki_masker *mk,
                      best_e);
             r->parts[i].pose = best;
             join_parts(r, occ, n_occ, i, j, NULL, NULL);
+            tent[i] = tent[i] && tent[j];
+            for (k = j; k < r->n_parts; k++)
+                tent[k] = tent[k + 1];
             j = i; /* i has grown: its pairs again */
         }
     return BRK_OK;
@@ -1106,6 +1128,8 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     brki_sim_cache cache;
     uint32_t *region = NULL, *best_region = NULL, *cells = NULL;
     brk_pose2 *poses = NULL;
+    uint8_t *tent = NULL; /* partitions whose first region was under the
+                             minimum size */
     uint64_t *near_bits = NULL; /* brki_mask_near() of each partition */
     const uint64_t **near = NULL;
     uint16_t *olab = NULL;
@@ -1191,11 +1215,12 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     xcells = brki_alloc_n(&ctx->alloc, n_occ, sizeof *xcells);
     max_parts = (size_t)brki_param(ctx, BRKI_P_MAX_PARTITIONS);
     poses = brki_alloc_n(&ctx->alloc, max_parts, sizeof *poses);
+    tent = brki_calloc(&ctx->alloc, max_parts + 1, 1);
     max_rounds = 2 * max_parts + 8;
     xr = brki_alloc_n(&ctx->alloc, max_rounds, sizeof *xr);
     if ((weighted && !ref_weight) || !region || !best_region || !xcells ||
         !xr ||
-        !poses || !cells ||
+        !poses || !tent || !cells ||
         !sd.count || !sd.taken || !sd.used || !sd.v || !sd.taken3) {
         st = brki_error(ctx, BRK_E_NO_MEMORY,
                         "brk_analyze: out of memory for a %zu x %zu map",
@@ -1407,6 +1432,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
             if (st != BRK_OK)
                 goto done;
             target = (long)rep->n_parts - 1;
+            tent[target] = at.best_len < min_cells;
         }
         for (k = 0; k < at.best_len; k++)
             rep->labels[best_region[k]] = (uint16_t)(target + 1);
@@ -1439,9 +1465,9 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
 resolve:
     if (st != BRK_OK)
         goto done;
-    if (rep->n_parts > 2) {
+    if (rep->n_parts > 1) {
         st = merge_aliases(ctx, mk, reference, map, rep, occ, n_occ, cells,
-                           region, min_cells, &cache);
+                           region, min_cells, tent, &cache);
         if (st != BRK_OK)
             goto done;
     }
@@ -1488,6 +1514,7 @@ done:
     brki_free(&ctx->alloc, best_region);
     brki_free(&ctx->alloc, cells);
     brki_free(&ctx->alloc, poses);
+    brki_free(&ctx->alloc, tent);
     brki_free(&ctx->alloc, near_bits);
     brki_free(&ctx->alloc, (void *)near);
     brki_free(&ctx->alloc, olab);

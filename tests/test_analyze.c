@@ -1146,6 +1146,18 @@ static void test_analyze_perturbed_tentative_region(void **state)
     perturbed(*state, WILLOW, 5, 5);
 }
 
+/* Three bumps through the Nav2 depot. A region of 53 cells at 94.06
+ * degrees is taken under the minimum of 60; it is a piece of the
+ * partition turned by 97.61 degrees, found at 98.25 degrees, under which
+ * only 28 of the 63 cells it ends with agree. Registered together, the two
+ * give 97.57 degrees and are one partition: n_BN 3, as true. Fails with
+ * -DTENT_PAIRS=0, which registers no pair of a region taken under the
+ * minimum size (n_BN 4: the piece keeps 63 cells). */
+static void test_analyze_perturbed_tentative_pair(void **state)
+{
+    perturbed(*state, "examples/nav2-depot/depot.yaml", 3, 3);
+}
+
 static void count_weighted(void *userdata, brk_log_level level,
                            const char *message)
 {
@@ -1249,6 +1261,9 @@ int main(void)
             brk_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(
             test_analyze_perturbed_tentative_region, brk_test_ctx_setup,
+            brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(
+            test_analyze_perturbed_tentative_pair, brk_test_ctx_setup,
             brk_test_ctx_teardown),
     };
     return cmocka_run_group_tests_name("analyze", tests, NULL, NULL);
