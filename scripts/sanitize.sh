@@ -98,8 +98,25 @@ part_valgrind() {
         return
     fi
     st=passed
-    run_units "$B" valgrind -q --error-exitcode=1 --leak-check=full \
-        --track-origins=yes || st=failed
+    # JOBS tests at a time (valgrind runs one thread a test); the logs are
+    # printed afterwards in order
+    for t in "$B"/tests/test_*; do
+        [ -x "$t" ] && printf '%s\n' "$t"
+    done | xargs -n 1 -P "$JOBS" sh -c '
+        if valgrind -q --error-exitcode=1 --leak-check=full \
+            --track-origins=yes "$1" > "$1.valgrind" 2>&1; then
+            : > "$1.valgrind-ok"
+        fi' sh
+    for t in "$B"/tests/test_*; do
+        [ -x "$t" ] || continue
+        echo "== $(basename "$t")"
+        cat "$t.valgrind"
+        if [ ! -e "$t.valgrind-ok" ]; then
+            echo "FAILED: $(basename "$t")"
+            st=failed
+        fi
+        rm -f "$t.valgrind" "$t.valgrind-ok"
+    done
     report valgrind "$start" "$st"
 }
 
