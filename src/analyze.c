@@ -257,6 +257,26 @@ static int reg_hypothesis(const brk_registration *reg, size_t nh, size_t h,
     return brk_registration_hypothesis(reg, h, pose, score) == BRK_OK;
 }
 
+/* Registers n listed cells of the map against R (brki_map_part: T and
+ * its windows are a small share of a large map, which the registration
+ * then need not scan; turns and piece as there). */
+static brk_status register_cells(brk_ctx *ctx, const brk_grid *reference,
+                                 const uint8_t *ref_weight,
+                                 const brk_grid *map, const uint32_t *cells,
+                                 size_t n, const uint8_t *turns, int piece,
+                                 brki_sim_cache *cache,
+                                 brk_registration **reg)
+{
+    brki_map_part part;
+    part.mask = NULL;
+    part.cells = cells;
+    part.ncells = n;
+    part.turns = turns;
+    part.piece = piece;
+    return brki_register_arw_cached(ctx, reference, ref_weight, map, &part,
+                                    NULL, cache, reg);
+}
+
 /* Registers the ncells map cells of at->cells against R (over the turns
  * of brki_map_part, NULL: all; a window of T when piece is set) and grows,
  * over all of T, the region of each ranked hypothesis; keeps the
@@ -270,22 +290,14 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
 {
     brk_registration *reg = NULL;
     double t0 = brki_now();
-    brki_map_part part;
     brk_status st;
     size_t nh, h;
-    /* the cells, listed (at->cells): T and its windows are a small share
-     * of a large map, which the registration then need not scan */
-    part.mask = NULL;
-    part.cells = at->cells;
-    part.ncells = ncells;
-    part.turns = turns;
-    part.piece = piece;
-    st = brki_register_arw_cached(ctx, reference, ref_weight, map, &part,
-                                  NULL, cache, &reg);
+    st = register_cells(ctx, reference, ref_weight, map, at->cells, ncells,
+                        turns, piece, cache, &reg);
     *at->reg_time += brki_now() - t0;
     (*at->reg_calls)++;
     brki_log(ctx, BRK_LOG_DEBUG, "  registration of %zu cells: %.3f s%s",
-             part.ncells, brki_now() - t0,
+             ncells, brki_now() - t0,
              st == BRK_E_REJECTED ? ", rejected" : "");
     if (st == BRK_E_EMPTY)
         return BRK_OK; /* nothing of the window takes part */
@@ -886,11 +898,12 @@ static double share(const uint16_t *olab, size_t n_occ, uint16_t label,
 
 /* Partition drop joins partition keep (keep < drop): its cells and
  * labels go to keep, and the partitions after it move up one. olab (the
- * labels of the occupied cells) and near follow when not NULL. The
- * caller chooses keep's transform. */
+ * labels of the occupied cells), near and tent (a flag a partition: keep
+ * stays flagged only if both were) follow when not NULL. The caller
+ * chooses keep's transform. */
 static void join_parts(brk_report *r, const uint32_t *occ, size_t n_occ,
                        size_t keep, size_t drop, uint16_t *olab,
-                       const uint64_t **near)
+                       const uint64_t **near, uint8_t *tent)
 {
     size_t k;
     r->parts[keep].cells += r->parts[drop].cells;
@@ -905,10 +918,14 @@ static void join_parts(brk_report *r, const uint32_t *occ, size_t n_occ,
         if (olab)
             olab[k] = *l;
     }
+    if (tent)
+        tent[keep] = tent[keep] && tent[drop];
     for (k = drop; k + 1 < r->n_parts; k++) {
         r->parts[k] = r->parts[k + 1];
         if (near)
             near[k] = near[k + 1];
+        if (tent)
+            tent[k] = tent[k + 1];
     }
     r->n_parts--;
 }
@@ -966,7 +983,7 @@ static void merge_alike(brk_report *r, const uint32_t *occ, size_t n_occ,
             r->parts[keep].confidence = r->parts[ci].confidence;
             near[keep] = near[ci];
         }
-        join_parts(r, occ, n_occ, keep, drop, olab, near);
+        join_parts(r, occ, n_occ, keep, drop, olab, near, NULL);
     }
 }
 
@@ -1024,7 +1041,6 @@ static brk_status merge_aliases(brk_ctx *ctx, brki_masker *mk,
     for (i = 0; i < r->n_parts; i++)
         for (j = i + 1; j < r->n_parts; j++) {
             brk_registration *reg = NULL;
-            brki_map_part part;
             brk_status st;
             size_t n = 0, ni = 0, nj = 0, nh, h, best_e = 0;
             brk_pose2 best;
@@ -1047,17 +1063,12 @@ static brk_status merge_aliases(brk_ctx *ctx, brki_masker *mk,
                 if (l == i + 1 || l == j + 1)
                     cells[n++] = occ[k];
             }
-            part.mask = NULL;
-            part.cells = cells;
-            part.ncells = n;
-            part.turns = NULL;
-            part.piece = 1;
             brki_log(ctx, BRK_LOG_DEBUG,
                      "  partitions %zu and %zu registered together, %s", i, j,
                      tp ? "one of them taken under the minimum size"
                         : "for an alias");
-            st = brki_register_arw_cached(ctx, reference, NULL, map, &part,
-                                          NULL, cache, &reg);
+            st = register_cells(ctx, reference, NULL, map, cells, n, NULL, 1,
+                                cache, &reg);
             if (st == BRK_E_EMPTY)
                 continue;
             if (st != BRK_OK && st != BRK_E_REJECTED)
@@ -1102,10 +1113,7 @@ static brk_status merge_aliases(brk_ctx *ctx, brki_masker *mk,
                      i, j, ni, nj, best.theta * 180.0 / PI, best.tx, best.ty,
                      best_e);
             r->parts[i].pose = best;
-            join_parts(r, occ, n_occ, i, j, NULL, NULL);
-            tent[i] = tent[i] && tent[j];
-            for (k = j; k < r->n_parts; k++)
-                tent[k] = tent[k + 1];
+            join_parts(r, occ, n_occ, i, j, NULL, NULL, tent);
             j = i; /* i has grown: its pairs again */
         }
     return BRK_OK;
@@ -1215,7 +1223,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     xcells = brki_alloc_n(&ctx->alloc, n_occ, sizeof *xcells);
     max_parts = (size_t)brki_param(ctx, BRKI_P_MAX_PARTITIONS);
     poses = brki_alloc_n(&ctx->alloc, max_parts, sizeof *poses);
-    tent = brki_calloc(&ctx->alloc, max_parts + 1, 1);
+    tent = brki_calloc(&ctx->alloc, max_parts, 1);
     max_rounds = 2 * max_parts + 8;
     xr = brki_alloc_n(&ctx->alloc, max_rounds, sizeof *xr);
     if ((weighted && !ref_weight) || !region || !best_region || !xcells ||
