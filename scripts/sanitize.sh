@@ -48,18 +48,28 @@ report() { # part start status
 }
 
 # Runs every unit test binary of build tree $1 (with the prefix command in
-# the remaining arguments); non-zero if any failed.
+# the remaining arguments), JOBS at a time, and prints their logs
+# afterwards in order; non-zero if any failed.
 run_units() {
     dir=$1
     shift
     rc=0
     for t in "$dir"/tests/test_*; do
+        [ -x "$t" ] && printf '%s\n' "$t"
+    done | xargs -n 1 -P "$JOBS" sh -c '
+        for t; do :; done
+        if "$@" > "$t.log" 2>&1; then
+            : > "$t.ok"
+        fi' sh "$@"
+    for t in "$dir"/tests/test_*; do
         [ -x "$t" ] || continue
         echo "== $(basename "$t")"
-        if ! "$@" "$t"; then
+        cat "$t.log"
+        if [ ! -e "$t.ok" ]; then
             echo "FAILED: $(basename "$t")"
             rc=1
         fi
+        rm -f "$t.log" "$t.ok"
     done
     return $rc
 }
@@ -98,25 +108,8 @@ part_valgrind() {
         return
     fi
     st=passed
-    # JOBS tests at a time (valgrind runs one thread a test); the logs are
-    # printed afterwards in order
-    for t in "$B"/tests/test_*; do
-        [ -x "$t" ] && printf '%s\n' "$t"
-    done | xargs -n 1 -P "$JOBS" sh -c '
-        if valgrind -q --error-exitcode=1 --leak-check=full \
-            --track-origins=yes "$1" > "$1.valgrind" 2>&1; then
-            : > "$1.valgrind-ok"
-        fi' sh
-    for t in "$B"/tests/test_*; do
-        [ -x "$t" ] || continue
-        echo "== $(basename "$t")"
-        cat "$t.valgrind"
-        if [ ! -e "$t.valgrind-ok" ]; then
-            echo "FAILED: $(basename "$t")"
-            st=failed
-        fi
-        rm -f "$t.valgrind" "$t.valgrind-ok"
-    done
+    run_units "$B" valgrind -q --error-exitcode=1 --leak-check=full \
+        --track-origins=yes || st=failed
     report valgrind "$start" "$st"
 }
 
