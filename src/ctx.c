@@ -1,18 +1,50 @@
 /* ctx.c - the context: allocator, last error, log callback, seed. */
+#if defined(__linux__)
+#define _DEFAULT_SOURCE /* madvise, MADV_HUGEPAGE */
+#endif
 #define _POSIX_C_SOURCE 200809L
 #include "brk_internal.h"
 
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 
+/* The default allocator is malloc, but on Linux a block of 4 MiB or more
+ * (the images of a large map) is offered to transparent huge pages where
+ * the system leaves them to madvise(2): such a block is written all over
+ * soon after, and 2 MiB pages fault it in with 1/512 of the page faults.
+ * A hint only; where the kernel or the system says no, nothing changes. */
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+#define HUGE_PAGE ((uintptr_t)2 << 20)
+#define HUGE_BLOCK ((size_t)4 << 20) /* holds a whole 2 MiB page */
+static void *huge_hint(void *p, size_t n)
+{
+    if (p && n >= HUGE_BLOCK) {
+        uintptr_t b = ((uintptr_t)p + HUGE_PAGE - 1) & ~(HUGE_PAGE - 1);
+        uintptr_t e = ((uintptr_t)p + n) & ~(HUGE_PAGE - 1);
+        if (e > b)
+            (void)madvise((void *)b, (size_t)(e - b), MADV_HUGEPAGE);
+    }
+    return p;
+}
+#else
+static void *huge_hint(void *p, size_t n) { (void)n; return p; }
+#endif
 
-static void *std_malloc(void *ud, size_t n) { (void)ud; return malloc(n); }
+static void *std_malloc(void *ud, size_t n)
+{
+    (void)ud;
+    return huge_hint(malloc(n), n);
+}
 static void *std_realloc(void *ud, void *p, size_t n)
 {
     (void)ud;
-    return realloc(p, n);
+    return huge_hint(realloc(p, n), n);
 }
 static void std_free(void *ud, void *p) { (void)ud; free(p); }
 
