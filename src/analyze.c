@@ -1119,6 +1119,115 @@ static brk_status merge_aliases(brk_ctx *ctx, brki_masker *mk,
     return BRK_OK;
 }
 
+#ifndef RECHECK
+#define RECHECK 1
+#endif
+#ifndef RECHECK_SMALL
+#define RECHECK_SMALL 8 /* partitions under this many minimum sizes      */
+#endif
+#ifndef RECHECK_CONF
+#define RECHECK_CONF 0.7 /* partitions found by registrations less sure  */
+#endif
+#ifndef RECHECK_DEG
+#define RECHECK_DEG 10.0 /* degrees: a pose this far off is another one  */
+#endif
+
+/* The pose of a small partition once more, from its own cells. Its
+ * region was grown under the pose of a registration of a window, where
+ * other cells had their say, and where rooms are alike a turn by 90 or
+ * 180 degrees lays the region onto R as well as its own pose does. The
+ * cells of each partition but 0 under RECHECK_SMALL minimum sizes (and of
+ * at least one) that a registration of confidence under RECHECK_CONF
+ * found (NaN included) are registered alone, as a piece. The partition
+ * takes the best hypothesis when that is turned more than RECHECK_DEG from
+ * its pose, lays ALIAS_SHARE of its cells onto R by the masking test, and
+ * fits them better by Psi_1 than the pose does. A few dozen cells alone
+ * often fit an alias better than their own pose (they agree with it only
+ * in part then); the whole of a partition of a hundred cells and more
+ * alone mostly fits its own. A rejected registration places nothing. A
+ * partition so placed takes the score and the confidence of that
+ * registration; cells do not change here, the final labelling follows the
+ * new poses. */
+static brk_status recheck_poses(brk_ctx *ctx, brki_masker *mk,
+                                const brk_grid *reference,
+                                const brk_grid *map, brk_report *r,
+                                const uint32_t *occ, size_t n_occ,
+                                uint32_t *cells, uint32_t *scratch,
+                                size_t min_cells, brki_sim_cache *cache)
+{
+    size_t i, k;
+    for (i = 1; i < r->n_parts; i++) {
+        brk_registration *reg = NULL;
+        brki_sim sim;
+        brki_map_part part;
+        brki_sim_terms now, then;
+        brk_pose2 pose, cur = r->parts[i].pose;
+        double score, conf, d;
+        size_t n = 0, agree;
+        brk_status st;
+        int have;
+        if (r->parts[i].cells >= RECHECK_SMALL * min_cells ||
+            r->parts[i].cells < min_cells ||
+            r->parts[i].confidence >= RECHECK_CONF)
+            continue;
+        for (k = 0; k < n_occ; k++)
+            if (r->labels[occ[k]] == i + 1)
+                cells[n++] = occ[k];
+        if (n < min_cells)
+            continue;
+        st = register_cells(ctx, reference, NULL, map, cells, n, NULL, 1,
+                            cache, &reg);
+        if (st == BRK_E_EMPTY || st == BRK_E_REJECTED) {
+            brk_registration_free(reg);
+            continue;
+        }
+        if (st != BRK_OK)
+            return st;
+        have = reg_hypothesis(reg, brk_registration_hypothesis_count(reg),
+                              0, &pose, &score);
+        conf = brk_registration_get(reg, BRK_REG_CONFIDENCE);
+        brk_registration_free(reg);
+        if (!have)
+            continue;
+        d = fabs(remainder(pose.theta - cur.theta, 2.0 * PI)) * 180.0 / PI;
+        if (d <= RECHECK_DEG)
+            continue;
+        memcpy(scratch, cells, n * sizeof *cells);
+        agree = n - brki_mask_unexplained(mk, &pose, 1, scratch, n);
+        if ((double)agree < ALIAS_SHARE * (double)n) {
+            brki_log(ctx, BRK_LOG_DEBUG,
+                     "  partition %zu (%zu cells) alone: %.2f deg, (%.1f, "
+                     "%.1f), where %zu of them agree: not taken", i, n,
+                     pose.theta * 180.0 / PI, pose.tx, pose.ty, agree);
+            continue;
+        }
+        part.mask = NULL;
+        part.cells = cells;
+        part.ncells = n;
+        part.turns = NULL;
+        part.piece = 1;
+        st = brki_sim_init_cached(ctx, &sim, cache, reference, NULL, map,
+                                  &part, 1);
+        if (st != BRK_OK)
+            return st;
+        brki_sim_eval(&sim, &cur, &now);
+        brki_sim_eval(&sim, &pose, &then);
+        brki_sim_free(&sim);
+        brki_log(ctx, BRK_LOG_DEBUG,
+                 "  partition %zu (%zu cells) alone: %.2f deg, (%.1f, %.1f), "
+                 "where %zu of them agree; Psi %.6g against %.6g at %.2f "
+                 "deg%s", i, n, pose.theta * 180.0 / PI, pose.tx, pose.ty,
+                 agree, then.score, now.score, cur.theta * 180.0 / PI,
+                 then.score > now.score ? ": taken" : "");
+        if (then.score > now.score) {
+            r->parts[i].pose = pose;
+            r->parts[i].score = score;
+            r->parts[i].confidence = conf;
+        }
+    }
+    return BRK_OK;
+}
+
 brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
                        const brk_grid *map, brk_report **out)
 {
@@ -1476,6 +1585,12 @@ resolve:
     if (rep->n_parts > 1) {
         st = merge_aliases(ctx, mk, reference, map, rep, occ, n_occ, cells,
                            region, min_cells, tent, &cache);
+        if (st != BRK_OK)
+            goto done;
+    }
+    if (RECHECK && rep->n_parts > 1) {
+        st = recheck_poses(ctx, mk, reference, map, rep, occ, n_occ, cells,
+                           region, min_cells, &cache);
         if (st != BRK_OK)
             goto done;
     }

@@ -1023,9 +1023,58 @@ static void test_analyze_real_maps_self(void **state)
     }
 }
 
+/* Each true partition's turn: the found partition that holds most of its
+ * cells is turned within 2 degrees of it. A partition found under a turn
+ * by 90 or 180 degrees of its pose (an alias where rooms are alike) has
+ * the right size but the wrong ||T_i||. */
+static void check_turns(const brk_report *rep, const brk_scenario *sc,
+                        const char *what)
+{
+    const brk_grid *map = brk_scenario_map(sc);
+    size_t w = brk_grid_width(map), h = brk_grid_height(map), i, t, f;
+    size_t nt = brk_scenario_partition_count(sc);
+    size_t nf = brk_report_partition_count(rep);
+    size_t *common = calloc((nt + 1) * (nf + 1), sizeof *common);
+    uint16_t *tl = malloc(w * h * sizeof *tl);
+    uint16_t *fl = malloc(w * h * sizeof *fl);
+    assert_non_null(common);
+    assert_non_null(tl);
+    assert_non_null(fl);
+    assert_status(BRK_OK, brk_scenario_labels(sc, tl, w * h, 0, 0));
+    assert_status(BRK_OK, brk_report_labels(rep, fl, w * h, 0, 0));
+    for (i = 0; i < w * h; i++)
+        if (tl[i] >= 1 && tl[i] <= nt && fl[i] >= 1 && fl[i] <= nf)
+            common[(tl[i] - 1) * (nf + 1) + fl[i] - 1]++;
+    for (t = 0; t < nt; t++) {
+        size_t best = 0, bf = nf;
+        double d;
+        for (f = 0; f < nf; f++)
+            if (common[t * (nf + 1) + f] > best) {
+                best = common[t * (nf + 1) + f];
+                bf = f;
+            }
+        assert_true(bf < nf);
+        d = remainder(brk_report_partition(rep, bf, BRK_PART_THETA) -
+                          brk_scenario_partition(sc, t, BRK_PART_THETA),
+                      2.0 * PI) * 180.0 / PI;
+        if (fabs(d) > 2.0)
+            fail_msg("%s: true partition %zu (%.0f cells) at %.2f deg is "
+                     "mostly partition %zu, at %.2f deg", what, t,
+                     brk_scenario_partition(sc, t, BRK_PART_CELLS),
+                     brk_scenario_partition(sc, t, BRK_PART_THETA) * 180.0 /
+                         PI,
+                     bf, brk_report_partition(rep, bf, BRK_PART_THETA) *
+                             180.0 / PI);
+    }
+    free(common);
+    free(tl);
+    free(fl);
+}
+
 /* Broken maps of the paper's kind from brk_perturb (a simulated lidar
  * robot with bump noise through a real building, in the repository's
- * examples/): n_BN exactly, partition sizes within 3 points of the truth. */
+ * examples/): n_BN exactly, partition sizes within 3 points of the truth,
+ * and each partition's turn within 2 degrees (check_turns). */
 /* Returns 0 when env_path cannot be read (the test is then skipped). */
 static int perturbed(brk_ctx *ctx, const char *env_path, unsigned bumps,
                      uint64_t seed)
@@ -1071,6 +1120,12 @@ static int perturbed(brk_ctx *ctx, const char *env_path, unsigned bumps,
                      env_path, bumps, (unsigned long long)seed, i, found[i],
                      truth[i]);
     check_labels(rep, brk_scenario_map(sc));
+    {
+        char what[4300];
+        snprintf(what, sizeof what, "%s, %u bumps, seed %llu", env_path,
+                 bumps, (unsigned long long)seed);
+        check_turns(rep, sc, what);
+    }
     brk_report_free(rep);
     brk_scenario_free(sc);
     brk_grid_free(env);
@@ -1156,6 +1211,16 @@ static void test_analyze_perturbed_tentative_region(void **state)
 static void test_analyze_perturbed_tentative_pair(void **state)
 {
     perturbed(*state, "examples/nav2-depot/depot.yaml", 3, 3);
+}
+
+/* Four bumps through the bookstore. The window that finds the smallest
+ * partition (182 cells, at 43.27 degrees) lays it onto R at 135.71
+ * degrees, a turn by 92 degrees; its 132 cells alone fit their own pose
+ * (brk_analyze(3): the poses of small partitions checked again), and the
+ * check of the turns fails without that. */
+static void test_analyze_perturbed_recheck_pose(void **state)
+{
+    perturbed(*state, "examples/aws-bookstore/map.yaml", 4, 1);
 }
 
 static void count_weighted(void *userdata, brk_log_level level,
@@ -1264,6 +1329,9 @@ int main(void)
             brk_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(
             test_analyze_perturbed_tentative_pair, brk_test_ctx_setup,
+            brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(
+            test_analyze_perturbed_recheck_pose, brk_test_ctx_setup,
             brk_test_ctx_teardown),
     };
     return cmocka_run_group_tests_name("analyze", tests, NULL, NULL);
