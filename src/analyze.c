@@ -1125,6 +1125,10 @@ static brk_status merge_aliases(brk_ctx *ctx, brki_masker *mk,
 #ifndef RECHECK_SMALL
 #define RECHECK_SMALL 8 /* partitions under this many minimum sizes      */
 #endif
+#ifndef RECHECK_MAX
+#define RECHECK_MAX 4000 /* cells: a partition this large spans more than a
+                            few rooms alike                               */
+#endif
 #ifndef RECHECK_CONF
 #define RECHECK_CONF 0.7 /* partitions found by registrations less sure  */
 #endif
@@ -1136,9 +1140,10 @@ static brk_status merge_aliases(brk_ctx *ctx, brki_masker *mk,
  * region was grown under the pose of a registration of a window, where
  * other cells had their say, and where rooms are alike a turn by 90 or
  * 180 degrees lays the region onto R as well as its own pose does. The
- * cells of each partition but 0 under RECHECK_SMALL minimum sizes (and of
- * at least one) that a registration of confidence under RECHECK_CONF
- * found (NaN included) are registered alone, as a piece. The partition
+ * cells of each partition but 0 under RECHECK_SMALL minimum sizes and
+ * RECHECK_MAX cells (and of at least one minimum size) that a registration
+ * of confidence under RECHECK_CONF found (NaN included) are registered
+ * alone, as a piece. The partition
  * takes the best hypothesis when that is turned more than RECHECK_DEG from
  * its pose, lays ALIAS_SHARE of its cells onto R by the masking test, and
  * fits them better by Psi_1 than the pose does. A few dozen cells alone
@@ -1167,6 +1172,7 @@ static brk_status recheck_poses(brk_ctx *ctx, brki_masker *mk,
         brk_status st;
         int have;
         if (r->parts[i].cells >= RECHECK_SMALL * min_cells ||
+            r->parts[i].cells >= RECHECK_MAX ||
             r->parts[i].cells < min_cells ||
             r->parts[i].confidence >= RECHECK_CONF)
             continue;
