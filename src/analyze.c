@@ -257,15 +257,11 @@ static int reg_hypothesis(const brk_registration *reg, size_t nh, size_t h,
     return brk_registration_hypothesis(reg, h, pose, score) == BRK_OK;
 }
 
-/* Registers n listed cells of the map against R (brki_map_part: T and
- * its windows are a small share of a large map, which the registration
- * then need not scan; turns and piece as there). */
-static brk_status register_cells(brk_ctx *ctx, const brk_grid *reference,
-                                 const uint8_t *ref_weight,
-                                 const brk_grid *map, const uint32_t *cells,
-                                 size_t n, const uint8_t *turns, int piece,
-                                 brki_sim_cache *cache,
-                                 brk_registration **reg)
+/* n listed cells of the map as the cells of a registration
+ * (brki_map_part: T and its windows are a small share of a large map,
+ * which the registration then need not scan; turns and piece as there). */
+static brki_map_part listed_cells(const uint32_t *cells, size_t n,
+                                  const uint8_t *turns, int piece)
 {
     brki_map_part part;
     part.mask = NULL;
@@ -273,6 +269,18 @@ static brk_status register_cells(brk_ctx *ctx, const brk_grid *reference,
     part.ncells = n;
     part.turns = turns;
     part.piece = piece;
+    return part;
+}
+
+/* Registers n listed cells of the map against R (listed_cells). */
+static brk_status register_cells(brk_ctx *ctx, const brk_grid *reference,
+                                 const uint8_t *ref_weight,
+                                 const brk_grid *map, const uint32_t *cells,
+                                 size_t n, const uint8_t *turns, int piece,
+                                 brki_sim_cache *cache,
+                                 brk_registration **reg)
+{
+    brki_map_part part = listed_cells(cells, n, turns, piece);
     return brki_register_arw_cached(ctx, reference, ref_weight, map, &part,
                                     NULL, cache, reg);
 }
@@ -1143,10 +1151,10 @@ static brk_status merge_aliases(brk_ctx *ctx, brki_masker *mk,
  * cells of each partition but 0 under RECHECK_SMALL minimum sizes and
  * RECHECK_MAX cells (and of at least one minimum size) that a registration
  * of confidence under RECHECK_CONF found (NaN included) are registered
- * alone, as a piece. The partition
- * takes the best hypothesis when that is turned more than RECHECK_DEG from
- * its pose, lays ALIAS_SHARE of its cells onto R by the masking test, and
- * fits them better by Psi_1 than the pose does. A few dozen cells alone
+ * alone, as a piece. The partition takes the best hypothesis when that is
+ * turned more than RECHECK_DEG from its pose, lays ALIAS_SHARE of its
+ * cells onto R by the masking test, and fits them better by Psi_1 than the
+ * pose does. A few dozen cells alone
  * often fit an alias better than their own pose (they agree with it only
  * in part then); the whole of a partition of a hundred cells and more
  * alone mostly fits its own. A rejected registration places nothing. A
@@ -1179,8 +1187,6 @@ static brk_status recheck_poses(brk_ctx *ctx, brki_masker *mk,
         for (k = 0; k < n_occ; k++)
             if (r->labels[occ[k]] == i + 1)
                 cells[n++] = occ[k];
-        if (n < min_cells)
-            continue;
         st = register_cells(ctx, reference, NULL, map, cells, n, NULL, 1,
                             cache, &reg);
         if (st == BRK_E_EMPTY || st == BRK_E_REJECTED) {
@@ -1207,11 +1213,7 @@ static brk_status recheck_poses(brk_ctx *ctx, brki_masker *mk,
                      pose.theta * 180.0 / PI, pose.tx, pose.ty, agree);
             continue;
         }
-        part.mask = NULL;
-        part.cells = cells;
-        part.ncells = n;
-        part.turns = NULL;
-        part.piece = 1;
+        part = listed_cells(cells, n, NULL, 1);
         st = brki_sim_init_cached(ctx, &sim, cache, reference, NULL, map,
                                   &part, 1);
         if (st != BRK_OK)
