@@ -106,13 +106,18 @@ int brki_is_png(const void *data, size_t size);
 int brki_is_pgm(const void *data, size_t size);
 
 /* Image encoders into an open atomic output (io_png.c, io_write.c).
- * Pixels as in brk_image_write(); row_stride already resolved. */
+ * Pixels as in brk_image_write(); row_stride already resolved. `flat`:
+ * the image is a few grey values in long runs (a grid's map_saver image),
+ * written without PNG's row filters, which there make the file larger and
+ * its decoding up to twice as slow; else libpng chooses them row by row. */
 brk_status brki_png_encode(brk_ctx *ctx, brki_out *o, const void *pixels,
                            size_t width, size_t height, int channels,
-                           int bit_depth, size_t row_stride);
+                           int bit_depth, size_t row_stride, int flat);
 
-/* brk_image_write() with the format chosen by the caller. */
-enum { BRKI_IMG_AUTO = 0, BRKI_IMG_PNG = 1, BRKI_IMG_PNM = 2 };
+/* brk_image_write() with the format chosen by the caller; BRKI_IMG_FLAT
+ * may be or-ed in (brki_png_encode's flat). */
+enum { BRKI_IMG_AUTO = 0, BRKI_IMG_PNG = 1, BRKI_IMG_PNM = 2,
+       BRKI_IMG_FLAT = 16 };
 brk_status brki_image_write(brk_ctx *ctx, const char *path, int format,
                             const void *pixels, size_t width, size_t height,
                             int channels, int bit_depth, size_t row_stride);

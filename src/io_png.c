@@ -304,7 +304,7 @@ brk_status brki_png_decode(brk_ctx *ctx, const void *data, size_t size,
 
 static brk_status encode_run(png_job *j, const uint8_t *px, size_t w,
                              size_t h, int channels, int depth,
-                             size_t row_stride)
+                             size_t row_stride, int flat)
 {
     size_t y;
     const uint16_t one = 1;
@@ -316,6 +316,8 @@ static brk_status encode_run(png_job *j, const uint8_t *px, size_t w,
                  channels == 1 ? PNG_COLOR_TYPE_GRAY : PNG_COLOR_TYPE_RGB,
                  PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
                  PNG_FILTER_TYPE_DEFAULT);
+    if (flat)
+        png_set_filter(j->png, PNG_FILTER_TYPE_BASE, PNG_FILTER_NONE);
     png_write_info(j->png, j->info);
     /* 16-bit samples are native uint16_t; PNG stores them big-endian. */
     if (depth == 16 && *(const uint8_t *)&one == 1)
@@ -328,7 +330,7 @@ static brk_status encode_run(png_job *j, const uint8_t *px, size_t w,
 
 brk_status brki_png_encode(brk_ctx *ctx, brki_out *o, const void *pixels,
                            size_t width, size_t height, int channels,
-                           int bit_depth, size_t row_stride)
+                           int bit_depth, size_t row_stride, int flat)
 {
     png_job j;
     brk_status st;
@@ -352,7 +354,7 @@ brk_status brki_png_encode(brk_ctx *ctx, brki_out *o, const void *pixels,
                           o->path);
     }
     st = encode_run(&j, pixels, width, height, channels, bit_depth,
-                    row_stride);
+                    row_stride, flat);
     png_destroy_write_struct(&j.png, &j.info);
     return st;
 }
@@ -380,8 +382,9 @@ brk_status brki_png_decode(brk_ctx *ctx, const void *data, size_t size,
 
 brk_status brki_png_encode(brk_ctx *ctx, brki_out *o, const void *pixels,
                            size_t width, size_t height, int channels,
-                           int bit_depth, size_t row_stride)
+                           int bit_depth, size_t row_stride, int flat)
 {
+    (void)flat;
     (void)pixels;
     (void)width;
     (void)height;
@@ -432,8 +435,8 @@ brk_status brk_grid_write_png(brk_ctx *ctx, const brk_grid *grid,
         brk_status st = brki_grid_to_grey(ctx, grid, &px);
         if (st != BRK_OK)
             return st;
-        st = brki_image_write(ctx, path, BRKI_IMG_PNG, px, grid->width,
-                              grid->height, 1, 8, 0);
+        st = brki_image_write(ctx, path, BRKI_IMG_PNG | BRKI_IMG_FLAT, px,
+                              grid->width, grid->height, 1, 8, 0);
         brki_free(&ctx->alloc, px);
         return st;
     }

@@ -202,6 +202,8 @@ brk_status brki_image_write(brk_ctx *ctx, const char *path, int format,
     brki_out o;
     brk_status st;
     size_t packed;
+    int flat = (format & BRKI_IMG_FLAT) != 0;
+    format &= ~BRKI_IMG_FLAT;
     if (!ctx)
         return BRK_E_INVALID_ARGUMENT;
     if (!path || !*path)
@@ -262,7 +264,7 @@ brk_status brki_image_write(brk_ctx *ctx, const char *path, int format,
         return st;
     if (format == BRKI_IMG_PNG)
         st = brki_png_encode(ctx, &o, pixels, width, height, channels,
-                             bit_depth, row_stride);
+                             bit_depth, row_stride, flat);
     else
         st = pnm_encode(ctx, &o, pixels, width, height, channels, bit_depth,
                         row_stride);

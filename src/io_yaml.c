@@ -706,8 +706,8 @@ brk_status brk_grid_write_yaml(brk_ctx *ctx, const brk_grid *grid,
         goto done;
     st = brki_grid_to_grey(ctx, grid, &px);
     if (st == BRK_OK)
-        st = brki_image_write(ctx, ipath, BRKI_IMG_AUTO, px, grid->width,
-                              grid->height, 1, 8, 0);
+        st = brki_image_write(ctx, ipath, BRKI_IMG_AUTO | BRKI_IMG_FLAT, px,
+                              grid->width, grid->height, 1, 8, 0);
     if (st != BRK_OK) {
         brki_out_abort(&o);
         goto done;

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import struct
+import zlib
 
 import numpy as np
 import pytest
@@ -225,6 +227,46 @@ def test_write_read_round_trip(tmp_path, plan):
     assert sorted(os.listdir(sub))[1] == "n.yaml"
     np.testing.assert_array_equal(libbrk.read_map(str(sub / "n.yaml"))
                                   .to_array(), a)
+
+
+def png_row_filters(path: str) -> list:
+    """The filter type byte of each row of an 8-bit grey, non-interlaced
+    PNG (libbrk's map images)."""
+    with open(path, "rb") as f:
+        data = f.read()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    pos, idat, width = 8, b"", 0
+    while pos < len(data):
+        n, kind = struct.unpack(">I4s", data[pos:pos + 8])
+        body = data[pos + 8:pos + 8 + n]
+        if kind == b"IHDR":
+            width, _, depth, ctype, _, _, interlace = struct.unpack(
+                ">IIBBBBB", body)
+            assert (depth, ctype, interlace) == (8, 0, 0)
+        elif kind == b"IDAT":
+            idat += body
+        pos += 12 + n
+    raw = zlib.decompress(idat)
+    return [raw[i] for i in range(0, len(raw), width + 1)]
+
+
+@pytest.mark.skipif(not libbrk.has_png(), reason="built without libpng")
+def test_written_map_png_rows_are_unfiltered(tmp_path, plan):
+    # A map image holds three grey values in long runs: PNG's row filters
+    # make it larger and its decoding up to twice as slow, so libbrk
+    # writes every row unfiltered (libpng would choose per row).
+    a = plan.copy()
+    a[0:30, :] = libbrk.CELL_UNKNOWN
+    a[60:, 70:] = libbrk.CELL_UNKNOWN
+    g = libbrk.Grid.from_array(a, nonzero=False, resolution=0.05)
+    g.write(str(tmp_path / "m.png"))
+    g.write(str(tmp_path / "y.yaml"))
+    for name in ("m.png", "y.png"):
+        filters = png_row_filters(str(tmp_path / name))
+        assert len(filters) == a.shape[0]
+        assert set(filters) == {0}, name
+        np.testing.assert_array_equal(
+            libbrk.read_map(str(tmp_path / name)).to_array(), a)
 
 
 def test_nav2_trap_warns(tmp_path):
