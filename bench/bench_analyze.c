@@ -19,10 +19,13 @@
  *                   cell, as `brk perturb` writes it) and
  *                   DIR/<case>-truth.json, for `brk analyze`
  *
- * Prints one row per case (size, bumps, true and found n_BN, largest error
- * of a partition size in points, unassigned share, occupied cells, seconds
- * of brk_analyze, wall and CPU), then the mean time by n and by size, seconds per
- * thousand occupied cells, and the share of cases with n_BN exact. */
+ * Prints one row per case (size, bumps, true and found n_BN, the share of
+ * the smallest true partition, largest error of a partition size in
+ * points, unassigned share, occupied cells, seconds of brk_analyze, wall
+ * and CPU), then the mean time by n and by size, seconds per thousand
+ * occupied cells, and the cases with n_BN exact: all of them, those whose
+ * partitions are all at least 3 % of the occupied cells (the paper's
+ * smallest, its Table 1), and those with a smaller one. */
 #define _POSIX_C_SOURCE 200809L
 #include <brk.h>
 
@@ -122,8 +125,13 @@ typedef struct row {
     size_t side, bumps;
     unsigned true_n, found_n;
     double maxerr, unassigned, seconds, cpu;
+    double smallest; /* share of the smallest true partition */
     size_t occupied;
 } row;
+
+/* The paper's smallest partition, 3 % (its Table 1): cases with a true
+ * partition under it are counted apart. */
+#define PAPER_SMALLEST 0.03
 
 static int cmp_desc(const void *a, const void *b)
 {
@@ -211,6 +219,7 @@ static int run_case(brk_ctx *ctx, const brk_grid *env, size_t bumps,
         tr[i] = brk_scenario_partition(sc, i, BRK_PART_FRACTION);
     qsort(f, n < 64 ? n : 64, sizeof *f, cmp_desc);
     qsort(tr, nt < 64 ? nt : 64, sizeof *tr, cmp_desc);
+    r->smallest = nt > 0 ? tr[(nt < 64 ? nt : 64) - 1] : 1.0;
     r->maxerr = 0.0;
     for (i = 0; i < 64 && (i < n || i < nt); i++) {
         double e = fabs((i < n ? f[i] : 0.0) - (i < nt ? tr[i] : 0.0));
@@ -224,8 +233,9 @@ static int run_case(brk_ctx *ctx, const brk_grid *env, size_t bumps,
 
 static void print_row(const row *r, const char *what)
 {
-    printf("%-10s %5zu %5zu %6u %6u %7.1f %7.1f %9zu %8.3f %8.3f %s\n", what,
-           r->side, r->bumps, r->true_n, r->found_n, 100.0 * r->maxerr,
+    printf("%-10s %5zu %5zu %6u %6u %7.1f %7.1f %7.1f %9zu %8.3f %8.3f %s\n",
+           what, r->side, r->bumps, r->true_n, r->found_n,
+           100.0 * r->smallest, 100.0 * r->maxerr,
            100.0 * r->unassigned, r->occupied, r->seconds, r->cpu,
            r->true_n == r->found_n ? "" : "  <- n_BN wrong");
 }
@@ -234,6 +244,7 @@ int main(int argc, char **argv)
 {
     size_t sides[16] = {500, 1000, 1500, 2000}, nsides = 4, maxb = 5;
     size_t seeds = 2, i, b, k, nrows = 0, exact = 0;
+    size_t small = 0, small_exact = 0; /* cases under PAPER_SMALLEST */
     uint64_t first = 1;
     int quiet = 0, targets = 0, verbose = 0;
     brk_ctx *ctx;
@@ -281,9 +292,9 @@ int main(int argc, char **argv)
     printf("libbrk %s: brk_analyze on brk_perturb maps of synthetic "
            "buildings\n",
            brk_version_string());
-    printf("%-10s %5s %5s %6s %6s %7s %7s %9s %8s %8s\n", "case", "side",
-           "bumps", "true_n", "found", "err_pt", "unas_%", "occupied",
-           "seconds", "cpu_s");
+    printf("%-10s %5s %5s %6s %6s %7s %7s %7s %9s %8s %8s\n", "case",
+           "side", "bumps", "true_n", "found", "min_%", "err_pt", "unas_%",
+           "occupied", "seconds", "cpu_s");
     if (targets) {
         /* the 1000^2 building of the default table, n = 5 only */
         brk_grid *env = building(ctx, 1000, 1000, 8);
@@ -333,6 +344,10 @@ int main(int argc, char **argv)
     }
     for (i = 0; i < nrows; i++) {
         exact += rows[i].true_n == rows[i].found_n;
+        if (rows[i].smallest < PAPER_SMALLEST) {
+            small++;
+            small_exact += rows[i].true_n == rows[i].found_n;
+        }
         if (rows[i].bumps < 16) {
             by_n[rows[i].bumps] += rows[i].seconds;
             cnt_n[rows[i].bumps] += 1;
@@ -359,6 +374,10 @@ int main(int argc, char **argv)
     printf("\nseconds per 1000 occupied cells: %.4f\n",
            sum_cells > 0 ? 1000.0 * sum_t / sum_cells : 0.0);
     printf("n_BN exact: %zu of %zu cases\n", exact, nrows);
+    printf("  every partition at least %.0f %% (the paper's smallest): %zu "
+           "of %zu\n  a partition under that: %zu of %zu\n",
+           100.0 * PAPER_SMALLEST, exact - small_exact, nrows - small,
+           small_exact, small);
     free(rows);
     brk_ctx_free(ctx);
     return 0;
