@@ -106,8 +106,7 @@ static long same_partition(const brk_report *r, const brk_pose2 *pose,
 /* Counts the cells of every partition, dissolves those under min_cells
  * into "unassigned", renumbers the rest in the order found. */
 static brk_status finish_labels(brk_ctx *ctx, brk_report *r,
-                                const uint32_t *occ, size_t n_occ,
-                                size_t min_cells)
+                                size_t n_occ, size_t min_cells)
 {
     size_t *count, k, kept = 0, n_found;
     uint16_t *map_to;
@@ -119,7 +118,7 @@ static brk_status finish_labels(brk_ctx *ctx, brk_report *r,
         return brki_error(ctx, BRK_E_NO_MEMORY, "brk_analyze: out of memory");
     }
     for (k = 0; k < n_occ; k++) {
-        uint16_t l = r->labels[occ[k]];
+        uint16_t l = r->labels[k];
         if (l >= 1 && l <= r->n_parts)
             count[l - 1]++;
     }
@@ -137,7 +136,7 @@ static brk_status finish_labels(brk_ctx *ctx, brk_report *r,
     r->n_parts = kept;
     r->unassigned = 0;
     for (k = 0; k < n_occ; k++) {
-        uint16_t *l = &r->labels[occ[k]];
+        uint16_t *l = &r->labels[k];
         if (*l != BRK_LABEL_UNASSIGNED && *l >= 1)
             *l = map_to[*l - 1];
         if (*l == BRK_LABEL_UNASSIGNED)
@@ -788,13 +787,13 @@ brk_status brki_drop_left_behind(brk_ctx *ctx, brki_masker *mk,
     for (j = 0; j < rep->n_parts; j++)
         poses[j] = rep->parts[j].pose;
     for (k = 0; k < n_occ; k++)
-        save[k] = rep->labels[occ[k]];
+        save[k] = rep->labels[k];
     st = brki_mask_resolve(ctx, mk, poses, near, rep->n_parts, rep->labels);
     for (k = 0; k < n_occ; k++) {
         if (st == BRK_OK && save[k] == BRKI_LABEL_REMAINING && in_t[k] &&
-            rep->labels[occ[k]] != BRKI_LABEL_REMAINING)
+            rep->labels[k] != BRKI_LABEL_REMAINING)
             cells[(*n)++] = occ[k];
-        rep->labels[occ[k]] = save[k];
+        rep->labels[k] = save[k];
     }
     if (st == BRK_OK)
         brki_mask_take(mk, cells, *n);
@@ -888,15 +887,15 @@ static brk_status try_windows(brk_ctx *ctx, seeder *sd, brki_masker *mk,
     return BRK_OK;
 }
 
-/* The share of the occupied cells labelled `label` (olab: the label of
+/* The share of the occupied cells labelled `label` (labels: the label of
  * each, in the order of the masker's cells) that lie on R under the
  * transform whose brki_mask_near() bits are `near`. */
-static double share(const uint16_t *olab, size_t n_occ, uint16_t label,
+static double share(const uint16_t *labels, size_t n_occ, uint16_t label,
                     const uint64_t *near)
 {
     size_t k, n = 0, a = 0;
     for (k = 0; k < n_occ; k++) {
-        if (olab[k] != label)
+        if (labels[k] != label)
             continue;
         n++;
         a += (size_t)brki_bit(near, k);
@@ -905,26 +904,22 @@ static double share(const uint16_t *olab, size_t n_occ, uint16_t label,
 }
 
 /* Partition drop joins partition keep (keep < drop): its cells and
- * labels go to keep, and the partitions after it move up one. olab (the
- * labels of the occupied cells), near and tent (a flag a partition: keep
- * stays flagged only if both were) follow when not NULL. The caller
- * chooses keep's transform. */
-static void join_parts(brk_report *r, const uint32_t *occ, size_t n_occ,
-                       size_t keep, size_t drop, uint16_t *olab,
-                       const uint64_t **near, uint8_t *tent)
+ * labels go to keep, and the partitions after it move up one. near and
+ * tent (a flag a partition: keep stays flagged only if both were) follow
+ * when not NULL. The caller chooses keep's transform. */
+static void join_parts(brk_report *r, size_t n_occ, size_t keep,
+                       size_t drop, const uint64_t **near, uint8_t *tent)
 {
     size_t k;
     r->parts[keep].cells += r->parts[drop].cells;
     for (k = 0; k < n_occ; k++) {
-        uint16_t *l = &r->labels[occ[k]];
+        uint16_t *l = &r->labels[k];
         if (*l == BRK_LABEL_UNASSIGNED || *l == BRK_LABEL_NONE)
             continue; /* BRKI_LABEL_REMAINING as well */
         if (*l == drop + 1)
             *l = (uint16_t)(keep + 1);
         else if (*l > drop + 1)
             (*l)--;
-        if (olab)
-            olab[k] = *l;
     }
     if (tent)
         tent[keep] = tent[keep] && tent[drop];
@@ -945,12 +940,8 @@ static void join_parts(brk_report *r, const uint32_t *occ, size_t n_occ,
  * such pairs, the smallest partition first. The union keeps the transform
  * of the two that lays more of its cells on R, and the place of the one
  * found first. */
-static void merge_alike(brk_report *r, const uint32_t *occ, size_t n_occ,
-                        uint16_t *olab, const uint64_t **near)
+static void merge_alike(brk_report *r, size_t n_occ, const uint64_t **near)
 {
-    size_t k;
-    for (k = 0; k < n_occ; k++)
-        olab[k] = r->labels[occ[k]];
     for (;;) {
         size_t j, i, cj = 0, ci = 0, keep, drop;
         double ca = 0.0, b, nj, ni;
@@ -961,7 +952,7 @@ static void merge_alike(brk_report *r, const uint32_t *occ, size_t n_occ,
                 if (i == j ||
                     (found && r->parts[j].cells > r->parts[cj].cells))
                     continue;
-                a = share(olab, n_occ, (uint16_t)(j + 1), near[i]);
+                a = share(r->labels, n_occ, (uint16_t)(j + 1), near[i]);
                 if (a < MERGE_SHARE)
                     continue;
                 if (found && r->parts[j].cells == r->parts[cj].cells &&
@@ -974,7 +965,7 @@ static void merge_alike(brk_report *r, const uint32_t *occ, size_t n_occ,
             }
         if (!found)
             return;
-        b = share(olab, n_occ, (uint16_t)(ci + 1), near[cj]);
+        b = share(r->labels, n_occ, (uint16_t)(ci + 1), near[cj]);
         nj = (double)r->parts[cj].cells;
         ni = (double)r->parts[ci].cells;
         keep = ci < cj ? ci : cj;
@@ -991,7 +982,7 @@ static void merge_alike(brk_report *r, const uint32_t *occ, size_t n_occ,
             r->parts[keep].confidence = r->parts[ci].confidence;
             near[keep] = near[ci];
         }
-        join_parts(r, occ, n_occ, keep, drop, olab, near, NULL);
+        join_parts(r, n_occ, keep, drop, near, NULL);
     }
 }
 
@@ -1067,7 +1058,7 @@ static brk_status merge_aliases(brk_ctx *ctx, brki_masker *mk,
                 2.0 * ALIAS_TURN)
                 continue;
             for (k = 0; k < n_occ; k++) {
-                uint16_t l = r->labels[occ[k]];
+                uint16_t l = r->labels[k];
                 if (l == i + 1 || l == j + 1)
                     cells[n++] = occ[k];
             }
@@ -1095,12 +1086,12 @@ static brk_status merge_aliases(brk_ctx *ctx, brki_masker *mk,
                     continue;
                 /* the cells of i under pose, then those of j */
                 for (q = 0; q < n; q++)
-                    if (r->labels[cells[q]] == i + 1)
+                    if (r->labels[brki_masker_index(mk, cells[q])] == i + 1)
                         scratch[m++] = cells[q];
                 ni = m;
                 ei = ni - brki_mask_unexplained(mk, &pose, 1, scratch, m);
                 for (q = m = 0; q < n; q++)
-                    if (r->labels[cells[q]] == j + 1)
+                    if (r->labels[brki_masker_index(mk, cells[q])] == j + 1)
                         scratch[m++] = cells[q];
                 nj = m;
                 ej = nj - brki_mask_unexplained(mk, &pose, 1, scratch, m);
@@ -1121,7 +1112,7 @@ static brk_status merge_aliases(brk_ctx *ctx, brki_masker *mk,
                      i, j, ni, nj, best.theta * 180.0 / PI, best.tx, best.ty,
                      best_e);
             r->parts[i].pose = best;
-            join_parts(r, occ, n_occ, i, j, NULL, NULL, tent);
+            join_parts(r, n_occ, i, j, NULL, tent);
             j = i; /* i has grown: its pairs again */
         }
     return BRK_OK;
@@ -1185,7 +1176,7 @@ static brk_status recheck_poses(brk_ctx *ctx, brki_masker *mk,
             r->parts[i].confidence >= RECHECK_CONF)
             continue;
         for (k = 0; k < n_occ; k++)
-            if (r->labels[occ[k]] == i + 1)
+            if (r->labels[k] == i + 1)
                 cells[n++] = occ[k];
         st = register_cells(ctx, reference, NULL, map, cells, n, NULL, 1,
                             cache, &reg);
@@ -1257,7 +1248,6 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
                              minimum size */
     uint64_t *near_bits = NULL; /* brki_mask_near() of each partition */
     const uint64_t **near = NULL;
-    uint16_t *olab = NULL;
     uint8_t sig[180]; /* R's wall directions (brki_window_turns) */
     int turns;        /* how many; 0: windows keep all their cells */
     const uint32_t *occ;
@@ -1313,7 +1303,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         return st;
     n_occ = brki_masker_occupied(mk, &occ);
     turns = brki_window_turns(brki_masker_ref_directions(mk), sig);
-    st = brki_report_new(ctx, map->width, map->height, &rep);
+    st = brki_report_new(ctx, map->width, map->height, occ, n_occ, &rep);
     if (st != BRK_OK)
         goto done;
     rep->occupied = n_occ;
@@ -1355,7 +1345,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     if (weighted)
         memset(ref_weight, 255, reference->width * reference->height);
     for (k = 0; k < n_occ; k++)
-        rep->labels[occ[k]] = BRKI_LABEL_REMAINING;
+        rep->labels[k] = BRKI_LABEL_REMAINING;
     minfrac = ceil(brki_param(ctx, BRKI_P_MIN_PARTITION) * (double)n_occ);
     min_cells = (size_t)brki_param(ctx, BRKI_P_MIN_PARTITION_CELLS);
     if (minfrac > (double)min_cells)
@@ -1560,7 +1550,8 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
             tent[target] = at.best_len < min_cells;
         }
         for (k = 0; k < at.best_len; k++)
-            rep->labels[best_region[k]] = (uint16_t)(target + 1);
+            rep->labels[brki_masker_index(mk, best_region[k])] =
+                (uint16_t)(target + 1);
         brki_mask_take(mk, best_region, at.best_len);
         rep->parts[target].cells += at.best_len;
         remaining -= at.best_len;
@@ -1606,13 +1597,7 @@ resolve:
         st = near_parts(ctx, mk, rep, &near_bits, &near);
         if (st != BRK_OK)
             goto done;
-        olab = brki_alloc_n(&ctx->alloc, n_occ, sizeof *olab);
-        if (!olab) {
-            st = brki_error(ctx, BRK_E_NO_MEMORY,
-                            "brk_analyze: out of memory");
-            goto done;
-        }
-        merge_alike(rep, occ, n_occ, olab, near);
+        merge_alike(rep, n_occ, near);
         for (k = 0; k < rep->n_parts; k++)
             poses[k] = rep->parts[k].pose;
         st = brki_mask_resolve(ctx, mk, poses, near, rep->n_parts,
@@ -1620,7 +1605,7 @@ resolve:
         if (st != BRK_OK)
             goto done;
     }
-    st = finish_labels(ctx, rep, occ, n_occ, min_cells);
+    st = finish_labels(ctx, rep, n_occ, min_cells);
     if (st != BRK_OK)
         goto done;
     rep->time = brki_now() - t_start;
@@ -1648,7 +1633,6 @@ done:
     brki_free(&ctx->alloc, tent);
     brki_free(&ctx->alloc, near_bits);
     brki_free(&ctx->alloc, (void *)near);
-    brki_free(&ctx->alloc, olab);
     brki_masker_free(mk);
     brki_sim_cache_free(&cache);
     if (st != BRK_OK) {

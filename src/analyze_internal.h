@@ -24,7 +24,13 @@ typedef struct brki_report_round {
 struct brk_report {
     brk_allocator alloc;
     size_t width, height;      /* the map's size                       */
-    uint16_t *labels;          /* width * height, row-major            */
+    /* The labels of the occupied cells only: every other cell is 0, and a
+     * map is mostly other cells (a width * height image of them was most
+     * of the memory a large analysis touched first) */
+    size_t n_cells;
+    uint32_t *cells;           /* the occupied cells, row-major indices
+                                  ascending (brki_masker_occupied)       */
+    uint16_t *labels;          /* n_cells: the label of each            */
     size_t n_parts, cap_parts;
     brki_report_part *parts;
     size_t n_rounds, cap_rounds;
@@ -36,8 +42,10 @@ struct brk_report {
     double resolution;         /* the map's, 0 if unknown              */
 };
 
-/* An empty report for a width x height map (labels all zero). */
+/* An empty report for a width x height map whose n occupied cells are
+ * cells (copied; labels all zero). */
 brk_status brki_report_new(brk_ctx *ctx, size_t width, size_t height,
+                           const uint32_t *cells, size_t n,
                            brk_report **out);
 /* Appends a partition / a round; BRK_E_NO_MEMORY on failure. */
 brk_status brki_report_add_part(brk_ctx *ctx, brk_report *r,
@@ -76,6 +84,9 @@ size_t brki_masker_occupied(const brki_masker *m, const uint32_t **cells);
 /* Their columns and rows, in the same order. */
 void brki_masker_coords(const brki_masker *m, const uint32_t **x,
                         const uint32_t **y);
+/* The index in brki_masker_occupied() of the map cell `cell`, or
+ * (size_t)-1 when it is not an occupied cell (a search in its row). */
+size_t brki_masker_index(const brki_masker *m, size_t cell);
 /* The tolerances in use: L1 distance to R (cells) and the gap region
  * growing bridges (Chebyshev, cells); the measured median spacings. */
 int brki_masker_dist_tol(const brki_masker *m);
@@ -124,7 +135,8 @@ size_t brki_mask_estimate(const brki_masker *m, const brk_pose2 *pose,
  * transforms of several partitions (and leftover cells that agree under
  * one) go to the partition whose uncontested cells reach them first
  * through agreeing cells (breadth first, gaps bridged as in growing).
- * labels: 0, k = partition k-1, BRKI_LABEL_REMAINING; rewritten in place.
+ * labels: one per occupied cell, in the order of brki_masker_occupied():
+ * 0, k = partition k-1, BRKI_LABEL_REMAINING; rewritten in place.
  * near[j] is brki_mask_near() of poses[j]. */
 brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
                              const brk_pose2 *poses,

@@ -55,6 +55,8 @@ struct brki_masker {
     size_t n_occ;
     uint32_t *occ;   /* the occupied map cells, raster order             */
     uint32_t *occx, *occy, *occb; /* their column, row and block (bt, ba) */
+    uint32_t *row0;  /* mh + 1: the first occupied cell (in occ) of each
+                        row, and n_occ: row y's are row0[y] .. row0[y+1]  */
     uint8_t *in_t;   /* n_occ: 1 while the k-th occupied cell is in T   */
     uint32_t *queue; /* n_occ scratch                                    */
     uint32_t *cand;  /* n_occ scratch                                    */
@@ -368,6 +370,7 @@ void brki_masker_free(brki_masker *m)
     brki_free(&a, m->occx);
     brki_free(&a, m->occy);
     brki_free(&a, m->occb);
+    brki_free(&a, m->row0);
     brki_free(&a, m->queue);
     brki_free(&a, m->cand);
     brki_free(&a, m->bt);
@@ -441,6 +444,7 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
     m->occx = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->occx);
     m->occy = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->occy);
     m->occb = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->occb);
+    m->row0 = brki_alloc_n(a, m->mh + 1, sizeof *m->row0);
     m->queue = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->queue);
     m->cand = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->cand);
     m->bt = brki_calloc(a, m->bw * m->bh, sizeof *m->bt);
@@ -448,7 +452,7 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
     m->bdec = brki_calloc(a, m->bw * m->bh, 1);
     if (!rdist || !m->rdir || !m->odir || !m->rnear || !m->in_t ||
         !m->occ ||
-        !m->occx || !m->occy || !m->occb ||
+        !m->occx || !m->occy || !m->occb || !m->row0 ||
         !m->queue || !m->cand || !m->bt || !m->ba ||
         !m->bdec)
         goto nomem;
@@ -467,7 +471,8 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
     cols = NULL;
     memset(m->in_t, 1, m->n_occ);
     k = 0;
-    for (y = 0; y < m->mh; y++)
+    for (y = 0; y < m->mh; y++) {
+        m->row0[y] = (uint32_t)k;
         for (x = brki_next_set(mocc + y * m->mw, 0, m->mw); x < m->mw;
              x = brki_next_set(mocc + y * m->mw, x + 1, m->mw)) {
             size_t i = y * m->mw + x;
@@ -478,6 +483,8 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
             m->occ[k++] = (uint32_t)i;
             mocc[i] = 0;
         }
+    }
+    m->row0[m->mh] = (uint32_t)k;
     /* zero again: the map-sized flag image, already in memory */
     m->flag = mocc;
     brki_free(a, rocc);
@@ -507,6 +514,25 @@ void brki_masker_coords(const brki_masker *m, const uint32_t **x,
 {
     *x = m->occx;
     *y = m->occy;
+}
+
+size_t brki_masker_index(const brki_masker *m, size_t cell)
+{
+    size_t y, x, lo, hi;
+    if (cell >= m->mw * m->mh)
+        return (size_t)-1;
+    y = cell / m->mw;
+    x = cell - y * m->mw;
+    lo = m->row0[y];
+    hi = m->row0[y + 1];
+    while (lo < hi) { /* the row's cells, by column */
+        size_t mid = lo + (hi - lo) / 2;
+        if (m->occx[mid] < x)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return lo < m->row0[y + 1] && m->occx[lo] == x ? lo : (size_t)-1;
 }
 
 const uint8_t *brki_masker_in_t(const brki_masker *m) { return m->in_t; }
@@ -787,10 +813,11 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
         pp[j].directions = RESOLVE_DIRECTIONS;
     }
     /* flag 2: seed (uncontested member of its partition), 1: candidate
-     * (contested, or leftover that agrees under some partition). */
+     * (contested, or leftover that agrees under some partition). The
+     * queue holds cells by their index in occ. */
     for (k = 0; k < m->n_occ; k++) {
         uint32_t i = m->occ[k];
-        uint16_t l = labels[i];
+        uint16_t l = labels[k];
         int other = 0;
         for (j = 0; j < n_poses && !other; j++)
             if (j + 1 != l && (RESOLVE_DIRECTIONS ? agrees_k(m, k, &pp[j])
@@ -801,7 +828,7 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
                 m->flag[i] = 1;
             } else {
                 m->flag[i] = 2;
-                m->queue[tail++] = i;
+                m->queue[tail++] = (uint32_t)k;
             }
         } else if (other) {
             m->flag[i] = 1;
@@ -810,26 +837,27 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
     /* Breadth first from every seed at once: a candidate goes to the
      * partition that reaches it first through cells agreeing with it. */
     while (head < tail) {
-        uint32_t i = m->queue[head++];
-        uint16_t l = labels[i];
+        uint32_t kk = m->queue[head++];
+        uint16_t l = labels[kk];
         const prepared *p = &pp[l - 1];
-        long g = m->gap, x, y, dx, dy;
-        cell_xy(m, i, &x, &y);
+        long g = m->gap, x = (long)m->occx[kk], y = (long)m->occy[kk], dx,
+             dy;
         for (dy = -g; dy <= g; dy++) {
             long yy = y + dy;
             if (yy < 0 || yy >= (long)m->mh)
                 continue;
             for (dx = -g; dx <= g; dx++) {
                 long xx = x + dx;
-                size_t q;
+                size_t q, kq;
                 if (xx < 0 || xx >= (long)m->mw)
                     continue;
                 q = (size_t)yy * m->mw + (size_t)xx;
                 if (m->flag[q] != 1 || !agrees(m, q, p))
                     continue;
+                kq = brki_masker_index(m, q); /* flagged: occupied */
                 m->flag[q] = 2;
-                labels[q] = l;
-                m->queue[tail++] = (uint32_t)q;
+                labels[kq] = l;
+                m->queue[tail++] = (uint32_t)kq;
             }
         }
     }
@@ -841,9 +869,10 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
         uint32_t i = m->occ[k];
         long reach = SPECK_REACH * (long)m->gap, r, x, y, dx, dy;
         int done = 0;
-        if (m->flag[i] != 1 || labels[i] != BRKI_LABEL_REMAINING)
+        if (m->flag[i] != 1 || labels[k] != BRKI_LABEL_REMAINING)
             continue;
-        cell_xy(m, i, &x, &y);
+        x = (long)m->occx[k];
+        y = (long)m->occy[k];
         for (r = 1; r <= reach && !done; r++)
             for (dy = -r; dy <= r && !done; dy++) {
                 long yy = y + dy, step = (dy == -r || dy == r) ? 1 : 2 * r;
@@ -852,15 +881,18 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
                 for (dx = -r; dx <= r; dx += step) {
                     long xx = x + dx;
                     size_t q;
+                    uint16_t lq;
                     if (xx < 0 || xx >= (long)m->mw)
                         continue;
                     q = (size_t)yy * m->mw + (size_t)xx;
-                    if (m->flag[q] != 2 ||
-                        !(RESOLVE_DIRECTIONS
-                              ? agrees_k(m, k, &pp[labels[q] - 1])
-                              : brki_bit(near[labels[q] - 1], k)))
+                    if (m->flag[q] != 2)
                         continue;
-                    labels[i] = labels[q];
+                    lq = labels[brki_masker_index(m, q)];
+                    if (!(RESOLVE_DIRECTIONS
+                              ? agrees_k(m, k, &pp[lq - 1])
+                              : brki_bit(near[lq - 1], k)))
+                        continue;
+                    labels[k] = lq;
                     m->flag[i] = 3;
                     done = 1;
                     break;

@@ -17,6 +17,7 @@
 #define PI 3.14159265358979323846
 
 brk_status brki_report_new(brk_ctx *ctx, size_t width, size_t height,
+                           const uint32_t *cells, size_t n,
                            brk_report **out)
 {
     brk_report *r = brki_calloc(&ctx->alloc, 1, sizeof *r);
@@ -26,14 +27,20 @@ brk_status brki_report_new(brk_ctx *ctx, size_t width, size_t height,
     r->alloc = ctx->alloc;
     r->width = width;
     r->height = height;
-    r->labels = brki_calloc(&ctx->alloc, width * height, sizeof *r->labels);
-    if (!r->labels) {
+    r->n_cells = n;
+    r->cells = brki_alloc_n(&ctx->alloc, n ? n : 1, sizeof *r->cells);
+    r->labels = brki_calloc(&ctx->alloc, n ? n : 1, sizeof *r->labels);
+    if (!r->cells || !r->labels) {
+        brki_free(&ctx->alloc, r->cells);
+        brki_free(&ctx->alloc, r->labels);
         brki_free(&ctx->alloc, r);
         return brki_error(ctx, BRK_E_NO_MEMORY,
                           "brk_analyze: out of memory for the labels of a "
                           "%zu x %zu map",
                           width, height);
     }
+    if (n)
+        memcpy(r->cells, cells, n * sizeof *cells);
     r->seed = ctx->seed;
     *out = r;
     return BRK_OK;
@@ -86,6 +93,7 @@ void brk_report_free(brk_report *report)
     if (!report)
         return;
     a = report->alloc;
+    brki_free(&a, report->cells);
     brki_free(&a, report->labels);
     brki_free(&a, report->parts);
     brki_free(&a, report->rounds);
@@ -238,7 +246,7 @@ brk_status brk_report_labels(const brk_report *report, uint16_t *out,
                              size_t out_count, ptrdiff_t row_stride,
                              ptrdiff_t col_stride)
 {
-    size_t x, y, w, h;
+    size_t x, y, w, h, k;
     double lo, hi, rs, cs;
     if (!report || !out)
         return BRK_E_INVALID_ARGUMENT;
@@ -255,10 +263,20 @@ brk_status brk_report_labels(const brk_report *report, uint16_t *out,
     hi = (rs > 0 ? rs : 0) + (cs > 0 ? cs : 0);
     if (lo < 0.0 || hi >= (double)out_count)
         return BRK_E_SIZE_MISMATCH;
-    for (y = 0; y < h; y++)
-        for (x = 0; x < w; x++)
-            out[(ptrdiff_t)y * row_stride + (ptrdiff_t)x * col_stride] =
-                report->labels[y * w + x];
+    if (row_stride == (ptrdiff_t)w && col_stride == 1) {
+        memset(out, 0, w * h * sizeof *out);
+    } else {
+        for (y = 0; y < h; y++)
+            for (x = 0; x < w; x++)
+                out[(ptrdiff_t)y * row_stride + (ptrdiff_t)x * col_stride] =
+                    0;
+    }
+    for (k = 0; k < report->n_cells; k++) {
+        y = report->cells[k] / w;
+        x = report->cells[k] - y * w;
+        out[(ptrdiff_t)y * row_stride + (ptrdiff_t)x * col_stride] =
+            report->labels[k];
+    }
     return BRK_OK;
 }
 

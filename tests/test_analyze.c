@@ -299,6 +299,36 @@ static void right_part_turned(brk_ctx *ctx, brk_grid **r, broken *b)
     break_map(ctx, *r, p, 2, 360, 300, b);
 }
 
+/* brki_masker_index() finds each occupied cell's place in the list of
+ * them, and no place for any other cell. */
+static void test_analyze_masker_index(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *r = rooms(ctx, 300, 220, 5);
+    brki_masker *mk = NULL;
+    const uint32_t *occ;
+    size_t n, k, i, others = 0;
+    assert_status_ok(ctx, brki_masker_new(ctx, r, r, 0.0, 12.0, &mk));
+    n = brki_masker_occupied(mk, &occ);
+    assert_true(n > 1000);
+    for (k = 0; k < n; k++)
+        assert_int_equal(brki_masker_index(mk, occ[k]), k);
+    for (i = 0, k = 0; i < 300 * 220; i++) {
+        if (k < n && occ[k] == i) {
+            k++;
+            continue;
+        }
+        assert_true(brki_masker_index(mk, i) == (size_t)-1);
+        others++;
+    }
+    assert_int_equal(k, n);
+    assert_int_equal(others, 300 * 220 - n);
+    assert_true(brki_masker_index(mk, 300 * 220) == (size_t)-1);
+    assert_true(brki_masker_index(mk, (size_t)-2) == (size_t)-1);
+    brki_masker_free(mk);
+    brk_grid_free(r);
+}
+
 /* The sampled estimate that spares growing hypotheses that cannot win
  * follows the exact number of agreeing cells: all of R under the identity,
  * none far off, and a share in between for a part of the map. */
@@ -625,8 +655,8 @@ static void test_analyze_drop_left_behind(void **state)
               other_out = 0;
     right_part_turned(ctx, &r, &b);
     assert_status_ok(ctx, brki_masker_new(ctx, r, b.map, 0.0, 12.0, &mk));
-    assert_status_ok(ctx, brki_report_new(ctx, 360, 300, &rep));
     n = brki_masker_occupied(mk, &occ);
+    assert_status_ok(ctx, brki_report_new(ctx, 360, 300, occ, n, &rep));
     taken = calloc(n, sizeof *taken);
     cells = calloc(n, sizeof *cells);
     before = calloc(n, sizeof *before);
@@ -635,12 +665,12 @@ static void test_analyze_drop_left_behind(void **state)
     for (k = 0; k < n; k++) {
         size_t x = occ[k] % 360;
         if (b.labels[occ[k]] == 1 && (x < 150 || x >= 165)) {
-            rep->labels[occ[k]] = 1;
+            rep->labels[k] = 1;
             taken[nt++] = occ[k];
         } else {
-            rep->labels[occ[k]] = BRKI_LABEL_REMAINING;
+            rep->labels[k] = BRKI_LABEL_REMAINING;
         }
-        before[k] = rep->labels[occ[k]];
+        before[k] = rep->labels[k];
     }
     brki_mask_take(mk, taken, nt);
     part.pose = b.truth[0];
@@ -651,10 +681,13 @@ static void test_analyze_drop_left_behind(void **state)
     assert_status_ok(ctx,
                      brki_drop_left_behind(ctx, mk, rep, poses, cells, &nd));
     in_t = brki_masker_in_t(mk);
-    for (k = 0; k < nd; k++) /* listed: cells that were in T */
-        assert_int_equal(rep->labels[cells[k]], BRKI_LABEL_REMAINING);
+    for (k = 0; k < nd; k++) { /* listed: occupied cells that were in T */
+        size_t i = brki_masker_index(mk, cells[k]);
+        assert_true(i < n);
+        assert_int_equal(rep->labels[i], BRKI_LABEL_REMAINING);
+    }
     for (k = 0; k < n; k++) {
-        assert_int_equal(rep->labels[occ[k]], before[k]);
+        assert_int_equal(rep->labels[k], before[k]);
         if (before[k] != BRKI_LABEL_REMAINING) {
             assert_int_equal(in_t[k], 0);
         } else if (b.labels[occ[k]] == 1) {
@@ -1267,6 +1300,9 @@ int main(void)
             test_analyze_three_bumps_small_partition, brk_test_ctx_setup,
             brk_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_analyze_mask_unexplained,
+                                        brk_test_ctx_setup,
+                                        brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_analyze_masker_index,
                                         brk_test_ctx_setup,
                                         brk_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_analyze_mask_estimate,
