@@ -45,7 +45,7 @@ cases=$(cd "$dir" && ls -- *-ref.yaml 2>/dev/null | sed 's/-ref\.yaml$//' |
 [ -n "$cases" ] || { echo "time_analyze.sh: no <case>-ref.yaml in $dir" >&2; exit 1; }
 
 out=$(mktemp)
-trap 'rm -f "$out"' EXIT
+trap 'rm -f "$out" "$out.json"' EXIT
 TIMEFORMAT='%U %S'
 for r in $(seq 1 "$runs"); do
     for c in $cases; do
@@ -59,7 +59,6 @@ for r in $(seq 1 "$runs"); do
         echo "$c $t ${found:--} ${truth:--}" >> "$out"
     done
 done
-rm -f "$out.json"
 awk -v targets="$targets" '
     { t = $2 + $3; if (!($1 in best) || t < best[$1]) best[$1] = t
       found[$1] = $4; truth[$1] = $5; if (!($1 in seen)) { seen[$1] = 1; order[++n] = $1 } }
@@ -71,30 +70,24 @@ awk -v targets="$targets" '
                    found[c] == truth[c] ? "" : "  <- n_BN wrong"
         }
         nt = split(targets, tl, " ")
-        for (i = 1; i <= n; i++) {
-            p = order[i]; sub(/-s[0-9]+$/, "", p)
-            if (!(p in cnt)) { pre[++np] = p; mn[p] = 1e9; mx[p] = 0 }
-            cnt[p]++; sum[p] += best[order[i]]
-            if (best[order[i]] < mn[p]) mn[p] = best[order[i]]
-            if (best[order[i]] > mx[p]) mx[p] = best[order[i]]
-            lim[p] = ""
-        }
         for (k = 1; k <= nt; k++) {
             split(tl[k], kv, "=")
-            for (j = 1; j <= np; j++)
-                if (pre[j] == kv[1]) lim[pre[j]] = kv[2]
+            lim[kv[1]] = kv[2]
+        }
+        for (i = 1; i <= n; i++) {
+            c = order[i]; p = c; sub(/-s[0-9]+$/, "", p)
+            if (!(p in cnt)) { pre[++np] = p; mn[p] = 1e9; mx[p] = 0 }
+            cnt[p]++; sum[p] += best[c]
+            if (best[c] < mn[p]) mn[p] = best[c]
+            if (best[c] > mx[p]) mx[p] = best[c]
+            if ((p in lim) && best[c] <= lim[p] + 0) ok[p]++
         }
         for (j = 1; j <= np; j++) {
-            p = pre[j]; ok = 0
-            if (lim[p] != "")
-                for (i = 1; i <= n; i++) {
-                    q = order[i]; sub(/-s[0-9]+$/, "", q)
-                    if (q == p && best[order[i]] <= lim[p] + 0) ok++
-                }
+            p = pre[j]
             printf "%s: %d case%s, mean %.3f s (%.3f to %.3f)", p, cnt[p],
                    cnt[p] == 1 ? "" : "s", sum[p] / cnt[p], mn[p], mx[p]
-            if (lim[p] != "")
-                printf ", %d of %d at %s s or less", ok, cnt[p], lim[p]
+            if (p in lim)
+                printf ", %d of %d at %s s or less", ok[p] + 0, cnt[p], lim[p]
             printf "\n"
         }
     }' "$out"
