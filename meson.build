@@ -56,6 +56,7 @@ lib_sources = files(
   'src/rng.c',
   'src/scenario.c',
   'src/similarity.c',
+  'src/split.c',
   'src/status.c',
   'src/version.c',
 )

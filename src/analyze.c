@@ -939,17 +939,27 @@ static void join_parts(brk_report *r, size_t n_occ, size_t keep,
  * a corridor turned by 180 degrees fits its own reference walls). Merges
  * such pairs, the smallest partition first. The union keeps the transform
  * of the two that lays more of its cells on R, and the place of the one
- * found first. */
-static void merge_alike(brk_report *r, size_t n_occ, const uint64_t **near)
+ * found first. A pair turned a little apart may be two pieces side by
+ * side instead (brki_split_pair): such a pair is kept apart. cells and
+ * scratch: n_occ each. */
+static brk_status merge_alike(brk_ctx *ctx, brki_masker *mk,
+                              const brk_grid *reference, const brk_grid *map,
+                              brk_report *r, size_t n_occ, uint32_t *cells,
+                              uint32_t *scratch, size_t min_cells,
+                              const uint64_t **near, brki_sim_cache *cache)
 {
+    size_t stride = r->n_parts;
+    uint8_t *apart = brki_calloc(&ctx->alloc, stride * stride + 1, 1);
+    if (!apart)
+        return brki_error(ctx, BRK_E_NO_MEMORY, "brk_analyze: out of memory");
     for (;;) {
-        size_t j, i, cj = 0, ci = 0, keep, drop;
+        size_t j, i, cj = 0, ci = 0, keep, drop, q;
         double ca = 0.0, b, nj, ni;
         int found = 0;
         for (j = 0; j < r->n_parts; j++)
             for (i = 0; i < r->n_parts; i++) {
                 double a;
-                if (i == j ||
+                if (i == j || apart[j * stride + i] ||
                     (found && r->parts[j].cells > r->parts[cj].cells))
                     continue;
                 a = share(r->labels, n_occ, (uint16_t)(j + 1), near[i]);
@@ -964,7 +974,21 @@ static void merge_alike(brk_report *r, size_t n_occ, const uint64_t **near)
                 found = 1;
             }
         if (!found)
-            return;
+            break;
+        {
+            int split;
+            brk_status st = brki_split_pair(
+                ctx, mk, reference, map, r, cells, scratch, min_cells, ci, cj,
+                cache, (uint64_t *)near[ci], (uint64_t *)near[cj], &split);
+            if (st != BRK_OK) {
+                brki_free(&ctx->alloc, apart);
+                return st;
+            }
+            if (split) {
+                apart[cj * stride + ci] = apart[ci * stride + cj] = 1;
+                continue;
+            }
+        }
         b = share(r->labels, n_occ, (uint16_t)(ci + 1), near[cj]);
         nj = (double)r->parts[cj].cells;
         ni = (double)r->parts[ci].cells;
@@ -983,7 +1007,22 @@ static void merge_alike(brk_report *r, size_t n_occ, const uint64_t **near)
             near[keep] = near[ci];
         }
         join_parts(r, n_occ, keep, drop, near, NULL);
+        /* the pairs kept apart follow the partitions' places */
+        for (q = 0; q < r->n_parts + 1; q++) {
+            if (q == drop)
+                continue;
+            apart[keep * stride + q] |= apart[drop * stride + q];
+            apart[q * stride + keep] |= apart[q * stride + drop];
+        }
+        for (i = drop; i < r->n_parts; i++)
+            for (q = 0; q < stride; q++)
+                apart[i * stride + q] = apart[(i + 1) * stride + q];
+        for (i = 0; i < stride; i++)
+            for (q = drop; q + 1 < stride; q++)
+                apart[i * stride + q] = apart[i * stride + q + 1];
     }
+    brki_free(&ctx->alloc, apart);
+    return BRK_OK;
 }
 
 #ifndef ALIAS_SMALL
@@ -1597,13 +1636,29 @@ resolve:
         st = near_parts(ctx, mk, rep, &near_bits, &near);
         if (st != BRK_OK)
             goto done;
-        merge_alike(rep, n_occ, near);
+        st = merge_alike(ctx, mk, reference, map, rep, n_occ, cells, region,
+                         min_cells, near, &cache);
+        if (st != BRK_OK)
+            goto done;
         for (k = 0; k < rep->n_parts; k++)
             poses[k] = rep->parts[k].pose;
         st = brki_mask_resolve(ctx, mk, poses, near, rep->n_parts,
                                rep->labels);
         if (st != BRK_OK)
             goto done;
+    }
+    if (rep->n_parts > 0) {
+        size_t n0 = rep->n_parts;
+        /* after the final labelling: the pieces keep the cells that lie
+         * nearer to R under their own poses (within the distance
+         * tolerance both poses lay most of them onto R) */
+        for (k = 0; k < n0 && rep->n_parts < max_parts; k++) {
+            int added;
+            st = brki_split_off(ctx, reference, map, rep, cells, region,
+                                min_cells, k, near, n0, &cache, &added);
+            if (st != BRK_OK)
+                goto done;
+        }
     }
     st = finish_labels(ctx, rep, n_occ, min_cells);
     if (st != BRK_OK)

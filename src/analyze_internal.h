@@ -197,4 +197,29 @@ size_t brki_window_one_turn(const brki_masker *mk, const uint8_t *sig,
                             uint32_t *cells, size_t n, size_t min_cells,
                             uint8_t *turns);
 
+/* ---- partitions turned a little apart (split.c) ------------------------- */
+
+struct brki_sim_cache;
+
+/* Partitions i and j of r, about to be merged as one piece: when they are
+ * turned less than 5 degrees apart and are two pieces side by side, they
+ * take the two pieces' poses and cells (the larger piece the place found
+ * first), near_i and near_j (brki_mask_near) follow, and *split is set.
+ * cells and scratch: r->n_cells each. */
+brk_status brki_split_pair(brk_ctx *ctx, brki_masker *mk,
+                           const brk_grid *reference, const brk_grid *map,
+                           brk_report *r, uint32_t *cells, uint32_t *scratch,
+                           size_t min_cells, size_t i, size_t j,
+                           struct brki_sim_cache *cache, uint64_t *near_i,
+                           uint64_t *near_j, int *split);
+/* Partition i of r after the final labelling: when it holds a second piece
+ * turned a little from its own, that piece becomes a new partition, the
+ * last, and *added is set; not when another partition's pose (near[o],
+ * o < n_near) lays half of the piece onto R. */
+brk_status brki_split_off(brk_ctx *ctx, const brk_grid *reference,
+                          const brk_grid *map, brk_report *r, uint32_t *cells,
+                          uint32_t *scratch, size_t min_cells, size_t i,
+                          const uint64_t *const *near, size_t n_near,
+                          struct brki_sim_cache *cache, int *added);
+
 #endif

@@ -743,6 +743,19 @@ static brk_status cache_build(brk_ctx *ctx, brki_sim_cache *c,
     return BRK_OK;
 }
 
+brk_status brki_sim_cache_ref(brk_ctx *ctx, brki_sim_cache *c,
+                              const brk_grid *ref, const uint8_t *ref_weight,
+                              const brki_sim **out)
+{
+    if (!cache_fits(c, ctx, ref, ref_weight)) {
+        brk_status st = cache_build(ctx, c, ref, ref_weight);
+        if (st != BRK_OK)
+            return st;
+    }
+    *out = &c->ref;
+    return BRK_OK;
+}
+
 /* Points s at the cache's reference side, levels 0..levels-1. */
 static void borrow_ref(brki_sim *s, const brki_sim_cache *c, int levels)
 {

@@ -111,6 +111,13 @@ typedef struct brki_sim_cache {
     size_t scratch_n;
 } brki_sim_cache;
 void brki_sim_cache_free(brki_sim_cache *c);
+/* The cache's reference side for ref and ref_weight (built when it holds
+ * another): rw, rh, rc (the level-0 cost of a map cell landing on each
+ * reference cell) and dist_max are read from *out, which is valid until
+ * the cache is built again for other inputs. */
+brk_status brki_sim_cache_ref(brk_ctx *ctx, brki_sim_cache *c,
+                              const brk_grid *ref, const uint8_t *ref_weight,
+                              const brki_sim **out);
 
 /* mdt at element j (of row y, column x: j = y * mdw + x). */
 static inline uint32_t brki_sim_mdt(const brki_sim *s, size_t j)

@@ -1281,6 +1281,58 @@ static void test_analyze_perturbed_weighted_window(void **state)
     assert_true(!ran || n >= 1);
 }
 
+/* Counts the tests of split.c that found two partitions (the debug line
+ * of the verdict ends so); perturbed_split_once() expects one. */
+static void count_split(void *userdata, brk_log_level level,
+                        const char *message)
+{
+    size_t n = strlen(message);
+    (void)level;
+    if (n >= 14 && strcmp(message + n - 14, "two partitions") == 0)
+        ++*(int *)userdata;
+}
+
+/* Four bumps through the Nav2 depot, two of whose partitions (1376 and
+ * 820 cells) are turned only 1.4 degrees apart, side by side: the cells of
+ * each lie on R within the distance tolerance under the other's pose as
+ * well. T as a whole registers between the two (-61.03 degrees, true
+ * -60.23 and -61.63), and a later round finds the larger one's own pose;
+ * merged as one piece, n_BN would be 3. Placed again each on the cells
+ * that lie nearer to R under it (brk_analyze(3): partitions turned a
+ * little apart), they are two: n_BN 4, sizes within 3 points, turns
+ * within 2 degrees. Fails with -DSPLIT=0: the test of each partition
+ * alone after the final labelling then finds the two, but the larger with
+ * 28.5% of the cells (true 35.2%). */
+static void perturbed_split_once(brk_ctx *ctx, const char *env_path,
+                                 unsigned bumps, uint64_t seed)
+{
+    int n = 0, ran;
+    brk_ctx_set_log(ctx, count_split, &n);
+    ran = perturbed(ctx, env_path, bumps, seed);
+    brk_ctx_set_log(ctx, NULL, NULL);
+    assert_true(!ran || n == 1);
+}
+
+static void test_analyze_perturbed_near_turns(void **state)
+{
+    perturbed_split_once(*state, "examples/nav2-depot/depot.yaml", 4, 1);
+}
+
+/* Five bumps through the small house, two of whose partitions (656 and
+ * 176 cells) are turned 1.8 degrees apart. The larger is found at -71.35
+ * degrees (true -71.52), and its region and then the final labelling take
+ * nearly all of the smaller one's cells as well: no round is left with a
+ * region of the smaller one. The 32 cells of that partition that lie 1.5
+ * cells or more from R under its pose, registered alone, give a second
+ * pose, and the partition is two pieces (brk_analyze(3)), of 687 cells at
+ * -71.51 and 132 cells at -70.56 degrees (true -69.76): n_BN 5, sizes
+ * within 3 points, turns within 2 degrees. Fails with -DSPLIT_ONE=0 (n_BN
+ * 4). */
+static void test_analyze_perturbed_near_piece(void **state)
+{
+    perturbed_split_once(*state, "examples/aws-small-house/map.yaml", 5, 21);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1368,6 +1420,12 @@ int main(void)
             brk_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(
             test_analyze_perturbed_recheck_pose, brk_test_ctx_setup,
+            brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(
+            test_analyze_perturbed_near_turns, brk_test_ctx_setup,
+            brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(
+            test_analyze_perturbed_near_piece, brk_test_ctx_setup,
             brk_test_ctx_teardown),
     };
     return cmocka_run_group_tests_name("analyze", tests, NULL, NULL);
