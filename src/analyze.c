@@ -243,18 +243,6 @@ static int better(size_t len, int rejected, const attempt *at)
     return len > at->best_len;
 }
 
-/* Hypothesis h of reg's nh (its result alone when it has none): 0 when
- * it cannot be read. */
-static int reg_hypothesis(const brk_registration *reg, size_t nh, size_t h,
-                          brk_pose2 *pose, double *score)
-{
-    if (nh == 0) {
-        brk_registration_pose(reg, pose);
-        *score = brk_registration_get(reg, BRK_REG_SCORE);
-        return 1;
-    }
-    return brk_registration_hypothesis(reg, h, pose, score) == BRK_OK;
-}
 
 /* n listed cells of the map as the cells of a registration
  * (brki_map_part: T and its windows are a small share of a large map,
@@ -315,7 +303,7 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
         brk_pose2 pose;
         double score;
         size_t len;
-        if (!reg_hypothesis(reg, nh, h, &pose, &score))
+        if (!brki_reg_hypothesis(reg, nh, h, &pose, &score))
             continue;
         /* A hypothesis whose agreeing cells, estimated on a sample, come
          * nowhere near what it needs to beat the best region so far is not
@@ -1116,7 +1104,7 @@ static brk_status merge_aliases(brk_ctx *ctx, brki_masker *mk,
                 brk_pose2 pose;
                 double score;
                 size_t ei = 0, ej = 0, m = 0, q;
-                if (!reg_hypothesis(reg, nh, h, &pose, &score))
+                if (!brki_reg_hypothesis(reg, nh, h, &pose, &score))
                     continue;
                 if (off_quarter(r->parts[i].pose.theta, pose.theta) >
                         turn_i ||
@@ -1225,7 +1213,7 @@ static brk_status recheck_poses(brk_ctx *ctx, brki_masker *mk,
         }
         if (st != BRK_OK)
             return st;
-        have = reg_hypothesis(reg, brk_registration_hypothesis_count(reg),
+        have = brki_reg_hypothesis(reg, brk_registration_hypothesis_count(reg),
                               0, &pose, &score);
         conf = brk_registration_get(reg, BRK_REG_CONFIDENCE);
         brk_registration_free(reg);

@@ -175,3 +175,14 @@ size_t brk_registration_json(const brk_registration *reg, double resolution,
     brki_buf_printf(&b, "]}\n");
     return brki_buf_finish(&b);
 }
+
+int brki_reg_hypothesis(const brk_registration *reg, size_t nh, size_t h,
+                        brk_pose2 *pose, double *score)
+{
+    if (nh == 0) {
+        brk_registration_pose(reg, pose);
+        *score = brk_registration_get(reg, BRK_REG_SCORE);
+        return 1;
+    }
+    return brk_registration_hypothesis(reg, h, pose, score) == BRK_OK;
+}

@@ -234,5 +234,9 @@ struct brk_registration {
 /* A zeroed result with room for nhyp hypotheses (values NaN). */
 brk_status brki_registration_new(brk_ctx *ctx, size_t nhyp,
                                  brk_registration **out);
+/* Hypothesis h of reg's nh (its result alone when it has none): 0 when
+ * it cannot be read. */
+int brki_reg_hypothesis(const brk_registration *reg, size_t nh, size_t h,
+                        brk_pose2 *pose, double *score);
 
 #endif

@@ -72,17 +72,6 @@ static double turn_deg(const brk_pose2 *a, const brk_pose2 *b)
     return fabs(remainder(a->theta - b->theta, 2.0 * PI)) * 180.0 / PI;
 }
 
-/* Hypothesis 0 of reg (its result alone when it has none). */
-static int best_pose(const brk_registration *reg, brk_pose2 *pose)
-{
-    double score;
-    if (brk_registration_hypothesis_count(reg) == 0) {
-        brk_registration_pose(reg, pose);
-        return 1;
-    }
-    return brk_registration_hypothesis(reg, 0, pose, &score) == BRK_OK;
-}
-
 /* The distance from R (the cost image of a level-0 brki_sim, truncated at
  * dist_max) of map cell `cell` under pose c, sn, tx, ty. */
 static double cell_cost(const brki_sim *s, size_t width, uint32_t cell,
@@ -231,8 +220,10 @@ static brk_status place_near(brk_ctx *ctx, const brk_grid *reference,
     ctx->params[BRKI_P_SHIFT_RANGE] = sr;
     *have = 0;
     if (st == BRK_E_EMPTY || st == BRK_E_REJECTED || st == BRK_OK) {
+        double score;
         if (reg)
-            *have = best_pose(reg, pose);
+            *have = brki_reg_hypothesis(
+                reg, brk_registration_hypothesis_count(reg), 0, pose, &score);
         st = BRK_OK;
     }
     brk_registration_free(reg);
@@ -268,8 +259,8 @@ typedef struct pieces {
  * and pc->pb. First one pose is placed on all of them (polish), from pa.
  * Then each cell goes to the pose under which it lies nearer to R (by
  * blocks of SPLIT_BLOCK^2 cells) and each pose is placed again on its
- * cells alone, SPLIT_ITERS times. grp[k] is then 1 where cell k went to
- * pb. Two pieces when each keeps min_cells, the cells of each lie nearer
+ * cells alone, SPLIT_ITERS times. *grp (n bytes, the caller's to free,
+ * NULL on failure) is then 1 where cell k went to pb. Two pieces when each keeps min_cells, the cells of each lie nearer
  * to R under its own pose than under the other's by SPLIT_GAIN cells on
  * the mean, those of the piece the one pose fits less lie nearer under
  * their own pose than under the one by SPLIT_BETTER, and the poses are
@@ -277,13 +268,15 @@ typedef struct pieces {
 static brk_status two_pieces(brk_ctx *ctx, const brk_grid *reference,
                              const brk_grid *map, const uint32_t *cells,
                              size_t n, uint32_t *scratch, size_t min_cells,
-                             brki_sim_cache *cache, uint8_t *grp, pieces *pc)
+                             brki_sim_cache *cache, uint8_t **grp_out,
+                             pieces *pc)
 {
     const brki_sim *sim;
     size_t k, it, a = 0, b = 0, x0 = (size_t)-1, y0 = (size_t)-1,
                   w = map->width;
     double *da, *db, *d1, ga = 0, gb = 0, ia = 0, ib = 0;
     brk_pose2 *pa = &pc->pa, *pb = &pc->pb, one = pc->pa;
+    uint8_t *grp;
     brk_status st;
     pc->two = 0;
     pc->na = pc->nb = 0;
@@ -294,9 +287,14 @@ static brk_status two_pieces(brk_ctx *ctx, const brk_grid *reference,
         if (y < y0)
             y0 = y;
     }
+    grp = *grp_out = brki_malloc(&ctx->alloc, n);
     da = brki_alloc_n(&ctx->alloc, 3 * n, sizeof *da);
-    if (!da)
+    if (!da || !grp) {
+        brki_free(&ctx->alloc, da);
+        brki_free(&ctx->alloc, grp);
+        *grp_out = NULL;
         return brki_error(ctx, BRK_E_NO_MEMORY, "brk_analyze: out of memory");
+    }
     db = da + n;
     d1 = db + n;
     st = brki_sim_cache_ref(ctx, cache, reference, NULL, &sim);
@@ -424,11 +422,8 @@ brk_status brki_split_pair(brk_ctx *ctx, brki_masker *mk,
             cells[n++] = r->cells[k];
     if (n < 2 * min_cells)
         return BRK_OK;
-    grp = brki_malloc(&ctx->alloc, n);
-    if (!grp)
-        return brki_error(ctx, BRK_E_NO_MEMORY, "brk_analyze: out of memory");
     st = two_pieces(ctx, reference, map, cells, n, scratch, min_cells, cache,
-                    grp, &pc);
+                    &grp, &pc);
     if (st == BRK_OK) {
         log_pieces(ctx, &pc, 1, i, j, r);
         brki_log(ctx, BRK_LOG_DEBUG, "    %s",
@@ -473,7 +468,10 @@ brk_status brki_split_off(brk_ctx *ctx, const brk_grid *reference,
     double c, sn, t0, t1;
     brk_status st;
     int have, b_new;
-    const char *verdict;
+    enum { ONE, NEW_PART, TO_OTHER, ONE_ALIKE } verdict;
+    static const char *const verdict_text[] = {
+        "one", "two partitions", "the piece goes to that partition",
+        "one (of rooms alike)"};
     *added = 0;
     if (!SPLIT_ONE)
         return BRK_OK;
@@ -498,11 +496,8 @@ brk_status brki_split_off(brk_ctx *ctx, const brk_grid *reference,
     t1 = brki_now();
     if (st != BRK_OK || !have)
         return st;
-    grp = brki_malloc(&ctx->alloc, n);
-    if (!grp)
-        return brki_error(ctx, BRK_E_NO_MEMORY, "brk_analyze: out of memory");
     st = two_pieces(ctx, reference, map, cells, n, scratch, min_cells, cache,
-                    grp, &pc);
+                    &grp, &pc);
     if (st != BRK_OK) {
         brki_free(&ctx->alloc, grp);
         return st;
@@ -525,40 +520,36 @@ brk_status brki_split_off(brk_ctx *ctx, const brk_grid *reference,
             other = o;
         }
     }
-    verdict = !pc.two ? "one"
-              : (double)most < SPLIT_OTHER * (double)piece
-                  ? "two partitions"
+    verdict = !pc.two ? ONE
+              : (double)most < SPLIT_OTHER * (double)piece ? NEW_PART
               : turn_deg(&r->parts[other].pose, b_new ? &pc.pb : &pc.pa) <
                       SPLIT_MIN_DEG
-                  ? "the piece goes to that partition"
-                  : "one (of rooms alike)";
+                  ? TO_OTHER
+                  : ONE_ALIKE;
     log_pieces(ctx, &pc, 0, i, ns, r);
     brki_log(ctx, BRK_LOG_DEBUG, "    (%.3f s to register the %zu cells, %.3f s "
              "for the rest)", t1 - t0, ns, brki_now() - t1);
     brki_log(ctx, BRK_LOG_DEBUG,
              "    %zu of the piece's %zu cells lie on R under the pose of "
-             "another partition (%zu): %s", most, piece, other, verdict);
-    if (verdict[0] == 't' && verdict[1] == 'w') {
+             "another partition (%zu): %s", most, piece, other,
+             verdict_text[verdict]);
+    if (verdict == NEW_PART) {
         brki_report_part np = r->parts[i];
-        uint16_t nl = (uint16_t)(r->n_parts + 1);
         np.pose = b_new ? pc.pb : pc.pa;
         np.cells = piece;
+        other = r->n_parts;
         st = brki_report_add_part(ctx, r, &np);
-        if (st == BRK_OK) {
-            r->parts[i].pose = b_new ? pc.pa : pc.pb;
-            r->parts[i].cells = n - piece;
-            for (k = 0, q = 0; k < r->n_cells; k++)
-                if (r->labels[k] == i + 1 && grp[q++] == b_new)
-                    r->labels[k] = nl;
-            *added = 1;
-        }
-    } else if (verdict[0] == 't') {
+    } else if (verdict == TO_OTHER) {
+        r->parts[other].cells += piece;
+    }
+    if (st == BRK_OK && (verdict == NEW_PART || verdict == TO_OTHER)) {
+        /* the piece's cells go to partition `other`, new or found */
         r->parts[i].pose = b_new ? pc.pa : pc.pb;
         r->parts[i].cells = n - piece;
-        r->parts[other].cells += piece;
         for (k = 0, q = 0; k < r->n_cells; k++)
             if (r->labels[k] == i + 1 && grp[q++] == b_new)
                 r->labels[k] = (uint16_t)(other + 1);
+        *added = verdict == NEW_PART;
     }
     brki_free(&ctx->alloc, grp);
     return st;
