@@ -5,8 +5,13 @@
 # runs, the cases taken in turn so that a slow spell of a shared machine
 # falls on all of them alike.
 #
-#   bench/time_analyze.sh [-n RUNS] [-t PREFIX=SECONDS]... BRK DIR
+#   bench/time_analyze.sh [-n RUNS] [-w SECONDS] [-t PREFIX=SECONDS]... BRK DIR
 #     -n 2            runs a case (default 2), the best counts
+#     -w 2            idle this long before each run (default 0): a cold
+#                     start, as a single run after a pause sees it. On a
+#                     virtual machine whose balloon takes back free memory
+#                     (free page reporting), memory first touched after a
+#                     pause is slower to fault in (bench/README.md)
 #     -t 2700-n3=1.0  a time target for the cases DIR/PREFIX-s*-ref.yaml
 #                     (default: the two of brk_analyze's targets,
 #                     1000-n5=0.5 and 2700-n3=1.0)
@@ -19,14 +24,16 @@
 # target. Exit status 1 when a case fails to run, 2 on a usage error.
 set -u
 runs=2
+wait=0
 targets=""
 usage() {
-    echo "usage: time_analyze.sh [-n RUNS] [-t PREFIX=SECONDS]... BRK DIR" >&2
+    echo "usage: time_analyze.sh [-n RUNS] [-w SECONDS] [-t PREFIX=SECONDS]... BRK DIR" >&2
     exit 2
 }
-while getopts n:t: opt; do
+while getopts n:t:w: opt; do
     case $opt in
     n) runs=$OPTARG ;;
+    w) wait=$OPTARG ;;
     t) targets="$targets $OPTARG" ;;
     *) usage ;;
     esac
@@ -36,6 +43,7 @@ shift $((OPTIND - 1))
 brk=$1
 dir=$2
 case $runs in '' | *[!0-9]* | 0) usage ;; esac
+case $wait in '' | *[!0-9.]* | *.*.*) usage ;; esac
 [ -n "$targets" ] || targets="1000-n5=0.5 2700-n3=1.0"
 [ -x "$brk" ] || { echo "time_analyze.sh: $brk: not an executable" >&2; exit 2; }
 [ -d "$dir" ] || { echo "time_analyze.sh: $dir: not a directory" >&2; exit 2; }
@@ -50,6 +58,7 @@ TIMEFORMAT='%U %S'
 for r in $(seq 1 "$runs"); do
     for c in $cases; do
         seed=${c##*-s}
+        [ "$wait" = 0 ] || sleep "$wait"
         t=$( { time "$brk" analyze -s "$seed" -j "$out.json" \
                  "$dir/$c-ref.yaml" "$dir/$c-map.yaml" >/dev/null; } 2>&1) ||
             { echo "time_analyze.sh: brk analyze failed on $c" >&2; exit 1; }
