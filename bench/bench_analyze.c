@@ -20,12 +20,16 @@
  *                   DIR/<case>-truth.json, for `brk analyze`
  *
  * Prints one row per case (size, bumps, true and found n_BN, the share of
- * the smallest true partition, largest error of a partition size in
- * points, unassigned share, occupied cells, seconds of brk_analyze, wall
- * and CPU), then the mean time by n and by size, seconds per thousand
- * occupied cells, and the cases with n_BN exact: all of them, those whose
- * partitions are all at least 3 % of the occupied cells (the paper's
- * smallest, its Table 1), and those with a smaller one. */
+ * the smallest true partition, how close the closest pair of true
+ * partitions lies (the largest distance, in cells, between where the
+ * transforms of one and of another put a cell of the one; the smallest
+ * such), largest error of a partition size
+ * in points, unassigned share, occupied cells, seconds of brk_analyze,
+ * wall and CPU), then the mean time by n and by size, seconds per
+ * thousand occupied cells, and the cases with n_BN exact: all of them,
+ * those whose partitions are all at least 3 % of the occupied cells (the
+ * paper's smallest, its Table 1) and all more than 5 cells apart, and
+ * apart those with a smaller partition and those with a closer pair. */
 #define _POSIX_C_SOURCE 200809L
 #include <brk.h>
 
@@ -126,12 +130,73 @@ typedef struct row {
     unsigned true_n, found_n;
     double maxerr, unassigned, seconds, cpu;
     double smallest; /* share of the smallest true partition */
+    double apart;    /* closest_pair(): cells (HUGE_VAL: one partition) */
     size_t occupied;
 } row;
 
 /* The paper's smallest partition, 3 % (its Table 1): cases with a true
  * partition under it are counted apart. */
 #define PAPER_SMALLEST 0.03
+/* A true partition whose cells another partition's transform puts no
+ * more than this many cells from where its own puts them is at the edge
+ * of what the analysis can tell apart: bench_near_turns finds a turn once
+ * it moves the far wall by about 5 cells (twice the masking tolerance),
+ * and none under 3.5 cells. Such cases are counted apart as well. */
+#define NEAR_CELLS 5.0
+
+/* How close the closest pair of true partitions lies: for each true
+ * partition i and each other j, the largest distance between where the
+ * transforms of i and of j put a cell of i; the smallest of those, in
+ * cells. HUGE_VAL for fewer than two partitions, or when the labels
+ * cannot be had. */
+static double closest_pair(const brk_scenario *sc)
+{
+    const brk_grid *m = brk_scenario_map(sc);
+    size_t w = brk_grid_width(m), h = brk_grid_height(m), n, x, y, i, j;
+    size_t np = brk_scenario_partition_count(sc);
+    double best = HUGE_VAL, c[64], sn[64], tx[64], ty[64];
+    double far[64][64];
+    uint16_t *lab;
+    if (np < 2 || np > 64)
+        return HUGE_VAL;
+    n = w * h;
+    lab = malloc(n * sizeof *lab + 1);
+    if (!lab || brk_scenario_labels(sc, lab, n, 0, 0) != BRK_OK) {
+        free(lab);
+        return HUGE_VAL;
+    }
+    for (i = 0; i < np; i++) {
+        double th = brk_scenario_partition(sc, i, BRK_PART_THETA);
+        c[i] = cos(th);
+        sn[i] = sin(th);
+        tx[i] = brk_scenario_partition(sc, i, BRK_PART_TX);
+        ty[i] = brk_scenario_partition(sc, i, BRK_PART_TY);
+        for (j = 0; j < np; j++)
+            far[i][j] = 0.0;
+    }
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            size_t k = lab[y * w + x];
+            if (k == 0 || k > np)
+                continue; /* free, unknown or in no partition */
+            k--;
+            for (j = 0; j < np; j++) {
+                double dx = (c[k] - c[j]) * (double)x -
+                            (sn[k] - sn[j]) * (double)y + tx[k] - tx[j];
+                double dy = (sn[k] - sn[j]) * (double)x +
+                            (c[k] - c[j]) * (double)y + ty[k] - ty[j];
+                double d = sqrt(dx * dx + dy * dy);
+                if (j != k && d > far[k][j])
+                    far[k][j] = d;
+            }
+        }
+    for (i = 0; i < np; i++)
+        for (j = 0; j < np; j++)
+            if (j != i && far[i][j] < best)
+                best = far[i][j];
+    free(lab);
+    return best;
+}
 
 static int cmp_desc(const void *a, const void *b)
 {
@@ -220,6 +285,7 @@ static int run_case(brk_ctx *ctx, const brk_grid *env, size_t bumps,
     qsort(f, n < 64 ? n : 64, sizeof *f, cmp_desc);
     qsort(tr, nt < 64 ? nt : 64, sizeof *tr, cmp_desc);
     r->smallest = nt > 0 ? tr[(nt < 64 ? nt : 64) - 1] : 1.0;
+    r->apart = closest_pair(sc);
     r->maxerr = 0.0;
     for (i = 0; i < 64 && (i < n || i < nt); i++) {
         double e = fabs((i < n ? f[i] : 0.0) - (i < nt ? tr[i] : 0.0));
@@ -233,9 +299,15 @@ static int run_case(brk_ctx *ctx, const brk_grid *env, size_t bumps,
 
 static void print_row(const row *r, const char *what)
 {
-    printf("%-10s %5zu %5zu %6u %6u %7.1f %7.1f %7.1f %9zu %8.3f %8.3f %s\n",
+    char apart[16];
+    if (r->apart == HUGE_VAL)
+        snprintf(apart, sizeof apart, "-");
+    else
+        snprintf(apart, sizeof apart, "%.1f", r->apart);
+    printf("%-10s %5zu %5zu %6u %6u %7.1f %7s %7.1f %7.1f %9zu %8.3f %8.3f "
+           "%s\n",
            what, r->side, r->bumps, r->true_n, r->found_n,
-           100.0 * r->smallest, 100.0 * r->maxerr,
+           100.0 * r->smallest, apart, 100.0 * r->maxerr,
            100.0 * r->unassigned, r->occupied, r->seconds, r->cpu,
            r->true_n == r->found_n ? "" : "  <- n_BN wrong");
 }
@@ -245,6 +317,8 @@ int main(int argc, char **argv)
     size_t sides[16] = {500, 1000, 1500, 2000}, nsides = 4, maxb = 5;
     size_t seeds = 2, i, b, k, nrows = 0, exact = 0;
     size_t small = 0, small_exact = 0; /* cases under PAPER_SMALLEST */
+    size_t near = 0, near_exact = 0;   /* a pair within NEAR_CELLS    */
+    size_t edge = 0, edge_exact = 0;   /* either                      */
     uint64_t first = 1;
     int quiet = 0, targets = 0, verbose = 0;
     brk_ctx *ctx;
@@ -292,8 +366,9 @@ int main(int argc, char **argv)
     printf("libbrk %s: brk_analyze on brk_perturb maps of synthetic "
            "buildings\n",
            brk_version_string());
-    printf("%-10s %5s %5s %6s %6s %7s %7s %7s %9s %8s %8s\n", "case",
-           "side", "bumps", "true_n", "found", "min_%", "err_pt", "unas_%",
+    printf("%-10s %5s %5s %6s %6s %7s %7s %7s %7s %9s %8s %8s\n", "case",
+           "side", "bumps", "true_n", "found", "min_%", "apart", "err_pt",
+           "unas_%",
            "occupied", "seconds", "cpu_s");
     if (targets) {
         /* the 1000^2 building of the default table, n = 5 only */
@@ -348,6 +423,15 @@ int main(int argc, char **argv)
             small++;
             small_exact += rows[i].true_n == rows[i].found_n;
         }
+        if (rows[i].apart <= NEAR_CELLS) {
+            near++;
+            near_exact += rows[i].true_n == rows[i].found_n;
+        }
+        if (rows[i].smallest < PAPER_SMALLEST ||
+            rows[i].apart <= NEAR_CELLS) {
+            edge++;
+            edge_exact += rows[i].true_n == rows[i].found_n;
+        }
         if (rows[i].bumps < 16) {
             by_n[rows[i].bumps] += rows[i].seconds;
             cnt_n[rows[i].bumps] += 1;
@@ -374,10 +458,13 @@ int main(int argc, char **argv)
     printf("\nseconds per 1000 occupied cells: %.4f\n",
            sum_cells > 0 ? 1000.0 * sum_t / sum_cells : 0.0);
     printf("n_BN exact: %zu of %zu cases\n", exact, nrows);
-    printf("  every partition at least %.0f %% (the paper's smallest): %zu "
-           "of %zu\n  a partition under that: %zu of %zu\n",
-           100.0 * PAPER_SMALLEST, exact - small_exact, nrows - small,
-           small_exact, small);
+    printf("  every partition at least %.0f %% (the paper's smallest) and "
+           "every pair more than %.0f cells apart: %zu of %zu\n"
+           "  a partition under %.0f %%: %zu of %zu\n"
+           "  two partitions within %.0f cells of each other: %zu of %zu\n",
+           100.0 * PAPER_SMALLEST, NEAR_CELLS, exact - edge_exact,
+           nrows - edge, 100.0 * PAPER_SMALLEST, small_exact, small,
+           NEAR_CELLS, near_exact, near);
     free(rows);
     brk_ctx_free(ctx);
     return 0;

@@ -24,6 +24,14 @@ partition whose rotation is within 3 degrees of another true partition's
 is counted apart ("near"): under the mask's distance tolerance two such
 pieces can be one rigid piece to the analysis.
 
+The summary counts n_BN exact also for the cases whose true partitions
+are all at least 3 % of the occupied cells (the paper's smallest) and all
+more than 5 cells apart (for each true partition and each other, the
+largest distance between where the two transforms put a cell of the
+first: `apart` in the JSON rows is the smallest such), and apart for
+the cases with a smaller partition and for those with a closer pair, which
+are at the edge of what can be counted (bench/README.md).
+
 Standard library only. Usage:
 
   bench/eval_analyze.py [--brk build/brk] [--maps ../shared/maps]
@@ -165,8 +173,42 @@ def numbers(text):
 
 FOUND_DEG = 5.0  # a matched partition this close in rotation is found
 NEAR_DEG = 3.0   # true partitions this close in rotation are "near"
+PAPER_SMALLEST = 0.03  # the paper's smallest partition (its Table 1)
+APART_CELLS = 5.0  # a closer pair of true partitions is at the edge of
+                   # what the analysis tells apart (bench_near_turns)
 SIZE_BINS = [(0, 100), (100, 200), (200, 400), (400, 800), (800, None)]
 SHARE_BINS = [(0.0, 0.03), (0.03, 0.05), (0.05, 0.10), (0.10, None)]
+
+
+def closest_pair(rows, parts):
+    """How close the closest pair of true partitions lies: for each true
+    partition and each other, the largest distance (cells) between where
+    the two absolute transforms put an occupied cell of the first; the
+    smallest of those. None for fewer than two partitions."""
+    tf = []
+    for q in parts:
+        th = math.radians(q["absolute"]["theta_deg"])
+        tf.append((math.cos(th), math.sin(th), q["absolute"]["tx"],
+                   q["absolute"]["ty"]))
+    n = len(tf)
+    if n < 2:
+        return None
+    far = [[0.0] * n for _ in range(n)]
+    for y, r in enumerate(rows):
+        for x, v in enumerate(r):
+            if v == 0 or v > n:
+                continue
+            k = v - 1
+            ck, sk, xk, yk = tf[k]
+            for j, (cj, sj, xj, yj) in enumerate(tf):
+                if j == k:
+                    continue
+                dx = (ck - cj) * x - (sk - sj) * y + xk - xj
+                dy = (sk - sj) * x + (ck - cj) * y + yk - yj
+                d = math.hypot(dx, dy)
+                if d > far[k][j]:
+                    far[k][j] = d
+    return min(far[i][j] for i in range(n) for j in range(n) if i != j)
 
 
 def size_table(parts):
@@ -272,7 +314,15 @@ def main():
                        "exact": None, "cell_accuracy": None,
                        "rot_err_deg": None, "analyze_s": None,
                        "perturb_s": tgen,
-                       "occupied": truth["occupied_cells"]}
+                       "occupied": truth["occupied_cells"],
+                       "smallest": min([q["fraction"]
+                                        for q in truth["partitions"]] +
+                                       [1.0]),
+                       "apart": None}
+                tl = os.path.join(out, "labels.png")
+                if os.path.exists(tl):
+                    row["apart"] = closest_pair(read_png(tl)[2],
+                                                truth["partitions"])
                 found, flabels = None, None
                 if a.truth_as_result:
                     found = truth
@@ -352,6 +402,19 @@ def main():
         print("exact n_bn %d/%d (%.0f%%)" % (
             sum(r["exact"] for r in done), len(done),
             100.0 * sum(r["exact"] for r in done) / len(done)))
+        small = [r for r in done if r["smallest"] < PAPER_SMALLEST]
+        close = [r for r in done if r["apart"] is not None and
+                 r["apart"] <= APART_CELLS]
+        kind = [r for r in done if r not in small and r not in close]
+        print("  every partition at least %.0f %% and every pair more than "
+              "%.0f cells apart: %d/%d" % (
+                  100 * PAPER_SMALLEST, APART_CELLS,
+                  sum(r["exact"] for r in kind), len(kind)))
+        print("  a partition under %.0f %%: %d/%d; two partitions within "
+              "%.0f cells of each other: %d/%d" % (
+                  100 * PAPER_SMALLEST, sum(r["exact"] for r in small),
+                  len(small), APART_CELLS, sum(r["exact"] for r in close),
+                  len(close)))
         if accs:
             print("cell accuracy mean %.3f, min %.3f" %
                   (sum(accs) / len(accs), min(accs)))
