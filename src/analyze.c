@@ -256,6 +256,7 @@ static brki_map_part listed_cells(const uint32_t *cells, size_t n,
     part.ncells = n;
     part.turns = turns;
     part.piece = piece;
+    part.angle_range = part.shift_range = 0.0;
     return part;
 }
 

@@ -1058,6 +1058,7 @@ brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
     part.ncells = 0;
     part.turns = NULL;
     part.piece = 0;
+    part.angle_range = part.shift_range = 0.0;
     return brki_register_arw_cached(ctx, reference, ref_weight, map, &part,
                                     initial, NULL, out);
 }
@@ -1161,8 +1162,10 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
     }
 
     /* stage 1 */
-    ar = brki_param(ctx, BRKI_P_ANGLE_RANGE);
-    sr = brki_param(ctx, BRKI_P_SHIFT_RANGE);
+    ar = part->angle_range > 0.0 ? part->angle_range
+                                 : brki_param(ctx, BRKI_P_ANGLE_RANGE);
+    sr = part->shift_range > 0.0 ? part->shift_range
+                                 : brki_param(ctx, BRKI_P_SHIFT_RANGE);
     {
         brk_pose2 p0 = {0.0, 0.0, 0.0};
         if (initial)

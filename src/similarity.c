@@ -857,6 +857,7 @@ brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
     part.ncells = 0;
     part.turns = NULL;
     part.piece = 0;
+    part.angle_range = part.shift_range = 0.0;
     return brki_sim_init_cached(ctx, s, NULL, ref, ref_weight, map, &part,
                                 levels);
 }

@@ -166,6 +166,10 @@ typedef struct brki_map_part {
      * global level whatever its extent: a few cells far out (what earlier
      * rounds left behind) must not decide the level */
     int piece;
+    /* > 0: the angle_range (degrees) and shift_range (cells) of the search
+     * about `initial`, instead of the context's parameters (split.c places
+     * a piece near its partition's pose); 0: the parameters */
+    double angle_range, shift_range;
 } brki_map_part;
 
 /* Prepares everything; levels is the number of levels wanted (>= 1), the

@@ -203,8 +203,6 @@ static brk_status place_near(brk_ctx *ctx, const brk_grid *reference,
 {
     brk_registration *reg = NULL;
     brki_map_part part;
-    double ar = ctx->params[BRKI_P_ANGLE_RANGE];
-    double sr = ctx->params[BRKI_P_SHIFT_RANGE];
     brk_status st;
     brk_pose2 start = *pose;
     part.mask = NULL;
@@ -212,12 +210,10 @@ static brk_status place_near(brk_ctx *ctx, const brk_grid *reference,
     part.ncells = n;
     part.turns = NULL;
     part.piece = 1;
-    ctx->params[BRKI_P_ANGLE_RANGE] = SPLIT_DEG;
-    ctx->params[BRKI_P_SHIFT_RANGE] = SPLIT_SHIFT;
+    part.angle_range = SPLIT_DEG;
+    part.shift_range = SPLIT_SHIFT;
     st = brki_register_arw_cached(ctx, reference, NULL, map, &part, &start,
                                   cache, &reg);
-    ctx->params[BRKI_P_ANGLE_RANGE] = ar;
-    ctx->params[BRKI_P_SHIFT_RANGE] = sr;
     *have = 0;
     if (st == BRK_E_EMPTY || st == BRK_E_REJECTED || st == BRK_OK) {
         double score;
@@ -260,11 +256,12 @@ typedef struct pieces {
  * Then each cell goes to the pose under which it lies nearer to R (by
  * blocks of SPLIT_BLOCK^2 cells) and each pose is placed again on its
  * cells alone, SPLIT_ITERS times. *grp (n bytes, the caller's to free,
- * NULL on failure) is then 1 where cell k went to pb. Two pieces when each keeps min_cells, the cells of each lie nearer
- * to R under its own pose than under the other's by SPLIT_GAIN cells on
- * the mean, those of the piece the one pose fits less lie nearer under
- * their own pose than under the one by SPLIT_BETTER, and the poses are
- * turned SPLIT_MIN_DEG or more apart. */
+ * NULL on failure) is then 1 where cell k went to pb. Two pieces when each
+ * keeps min_cells, the cells of each lie nearer to R under its own pose
+ * than under the other's by SPLIT_GAIN cells on the mean, those of the
+ * piece the one pose fits less lie nearer under their own pose than under
+ * the one by SPLIT_BETTER, and the poses are turned SPLIT_MIN_DEG or more
+ * apart. */
 static brk_status two_pieces(brk_ctx *ctx, const brk_grid *reference,
                              const brk_grid *map, const uint32_t *cells,
                              size_t n, uint32_t *scratch, size_t min_cells,

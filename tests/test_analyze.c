@@ -621,6 +621,7 @@ static void window_turns_registered(brk_ctx *ctx, const brk_grid *r,
     part.ncells = kept;
     part.turns = tu;
     part.piece = 1;
+    part.angle_range = part.shift_range = 0.0;
     st = brki_register_arw_cached(ctx, r, NULL, b->map, &part, NULL, NULL,
                                   &reg);
     assert_true(st == BRK_OK || st == BRK_E_REJECTED);

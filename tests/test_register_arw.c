@@ -494,6 +494,7 @@ static void test_register_arw_cells_and_cache_same_bits(void **state)
         part.ncells = n[j];
         part.turns = NULL;
         part.piece = 0;
+        part.angle_range = part.shift_range = 0.0;
         expect_cached(ctx, ref, NULL, map, &part, &cache, 77, want[j]);
     }
     brki_sim_cache_free(&cache);
@@ -553,6 +554,7 @@ static void test_register_arw_cache_weights_alternate(void **state)
         part.ncells = 0;
         part.turns = NULL;
         part.piece = 0;
+        part.angle_range = part.shift_range = 0.0;
         expect_cached(ctx, ref, w[j], map, &part, &cache, 78, want[j]);
     }
     brki_sim_cache_free(&cache);
@@ -768,6 +770,7 @@ static int register_window(brk_ctx *ctx, const brk_grid *ref,
     part.ncells = n;
     part.turns = NULL;
     part.piece = 1;
+    part.angle_range = part.shift_range = 0.0;
     brk_ctx_seed(ctx, 3);
     brk_ctx_set_log(ctx, level_log, &level);
     *st = brki_register_arw_cached(ctx, ref, NULL, map, &part, NULL, NULL,
