@@ -181,12 +181,15 @@ static double closest_pair(const brk_scenario *sc)
                 continue; /* free, unknown or in no partition */
             k--;
             for (j = 0; j < np; j++) {
-                double dx = (c[k] - c[j]) * (double)x -
-                            (sn[k] - sn[j]) * (double)y + tx[k] - tx[j];
-                double dy = (sn[k] - sn[j]) * (double)x +
-                            (c[k] - c[j]) * (double)y + ty[k] - ty[j];
-                double d = sqrt(dx * dx + dy * dy);
-                if (j != k && d > far[k][j])
+                double dx, dy, d;
+                if (j == k)
+                    continue;
+                dx = (c[k] - c[j]) * (double)x - (sn[k] - sn[j]) * (double)y +
+                     tx[k] - tx[j];
+                dy = (sn[k] - sn[j]) * (double)x + (c[k] - c[j]) * (double)y +
+                     ty[k] - ty[j];
+                d = sqrt(dx * dx + dy * dy);
+                if (d > far[k][j])
                     far[k][j] = d;
             }
         }

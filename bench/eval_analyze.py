@@ -320,9 +320,9 @@ def main():
                                        [1.0]),
                        "apart": None}
                 tl = os.path.join(out, "labels.png")
-                if os.path.exists(tl):
-                    row["apart"] = closest_pair(read_png(tl)[2],
-                                                truth["partitions"])
+                trows = read_png(tl)[2] if os.path.exists(tl) else None
+                if trows is not None:
+                    row["apart"] = closest_pair(trows, truth["partitions"])
                 found, flabels = None, None
                 if a.truth_as_result:
                     found = truth
@@ -348,8 +348,9 @@ def main():
                     row["found_n_bn"] = found["n_bn"]
                     row["exact"] = found["n_bn"] == truth["n_bn"]
                     match = None
-                    if flabels and os.path.exists(flabels):
-                        _, _, tr = read_png(os.path.join(out, "labels.png"))
+                    if trows is not None and flabels and \
+                            os.path.exists(flabels):
+                        tr = trows
                         _, _, fr = read_png(flabels)
                         if len(tr) == len(fr) and len(tr[0]) == len(fr[0]):
                             acc, match = score_labels(
@@ -402,10 +403,14 @@ def main():
         print("exact n_bn %d/%d (%.0f%%)" % (
             sum(r["exact"] for r in done), len(done),
             100.0 * sum(r["exact"] for r in done) / len(done)))
-        small = [r for r in done if r["smallest"] < PAPER_SMALLEST]
-        close = [r for r in done if r["apart"] is not None and
-                 r["apart"] <= APART_CELLS]
-        kind = [r for r in done if r not in small and r not in close]
+        def is_small(r):
+            return r["smallest"] < PAPER_SMALLEST
+
+        def is_close(r):
+            return r["apart"] is not None and r["apart"] <= APART_CELLS
+        small = [r for r in done if is_small(r)]
+        close = [r for r in done if is_close(r)]
+        kind = [r for r in done if not is_small(r) and not is_close(r)]
         print("  every partition at least %.0f %% and every pair more than "
               "%.0f cells apart: %d/%d" % (
                   100 * PAPER_SMALLEST, APART_CELLS,
