@@ -17,7 +17,8 @@
  *                   DIR/<case>-map.yaml (images beside),
  *                   DIR/<case>-labels.png (the true partition of each
  *                   cell, as `brk perturb` writes it) and
- *                   DIR/<case>-truth.json, for `brk analyze`
+ *                   DIR/<case>-truth.json, for `brk analyze` (DIR is
+ *                   made when missing)
  *
  * Prints one row per case (size, bumps, true and found n_BN, the share of
  * the smallest true partition, how close the closest pair of true
@@ -33,10 +34,12 @@
 #define _POSIX_C_SOURCE 200809L
 #include <brk.h>
 
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 
 static double now(void)
@@ -359,6 +362,11 @@ int main(int argc, char **argv)
     }
     if (maxb > 15)
         maxb = 15;
+    if (write_dir && mkdir(write_dir, 0777) != 0 && errno != EEXIST) {
+        fprintf(stderr, "bench_analyze: -w %s: %s\n", write_dir,
+                strerror(errno));
+        return 1;
+    }
     if (brk_ctx_new(&ctx, 1) != BRK_OK)
         return 1;
     if (verbose)

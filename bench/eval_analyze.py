@@ -271,6 +271,12 @@ def main():
               file=sys.stderr)
         return 1
     work = a.work or tempfile.mkdtemp(prefix="brk-eval-")
+    try:
+        os.makedirs(work, exist_ok=True)
+    except OSError as e:
+        print("eval_analyze: --work %s: %s" % (work, e.strerror),
+              file=sys.stderr)
+        return 1
     pargs = []
     for p in a.params:
         pargs += ["-P", p]
