@@ -129,7 +129,7 @@ $(B)/tests/test_abi: tests/test_abi.c include/brk.h $(SHLIB)
 	$(CC) $(WARN) $(CFLAGS) -Iinclude $(CMOCKA_CFLAGS) -o $@ $< \
 	  -L$(B) -lbrk -Wl,-rpath,$(abspath $(B)) $(LDFLAGS) $(CMOCKA_LIBS)
 
-$(B)/tests/%: tests/%.c tests/brk_test.h $(B)/libbrk.a
+$(B)/tests/%: tests/%.c tests/brk_test.h tests/building.h $(B)/libbrk.a
 	@mkdir -p $(@D)
 	$(CC) $(WARN) $(CFLAGS) -pthread -Iinclude -Isrc $(PNG_CFLAGS) $(CMOCKA_CFLAGS) \
 	  -o $@ $< $(B)/libbrk.a $(LDFLAGS) $(CMOCKA_LIBS) $(LIBS) -pthread
@@ -220,7 +220,7 @@ example-maps: $(B)/brk
 	$(B)/brk perturb -q -s 7 --bumps 2 \
 	  examples/tb3-world/map.yaml examples/tb3-world-broken
 
-$(B)/bench/%: bench/%.c $(B)/libbrk.a
+$(B)/bench/%: bench/%.c tests/building.h $(B)/libbrk.a
 	@mkdir -p $(@D)
 	$(CC) $(WARN) $(CFLAGS) -Iinclude -Isrc $(PNG_CFLAGS) -o $@ $< \
 	  $(B)/libbrk.a $(LDFLAGS) $(LIBS)

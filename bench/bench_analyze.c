@@ -33,6 +33,7 @@
  * apart those with a smaller partition and those with a closer pair. */
 #define _POSIX_C_SOURCE 200809L
 #include <brk.h>
+#include "../tests/building.h" /* dense_building(): the maps */
 
 #include <errno.h>
 #include <math.h>
@@ -63,69 +64,6 @@ static void log_stderr(void *ud, brk_log_level level, const char *msg)
     (void)ud;
     (void)level;
     fprintf(stderr, "%s\n", msg);
-}
-
-static uint32_t lcg(uint32_t *s)
-{
-    *s = *s * 1664525u + 1013904223u;
-    return *s >> 8;
-}
-
-static void fill(brk_grid *g, long x0, long y0, long x1, long y1, brk_cell c)
-{
-    long x, y, w = (long)brk_grid_width(g), h = (long)brk_grid_height(g);
-    for (y = y0 < 0 ? 0 : y0; y <= y1 && y < h; y++)
-        for (x = x0 < 0 ? 0 : x0; x <= x1 && x < w; x++)
-            brk_grid_set(g, (size_t)x, (size_t)y, c);
-}
-
-/* A building of w x h cells (0.05 m): rooms of 80..200 cells along
- * corridors, walls 2 cells thick, doors, furniture; unknown outside. */
-static brk_grid *building(brk_ctx *ctx, size_t w, size_t h, uint32_t seed)
-{
-    brk_grid *g = NULL;
-    long W = (long)w, H = (long)h, x, y, i;
-    uint32_t s = seed;
-    if (brk_grid_new(ctx, w, h, &g) != BRK_OK)
-        return NULL;
-    brk_grid_set_resolution(g, 0.05);
-    fill(g, 0, 0, W - 1, 1, BRK_CELL_OCCUPIED);
-    fill(g, 0, H - 2, W - 1, H - 1, BRK_CELL_OCCUPIED);
-    fill(g, 0, 0, 1, H - 1, BRK_CELL_OCCUPIED);
-    fill(g, W - 2, 0, W - 1, H - 1, BRK_CELL_OCCUPIED);
-    /* blocks of rooms between corridors of 30 cells */
-    for (y = 2; y < H - 2;) {
-        long bh = 80 + (long)(lcg(&s) % 120);
-        if (y + bh > H - 40)
-            bh = H - 2 - y;
-        for (x = 2; x < W - 2;) {
-            long bw = 80 + (long)(lcg(&s) % 120);
-            if (x + bw > W - 40)
-                bw = W - 2 - x;
-            /* a room [x, x+bw) x [y, y+bh) with walls, two doors */
-            fill(g, x, y, x + bw, y + 1, BRK_CELL_OCCUPIED);
-            fill(g, x, y + bh - 1, x + bw, y + bh, BRK_CELL_OCCUPIED);
-            fill(g, x, y, x + 1, y + bh, BRK_CELL_OCCUPIED);
-            fill(g, x + bw - 1, y, x + bw, y + bh, BRK_CELL_OCCUPIED);
-            {
-                long d = x + 10 + (long)(lcg(&s) % (uint32_t)(bw - 30));
-                long e = y + 10 + (long)(lcg(&s) % (uint32_t)(bh - 30));
-                fill(g, d, y + bh - 1, d + 14, y + bh, BRK_CELL_FREE);
-                fill(g, x + bw - 1, e, x + bw, e + 14, BRK_CELL_FREE);
-                if (lcg(&s) % 2)
-                    fill(g, d, y, d + 14, y + 1, BRK_CELL_FREE);
-            }
-            for (i = 0; i < 3; i++) { /* furniture */
-                long fx = x + 8 + (long)(lcg(&s) % (uint32_t)(bw - 30));
-                long fy = y + 8 + (long)(lcg(&s) % (uint32_t)(bh - 30));
-                long fw = 4 + (long)(lcg(&s) % 16), fh = 4 + (long)(lcg(&s) % 12);
-                fill(g, fx, fy, fx + fw, fy + fh, BRK_CELL_OCCUPIED);
-            }
-            x += bw + (lcg(&s) % 3 == 0 ? 30 : 0);
-        }
-        y += bh + 30;
-    }
-    return g;
 }
 
 typedef struct row {
@@ -383,7 +321,7 @@ int main(int argc, char **argv)
            "occupied", "seconds", "cpu_s");
     if (targets) {
         /* the 1000^2 building of the default table, n = 5 only */
-        brk_grid *env = building(ctx, 1000, 1000, 8);
+        brk_grid *env = dense_building(ctx, 1000, 1000, 8);
         for (k = 0; env && k < seeds; k++) {
             row *r = &rows[nrows];
             r->side = 1000;
@@ -396,7 +334,8 @@ int main(int argc, char **argv)
         nsides = 0;
     }
     for (i = 0; i < nsides; i++) {
-        brk_grid *env = building(ctx, sides[i], sides[i], 7u + (uint32_t)i);
+        brk_grid *env =
+            dense_building(ctx, sides[i], sides[i], 7u + (uint32_t)i);
         if (!env)
             return 1;
         for (b = 0; b <= maxb; b++)
@@ -417,7 +356,7 @@ int main(int argc, char **argv)
     }
     /* the target case: 2000 x 2700 with n = 3 */
     {
-        brk_grid *env = building(ctx, 2000, 2700, 99);
+        brk_grid *env = dense_building(ctx, 2000, 2700, 99);
         for (k = 0; env && k < seeds; k++) {
             row *r = &rows[nrows];
             r->side = 2700;

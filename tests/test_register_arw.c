@@ -4,6 +4,7 @@
  * of unrelated and empty maps; masks; the result object. */
 #include "brk_test.h"
 #include "similarity.h" /* brki_register_arw_cached: brk_analyze's entry */
+#include "building.h"   /* dense_building(), as bench_analyze makes them */
 
 #include <math.h>
 #include <string.h>
@@ -609,51 +610,6 @@ static void test_register_arw_small_part(void **state)
     brk_grid_free(ref);
 }
 
-/* A large building of small rooms (as bench/bench_analyze.c makes them):
- * rows of rooms 80 to 199 cells wide between corridors of 30, walls 2
- * cells thick, doors, three pieces of furniture a room. */
-static brk_grid *dense_building(brk_ctx *ctx, size_t w, size_t h,
-                                uint32_t seed)
-{
-    brk_grid *g = NULL;
-    long W = (long)w, H = (long)h, x, y, i;
-    assert_status_ok(ctx, brk_grid_new(ctx, w, h, &g));
-    fill(g, 0, 0, W - 1, 1, BRK_CELL_OCCUPIED);
-    fill(g, 0, H - 2, W - 1, H - 1, BRK_CELL_OCCUPIED);
-    fill(g, 0, 0, 1, H - 1, BRK_CELL_OCCUPIED);
-    fill(g, W - 2, 0, W - 1, H - 1, BRK_CELL_OCCUPIED);
-    for (y = 2; y < H - 2;) {
-        long bh = 80 + (long)(lcg(&seed) % 120);
-        if (y + bh > H - 40)
-            bh = H - 2 - y;
-        for (x = 2; x < W - 2;) {
-            long bw = 80 + (long)(lcg(&seed) % 120), d, e;
-            if (x + bw > W - 40)
-                bw = W - 2 - x;
-            fill(g, x, y, x + bw, y + 1, BRK_CELL_OCCUPIED);
-            fill(g, x, y + bh - 1, x + bw, y + bh, BRK_CELL_OCCUPIED);
-            fill(g, x, y, x + 1, y + bh, BRK_CELL_OCCUPIED);
-            fill(g, x + bw - 1, y, x + bw, y + bh, BRK_CELL_OCCUPIED);
-            d = x + 10 + (long)(lcg(&seed) % (uint32_t)(bw - 30));
-            e = y + 10 + (long)(lcg(&seed) % (uint32_t)(bh - 30));
-            fill(g, d, y + bh - 1, d + 14, y + bh, BRK_CELL_FREE);
-            fill(g, x + bw - 1, e, x + bw, e + 14, BRK_CELL_FREE);
-            if (lcg(&seed) % 2)
-                fill(g, d, y, d + 14, y + 1, BRK_CELL_FREE);
-            for (i = 0; i < 3; i++) {
-                long fx = x + 8 + (long)(lcg(&seed) % (uint32_t)(bw - 30));
-                long fy = y + 8 + (long)(lcg(&seed) % (uint32_t)(bh - 30));
-                long fw = 4 + (long)(lcg(&seed) % 16);
-                long fh = 4 + (long)(lcg(&seed) % 12);
-                fill(g, fx, fy, fx + fw, fy + fh, BRK_CELL_OCCUPIED);
-            }
-            x += bw + (lcg(&seed) % 3 == 0 ? 30 : 0);
-        }
-        y += bh + 30;
-    }
-    return g;
-}
-
 /* A window of the dense building centred at (cx, cy), registered: status
  * OK, the rotation within 0.5 degrees, the centre within 3 cells of where
  * the true pose puts it. */
@@ -680,6 +636,7 @@ static void test_register_arw_dense_windows(void **state)
 {
     brk_ctx *ctx = *state;
     brk_grid *ref = dense_building(ctx, 1600, 1600, 5u);
+    assert_non_null(ref);
     brk_pose2 truth, p;
     brk_grid *map = make_map(ctx, ref, 0.7, 40.0, -30.0, 1900, 1900, &truth);
     const long centre[4][2] = {{1272, 430}, {430, 847}, {1272, 847},
@@ -790,6 +747,7 @@ static void test_register_arw_piece_far_cells(void **state)
 {
     brk_ctx *ctx = *state;
     brk_grid *ref = dense_building(ctx, 1600, 1600, 5u);
+    assert_non_null(ref);
     brk_pose2 truth, p;
     brk_grid *map = make_map(ctx, ref, 0.7, 40.0, -30.0, 1900, 1900, &truth);
     uint32_t *cells = malloc(1900 * 1900 / 4 * sizeof *cells);
