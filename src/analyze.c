@@ -175,6 +175,9 @@ typedef struct attempt {
     brk_pose2 best_pose;
     double best_score, confidence;
     int best_rejected; /* the best region came from a rejected registration */
+    size_t agreeing;   /* registrations whose region of `enough` cells or
+                          more lies at the best pose (same_pose) */
+    size_t enough;     /* a region worth taking, this round */
     size_t windows;
     /* The reference side of the registrations, for ref_weight and for
      * the windows' win_weight alike: rebuilt in place when the weights
@@ -273,6 +276,16 @@ static brk_status register_cells(brk_ctx *ctx, const brk_grid *reference,
                                     NULL, cache, reg);
 }
 
+#ifndef WHOLE_T_MAX
+#define WHOLE_T_MAX 100000 /* occupied cells: on larger maps the rounds */
+#endif                     /* start with windows                        */
+#ifndef SECONDED
+#define SECONDED 2 /* registrations at one pose settle a rejected best */
+#endif
+#ifndef SECONDED_CELLS
+#define SECONDED_CELLS 10000 /* of regions this large                  */
+#endif
+
 /* Registers the ncells map cells of at->cells against R (over the turns
  * of brki_map_part, NULL: all; a window of T when piece is set) and grows,
  * over all of T, the region of each ranked hypothesis; keeps the
@@ -288,6 +301,7 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
     double t0 = brki_now();
     brk_status st;
     size_t nh, h;
+    int seconded;
     st = register_cells(ctx, reference, ref_weight, map, at->cells, ncells,
                         turns, piece, cache, &reg);
     *at->reg_time += brki_now() - t0;
@@ -300,6 +314,7 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
     if (st != BRK_OK && st != BRK_E_REJECTED)
         return st;
     nh = brk_registration_hypothesis_count(reg);
+    seconded = 0;
     for (h = 0; h < (nh ? nh : 1); h++) {
         brk_pose2 pose;
         double score;
@@ -344,6 +359,8 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
                       st == BRK_E_REJECTED, len);
         if (better(len, st == BRK_E_REJECTED, at)) {
             uint32_t *tmp = at->region;
+            if (!(at->best_len > 0 && same_pose(&pose, &at->best_pose)))
+                at->agreeing = seconded = 0;
             at->region = at->best_region;
             at->best_region = tmp;
             at->best_len = len;
@@ -351,6 +368,11 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
             at->best_score = score;
             at->confidence = brk_registration_get(reg, BRK_REG_CONFIDENCE);
             at->best_rejected = st == BRK_E_REJECTED;
+        }
+        if (!seconded && len >= at->enough && len >= SECONDED_CELLS &&
+            same_pose(&pose, &at->best_pose)) {
+            seconded = 1;
+            at->agreeing++;
         }
     }
     brk_registration_free(reg);
@@ -851,9 +873,22 @@ static brk_status try_window(brk_ctx *ctx, brki_masker *mk,
     return st;
 }
 
+/* Whether the round's best region needs no more windows: it came from a
+ * registration that was not rejected, or SECONDED registrations (of
+ * different cells) grew a region worth taking, of SECONDED_CELLS or more,
+ * at its pose. */
+static int settled(const attempt *at)
+{
+#if SECONDED
+    if (at->agreeing >= SECONDED)
+        return 1;
+#endif
+    return !at->best_rejected;
+}
+
 /* Windows of T, one after the other (next_window, try_window), up to
  * MAX_WINDOWS, while the best region of the round is under `enough` cells
- * or comes from a rejected registration. */
+ * or is not settled. */
 static brk_status try_windows(brk_ctx *ctx, seeder *sd, brki_masker *mk,
                               const uint8_t *sig, int nsig,
                               const brk_grid *reference,
@@ -862,7 +897,7 @@ static brk_status try_windows(brk_ctx *ctx, seeder *sd, brki_masker *mk,
 {
     size_t w, nw;
     for (w = 0; w < MAX_WINDOWS &&
-                (at->best_len < enough || at->best_rejected);
+                (at->best_len < enough || !settled(at));
          w++) {
         brk_status st;
         if (!next_window(ctx, sd, mk, w == 0, remaining, at->min_cells,
@@ -872,6 +907,10 @@ static brk_status try_windows(brk_ctx *ctx, seeder *sd, brki_masker *mk,
                         at->cache, at);
         if (st != BRK_OK)
             return st;
+        if (at->best_rejected && settled(at))
+            brki_log(ctx, BRK_LOG_DEBUG,
+                     "  %zu registrations agree on the best region's pose, "
+                     "though rejected: settled", at->agreeing);
     }
     return BRK_OK;
 }
@@ -1284,8 +1323,8 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     double t_start, rr, mr, minfrac, reg_time = 0.0;
     size_t reg_calls = 0;
     size_t dropped_at = 0; /* partitions at the last brki_drop_left_behind */
-    int t_short = 0; /* a registration of T as a whole fell short (no
-                        region worth taking, or rejected) */
+    int t_short; /* a registration of T as a whole fell short (no region
+                    worth taking, or rejected), or T is too large for one */
     uint8_t ew;
     int weighted; /* ref_weight is made (else NULL: every weight 255) */
     pending pend[MAX_PENDING];
@@ -1386,6 +1425,10 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
      * minimum size (bench/README.md has the figures). */
     take_min = (size_t)ceil(TENTATIVE * (double)min_cells);
     remaining = n_occ;
+    /* On a large map, windows from the first round on: a registration
+     * of T as a whole costs there as much as five to ten windows and was
+     * mostly rejected (bench/README.md); on small maps it found more */
+    t_short = n_occ >= WHOLE_T_MAX;
     brki_log(ctx, BRK_LOG_INFO,
              "analyze: %zu occupied cells, partitions of at least %zu "
              "cells (regions of %zu); mask within %d cells, gaps up to %d",
@@ -1433,6 +1476,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         enough = (size_t)(SMALL_SHARE * (double)remaining);
         if (enough < min_cells)
             enough = min_cells;
+        at.enough = enough;
         /* First the poses earlier registrations proposed: when one still
          * grows a region worth taking, this round needs no registration of
          * its own. Also when that registration was rejected, if the region
@@ -1476,7 +1520,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
          * one it came from is the unexplained one). Not when no region
          * reaches the minimum size: that is the last round, and there
          * this registration never found one (bench/README.md). */
-        if (!kept && at.best_rejected && at.windows > 0 &&
+        if (!kept && !settled(&at) && at.windows > 0 &&
             at.best_len >= min_cells && ew > WINDOW_WEIGHT &&
             next_window(ctx, &sd, mk, 1, remaining, min_cells, cells, &nw)) {
             brki_log(ctx, BRK_LOG_DEBUG,

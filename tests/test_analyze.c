@@ -3,6 +3,7 @@
 #include "brk_test.h"
 #include "analyze_internal.h" /* masking and windows, against exact counts */
 #include "similarity.h" /* brki_register_arw_cached: a window's turns */
+#include "building.h"   /* dense_building(), as bench_analyze makes them */
 
 #include <math.h>
 
@@ -1109,19 +1110,16 @@ static void check_turns(const brk_report *rep, const brk_scenario *sc,
  * robot with bump noise through a real building, in the repository's
  * examples/): n_BN exactly, partition sizes within 3 points of the truth,
  * and each partition's turn within 2 degrees (check_turns). */
-/* Returns 0 when env_path cannot be read (the test is then skipped). */
-static int perturbed(brk_ctx *ctx, const char *env_path, unsigned bumps,
-                     uint64_t seed)
+/* perturbed_env() breaks env (named env_path in messages); perturbed()
+ * reads it first and returns 0 when env_path cannot be read (the test is
+ * then skipped). */
+static void perturbed_env(brk_ctx *ctx, const brk_grid *env,
+                          const char *env_path, unsigned bumps, uint64_t seed)
 {
-    brk_grid *env = NULL;
     brk_scenario *sc = NULL;
     brk_report *rep = NULL;
     double found[64], truth[64];
     size_t n, i;
-    if (brk_grid_read(ctx, env_path, &env) != BRK_OK) {
-        print_message("skipping %s: %s\n", env_path, brk_ctx_last_error(ctx));
-        return 0;
-    }
     brk_ctx_seed(ctx, seed);
     /* the generator's parameters as this test was written against */
     assert_status_ok(ctx, brk_param_set(ctx, BRK_PARAM_PERTURB_BUMPS, bumps));
@@ -1162,6 +1160,17 @@ static int perturbed(brk_ctx *ctx, const char *env_path, unsigned bumps,
     }
     brk_report_free(rep);
     brk_scenario_free(sc);
+}
+
+static int perturbed(brk_ctx *ctx, const char *env_path, unsigned bumps,
+                     uint64_t seed)
+{
+    brk_grid *env = NULL;
+    if (brk_grid_read(ctx, env_path, &env) != BRK_OK) {
+        print_message("skipping %s: %s\n", env_path, brk_ctx_last_error(ctx));
+        return 0;
+    }
+    perturbed_env(ctx, env, env_path, bumps, seed);
     brk_grid_free(env);
     return 1;
 }
@@ -1334,6 +1343,66 @@ static void test_analyze_perturbed_near_piece(void **state)
     perturbed_split_once(*state, "examples/aws-small-house/map.yaml", 5, 21);
 }
 
+/* What the log of an analysis of a large map shows: its occupied cells,
+ * whether T as a whole (all of them) was registered before the first
+ * partition was taken, and how many rounds a pose that two registrations
+ * agree on settled (the info and debug lines of analyze.c). */
+typedef struct large_log {
+    size_t occupied;
+    int round0, whole_first, settled;
+} large_log;
+
+static void watch_large(void *userdata, brk_log_level level,
+                        const char *message)
+{
+    large_log *lg = userdata;
+    size_t n;
+    (void)level;
+    if (!lg->occupied &&
+        sscanf(message, "analyze: %zu occupied cells", &n) == 1)
+        lg->occupied = n;
+    if (strncmp(message, "round 0:", 8) == 0)
+        lg->round0 = 1;
+    if (!lg->round0 &&
+        sscanf(message, "  registration of %zu cells", &n) == 1 &&
+        n == lg->occupied)
+        lg->whole_first = 1;
+    if (strstr(message, "agree on the best region's pose"))
+        lg->settled++;
+}
+
+/* Three bumps through a building of 2000 x 2700 cells (bench_analyze's
+ * timing case, seed 6): 258 343 occupied cells. A map of 100 000 or more
+ * is registered in windows from the first round on, never as a whole
+ * first (there a whole registration costs as much as five to ten windows
+ * and was mostly rejected; brk_analyze(3)). Round 3 takes 13 181 cells of
+ * the partition turned by -87.66 degrees under an alias of its pose, 142
+ * cells off; in round 4 three windows in a row register the rest at its
+ * true pose (13 923 cells) and are rejected, as each also holds leftovers
+ * of other partitions: the second settles the round, and the windows and
+ * the weighted-down registration after it are not tried. The two regions
+ * end up one partition (their pair registered together): n_BN 3, sizes
+ * within 3 points, turns within 2 degrees. The log checks fail with
+ * -DWHOLE_T_MAX=1000000000 and -DSECONDED=0, whose analyses give the same
+ * report at up to twice the time. The slowest test here: brk_perturb
+ * takes about 12 s to simulate the robot through so large a building. */
+static void test_analyze_large_map_windows(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *env = dense_building(ctx, 2000, 2700, 99);
+    large_log lg;
+    assert_non_null(env);
+    memset(&lg, 0, sizeof lg);
+    brk_ctx_set_log(ctx, watch_large, &lg);
+    perturbed_env(ctx, env, "a 2000 x 2700 building", 3, 6);
+    brk_ctx_set_log(ctx, NULL, NULL);
+    assert_int_equal(lg.occupied, 258343);
+    assert_true(lg.round0);
+    assert_false(lg.whole_first);
+    assert_int_equal(lg.settled, 1);
+    brk_grid_free(env);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1399,6 +1468,9 @@ int main(void)
                                         brk_test_ctx_setup,
                                         brk_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_analyze_perturbed_three_bumps,
+                                        brk_test_ctx_setup,
+                                        brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_analyze_large_map_windows,
                                         brk_test_ctx_setup,
                                         brk_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_analyze_perturbed_five_bumps,
