@@ -11,7 +11,9 @@
 #                 brk. A sanitizer report exits 99, so the CLI tests tell it
 #                 from the tool's own exit 1.
 #   valgrind      plain -O1 -g build; every unit test under
-#                 valgrind --error-exitcode=1 --leak-check=full
+#                 valgrind --error-exitcode=1 --leak-check=full, but
+#                 test_analyze's large map (BRK_TEST_NO_LARGE=1: its
+#                 generation alone takes many minutes there; ASan runs it)
 #   tsan          -fsanitize=thread build of tests/test_threads (two
 #                 threads on two contexts == a serial run), run clean
 #   fuzz-regress  tests/fuzz: replays every seed and kept finding
@@ -108,8 +110,11 @@ part_valgrind() {
         return
     fi
     st=passed
+    BRK_TEST_NO_LARGE=1
+    export BRK_TEST_NO_LARGE
     run_units "$B" valgrind -q --error-exitcode=1 --leak-check=full \
         --track-origins=yes || st=failed
+    unset BRK_TEST_NO_LARGE
     report valgrind "$start" "$st"
 }
 

@@ -1385,12 +1385,20 @@ static void watch_large(void *userdata, brk_log_level level,
  * within 3 points, turns within 2 degrees. The log checks fail with
  * -DWHOLE_T_MAX=1000000000 and -DSECONDED=0, whose analyses give the same
  * report at up to twice the time. The slowest test here: brk_perturb
- * takes about 12 s to simulate the robot through so large a building. */
+ * takes about 12 s to simulate the robot through so large a building, and
+ * under valgrind many minutes; BRK_TEST_NO_LARGE=1 in the environment
+ * skips it (scripts/sanitize.sh sets it for valgrind). */
 static void test_analyze_large_map_windows(void **state)
 {
     brk_ctx *ctx = *state;
-    brk_grid *env = dense_building(ctx, 2000, 2700, 99);
+    const char *no_large = getenv("BRK_TEST_NO_LARGE");
+    brk_grid *env;
     large_log lg;
+    if (no_large && strcmp(no_large, "1") == 0) {
+        print_message("skipping the large map: BRK_TEST_NO_LARGE=1\n");
+        skip();
+    }
+    env = dense_building(ctx, 2000, 2700, 99);
     assert_non_null(env);
     memset(&lg, 0, sizeof lg);
     brk_ctx_set_log(ctx, watch_large, &lg);
