@@ -382,13 +382,13 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
 /* Grows the poses kept from earlier rounds on what is left of T; those
  * that no longer reach the minimum size go. */
 static void try_pending(brk_ctx *ctx, brki_masker *mk, pending *pend,
-                        size_t *npend, size_t enough, attempt *at)
+                        size_t *npend, attempt *at)
 {
     size_t k, n = 0;
     for (k = 0; k < *npend; k++) {
         pending p = pend[k];
         size_t len;
-        if (p.len < enough)
+        if (p.len < at->enough)
             continue; /* regions only shrink: not worth taking; dropped */
         len = brki_mask_grow(mk, &p.pose, at->region);
         brki_log(ctx, BRK_LOG_DEBUG,
@@ -887,17 +887,17 @@ static int settled(const attempt *at)
 }
 
 /* Windows of T, one after the other (next_window, try_window), up to
- * MAX_WINDOWS, while the best region of the round is under `enough` cells
+ * MAX_WINDOWS, while the best region of the round is under at->enough cells
  * or is not settled. */
 static brk_status try_windows(brk_ctx *ctx, seeder *sd, brki_masker *mk,
                               const uint8_t *sig, int nsig,
                               const brk_grid *reference,
                               const uint8_t *weight, const brk_grid *map,
-                              size_t remaining, size_t enough, attempt *at)
+                              size_t remaining, attempt *at)
 {
     size_t w, nw;
     for (w = 0; w < MAX_WINDOWS &&
-                (at->best_len < enough || !settled(at));
+                (at->best_len < at->enough || !settled(at));
          w++) {
         brk_status st;
         if (!next_window(ctx, sd, mk, w == 0, remaining, at->min_cells,
@@ -1484,7 +1484,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
          * laid two partitions onto R in its first two hypotheses, which
          * makes its margin small, and the second is the one kept
          * (bench/README.md has the figures). */
-        try_pending(ctx, mk, pend, &npend, enough, &at);
+        try_pending(ctx, mk, pend, &npend, &at);
         kept = at.best_len >= enough &&
                (!at.best_rejected || at.best_len >= KEPT_REJ * enough);
         if (!kept) {
@@ -1509,7 +1509,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         }
         if (!kept) {
             st = try_windows(ctx, &sd, mk, sig, turns, reference,
-                             ref_weight, map, remaining, enough, &at);
+                             ref_weight, map, remaining, &at);
             if (st != BRK_OK)
                 goto done;
         }
@@ -1578,7 +1578,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
                      "leave T; %zu remain", n_drop, remaining);
             if (n_drop > 0) {
                 st = try_windows(ctx, &sd, mk, sig, turns, reference,
-                                 ref_weight, map, remaining, enough, &at);
+                                 ref_weight, map, remaining, &at);
                 if (st != BRK_OK)
                     goto done;
             }
