@@ -58,6 +58,7 @@ lib_sources = files(
   'src/similarity.c',
   'src/split.c',
   'src/status.c',
+  'src/tuning.c',
   'src/version.c',
 )
 

@@ -6,6 +6,7 @@
 #define BRK_INTERNAL_H
 
 #include "brk.h"
+#include "tuning.h"
 
 #include <stdarg.h>
 #include <stddef.h>
@@ -109,6 +110,7 @@ struct brk_ctx {
     brk_log_fn log_fn;
     void *log_ud;
     double params[BRKI_P_COUNT];
+    brki_tuning tuning; /* tuning.h: defaults, changed by tests alone */
     char err[BRKI_ERR_LEN];
 };
 

@@ -100,6 +100,7 @@ brk_status brk_ctx_new_with_allocator(brk_ctx **out, uint64_t seed,
     ctx->alloc = *allocator;
     ctx->seed = seed;
     brki_params_init(ctx->params);
+    brki_tuning_default(&ctx->tuning);
     *out = ctx;
     return BRK_OK;
 }
