@@ -48,18 +48,21 @@ lib_sources = files(
   'src/io_yaml.c',
   'src/jsonbuf.c',
   'src/mask.c',
+  'src/merge.c',
   'src/params.c',
   'src/perturb.c',
   'src/register_arw.c',
   'src/registration.c',
   'src/report.c',
   'src/rng.c',
+  'src/round.c',
   'src/scenario.c',
   'src/similarity.c',
   'src/split.c',
   'src/status.c',
   'src/tuning.c',
   'src/version.c',
+  'src/windows.c',
 )
 
 mapfile = files('src/libbrk.map')

@@ -18,7 +18,7 @@
  * transforms are given, after the loop, to the partition whose uncontested
  * cells reach them first (brki_mask_resolve), not to whichever came first.
  */
-#include "analyze_internal.h"
+#include "mask.h"
 
 #include <math.h>
 #include <string.h>
@@ -961,4 +961,20 @@ void brki_mask_near(const brki_masker *m, const brk_pose2 *pose,
     for (k = 0; k < m->n_occ; k++)
         if (agrees_k(m, k, &p))
             brki_bit_set(bits, k);
+}
+
+brk_status brki_mask_near_all(brk_ctx *ctx, const brki_masker *m,
+                              const brk_pose2 *poses, size_t n,
+                              uint64_t **bits, const uint64_t ***near)
+{
+    size_t words = brki_mask_near_words(m), j;
+    *bits = brki_alloc_n(&ctx->alloc, n * words, sizeof **bits);
+    *near = brki_alloc_n(&ctx->alloc, n, sizeof **near);
+    if (!*bits || !*near)
+        return brki_error(ctx, BRK_E_NO_MEMORY, "brk_analyze: out of memory");
+    for (j = 0; j < n; j++) {
+        (*near)[j] = *bits + j * words;
+        brki_mask_near(m, &poses[j], *bits + j * words);
+    }
+    return BRK_OK;
 }

@@ -1,26 +1,46 @@
 /*
  * report.c - the brk_report object: partitions, norms, labels, the trace of
- * the rounds, and its JSON form (DESIGN.md fields).
+ * the rounds, and its JSON form (docs/design.md, "Interfaces").
  *
- * Norms (DESIGN decision 5): ||T_i|| = |wrap(theta_i)| / pi with theta_i the
- * rotation of partition i relative to partition 0 and wrap into (-pi, pi];
- * T_G = sum over i >= 1. This corrects the paper's printed |theta - pi|/pi.
- * Relative transform (decision 6): T_rel,i = T_0^-1 o T_i, which maps the
- * cells of partition i into the frame in which partition 0 is correct.
+ * Norms (docs/design.md, decision 5): ||T_i|| = |wrap(theta_i)| / pi with
+ * theta_i the rotation of partition i relative to partition 0 and wrap into
+ * (-pi, pi]; T_G = sum over i >= 1. This corrects the paper's printed
+ * |theta - pi|/pi. Relative transform (decision 6): T_rel,i = T_0^-1 o T_i,
+ * which maps the cells of partition i into the frame in which partition 0
+ * is correct.
  */
-#include "analyze_internal.h"
+#include "report.h"
+#include "pose.h"
 
 #include <inttypes.h>
 #include <math.h>
 #include <string.h>
 
-#define PI 3.14159265358979323846
+struct brk_report {
+    brk_allocator alloc;
+    size_t width, height;      /* the map's size                       */
+    /* The labels of the occupied cells only: every other cell is 0, and a
+     * map is mostly other cells */
+    size_t n_cells;
+    uint32_t *cells;           /* the occupied cells, row-major indices
+                                  ascending                              */
+    uint16_t *labels;          /* n_cells: the label of each            */
+    size_t n_parts, cap_parts;
+    brki_report_part *parts;
+    size_t n_rounds, cap_rounds;
+    brki_report_round *rounds;
+    size_t unassigned;         /* occupied cells in no partition       */
+    double time;               /* seconds, whole run                   */
+    uint64_t seed;
+    double resolution;         /* the map's, 0 if unknown              */
+};
 
 brk_status brki_report_new(brk_ctx *ctx, size_t width, size_t height,
                            const uint32_t *cells, size_t n,
-                           brk_report **out)
+                           double resolution, brk_report **out)
 {
     brk_report *r = brki_calloc(&ctx->alloc, 1, sizeof *r);
+    size_t k;
     *out = NULL;
     if (!r)
         return brki_error(ctx, BRK_E_NO_MEMORY, "brk_analyze: out of memory");
@@ -29,7 +49,7 @@ brk_status brki_report_new(brk_ctx *ctx, size_t width, size_t height,
     r->height = height;
     r->n_cells = n;
     r->cells = brki_alloc_n(&ctx->alloc, n ? n : 1, sizeof *r->cells);
-    r->labels = brki_calloc(&ctx->alloc, n ? n : 1, sizeof *r->labels);
+    r->labels = brki_alloc_n(&ctx->alloc, n ? n : 1, sizeof *r->labels);
     if (!r->cells || !r->labels) {
         brki_free(&ctx->alloc, r->cells);
         brki_free(&ctx->alloc, r->labels);
@@ -41,8 +61,88 @@ brk_status brki_report_new(brk_ctx *ctx, size_t width, size_t height,
     }
     if (n)
         memcpy(r->cells, cells, n * sizeof *cells);
+    for (k = 0; k < n; k++)
+        r->labels[k] = BRKI_LABEL_REMAINING;
     r->seed = ctx->seed;
+    r->resolution = resolution;
     *out = r;
+    return BRK_OK;
+}
+
+size_t brki_report_n_parts(const brk_report *r) { return r->n_parts; }
+
+brki_report_part *brki_report_part_at(brk_report *r, size_t i)
+{
+    return &r->parts[i];
+}
+
+const brki_report_part *brki_report_part_get(const brk_report *r, size_t i)
+{
+    return &r->parts[i];
+}
+
+size_t brki_report_n_cells(const brk_report *r) { return r->n_cells; }
+const uint32_t *brki_report_cells(const brk_report *r) { return r->cells; }
+uint16_t *brki_report_labels_of(brk_report *r) { return r->labels; }
+
+void brki_report_join(brk_report *r, size_t keep, size_t drop)
+{
+    size_t k;
+    r->parts[keep].cells += r->parts[drop].cells;
+    for (k = 0; k < r->n_cells; k++) {
+        uint16_t *l = &r->labels[k];
+        if (*l == BRK_LABEL_UNASSIGNED || *l == BRK_LABEL_NONE)
+            continue; /* BRKI_LABEL_REMAINING as well */
+        if (*l == drop + 1)
+            *l = (uint16_t)(keep + 1);
+        else if (*l > drop + 1)
+            (*l)--;
+    }
+    for (k = drop; k + 1 < r->n_parts; k++)
+        r->parts[k] = r->parts[k + 1];
+    r->n_parts--;
+}
+
+brk_status brki_report_finish(brk_ctx *ctx, brk_report *r,
+                              size_t min_cells, double seconds)
+{
+    size_t *count, k, kept = 0, n_found;
+    uint16_t *map_to;
+    count = brki_calloc(&ctx->alloc, r->n_parts + 1, sizeof *count);
+    map_to = brki_calloc(&ctx->alloc, r->n_parts + 1, sizeof *map_to);
+    if (!count || !map_to) {
+        brki_free(&ctx->alloc, count);
+        brki_free(&ctx->alloc, map_to);
+        return brki_error(ctx, BRK_E_NO_MEMORY, "brk_analyze: out of memory");
+    }
+    for (k = 0; k < r->n_cells; k++) {
+        uint16_t l = r->labels[k];
+        if (l >= 1 && l <= r->n_parts)
+            count[l - 1]++;
+    }
+    n_found = r->n_parts;
+    for (k = 0; k < n_found; k++) {
+        if (count[k] >= min_cells) {
+            map_to[k] = (uint16_t)(kept + 1);
+            r->parts[kept] = r->parts[k];
+            r->parts[kept].cells = count[k];
+            kept++;
+        } else {
+            map_to[k] = (uint16_t)BRK_LABEL_UNASSIGNED;
+        }
+    }
+    r->n_parts = kept;
+    r->unassigned = 0;
+    for (k = 0; k < r->n_cells; k++) {
+        uint16_t *l = &r->labels[k];
+        if (*l != BRK_LABEL_UNASSIGNED && *l >= 1)
+            *l = map_to[*l - 1];
+        if (*l == BRK_LABEL_UNASSIGNED)
+            r->unassigned++;
+    }
+    brki_free(&ctx->alloc, count);
+    brki_free(&ctx->alloc, map_to);
+    r->time = seconds;
     return BRK_OK;
 }
 
@@ -100,17 +200,6 @@ void brk_report_free(brk_report *report)
     brki_free(&a, report);
 }
 
-/* Into (-pi, pi]. */
-static double wrap(double t)
-{
-    t = fmod(t, 2.0 * PI);
-    if (t <= -PI)
-        t += 2.0 * PI;
-    else if (t > PI)
-        t -= 2.0 * PI;
-    return t;
-}
-
 /* T_0^-1 o T_i. */
 static void relative(const brk_report *r, size_t i, brk_pose2 *rel)
 {
@@ -121,7 +210,7 @@ static void relative(const brk_report *r, size_t i, brk_pose2 *rel)
         rel->theta = rel->tx = rel->ty = 0.0;
         return;
     }
-    rel->theta = wrap(pi->theta - p0->theta);
+    rel->theta = brki_wrap(pi->theta - p0->theta);
     rel->tx = c * dx + s * dy;
     rel->ty = -s * dx + c * dy;
 }
@@ -130,7 +219,7 @@ static double norm_of(const brk_report *r, size_t i)
 {
     brk_pose2 rel;
     relative(r, i, &rel);
-    return fabs(rel.theta) / PI;
+    return fabs(rel.theta) / BRKI_PI;
 }
 
 unsigned brk_report_n_bn(const brk_report *report)
@@ -158,16 +247,16 @@ size_t brk_report_partition_count(const brk_report *report)
 
 size_t brk_report_occupied_cells(const brk_report *report)
 {
-    return report ? report->occupied : 0;
+    return report ? report->n_cells : 0;
 }
 
 double brk_report_unassigned_fraction(const brk_report *report)
 {
     if (!report)
         return NAN;
-    if (report->occupied == 0)
+    if (report->n_cells == 0)
         return 0.0;
-    return (double)report->unassigned / (double)report->occupied;
+    return (double)report->unassigned / (double)report->n_cells;
 }
 
 double brk_report_time(const brk_report *report)
@@ -187,8 +276,8 @@ double brk_report_partition(const brk_report *report, size_t index,
     case BRK_PART_CELLS:
         return (double)p->cells;
     case BRK_PART_FRACTION:
-        return report->occupied
-                   ? (double)p->cells / (double)report->occupied
+        return report->n_cells
+                   ? (double)p->cells / (double)report->n_cells
                    : 0.0;
     case BRK_PART_THETA:
         return p->pose.theta;
@@ -300,7 +389,7 @@ static void transform_json(brki_buf *b, const brk_pose2 *p, double res,
                            const char *indent)
 {
     brki_buf_printf(b, "%s", indent);
-    key_number(b, "theta_deg", p->theta * (180.0 / PI));
+    key_number(b, "theta_deg", p->theta * (180.0 / BRKI_PI));
     brki_buf_printf(b, ",\n%s", indent);
     key_number(b, "tx", p->tx);
     brki_buf_printf(b, ",\n%s", indent);
@@ -335,7 +424,7 @@ size_t brk_report_json(const brk_report *report, double resolution,
     key_number(&b, "unassigned_fraction",
                brk_report_unassigned_fraction(report));
     brki_buf_printf(&b, ",\n  ");
-    key_number(&b, "occupied_cells", (double)report->occupied);
+    key_number(&b, "occupied_cells", (double)report->n_cells);
     brki_buf_printf(&b, ",\n  ");
     key_number(&b, "unassigned_cells", (double)report->unassigned);
     brki_buf_printf(&b, ",\n  ");

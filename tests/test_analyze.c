@@ -1,7 +1,7 @@
 /* test_analyze.c - brk_analyze: the degree of brokenness of maps whose
  * partitions are known because the test breaks them itself. */
 #include "brk_test.h"
-#include "analyze_internal.h" /* masking and windows, against exact counts */
+#include "analysis.h" /* the stages, against exact counts */
 #include "similarity.h" /* brki_register_arw_cached: a window's turns */
 #include "building.h"   /* dense_building(), as bench_analyze makes them */
 
@@ -602,7 +602,7 @@ static void window_turns_registered(brk_ctx *ctx, const brk_grid *r,
     brk_status st;
     assert_true(n >= 4000); /* smaller windows try every turn */
     memcpy(cells, occ, n * sizeof *cells);
-    kept = brki_window_one_turn(mk, sig, cells, n, 1, tu);
+    kept = brki_window_one_turn(&ctx->tuning.windows, mk, sig, cells, n, 1, tu);
     assert_true(kept < n);
     for (k = 0; k < 180; k++) {
         on += tu[k];
@@ -648,31 +648,43 @@ static void test_analyze_drop_left_behind(void **state)
     brki_masker *mk = NULL;
     brk_report *rep = NULL;
     brki_report_part part;
+    brki_analysis an;
     brk_pose2 poses[1];
     const uint32_t *occ;
     const uint8_t *in_t;
     uint32_t *taken, *cells;
-    uint16_t *before;
+    uint16_t *before, *labels;
     size_t n, k, nt = 0, nd = 0, band = 0, band_out = 0, other = 0,
               other_out = 0;
     right_part_turned(ctx, &r, &b);
     assert_status_ok(ctx, brki_masker_new(ctx, r, b.map, 0.0, 12.0, &mk));
     n = brki_masker_occupied(mk, &occ);
-    assert_status_ok(ctx, brki_report_new(ctx, 360, 300, occ, n, &rep));
+    assert_status_ok(ctx, brki_report_new(ctx, 360, 300, occ, n, 0.0, &rep));
     taken = calloc(n, sizeof *taken);
     cells = calloc(n, sizeof *cells);
     before = calloc(n, sizeof *before);
     assert_true(taken && cells && before);
+    labels = brki_report_labels_of(rep);
+    /* the run state of an analysis, as much of it as the stage reads */
+    memset(&an, 0, sizeof an);
+    an.ctx = ctx;
+    an.tune = &ctx->tuning;
+    an.mk = mk;
+    an.rep = rep;
+    an.occ = occ;
+    an.n_occ = n;
+    an.cells = cells;
+    an.poses = poses;
     /* piece 0 taken as partition 0, but for a band of its cells */
     for (k = 0; k < n; k++) {
         size_t x = occ[k] % 360;
         if (b.labels[occ[k]] == 1 && (x < 150 || x >= 165)) {
-            rep->labels[k] = 1;
+            labels[k] = 1;
             taken[nt++] = occ[k];
         } else {
-            rep->labels[k] = BRKI_LABEL_REMAINING;
+            labels[k] = BRKI_LABEL_REMAINING;
         }
-        before[k] = rep->labels[k];
+        before[k] = labels[k];
     }
     brki_mask_take(mk, taken, nt);
     part.pose = b.truth[0];
@@ -681,15 +693,15 @@ static void test_analyze_drop_left_behind(void **state)
     part.confidence = 1.0;
     assert_status_ok(ctx, brki_report_add_part(ctx, rep, &part));
     assert_status_ok(ctx,
-                     brki_drop_left_behind(ctx, mk, rep, poses, cells, &nd));
+                     brki_drop_left_behind(&an, &nd));
     in_t = brki_masker_in_t(mk);
     for (k = 0; k < nd; k++) { /* listed: occupied cells that were in T */
         size_t i = brki_masker_index(mk, cells[k]);
         assert_true(i < n);
-        assert_int_equal(rep->labels[i], BRKI_LABEL_REMAINING);
+        assert_int_equal(labels[i], BRKI_LABEL_REMAINING);
     }
     for (k = 0; k < n; k++) {
-        assert_int_equal(rep->labels[k], before[k]);
+        assert_int_equal(labels[k], before[k]);
         if (before[k] != BRKI_LABEL_REMAINING) {
             assert_int_equal(in_t[k], 0);
         } else if (b.labels[occ[k]] == 1) {
@@ -708,7 +720,7 @@ static void test_analyze_drop_left_behind(void **state)
     /* once more: the cells that left T are not listed again (brk_analyze
      * takes the count off the cells remaining in T) */
     assert_status_ok(ctx,
-                     brki_drop_left_behind(ctx, mk, rep, poses, cells, &nd));
+                     brki_drop_left_behind(&an, &nd));
     assert_int_equal(nd, 0);
     free(taken);
     free(cells);
@@ -735,7 +747,8 @@ static void test_analyze_window_one_turn(void **state)
     broken b;
 
     assert_status_ok(ctx, brki_masker_new(ctx, o, o, 0.0, 12.0, &mk));
-    assert_int_equal(brki_window_turns(brki_masker_ref_directions(mk), sig),
+    assert_int_equal(brki_window_turns(&ctx->tuning.windows,
+                                       brki_masker_ref_directions(mk), sig),
                      0);
     for (k = 0; k < 180; k++)
         assert_int_equal(sig[k], 0);
@@ -743,14 +756,15 @@ static void test_analyze_window_one_turn(void **state)
 
     break_map(ctx, r, p, 2, 380, 330, &b);
     assert_status_ok(ctx, brki_masker_new(ctx, r, b.map, 0.0, 12.0, &mk));
-    turns = brki_window_turns(brki_masker_ref_directions(mk), sig);
+    turns = brki_window_turns(&ctx->tuning.windows,
+                                       brki_masker_ref_directions(mk), sig);
     assert_true(turns >= 19 && turns <= 60);
     assert_true(sig[0] && sig[179] && sig[90] && !sig[45] && !sig[135]);
     n = brki_masker_occupied(mk, &occ);
     cells = malloc(n * sizeof *cells);
     assert_non_null(cells);
     memcpy(cells, occ, n * sizeof *cells);
-    kept = brki_window_one_turn(mk, sig, cells, n, 1, NULL);
+    kept = brki_window_one_turn(&ctx->tuning.windows, mk, sig, cells, n, 1, NULL);
     assert_true(kept < n);
     for (k = 0; k < n; k++)
         if (brki_masker_direction(mk, occ[k]) < 180)
@@ -766,7 +780,7 @@ static void test_analyze_window_one_turn(void **state)
     assert_true(kept_dirs[1] < 0.2 * (double)dirs[1]);
     /* all stay when too few would */
     memcpy(cells, occ, n * sizeof *cells);
-    assert_int_equal(brki_window_one_turn(mk, sig, cells, n, n, NULL), n);
+    assert_int_equal(brki_window_one_turn(&ctx->tuning.windows, mk, sig, cells, n, n, NULL), n);
     window_turns_registered(ctx, r, &b, mk, sig, cells, occ, n);
     free(cells);
     brki_masker_free(mk);
