@@ -392,10 +392,10 @@ BRK_API size_t brk_registration_hypothesis_count(const brk_registration *reg);
 BRK_API brk_status brk_registration_hypothesis(const brk_registration *reg,
                                                size_t index, brk_pose2 *pose,
                                                double *score);
-/*! brk_registration_json() : the result as JSON (DESIGN fields theta_deg,
- *  tx, ty, ...), snprintf-style: writes at most `capacity` bytes including
- *  the NUL and returns the length the full text needs, excluding the NUL.
- *  Metres are added when `resolution` > 0. */
+/*! brk_registration_json() : the result as JSON (theta_deg, tx, ty, ...:
+ *  docs/design.md, decision 2), snprintf-style: writes at most `capacity`
+ *  bytes including the NUL and returns the length the full text needs,
+ *  excluding the NUL. Metres are added when `resolution` > 0. */
 BRK_API size_t brk_registration_json(const brk_registration *reg,
                                      double resolution, char *buffer,
                                      size_t capacity);
@@ -459,8 +459,8 @@ BRK_API brk_status brk_report_labels(const brk_report *report, uint16_t *out,
                                      ptrdiff_t col_stride);
 BRK_API size_t brk_report_width(const brk_report *report);
 BRK_API size_t brk_report_height(const brk_report *report);
-/*! brk_report_json() : the DESIGN.md JSON (n_bn, t_global,
- *  unassigned_fraction, partitions[...]), snprintf-style as
+/*! brk_report_json() : the JSON of docs/design.md, Interfaces (n_bn,
+ *  t_global, unassigned_fraction, partitions[...]), snprintf-style as
  *  brk_registration_json(). `with_times` adds wall-clock times (which make
  *  the bytes differ between runs). */
 BRK_API size_t brk_report_json(const brk_report *report, double resolution,
