@@ -6,6 +6,7 @@
 #define BRK_INTERNAL_H
 
 #include "brk.h"
+#include "params.h"
 #include "tuning.h"
 
 #include <stdarg.h>
@@ -48,44 +49,6 @@
 #else
 #define BRKI_HOT
 #endif
-
-/* Dense index of every parameter: the table in params.c. */
-enum {
-    BRKI_P_MAX_CELLS,
-    BRKI_P_OCCUPIED_THRESH,
-    BRKI_P_FREE_THRESH,
-    BRKI_P_C_LOCK,
-    BRKI_P_DIST_MAX,
-    BRKI_P_ARW_ITERATIONS,
-    BRKI_P_ARW_RESTARTS,
-    BRKI_P_ARW_HISTORY,
-    BRKI_P_ANGLE_STEP,
-    BRKI_P_LEVELS,
-    BRKI_P_HYPOTHESES,
-    BRKI_P_MIN_CONFIDENCE,
-    BRKI_P_MIN_OVERLAP,
-    BRKI_P_MAX_EVALUATIONS,
-    BRKI_P_ANGLE_RANGE,
-    BRKI_P_SHIFT_RANGE,
-    BRKI_P_MIN_PARTITION,
-    BRKI_P_MIN_PARTITION_CELLS,
-    BRKI_P_MAX_PARTITIONS,
-    BRKI_P_EXPLAINED_WEIGHT,
-    BRKI_P_MASK_DIST,
-    BRKI_P_DIRECTION_TOL,
-    BRKI_P_PERTURB_BUMPS,
-    BRKI_P_PERTURB_PB,
-    BRKI_P_PERTURB_THETA_MAX,
-    BRKI_P_PERTURB_SHIFT_MAX,
-    BRKI_P_PERTURB_RANGE,
-    BRKI_P_PERTURB_BEAMS,
-    BRKI_P_PERTURB_STEP,
-    BRKI_P_PERTURB_FRAME_THETA,
-    BRKI_P_PERTURB_FRAME_TX,
-    BRKI_P_PERTURB_FRAME_TY,
-    BRKI_P_PERTURB_SALT,
-    BRKI_P_COUNT
-};
 
 /* PCG32 (O'Neill, pcg-random.org, "pcg32_random_r"): 64-bit LCG state,
  * XSH-RR output. Seeding: initstate = seed, initseq = BRKI_RNG_STREAM. */
