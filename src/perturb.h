@@ -7,6 +7,7 @@
 #define BRK_PERTURB_H
 
 #include "brk_internal.h"
+#include "rng.h"
 
 /* A stream of scans: for every pose its true sensor pose (grid cells,
  * radians, the grid frame of brk.h) and its beams as end points, also in

@@ -4,9 +4,20 @@
  * Good Algorithms for Random Number Generation" (pcg32_random_r, XSH-RR).
  * Every randomized operation seeds its own generator from the context seed,
  * so results depend only on inputs, parameters and seed. */
-#include "brk_internal.h"
+#include "rng.h"
 
 #include <math.h>
+
+/* The next 32-bit output (pcg32_random_r). */
+static uint32_t brki_rng_u32(brki_rng *rng)
+{
+    uint64_t old = rng->state;
+    uint32_t xorshifted, rot;
+    rng->state = old * 6364136223846793005ULL + rng->inc;
+    xorshifted = (uint32_t)(((old >> 18u) ^ old) >> 27u);
+    rot = (uint32_t)(old >> 59u);
+    return (xorshifted >> rot) | (xorshifted << ((32u - rot) & 31u));
+}
 
 void brki_rng_seed(brki_rng *rng, uint64_t initstate, uint64_t initseq)
 {
@@ -15,16 +26,6 @@ void brki_rng_seed(brki_rng *rng, uint64_t initstate, uint64_t initseq)
     brki_rng_u32(rng);
     rng->state += initstate;
     brki_rng_u32(rng);
-}
-
-uint32_t brki_rng_u32(brki_rng *rng)
-{
-    uint64_t old = rng->state;
-    uint32_t xorshifted, rot;
-    rng->state = old * 6364136223846793005ULL + rng->inc;
-    xorshifted = (uint32_t)(((old >> 18u) ^ old) >> 27u);
-    rot = (uint32_t)(old >> 59u);
-    return (xorshifted >> rot) | (xorshifted << ((32u - rot) & 31u));
 }
 
 double brki_rng_uniform(brki_rng *rng)

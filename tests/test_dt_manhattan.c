@@ -5,6 +5,8 @@
 
 #include "brk_internal.h"
 
+#include "rng.h" /* random masks */
+
 #define INF BRK_DT_INFINITY
 
 /* Brute force: min over target cells of |dx| + |dy|, then min(d, max). */

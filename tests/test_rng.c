@@ -1,6 +1,6 @@
 /* test_rng.c - PCG32 (brki_rng_*): reference vectors, bounds, determinism. */
 #include "brk_test.h"
-#include "brk_internal.h"
+#include "../src/rng.c" /* white-box: brki_rng_u32 is static */
 
 #include <math.h>
 
