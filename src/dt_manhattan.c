@@ -41,6 +41,7 @@
  * the same bits on every platform.
  */
 #include "brk_internal.h"
+#include "simd.h"
 
 #include <string.h>
 

@@ -2,6 +2,7 @@
  * share: whole-file reading and the map_server classification of pixel
  * values into cells (DESIGN.md decision 1). */
 #include "io_internal.h"
+#include "simd.h"
 
 #include <errno.h>
 #include <stdio.h>

@@ -19,6 +19,7 @@
  * cells reach them first (brki_mask_resolve), not to whichever came first.
  */
 #include "analyze_internal.h"
+#include "simd.h"
 
 #include <math.h>
 #include <string.h>
