@@ -1,6 +1,20 @@
 /*
- * brk_internal.h - definitions shared by the library's sources. Not
- * installed; brki_* symbols are never exported (see src/libbrk.map).
+ * brk_internal.h - what every library source shares:
+ *   - the context, struct brk_ctx (allocator, seed, log callback, the
+ *     parameter values, the tuning constants, the last error);
+ *   - the grid, struct brk_grid, and inline access to its cells;
+ *   - allocation through the context's allocator;
+ *   - errors (the last error of a context) and logging;
+ *   - parameter values by dense index (the list itself: params.h) and the
+ *     size check against max_cells;
+ *   - the L1 distance transform internals of dt_manhattan.c;
+ *   - a clock for reports and the JSON text buffer (jsonbuf.c).
+ * The rest has headers of its own, included where it is used: params.h,
+ * tuning.h, rng.h (PCG32), simd.h (vectorized loops), pose.h,
+ * io_internal.h (map files, atomic output), similarity.h,
+ * analyze_internal.h, perturb.h.
+ *
+ * Not installed; brki_* symbols are never exported (see src/libbrk.map).
  */
 #ifndef BRK_INTERNAL_H
 #define BRK_INTERNAL_H
@@ -152,19 +166,6 @@ void brki_dt_l1_u16(const uint64_t *bits, size_t words, size_t w, size_t h,
 /* The same into 8 bits a cell, for max_dist <= 255. */
 void brki_dt_l1_u8(const uint64_t *bits, size_t words, size_t w, size_t h,
                    uint8_t max_dist, uint8_t *out);
-
-/* Atomic output (io_write.c): opens a temporary file beside `path`;
- * brki_out_commit() closes it and renames it into place, brki_out_abort()
- * closes and removes it. Errors name `path`. */
-typedef struct brki_out {
-    void *file; /* FILE* */
-    char *tmp_path;
-    const char *path;
-    const brk_allocator *alloc;
-} brki_out;
-brk_status brki_out_open(brk_ctx *ctx, brki_out *o, const char *path);
-brk_status brki_out_commit(brk_ctx *ctx, brki_out *o);
-void brki_out_abort(brki_out *o);
 
 /* Monotonic wall-clock seconds (for reports only; never for results). */
 double brki_now(void);

@@ -8,6 +8,19 @@
 
 #include "brk_internal.h"
 
+/* Atomic output (io_write.c): opens a temporary file beside `path`;
+ * brki_out_commit() closes it and renames it into place, brki_out_abort()
+ * closes and removes it. Errors name `path`. */
+typedef struct brki_out {
+    void *file; /* FILE* */
+    char *tmp_path;
+    const char *path;
+    const brk_allocator *alloc;
+} brki_out;
+brk_status brki_out_open(brk_ctx *ctx, brki_out *o, const char *path);
+brk_status brki_out_commit(brk_ctx *ctx, brki_out *o);
+void brki_out_abort(brki_out *o);
+
 /* map_server "mode". */
 enum { BRKI_MODE_TRINARY = 0, BRKI_MODE_SCALE = 1, BRKI_MODE_RAW = 2 };
 
