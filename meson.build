@@ -44,6 +44,7 @@ lib_sources = files(
   'src/io_pgm.c',
   'src/io_png.c',
   'src/io_read.c',
+  'src/io_util.c',
   'src/io_write.c',
   'src/io_yaml.c',
   'src/jsonbuf.c',

@@ -1,16 +1,49 @@
 /*
- * io_internal.h - what the map-file sources (io_read.c, io_png.c,
- * io_pgm.c, io_yaml.c, io_write.c) share. Not installed; included only by
- * those files, so that <png.h> stays confined to io_png.c.
+ * io_internal.h - what the map-file sources share. Not installed;
+ * included only by the io_*.c files (and the fuzz harness of the YAML
+ * reader), so that <png.h> stays confined to io_png.c.
+ *
+ * The files call one another in one direction only, each only files above
+ * it in this list; the sections below follow the same order:
+ *
+ *   io_util.c   number text, whole-file reading, atomic output, the grid
+ *               a decoder fills, classification of pixels into cells, the
+ *               decoder front ends; calls no other io file
+ *   io_png.c    PNG decoder and encoder (libpng), brk_grid_read_png*
+ *   io_pgm.c    PGM decoder, brk_grid_read_pgm*
+ *   io_write.c  brk_image_write (PNG through io_png.c, PGM, PPM) and the
+ *               grid images, brk_grid_write_pgm / brk_grid_write_png
+ *   io_yaml.c   map_server YAML: brk_grid_read_yaml, brk_grid_write_yaml
+ *               (the image through io_png.c / io_pgm.c / io_write.c)
+ *   io_read.c   brk_grid_read: the format by content
  */
 #ifndef BRK_IO_INTERNAL_H
 #define BRK_IO_INTERNAL_H
 
 #include "brk_internal.h"
 
-/* Atomic output (io_write.c): opens a temporary file beside `path`;
- * brki_out_commit() closes it and renames it into place, brki_out_abort()
- * closes and removes it. Errors name `path`. */
+/* ---- io_util.c -------------------------------------------------------- */
+
+/* Locale-independent number formatting and parsing for text formats:
+ * shortest "%g"-like text that reads back to v, always with '.'; and a
+ * parser of decimal numbers (sign, digits, '.', exponent) that needs the
+ * whole string s[0..len) to be the number. 0 on success. */
+void brki_format_double(char *buf, size_t cap, double v);
+int brki_parse_double(const char *s, size_t len, double *out);
+
+/* Reads a whole file into memory from the context allocator, refusing
+ * (BRK_E_TOO_LARGE) a file of more than max bytes without reading past
+ * max + 1 (a device such as /dev/zero, or a forged size).
+ * brki_image_file_max() is the bound for images of max_cells cells,
+ * BRKI_YAML_MAX the one for map_server YAML text. */
+brk_status brki_read_file_max(brk_ctx *ctx, const char *path, size_t max,
+                              uint8_t **data, size_t *size);
+size_t brki_image_file_max(const brk_ctx *ctx);
+#define BRKI_YAML_MAX ((size_t)16 << 20)
+
+/* Atomic output: opens a temporary file beside `path`; brki_out_commit()
+ * closes it and renames it into place, brki_out_abort() closes and
+ * removes it. Errors name `path`. */
 typedef struct brki_out {
     void *file; /* FILE* */
     char *tmp_path;
@@ -20,6 +53,13 @@ typedef struct brki_out {
 brk_status brki_out_open(brk_ctx *ctx, brki_out *o, const char *path);
 brk_status brki_out_commit(brk_ctx *ctx, brki_out *o);
 void brki_out_abort(brki_out *o);
+
+/* A new owned grid for a decoder, after brki_check_size(); names `name`
+ * in errors. */
+brk_status brki_grid_for_image(brk_ctx *ctx, size_t width, size_t height,
+                               const char *name, brk_grid **out);
+/* The owned cells of a grid made by brki_grid_for_image / brk_grid_new. */
+uint8_t *brki_grid_cells(brk_grid *grid);
 
 /* map_server "mode". */
 enum { BRKI_MODE_TRINARY = 0, BRKI_MODE_SCALE = 1, BRKI_MODE_RAW = 2 };
@@ -49,10 +89,6 @@ typedef struct brki_classify_stats {
 /* Resets the counts (and the table) before a decoder's first row. */
 void brki_classify_begin(brki_classify_stats *stats);
 
-/* The classification of ctx's occupied_thresh / free_thresh, negate 0,
- * trinary: what images without a YAML use. */
-void brki_classify_default(brk_ctx *ctx, brki_classify *c, const char *name);
-
 /* Classifies one row of `width` pixels of `channels` samples (1 grey,
  * 2 grey+alpha, 3 RGB, 4 RGBA), each `bytes` (1, or 2 big-endian) wide,
  * with maximum sample value `maxval`, into cell codes out[0..width). */
@@ -64,41 +100,18 @@ void brki_classify_row(const brki_classify *c, const uint8_t *row,
 void brki_classify_warn(brk_ctx *ctx, const brki_classify *c,
                         const brki_classify_stats *stats);
 
-/* A new owned grid for a decoder, after brki_check_size(); names `name`
- * in errors. */
-brk_status brki_grid_for_image(brk_ctx *ctx, size_t width, size_t height,
-                               const char *name, brk_grid **out);
-/* The owned cells of a grid made by brki_grid_for_image / brk_grid_new. */
-uint8_t *brki_grid_cells(brk_grid *grid);
-
-/* Reads a whole file into memory from the context allocator.
- * brki_read_file_max() refuses (BRK_E_TOO_LARGE) a file of more than max
- * bytes, without reading past max + 1 (a device such as /dev/zero, or a
- * forged size); brki_image_file_max() is the bound for images of
- * max_cells cells, BRKI_YAML_MAX the one for map_server YAML text. */
-brk_status brki_read_file(brk_ctx *ctx, const char *path, uint8_t **data,
-                          size_t *size);
-brk_status brki_read_file_max(brk_ctx *ctx, const char *path, size_t max,
-                              uint8_t **data, size_t *size);
-size_t brki_image_file_max(const brk_ctx *ctx);
-#define BRKI_YAML_MAX ((size_t)16 << 20)
-
-/* Image decoders: memory in, classified grid out. `c->name` names the
+/* An image decoder: memory in, classified grid out. `c->name` names the
  * data in messages. Sizes are checked before any pixel memory is taken. */
-brk_status brki_png_decode(brk_ctx *ctx, const void *data, size_t size,
-                           const brki_classify *c, brk_grid **out,
-                           brki_classify_stats *stats);
-brk_status brki_pgm_decode(brk_ctx *ctx, const void *data, size_t size,
-                           const brki_classify *c, brk_grid **out,
-                           brki_classify_stats *stats);
-
-/* The front ends of brk_grid_read_{png,pgm}{,_mem}: argument checks
- * (messages name `api`), the file read within brki_image_file_max(), the
- * default classification, the decoder, and the warnings of a good read. */
 typedef brk_status (*brki_decode_fn)(brk_ctx *ctx, const void *data,
                                      size_t size, const brki_classify *c,
                                      brk_grid **out,
                                      brki_classify_stats *stats);
+
+/* The front ends of brk_grid_read_{png,pgm}{,_mem}: argument checks
+ * (messages name `api`), the file read within brki_image_file_max(), the
+ * default classification (ctx's occupied_thresh / free_thresh, negate 0,
+ * trinary: what images without a YAML use), the decoder, and the warnings
+ * of a good read. */
 brk_status brki_decode_mem(brk_ctx *ctx, const char *api,
                            brki_decode_fn decode, const void *data,
                            size_t size, brk_grid **out);
@@ -106,26 +119,35 @@ brk_status brki_decode_file(brk_ctx *ctx, const char *api,
                             brki_decode_fn decode, const char *path,
                             brk_grid **out);
 
-/* The map_server YAML reader on text in memory (brk_grid_read_yaml reads
- * the file and calls it; the fuzz harness calls it directly). `name` names
- * the YAML in messages; a relative image path is looked up in `dir` (NULL
- * or "": as given, i.e. from the current directory). */
-brk_status brki_grid_read_yaml_text(brk_ctx *ctx, const char *name,
-                                    const char *text, size_t len,
-                                    const char *dir, brk_grid **out);
+/* ---- io_png.c, io_pgm.c ----------------------------------------------- */
 
 /* Whether data starts with the PNG signature / "P2" or "P5". */
 int brki_is_png(const void *data, size_t size);
 int brki_is_pgm(const void *data, size_t size);
 
-/* Image encoders into an open atomic output (io_png.c, io_write.c).
- * Pixels as in brk_image_write(); row_stride already resolved. `flat`:
- * the image is a few grey values in long runs (a grid's map_saver image),
- * written without PNG's row filters, which there make the file larger and
- * its decoding up to twice as slow; else libpng chooses them row by row. */
+/* The decoders (brki_decode_fn). */
+brk_status brki_png_decode(brk_ctx *ctx, const void *data, size_t size,
+                           const brki_classify *c, brk_grid **out,
+                           brki_classify_stats *stats);
+brk_status brki_pgm_decode(brk_ctx *ctx, const void *data, size_t size,
+                           const brki_classify *c, brk_grid **out,
+                           brki_classify_stats *stats);
+
+/* The PNG encoder into an open atomic output. Pixels as in
+ * brk_image_write(); row_stride already resolved. `flat`: the image is a
+ * few grey values in long runs (a grid's map_saver image), written
+ * without PNG's row filters, which there make the file larger and its
+ * decoding up to twice as slow; else libpng chooses them row by row. */
 brk_status brki_png_encode(brk_ctx *ctx, brki_out *o, const void *pixels,
                            size_t width, size_t height, int channels,
                            int bit_depth, size_t row_stride, int flat);
+
+#if !defined(BRK_HAVE_PNG)
+/* BRK_E_NOT_SUPPORTED, "<name>: PNG support is not built in ...". */
+brk_status brki_png_unsupported(brk_ctx *ctx, const char *name);
+#endif
+
+/* ---- io_write.c ------------------------------------------------------- */
 
 /* brk_image_write() with the format chosen by the caller; BRKI_IMG_FLAT
  * may be or-ed in (brki_png_encode's flat). */
@@ -135,16 +157,20 @@ brk_status brki_image_write(brk_ctx *ctx, const char *path, int format,
                             const void *pixels, size_t width, size_t height,
                             int channels, int bit_depth, size_t row_stride);
 
-/* The map_saver grey values of a grid (occupied 0, free 254, unknown 205),
- * row-major, from the context allocator. */
-brk_status brki_grid_to_grey(brk_ctx *ctx, const brk_grid *grid,
-                             uint8_t **pixels);
+/* The map_saver image of a grid (occupied 0, free 254, unknown 205, 8-bit
+ * grey) written to `path` by brki_image_write() in `format`. */
+brk_status brki_grid_write_grey(brk_ctx *ctx, const brk_grid *grid,
+                                const char *path, int format);
 
-/* Locale-independent number formatting and parsing for text formats:
- * shortest "%g"-like text that reads back to v, always with '.'; and a
- * parser of decimal numbers (sign, digits, '.', exponent) that needs the
- * whole string s[0..len) to be the number. 0 on success. */
-void brki_format_double(char *buf, size_t cap, double v);
-int brki_parse_double(const char *s, size_t len, double *out);
+/* ---- io_yaml.c -------------------------------------------------------- */
 
-#endif
+/* The map_server YAML reader on text in memory (brk_grid_read_yaml reads
+ * the file and calls it; the fuzz harness tests/fuzz/fuzz_yaml.c calls it
+ * directly, which is why it is declared here). `name` names the YAML in
+ * messages; a relative image path is looked up in `dir` (NULL or "": as
+ * given, i.e. from the current directory). */
+brk_status brki_grid_read_yaml_text(brk_ctx *ctx, const char *name,
+                                    const char *text, size_t len,
+                                    const char *dir, brk_grid **out);
+
+#endif /* BRK_IO_INTERNAL_H */

@@ -1,4 +1,6 @@
-/* io_pgm.c - PGM (netpbm P2 ASCII and P5 binary, 8 and 16 bit) maps. */
+/* io_pgm.c - PGM maps (netpbm P2 ASCII and P5 binary, 8 and 16 bit): the
+ * decoder and brk_grid_read_pgm{,_mem}. PGM files are written by
+ * io_write.c. */
 #include "io_internal.h"
 
 #include <string.h>
@@ -223,23 +225,4 @@ brk_status brk_grid_read_pgm(brk_ctx *ctx, const char *path, brk_grid **out)
 {
     return brki_decode_file(ctx, "brk_grid_read_pgm", brki_pgm_decode, path,
                             out);
-}
-
-brk_status brk_grid_write_pgm(brk_ctx *ctx, const brk_grid *grid,
-                              const char *path)
-{
-    uint8_t *px;
-    brk_status st;
-    if (!ctx)
-        return BRK_E_INVALID_ARGUMENT;
-    if (!path)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
-                          "brk_grid_write_pgm: path is NULL");
-    st = brki_grid_to_grey(ctx, grid, &px);
-    if (st != BRK_OK)
-        return st;
-    st = brki_image_write(ctx, path, BRKI_IMG_PNM, px, grid->width,
-                          grid->height, 1, 8, 0);
-    brki_free(&ctx->alloc, px);
-    return st;
 }

@@ -1,9 +1,10 @@
-/* io_png.c - PNG reading and writing through libpng. The only file that
- * includes <png.h>. libpng's setjmp/longjmp error handling stays inside
- * this file: each job keeps every resource in a struct owned by the caller
- * of the function that calls setjmp, so nothing is lost on a longjmp and
- * the same cleanup runs on every path. Without BRK_HAVE_PNG every entry
- * point still exists and returns BRK_E_NOT_SUPPORTED. */
+/* io_png.c - PNG reading and writing through libpng: the decoder, the
+ * encoder io_write.c calls, and brk_grid_read_png{,_mem}. The only file
+ * that includes <png.h>. libpng's setjmp/longjmp error handling stays
+ * inside this file: each job keeps every resource in a struct owned by the
+ * caller of the function that calls setjmp, so nothing is lost on a
+ * longjmp and the same cleanup runs on every path. Without BRK_HAVE_PNG
+ * every entry point still exists and returns BRK_E_NOT_SUPPORTED. */
 #include "io_internal.h"
 
 #include <math.h>
@@ -361,7 +362,7 @@ brk_status brki_png_encode(brk_ctx *ctx, brki_out *o, const void *pixels,
 
 #else /* !BRK_HAVE_PNG */
 
-static brk_status no_png(brk_ctx *ctx, const char *name)
+brk_status brki_png_unsupported(brk_ctx *ctx, const char *name)
 {
     return brki_error(ctx, BRK_E_NOT_SUPPORTED,
                       "%s: PNG support is not built in (libbrk was built "
@@ -377,7 +378,7 @@ brk_status brki_png_decode(brk_ctx *ctx, const void *data, size_t size,
     (void)size;
     (void)stats;
     *out = NULL;
-    return no_png(ctx, c->name);
+    return brki_png_unsupported(ctx, c->name);
 }
 
 brk_status brki_png_encode(brk_ctx *ctx, brki_out *o, const void *pixels,
@@ -391,7 +392,7 @@ brk_status brki_png_encode(brk_ctx *ctx, brki_out *o, const void *pixels,
     (void)channels;
     (void)bit_depth;
     (void)row_stride;
-    return no_png(ctx, o->path);
+    return brki_png_unsupported(ctx, o->path);
 }
 
 #endif /* BRK_HAVE_PNG */
@@ -412,33 +413,8 @@ brk_status brk_grid_read_png(brk_ctx *ctx, const char *path, brk_grid **out)
     if (out)
         *out = NULL;
     if (ctx && path && out)
-        return no_png(ctx, path);
+        return brki_png_unsupported(ctx, path);
 #endif
     return brki_decode_file(ctx, "brk_grid_read_png", brki_png_decode, path,
                             out);
-}
-
-brk_status brk_grid_write_png(brk_ctx *ctx, const brk_grid *grid,
-                              const char *path)
-{
-    if (!ctx)
-        return BRK_E_INVALID_ARGUMENT;
-    if (!path)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
-                          "brk_grid_write_png: path is NULL");
-#if !defined(BRK_HAVE_PNG)
-    (void)grid;
-    return no_png(ctx, path);
-#else
-    {
-        uint8_t *px;
-        brk_status st = brki_grid_to_grey(ctx, grid, &px);
-        if (st != BRK_OK)
-            return st;
-        st = brki_image_write(ctx, path, BRKI_IMG_PNG | BRKI_IMG_FLAT, px,
-                              grid->width, grid->height, 1, 8, 0);
-        brki_free(&ctx->alloc, px);
-        return st;
-    }
-#endif
 }

@@ -1,143 +1,11 @@
-/* io_write.c - atomic output files and brk_image_write (PNG, PGM, PPM). */
-#define _POSIX_C_SOURCE 200809L
+/* io_write.c - image files: brk_image_write (PNG through io_png.c, PGM
+ * and PPM here) and the map_saver images of grids, brk_grid_write_pgm and
+ * brk_grid_write_png (the YAML writer's image too). */
 #include "io_internal.h"
 
 #include <errno.h>
 #include <stdio.h>
 #include <string.h>
-
-#if !defined(_WIN32)
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
-#endif
-
-/* ---- atomic output ---------------------------------------------------- */
-
-/* Creates the temporary file exclusively: "<path>.tmp<pid>-<n>", in the
- * directory of path so that rename() stays on one file system. The mode is
- * 0666 less the umask, as for any file the program would create. */
-brk_status brki_out_open(brk_ctx *ctx, brki_out *o, const char *path)
-{
-    size_t len;
-    unsigned n;
-    long pid;
-    if (!o)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT, "brki_out_open: NULL");
-    memset(o, 0, sizeof *o);
-    if (!ctx || !path || !*path)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
-                          "output path is NULL or empty");
-    o->path = path;
-    o->alloc = &ctx->alloc;
-    len = strlen(path);
-    o->tmp_path = brki_malloc(o->alloc, len + 48);
-    if (!o->tmp_path)
-        return brki_error(ctx, BRK_E_NO_MEMORY, "%s: out of memory", path);
-#if defined(_WIN32)
-    pid = 0;
-#else
-    pid = (long)getpid();
-#endif
-    for (n = 0; n < 1000; n++) {
-        FILE *f;
-        sprintf(o->tmp_path, "%s.tmp%ld-%u", path, pid, n);
-#if defined(_WIN32)
-        f = fopen(o->tmp_path, "rb");
-        if (f) {
-            fclose(f);
-            continue;
-        }
-        f = fopen(o->tmp_path, "wb");
-        if (!f)
-            break;
-#else
-        {
-            int fd = open(o->tmp_path, O_WRONLY | O_CREAT | O_EXCL, 0666);
-            if (fd < 0) {
-                if (errno == EEXIST)
-                    continue;
-                break;
-            }
-            f = fdopen(fd, "wb");
-            if (!f) {
-                int e = errno;
-                close(fd);
-                remove(o->tmp_path);
-                errno = e;
-                break;
-            }
-        }
-#endif
-        o->file = f;
-        return BRK_OK;
-    }
-    {
-        int e = errno;
-        brki_free(o->alloc, o->tmp_path);
-        o->tmp_path = NULL;
-        return brki_error(ctx, BRK_E_IO, "%s: cannot create: %s", path,
-                          n == 1000 ? "too many temporary files"
-                                    : strerror(e));
-    }
-}
-
-static void out_release(brki_out *o)
-{
-    if (o->tmp_path)
-        brki_free(o->alloc, o->tmp_path);
-    o->tmp_path = NULL;
-    o->file = NULL;
-}
-
-void brki_out_abort(brki_out *o)
-{
-    if (!o)
-        return;
-    if (o->file)
-        fclose((FILE *)o->file);
-    if (o->tmp_path)
-        remove(o->tmp_path);
-    out_release(o);
-}
-
-brk_status brki_out_commit(brk_ctx *ctx, brki_out *o)
-{
-    FILE *f;
-    int bad;
-    if (!o || !o->file)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
-                          "brki_out_commit: no open output");
-    f = (FILE *)o->file;
-    errno = 0;
-    bad = fflush(f) != 0 || ferror(f);
-    if (bad) {
-        int e = errno ? errno : EIO;
-        brki_out_abort(o);
-        return brki_error(ctx, BRK_E_IO, "%s: cannot write: %s", o->path,
-                          strerror(e));
-    }
-    o->file = NULL;
-    if (fclose(f) != 0) {
-        int e = errno;
-        remove(o->tmp_path);
-        out_release(o);
-        return brki_error(ctx, BRK_E_IO, "%s: cannot write: %s", o->path,
-                          strerror(e));
-    }
-#if defined(_WIN32)
-    remove(o->path);
-#endif
-    if (rename(o->tmp_path, o->path) != 0) {
-        int e = errno;
-        remove(o->tmp_path);
-        out_release(o);
-        return brki_error(ctx, BRK_E_IO, "%s: cannot rename into place: %s",
-                          o->path, strerror(e));
-    }
-    out_release(o);
-    return BRK_OK;
-}
 
 /* ---- PGM / PPM -------------------------------------------------------- */
 
@@ -285,8 +153,10 @@ brk_status brk_image_write(brk_ctx *ctx, const char *path,
 
 /* ---- grids as map_saver images ----------------------------------------- */
 
-brk_status brki_grid_to_grey(brk_ctx *ctx, const brk_grid *grid,
-                             uint8_t **pixels)
+/* The map_saver grey values of a grid (occupied 0, free 254, unknown 205),
+ * row-major, from the context allocator. */
+static brk_status grid_to_grey(brk_ctx *ctx, const brk_grid *grid,
+                               uint8_t **pixels)
 {
     static const uint8_t grey[3] = {254, 0, 205}; /* free, occupied, unknown */
     size_t x, y, w, h;
@@ -305,4 +175,45 @@ brk_status brki_grid_to_grey(brk_ctx *ctx, const brk_grid *grid,
             p[y * w + x] = grey[brki_cell(grid, x, y)];
     *pixels = p;
     return BRK_OK;
+}
+
+brk_status brki_grid_write_grey(brk_ctx *ctx, const brk_grid *grid,
+                                const char *path, int format)
+{
+    uint8_t *px;
+    brk_status st = grid_to_grey(ctx, grid, &px);
+    if (st != BRK_OK)
+        return st;
+    st = brki_image_write(ctx, path, format, px, grid->width, grid->height,
+                          1, 8, 0);
+    brki_free(&ctx->alloc, px);
+    return st;
+}
+
+brk_status brk_grid_write_pgm(brk_ctx *ctx, const brk_grid *grid,
+                              const char *path)
+{
+    if (!ctx)
+        return BRK_E_INVALID_ARGUMENT;
+    if (!path)
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
+                          "brk_grid_write_pgm: path is NULL");
+    return brki_grid_write_grey(ctx, grid, path, BRKI_IMG_PNM);
+}
+
+brk_status brk_grid_write_png(brk_ctx *ctx, const brk_grid *grid,
+                              const char *path)
+{
+    if (!ctx)
+        return BRK_E_INVALID_ARGUMENT;
+    if (!path)
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
+                          "brk_grid_write_png: path is NULL");
+#if !defined(BRK_HAVE_PNG)
+    (void)grid;
+    return brki_png_unsupported(ctx, path);
+#else
+    return brki_grid_write_grey(ctx, grid, path,
+                                BRKI_IMG_PNG | BRKI_IMG_FLAT);
+#endif
 }

@@ -1,5 +1,4 @@
-/* io_yaml.c - ROS map_server YAML maps: reader, writer, and the
- * locale-independent number text the text formats need.
+/* io_yaml.c - ROS map_server YAML maps: reader and writer.
  *
  * The reader understands the subset of YAML that map files use: top-level
  * "key: value" lines, plain, 'single' or "double" quoted scalars, flow
@@ -9,107 +8,7 @@
 
 #include <math.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
-
-/* ---- locale-independent numbers --------------------------------------- */
-
-int brki_parse_double(const char *s, size_t len, double *out)
-{
-    /* Mantissa digits without the point and a decimal exponent, handed to
-     * strtod without any '.', so LC_NUMERIC never matters. */
-    char buf[80];
-    size_t i = 0, nd = 0, b = 0;
-    long exp10 = 0, e = 0;
-    int any = 0, esign = 1;
-    char *end;
-    if (len == 0)
-        return -1;
-    if (s[i] == '+' || s[i] == '-') {
-        if (s[i] == '-')
-            buf[b++] = '-';
-        i++;
-    }
-    for (; i < len && s[i] >= '0' && s[i] <= '9'; i++) {
-        any = 1;
-        if (nd == 0 && s[i] == '0')
-            continue;
-        if (nd < 40)
-            buf[b++] = s[i], nd++;
-        else
-            exp10++;
-    }
-    if (i < len && s[i] == '.') {
-        for (i++; i < len && s[i] >= '0' && s[i] <= '9'; i++) {
-            any = 1;
-            if (nd == 0 && s[i] == '0') {
-                exp10--;
-                continue;
-            }
-            if (nd < 40)
-                buf[b++] = s[i], nd++, exp10--;
-        }
-    }
-    if (!any)
-        return -1;
-    if (i < len && (s[i] == 'e' || s[i] == 'E')) {
-        int digits = 0;
-        i++;
-        if (i < len && (s[i] == '+' || s[i] == '-')) {
-            if (s[i] == '-')
-                esign = -1;
-            i++;
-        }
-        for (; i < len && s[i] >= '0' && s[i] <= '9'; i++) {
-            digits = 1;
-            if (e < 100000)
-                e = e * 10 + (s[i] - '0');
-        }
-        if (!digits)
-            return -1;
-    }
-    if (i != len)
-        return -1;
-    if (nd == 0)
-        buf[b++] = '0';
-    sprintf(buf + b, "e%ld", exp10 + esign * e);
-    *out = strtod(buf, &end);
-    return *end == '\0' ? 0 : -1;
-}
-
-void brki_format_double(char *buf, size_t cap, double v)
-{
-    int prec, fixed;
-    char tmp[64];
-    if (cap == 0)
-        return;
-    if (!isfinite(v)) {
-        snprintf(buf, cap, "%s", isnan(v) ? ".nan" : v > 0 ? ".inf" : "-.inf");
-        return;
-    }
-    /* Plain decimals for ordinary magnitudes (-10, not -1e+01). */
-    fixed = v == 0.0 || (fabs(v) >= 1e-5 && fabs(v) < 1e15);
-    for (prec = fixed ? 0 : 1; prec <= (fixed ? 25 : 17); prec++) {
-        double back;
-        char *p;
-        snprintf(tmp, sizeof tmp, fixed ? "%.*f" : "%.*g", prec, v);
-        for (p = tmp; *p; p++)
-            if (*p == ',')
-                *p = '.';
-        if (brki_parse_double(tmp, strlen(tmp), &back) == 0 && back == v)
-            break;
-    }
-    /* YAML 1.1 floats in exponent form need a point: 1e-05 -> 1.0e-05. */
-    {
-        char *ep = strchr(tmp, 'e');
-        if (ep && !strchr(tmp, '.')) {
-            char rest[64];
-            snprintf(rest, sizeof rest, "%s", ep);
-            snprintf(ep, sizeof tmp - (size_t)(ep - tmp), ".0%s", rest);
-        }
-    }
-    snprintf(buf, cap, "%s", tmp);
-}
 
 /* ---- reader ------------------------------------------------------------ */
 
@@ -654,7 +553,6 @@ brk_status brk_grid_write_yaml(brk_ctx *ctx, const brk_grid *grid,
     brki_out o;
     brk_status st;
     char *ipath = NULL, *derived = NULL, *px_path = NULL;
-    uint8_t *px = NULL;
     char res[64], ox[64], oy[64], oyaw[64];
     FILE *f;
     const char *p;
@@ -704,10 +602,8 @@ brk_status brk_grid_write_yaml(brk_ctx *ctx, const brk_grid *grid,
     st = brki_out_open(ctx, &o, yaml_path);
     if (st != BRK_OK)
         goto done;
-    st = brki_grid_to_grey(ctx, grid, &px);
-    if (st == BRK_OK)
-        st = brki_image_write(ctx, ipath, BRKI_IMG_AUTO | BRKI_IMG_FLAT, px,
-                              grid->width, grid->height, 1, 8, 0);
+    st = brki_grid_write_grey(ctx, grid, ipath,
+                              BRKI_IMG_AUTO | BRKI_IMG_FLAT);
     if (st != BRK_OK) {
         brki_out_abort(&o);
         goto done;
@@ -736,7 +632,6 @@ brk_status brk_grid_write_yaml(brk_ctx *ctx, const brk_grid *grid,
     if (st != BRK_OK)
         remove(ipath); /* leave nothing half-written behind */
 done:
-    brki_free(&ctx->alloc, px);
     brki_free(&ctx->alloc, px_path);
     brki_free(&ctx->alloc, derived);
     return st;
