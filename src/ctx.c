@@ -1,4 +1,6 @@
-/* ctx.c - the context: allocator, last error, log callback, seed. */
+/* ctx.c - the context (allocator, seed, log callback, last error),
+ * allocation through its allocator, errors and logging, the size check
+ * against max_cells, and the clock for reports. */
 #if defined(__linux__)
 #define _DEFAULT_SOURCE /* madvise, MADV_HUGEPAGE */
 #endif

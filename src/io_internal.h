@@ -149,16 +149,14 @@ brk_status brki_png_unsupported(brk_ctx *ctx, const char *name);
 
 /* ---- io_write.c ------------------------------------------------------- */
 
-/* brk_image_write() with the format chosen by the caller; BRKI_IMG_FLAT
- * may be or-ed in (brki_png_encode's flat). */
+/* Image formats for brki_grid_write_grey() (brk_image_write() picks one
+ * by the file name: BRKI_IMG_AUTO); BRKI_IMG_FLAT may be or-ed in
+ * (brki_png_encode's flat). */
 enum { BRKI_IMG_AUTO = 0, BRKI_IMG_PNG = 1, BRKI_IMG_PNM = 2,
        BRKI_IMG_FLAT = 16 };
-brk_status brki_image_write(brk_ctx *ctx, const char *path, int format,
-                            const void *pixels, size_t width, size_t height,
-                            int channels, int bit_depth, size_t row_stride);
 
 /* The map_saver image of a grid (occupied 0, free 254, unknown 205, 8-bit
- * grey) written to `path` by brki_image_write() in `format`. */
+ * grey) written to `path` in `format`, as brk_image_write() would. */
 brk_status brki_grid_write_grey(brk_ctx *ctx, const brk_grid *grid,
                                 const char *path, int format);
 

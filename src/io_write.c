@@ -63,9 +63,11 @@ static int ext_is(const char *path, const char *ext)
     return 1;
 }
 
-brk_status brki_image_write(brk_ctx *ctx, const char *path, int format,
-                            const void *pixels, size_t width, size_t height,
-                            int channels, int bit_depth, size_t row_stride)
+/* brk_image_write() with the format chosen by the caller (BRKI_IMG_*). */
+static brk_status image_write(brk_ctx *ctx, const char *path, int format,
+                              const void *pixels, size_t width,
+                              size_t height, int channels, int bit_depth,
+                              size_t row_stride)
 {
     brki_out o;
     brk_status st;
@@ -147,8 +149,8 @@ brk_status brk_image_write(brk_ctx *ctx, const char *path,
                            const void *pixels, size_t width, size_t height,
                            int channels, int bit_depth, size_t row_stride)
 {
-    return brki_image_write(ctx, path, BRKI_IMG_AUTO, pixels, width, height,
-                            channels, bit_depth, row_stride);
+    return image_write(ctx, path, BRKI_IMG_AUTO, pixels, width, height,
+                       channels, bit_depth, row_stride);
 }
 
 /* ---- grids as map_saver images ----------------------------------------- */
@@ -184,8 +186,8 @@ brk_status brki_grid_write_grey(brk_ctx *ctx, const brk_grid *grid,
     brk_status st = grid_to_grey(ctx, grid, &px);
     if (st != BRK_OK)
         return st;
-    st = brki_image_write(ctx, path, format, px, grid->width, grid->height,
-                          1, 8, 0);
+    st = image_write(ctx, path, format, px, grid->width, grid->height, 1,
+                     8, 0);
     brki_free(&ctx->alloc, px);
     return st;
 }
