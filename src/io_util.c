@@ -505,9 +505,10 @@ static brk_status decode(brk_ctx *ctx, brki_decode_fn fn, const void *data,
     return st;
 }
 
-brk_status brki_decode_mem(brk_ctx *ctx, const char *api,
-                           brki_decode_fn fn, const void *data, size_t size,
-                           brk_grid **out)
+/* The argument checks of a front end: out, then ctx, then the source
+ * (`what`: "data" or "path"); *out is NULL afterwards. */
+static brk_status front_args(brk_ctx *ctx, const char *api, brk_grid **out,
+                             const void *source, const char *what)
 {
     if (!out)
         return brki_error(ctx, BRK_E_INVALID_ARGUMENT, "%s: out is NULL",
@@ -515,9 +516,19 @@ brk_status brki_decode_mem(brk_ctx *ctx, const char *api,
     *out = NULL;
     if (!ctx)
         return BRK_E_INVALID_ARGUMENT;
-    if (!data)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT, "%s: data is NULL",
-                          api);
+    if (!source)
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT, "%s: %s is NULL", api,
+                          what);
+    return BRK_OK;
+}
+
+brk_status brki_decode_mem(brk_ctx *ctx, const char *api,
+                           brki_decode_fn fn, const void *data, size_t size,
+                           brk_grid **out)
+{
+    brk_status st = front_args(ctx, api, out, data, "data");
+    if (st != BRK_OK)
+        return st;
     return decode(ctx, fn, data, size, "<memory>", out);
 }
 
@@ -525,18 +536,11 @@ brk_status brki_decode_file(brk_ctx *ctx, const char *api,
                             brki_decode_fn fn, const char *path,
                             brk_grid **out)
 {
-    brk_status st;
     uint8_t *data = NULL;
     size_t size = 0;
-    if (!out)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT, "%s: out is NULL",
-                          api);
-    *out = NULL;
-    if (!ctx)
-        return BRK_E_INVALID_ARGUMENT;
-    if (!path)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT, "%s: path is NULL",
-                          api);
+    brk_status st = front_args(ctx, api, out, path, "path");
+    if (st != BRK_OK)
+        return st;
     st = brki_read_file_max(ctx, path, brki_image_file_max(ctx), &data,
                             &size);
     if (st != BRK_OK)

@@ -192,30 +192,32 @@ brk_status brki_grid_write_grey(brk_ctx *ctx, const brk_grid *grid,
     return st;
 }
 
-brk_status brk_grid_write_pgm(brk_ctx *ctx, const brk_grid *grid,
-                              const char *path)
+/* brk_grid_write_pgm / brk_grid_write_png: the argument checks (messages
+ * name `api`), then the grid's image in `format`. */
+static brk_status grid_write(brk_ctx *ctx, const brk_grid *grid,
+                             const char *path, const char *api, int format)
 {
     if (!ctx)
         return BRK_E_INVALID_ARGUMENT;
     if (!path)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
-                          "brk_grid_write_pgm: path is NULL");
-    return brki_grid_write_grey(ctx, grid, path, BRKI_IMG_PNM);
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT, "%s: path is NULL",
+                          api);
+#if !defined(BRK_HAVE_PNG)
+    if ((format & ~BRKI_IMG_FLAT) == BRKI_IMG_PNG)
+        return brki_png_unsupported(ctx, path);
+#endif
+    return brki_grid_write_grey(ctx, grid, path, format);
+}
+
+brk_status brk_grid_write_pgm(brk_ctx *ctx, const brk_grid *grid,
+                              const char *path)
+{
+    return grid_write(ctx, grid, path, "brk_grid_write_pgm", BRKI_IMG_PNM);
 }
 
 brk_status brk_grid_write_png(brk_ctx *ctx, const brk_grid *grid,
                               const char *path)
 {
-    if (!ctx)
-        return BRK_E_INVALID_ARGUMENT;
-    if (!path)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
-                          "brk_grid_write_png: path is NULL");
-#if !defined(BRK_HAVE_PNG)
-    (void)grid;
-    return brki_png_unsupported(ctx, path);
-#else
-    return brki_grid_write_grey(ctx, grid, path,
-                                BRKI_IMG_PNG | BRKI_IMG_FLAT);
-#endif
+    return grid_write(ctx, grid, path, "brk_grid_write_png",
+                      BRKI_IMG_PNG | BRKI_IMG_FLAT);
 }
