@@ -1,11 +1,26 @@
 /*
- * brk_internal.h - definitions shared by the library's sources. Not
- * installed; brki_* symbols are never exported (see src/libbrk.map).
+ * brk_internal.h - what every library source shares:
+ *   - the context, struct brk_ctx (allocator, seed, log callback, the
+ *     parameter values, the tuning constants, the last error);
+ *   - the grid, struct brk_grid, and inline access to its cells;
+ *   - allocation through the context's allocator;
+ *   - errors (the last error of a context) and logging;
+ *   - parameter values by dense index (the list itself: params.h) and the
+ *     size check against max_cells;
+ *   - the L1 distance transform internals of dt_manhattan.c;
+ *   - a clock for reports and the JSON text buffer (jsonbuf.c).
+ * The rest has headers of its own, included where it is used: params.h,
+ * tuning.h, rng.h (PCG32), simd.h (vectorized loops), pose.h,
+ * io_internal.h (map files, atomic output), similarity.h,
+ * analyze_internal.h, perturb.h.
+ *
+ * Not installed; brki_* symbols are never exported (see src/libbrk.map).
  */
 #ifndef BRK_INTERNAL_H
 #define BRK_INTERNAL_H
 
 #include "brk.h"
+#include "params.h"
 #include "tuning.h"
 
 #include <stdarg.h>
@@ -14,95 +29,6 @@
 #include <string.h>
 
 #define BRKI_ERR_LEN 512
-
-/* Vector versions of the hot loops (dt_manhattan.c, similarity.c,
- * register_arw.c), picked at load time where the toolchain can (GNU
- * ifunc): plain code for any x86-64, and AVX2. The arithmetic is the same
- * in both, so are the results, bit for bit. Build with -DBRK_NO_CLONES
- * (or the older -DBRK_DT_NO_CLONES) for the plain code alone. Sanitizer
- * builds get it too: an instrumented ifunc resolver runs during
- * relocation, before the sanitizer runtime is up, and crashes the process
- * at load. BRKI_CLONES is defined where the clones are made. */
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define BRKI_NO_CLONES 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-#define BRKI_NO_CLONES 1
-#endif
-#endif
-#if defined(__GNUC__) && defined(__x86_64__) && defined(__linux__) &&      \
-    defined(__GLIBC__) && !defined(BRKI_NO_CLONES) &&                       \
-    !defined(BRK_NO_CLONES) && !defined(BRK_DT_NO_CLONES) &&                \
-    (defined(__clang__) ? __clang_major__ >= 14 : __GNUC__ >= 6)
-#define BRKI_CLONES 1
-#endif
-/* A function with an AVX2 clone, vectorized (gcc vectorizes at -O2 only
- * the cheapest loops). */
-#ifdef BRKI_CLONES
-#if defined(__clang__) /* vectorizes at -O2 by itself */
-#define BRKI_HOT __attribute__((target_clones("avx2", "default")))
-#else
-#define BRKI_HOT                                                           \
-    __attribute__((target_clones("avx2", "default"), optimize("tree-vectorize")))
-#endif
-#else
-#define BRKI_HOT
-#endif
-
-/* Dense index of every parameter: the table in params.c. */
-enum {
-    BRKI_P_MAX_CELLS,
-    BRKI_P_OCCUPIED_THRESH,
-    BRKI_P_FREE_THRESH,
-    BRKI_P_C_LOCK,
-    BRKI_P_DIST_MAX,
-    BRKI_P_ARW_ITERATIONS,
-    BRKI_P_ARW_RESTARTS,
-    BRKI_P_ARW_HISTORY,
-    BRKI_P_ANGLE_STEP,
-    BRKI_P_LEVELS,
-    BRKI_P_HYPOTHESES,
-    BRKI_P_MIN_CONFIDENCE,
-    BRKI_P_MIN_OVERLAP,
-    BRKI_P_MAX_EVALUATIONS,
-    BRKI_P_ANGLE_RANGE,
-    BRKI_P_SHIFT_RANGE,
-    BRKI_P_MIN_PARTITION,
-    BRKI_P_MIN_PARTITION_CELLS,
-    BRKI_P_MAX_PARTITIONS,
-    BRKI_P_EXPLAINED_WEIGHT,
-    BRKI_P_MASK_DIST,
-    BRKI_P_DIRECTION_TOL,
-    BRKI_P_PERTURB_BUMPS,
-    BRKI_P_PERTURB_PB,
-    BRKI_P_PERTURB_THETA_MAX,
-    BRKI_P_PERTURB_SHIFT_MAX,
-    BRKI_P_PERTURB_RANGE,
-    BRKI_P_PERTURB_BEAMS,
-    BRKI_P_PERTURB_STEP,
-    BRKI_P_PERTURB_FRAME_THETA,
-    BRKI_P_PERTURB_FRAME_TX,
-    BRKI_P_PERTURB_FRAME_TY,
-    BRKI_P_PERTURB_SALT,
-    BRKI_P_COUNT
-};
-
-/* PCG32 (O'Neill, pcg-random.org, "pcg32_random_r"): 64-bit LCG state,
- * XSH-RR output. Seeding: initstate = seed, initseq = BRKI_RNG_STREAM. */
-#define BRKI_RNG_STREAM 0x853c49e6748fea9bULL
-typedef struct brki_rng {
-    uint64_t state;
-    uint64_t inc;
-} brki_rng;
-
-void brki_rng_seed(brki_rng *rng, uint64_t initstate, uint64_t initseq);
-uint32_t brki_rng_u32(brki_rng *rng);
-/* Uniform in [0, 1) with 53 random bits. */
-double brki_rng_uniform(brki_rng *rng);
-/* Uniform integer in [0, bound) without modulo bias; bound >= 1. */
-uint32_t brki_rng_below(brki_rng *rng, uint32_t bound);
-/* Standard normal (Box-Muller on brki_rng_uniform; deterministic). */
-double brki_rng_normal(brki_rng *rng);
 
 struct brk_ctx {
     brk_allocator alloc;
@@ -240,19 +166,6 @@ void brki_dt_l1_u16(const uint64_t *bits, size_t words, size_t w, size_t h,
 /* The same into 8 bits a cell, for max_dist <= 255. */
 void brki_dt_l1_u8(const uint64_t *bits, size_t words, size_t w, size_t h,
                    uint8_t max_dist, uint8_t *out);
-
-/* Atomic output (io_write.c): opens a temporary file beside `path`;
- * brki_out_commit() closes it and renames it into place, brki_out_abort()
- * closes and removes it. Errors name `path`. */
-typedef struct brki_out {
-    void *file; /* FILE* */
-    char *tmp_path;
-    const char *path;
-    const brk_allocator *alloc;
-} brki_out;
-brk_status brki_out_open(brk_ctx *ctx, brki_out *o, const char *path);
-brk_status brki_out_commit(brk_ctx *ctx, brki_out *o);
-void brki_out_abort(brki_out *o);
 
 /* Monotonic wall-clock seconds (for reports only; never for results). */
 double brki_now(void);
