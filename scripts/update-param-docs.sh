@@ -1,7 +1,7 @@
 #!/bin/sh
 # update-param-docs.sh - rewrites the entries of the PARAMETERS section of
 # man/brk_param_set.3 (help line, default, bounds, integer) from the table
-# in src/params.c, after a parameter was added or its default changed.
+# in src/params.h (BRKI_PARAMS), after a parameter was added or its default changed.
 # scripts/check-params-docs.sh (CI) fails until this has been run; a new
 # parameter needs its ".It Cm name Pq Dv BRK_PARAM_... = N" line added by
 # hand first, in its group. README.md's table is edited by hand.
@@ -30,7 +30,7 @@ int main(void)
     return 0;
 }
 C
-${CC:-cc} -std=c99 -Iinclude -Isrc -o "$tmp/gen" "$tmp/gen.c" src/params.c src/ctx.c -lm
+${CC:-cc} -std=c99 -Iinclude -Isrc -o "$tmp/gen" "$tmp/gen.c" src/params.c src/ctx.c src/tuning.c -lm
 "$tmp/gen" > "$tmp/table"
 awk -F '\t' 'NR == FNR {help[$1] = $2; def[$1] = $3; next}
      /^\.It Cm / {print; name = $0; sub(/^\.It Cm /, "", name); sub(/ .*/, "", name)
@@ -38,4 +38,4 @@ awk -F '\t' 'NR == FNR {help[$1] = $2; def[$1] = $3; next}
      skip > 0 {skip--; next}
      {print}' "$tmp/table" man/brk_param_set.3 > "$tmp/page"
 mv "$tmp/page" man/brk_param_set.3
-echo "update-param-docs: man/brk_param_set.3 follows src/params.c"
+echo "update-param-docs: man/brk_param_set.3 follows src/params.h"
