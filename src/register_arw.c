@@ -23,7 +23,7 @@
  *     point-to-point ICP): a compass search on (theta, u) on the map-side
  *     score, then on Psi_1 with interpolated distances, down to 1/8 cell.
  * The polished hypotheses are ranked by Psi_1; near duplicates merge. */
-#include "similarity.h"
+#include "registration.h"
 
 #include <float.h>
 #include <limits.h>

@@ -1,6 +1,6 @@
 /* registration.c - the result of brk_register_arw(): pose, Psi_1 and its
  * parts, confidence, the verdict and the ranked distinct hypotheses. */
-#include "similarity.h"
+#include "registration.h"
 
 #include <math.h>
 #include <string.h>

@@ -16,6 +16,7 @@
  * truncated Manhattan distance transform of them (brki_dt_l1) in the map's
  * own frame, for the reference-to-map half of D_psi. */
 #include "similarity.h"
+#include "registration.h" /* brki_map_part */
 
 #include <math.h>
 #include <stddef.h>

@@ -1,6 +1,7 @@
 /*
  * similarity.h - the pieces of Psi_1 (similarity.c) shared by the
- * registration (register_arw.c) and the analysis. Not installed.
+ * registration (register_arw.c, registration.h) and the analysis. Not
+ * installed.
  *
  * A brki_sim holds everything one registration needs, prepared once:
  *  - level 0: the reference's truncated, weighted Manhattan cost image,
@@ -148,29 +149,8 @@ typedef struct brki_sim_terms {
     double inlier;  /* share of map cells within 1 cell of R              */
 } brki_sim_terms;
 
-/* The map cells that take part in a registration: the occupied cells
- * with map_mask set (NULL: all), or, when cells is not NULL, exactly those
- * cells (indices y * width + x of occupied cells, ascending: raster
- * order; taken as occupied without looking again), which spares scanning
- * a large, mostly empty mask. */
-typedef struct brki_map_part {
-    const uint8_t *mask;
-    const uint32_t *cells;
-    size_t ncells;
-    /* NULL, or 180 flags: the turns (whole degrees, modulo 180) the global
-     * stage tries, where the cells' wall directions tell the turn up to
-     * the symmetry of the reference's (brk_analyze's windows) */
-    const uint8_t *turns;
-    /* nonzero: the cells are a piece picked out of a larger map
-     * (brk_analyze's windows), which takes the dense reference's finer
-     * global level whatever its extent: a few cells far out (what earlier
-     * rounds left behind) must not decide the level */
-    int piece;
-    /* > 0: the angle_range (degrees) and shift_range (cells) of the search
-     * about `initial`, instead of the context's parameters (split.c places
-     * a piece near its partition's pose); 0: the parameters */
-    double angle_range, shift_range;
-} brki_map_part;
+/* The map cells that take part (registration.h: brki_map_part). */
+struct brki_map_part;
 
 /* Prepares everything; levels is the number of levels wanted (>= 1), the
  * call may prepare fewer when the grids get tiny. BRK_E_EMPTY when the map
@@ -185,7 +165,8 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
                                 brki_sim_cache *cache, const brk_grid *ref,
                                 const uint8_t *ref_weight,
                                 const brk_grid *map,
-                                const brki_map_part *part, int levels);
+                                const struct brki_map_part *part,
+                                int levels);
 void brki_sim_free(brki_sim *s);
 
 /* Map-side part of the objective at level l (sum over map blocks of the
@@ -198,49 +179,12 @@ void brki_sim_eval(const brki_sim *s, const brk_pose2 *pose,
                    brki_sim_terms *t);
 /* The same over every mstride-th map cell and every rstride-th reference
  * cell (a cheaper, proportionally smaller Psi_1 for the polish). */
+void brki_sim_eval_thin(const brki_sim *s, const brk_pose2 *pose,
+                        size_t mstride, size_t rstride, brki_sim_terms *t);
 /* Psi_1 with the distance images interpolated bilinearly (cell centres at
  * integer coordinates): continuous in the pose, for placing a map to a
  * fraction of a cell. The map side's agr - dis is interpolated with it. */
 double brki_sim_eval_smooth(const brki_sim *s, const brk_pose2 *pose,
                             size_t mstride, size_t rstride);
-void brki_sim_eval_thin(const brki_sim *s, const brk_pose2 *pose,
-                        size_t mstride, size_t rstride, brki_sim_terms *t);
-
-/* brk_register_arw_masked() with the reference side of Psi_1 kept in
- * cache between calls (register_arw.c); cache NULL: none. */
-brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
-                                    const uint8_t *ref_weight,
-                                    const brk_grid *map,
-                                    const brki_map_part *part,
-                                    const brk_pose2 *initial,
-                                    brki_sim_cache *cache,
-                                    brk_registration **out);
-
-/* The result object (registration.c). values[] is indexed by
- * brk_reg_value. */
-#define BRKI_REG_NVALUES 9
-typedef struct brki_hyp {
-    brk_pose2 pose;
-    double score;
-    int polished; /* refined to the end, not a coarser alternative */
-} brki_hyp;
-
-struct brk_registration {
-    brk_allocator alloc;
-    brk_pose2 pose;
-    double values[BRKI_REG_NVALUES];
-    int accepted;
-    char reason[256];
-    size_t nhyp;
-    brki_hyp *hyp; /* ranked, [0] is the result */
-};
-
-/* A zeroed result with room for nhyp hypotheses (values NaN). */
-brk_status brki_registration_new(brk_ctx *ctx, size_t nhyp,
-                                 brk_registration **out);
-/* Hypothesis h of reg's nh (its result alone when it has none): 0 when
- * it cannot be read. */
-int brki_reg_hypothesis(const brk_registration *reg, size_t nh, size_t h,
-                        brk_pose2 *pose, double *score);
 
 #endif

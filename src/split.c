@@ -22,6 +22,7 @@
  */
 #include "analyze_internal.h"
 #include "similarity.h"
+#include "registration.h"
 
 #include <math.h>
 #include <string.h>

@@ -3,6 +3,7 @@
 #include "brk_test.h"
 #include "analyze_internal.h" /* masking and windows, against exact counts */
 #include "similarity.h" /* brki_register_arw_cached: a window's turns */
+#include "registration.h" /* brki_map_part */
 #include "building.h"   /* dense_building(), as bench_analyze makes them */
 
 #include <math.h>

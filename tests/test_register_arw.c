@@ -3,7 +3,8 @@
  * buildings and (when present) the shared real maps; determinism; rejection
  * of unrelated and empty maps; masks; the result object. */
 #include "brk_test.h"
-#include "similarity.h" /* brki_register_arw_cached: brk_analyze's entry */
+#include "similarity.h"   /* brki_sim: the levels a map is registered on */
+#include "registration.h" /* brki_register_arw_cached: brk_analyze's entry */
 #include "building.h"   /* dense_building(), as bench_analyze makes them */
 
 #include <math.h>

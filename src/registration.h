@@ -1,0 +1,75 @@
+/*
+ * registration.h - the registration of a map onto a reference, inside the
+ * library: which map cells take part (brki_map_part), the entry that keeps
+ * the reference side of Psi_1 between calls (register_arw.c) and the
+ * result object behind brk_registration (registration.c). Not installed.
+ *
+ * The objective, Psi_1, and what it is prepared from are similarity.h's.
+ */
+#ifndef BRK_REGISTRATION_H
+#define BRK_REGISTRATION_H
+
+#include "similarity.h"
+
+/* The map cells that take part in a registration: the occupied cells
+ * with map_mask set (NULL: all), or, when cells is not NULL, exactly those
+ * cells (indices y * width + x of occupied cells, ascending: raster
+ * order; taken as occupied without looking again), which spares scanning
+ * a large, mostly empty mask. */
+typedef struct brki_map_part {
+    const uint8_t *mask;
+    const uint32_t *cells;
+    size_t ncells;
+    /* NULL, or 180 flags: the turns (whole degrees, modulo 180) the global
+     * stage tries, where the cells' wall directions tell the turn up to
+     * the symmetry of the reference's (brk_analyze's windows) */
+    const uint8_t *turns;
+    /* nonzero: the cells are a piece picked out of a larger map
+     * (brk_analyze's windows), which takes the dense reference's finer
+     * global level whatever its extent: a few cells far out (what earlier
+     * rounds left behind) must not decide the level */
+    int piece;
+    /* > 0: the angle_range (degrees) and shift_range (cells) of the search
+     * about `initial`, instead of the context's parameters (split.c places
+     * a piece near its partition's pose); 0: the parameters */
+    double angle_range, shift_range;
+} brki_map_part;
+
+/* brk_register_arw_masked() with the reference side of Psi_1 kept in
+ * cache between calls (register_arw.c); cache NULL: none. */
+brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
+                                    const uint8_t *ref_weight,
+                                    const brk_grid *map,
+                                    const brki_map_part *part,
+                                    const brk_pose2 *initial,
+                                    brki_sim_cache *cache,
+                                    brk_registration **out);
+
+/* The result object (registration.c). values[] is indexed by
+ * brk_reg_value. */
+#define BRKI_REG_NVALUES 9
+typedef struct brki_hyp {
+    brk_pose2 pose;
+    double score;
+    int polished; /* refined to the end, not a coarser alternative */
+} brki_hyp;
+
+struct brk_registration {
+    brk_allocator alloc;
+    brk_pose2 pose;
+    double values[BRKI_REG_NVALUES];
+    int accepted;
+    char reason[256];
+    size_t nhyp;
+    brki_hyp *hyp; /* ranked, [0] is the result */
+};
+
+/* A zeroed result with room for nhyp hypotheses (values NaN). */
+brk_status brki_registration_new(brk_ctx *ctx, size_t nhyp,
+                                 brk_registration **out);
+/* Hypothesis h of reg's nh (its result alone when it has none): 0 when
+ * it cannot be read. */
+int brki_reg_hypothesis(const brk_registration *reg, size_t nh, size_t h,
+                        brk_pose2 *pose, double *score);
+
+#endif
