@@ -334,7 +334,7 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
                                : 1.0);
             size_t est = brki_mask_estimate(mk, &pose, ESTIMATE_STRIDE);
             if (1.5 * (double)est + 16.0 * ESTIMATE_STRIDE < need) {
-                if (nh && reg->hyp[h].polished)
+                if (brki_reg_polished(reg, h))
                     note_seen(at, &pose, score,
                               brk_registration_get(reg, BRK_REG_CONFIDENCE),
                               st == BRK_E_REJECTED, est);
@@ -354,7 +354,7 @@ static brk_status try_register(brk_ctx *ctx, brki_masker *mk,
         /* kept for later rounds: only poses refined to the end (the
          * coarser alternatives are a few degrees off, and their regions
          * are pieces of a partition, not partitions) */
-        if (nh && reg->hyp[h].polished)
+        if (brki_reg_polished(reg, h))
             note_seen(at, &pose, score,
                       brk_registration_get(reg, BRK_REG_CONFIDENCE),
                       st == BRK_E_REJECTED, len);

@@ -186,3 +186,8 @@ int brki_reg_hypothesis(const brk_registration *reg, size_t nh, size_t h,
     }
     return brk_registration_hypothesis(reg, h, pose, score) == BRK_OK;
 }
+
+int brki_reg_polished(const brk_registration *reg, size_t h)
+{
+    return reg && h < reg->nhyp && reg->hyp[h].polished;
+}

@@ -71,5 +71,9 @@ brk_status brki_registration_new(brk_ctx *ctx, size_t nhyp,
  * it cannot be read. */
 int brki_reg_hypothesis(const brk_registration *reg, size_t nh, size_t h,
                         brk_pose2 *pose, double *score);
+/* Whether hypothesis h of reg was refined to the end (the full polish of
+ * register_arw.c), not a coarser alternative: 0 when reg has no
+ * hypothesis h. */
+int brki_reg_polished(const brk_registration *reg, size_t h);
 
 #endif
