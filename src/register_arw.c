@@ -1052,13 +1052,7 @@ brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
                                    const brk_pose2 *initial,
                                    brk_registration **out)
 {
-    brki_map_part part;
-    part.mask = map_mask;
-    part.cells = NULL;
-    part.ncells = 0;
-    part.turns = NULL;
-    part.piece = 0;
-    part.angle_range = part.shift_range = 0.0;
+    brki_map_part part = brki_map_part_mask(map_mask);
     return brki_register_arw_cached(ctx, reference, ref_weight, map, &part,
                                     initial, NULL, out);
 }

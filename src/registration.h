@@ -15,7 +15,8 @@
  * with map_mask set (NULL: all), or, when cells is not NULL, exactly those
  * cells (indices y * width + x of occupied cells, ascending: raster
  * order; taken as occupied without looking again), which spares scanning
- * a large, mostly empty mask. */
+ * a large, mostly empty mask. Made by brki_map_part_mask() or
+ * brki_map_part_cells(). */
 typedef struct brki_map_part {
     const uint8_t *mask;
     const uint32_t *cells;
@@ -34,6 +35,36 @@ typedef struct brki_map_part {
      * a piece near its partition's pose); 0: the parameters */
     double angle_range, shift_range;
 } brki_map_part;
+
+/* The occupied cells with mask set (mask NULL: every occupied cell of the
+ * map), over every turn, not a piece, in the context's ranges. */
+static inline brki_map_part brki_map_part_mask(const uint8_t *mask)
+{
+    brki_map_part part;
+    part.mask = mask;
+    part.cells = NULL;
+    part.ncells = 0;
+    part.turns = NULL;
+    part.piece = 0;
+    part.angle_range = part.shift_range = 0.0;
+    return part;
+}
+
+/* The n listed cells (ascending, occupied) over `turns` (NULL: every
+ * turn), a piece of a larger map when piece is nonzero, in the context's
+ * ranges (angle_range and shift_range may be set afterwards). */
+static inline brki_map_part brki_map_part_cells(const uint32_t *cells,
+                                                size_t n,
+                                                const uint8_t *turns,
+                                                int piece)
+{
+    brki_map_part part = brki_map_part_mask(NULL);
+    part.cells = cells;
+    part.ncells = n;
+    part.turns = turns;
+    part.piece = piece;
+    return part;
+}
 
 /* brk_register_arw_masked() with the reference side of Psi_1 kept in
  * cache between calls (register_arw.c); cache NULL: none. */

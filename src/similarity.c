@@ -852,13 +852,7 @@ brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
                          const uint8_t *ref_weight, const brk_grid *map,
                          const uint8_t *map_mask, int levels)
 {
-    brki_map_part part;
-    part.mask = map_mask;
-    part.cells = NULL;
-    part.ncells = 0;
-    part.turns = NULL;
-    part.piece = 0;
-    part.angle_range = part.shift_range = 0.0;
+    brki_map_part part = brki_map_part_mask(map_mask);
     return brki_sim_init_cached(ctx, s, NULL, ref, ref_weight, map, &part,
                                 levels);
 }

@@ -491,12 +491,9 @@ static void test_register_arw_cells_and_cache_same_bits(void **state)
     assert_true(strcmp(want[0], want[1]) != 0);
     for (k = 0; k < 5; k++) {
         j = (size_t)order[k];
+        /* the cells and their mask; once the mask alone */
+        part = brki_map_part_cells(k == 3 ? NULL : cells[j], n[j], NULL, 0);
         part.mask = mask[j];
-        part.cells = k == 3 ? NULL : cells[j]; /* once the mask alone */
-        part.ncells = n[j];
-        part.turns = NULL;
-        part.piece = 0;
-        part.angle_range = part.shift_range = 0.0;
         expect_cached(ctx, ref, NULL, map, &part, &cache, 77, want[j]);
     }
     brki_sim_cache_free(&cache);
@@ -551,12 +548,7 @@ static void test_register_arw_cache_weights_alternate(void **state)
     assert_true(strcmp(want[1], want[2]) != 0);
     for (k = 0; k < 7; k++) {
         j = (size_t)order[k];
-        part.mask = NULL;
-        part.cells = NULL;
-        part.ncells = 0;
-        part.turns = NULL;
-        part.piece = 0;
-        part.angle_range = part.shift_range = 0.0;
+        part = brki_map_part_mask(NULL);
         expect_cached(ctx, ref, w[j], map, &part, &cache, 78, want[j]);
     }
     brki_sim_cache_free(&cache);
@@ -723,12 +715,7 @@ static int register_window(brk_ctx *ctx, const brk_grid *ref,
     /* the premise: a few cells far out, most in the window */
     if (far)
         assert_true(nfar >= 5 && nfar * 50 < n);
-    part.mask = NULL;
-    part.cells = cells;
-    part.ncells = n;
-    part.turns = NULL;
-    part.piece = 1;
-    part.angle_range = part.shift_range = 0.0;
+    part = brki_map_part_cells(cells, n, NULL, 1);
     brk_ctx_seed(ctx, 3);
     brk_ctx_set_log(ctx, level_log, &level);
     *st = brki_register_arw_cached(ctx, ref, NULL, map, &part, NULL, NULL,
