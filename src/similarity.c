@@ -1376,12 +1376,44 @@ void brki_sim_eval_thin(const brki_sim *s, const brk_pose2 *pose,
     }
 }
 
+/* The bilinear blend of the values c[0] at (x0, y0), c[1] at (x0 + 1, y0),
+ * c[2] at (x0, y0 + 1) and c[3] at (x0 + 1, y0 + 1) at (x0 + a, y0 + b),
+ * 0 <= a, b <= 1: the arithmetic of every interpolation here. */
+static double blend4(const double c[4], double a, double b)
+{
+    return (1 - b) * ((1 - a) * c[0] + a * c[1]) +
+           b * ((1 - a) * c[2] + a * c[3]);
+}
+
+double brki_sim_cost_cell(const brki_sim *s, double u, double v)
+{
+    double fx = floor(u + 0.5), fy = floor(v + 0.5);
+    if (fx < 0 || fy < 0 || fx >= (double)s->rw || fy >= (double)s->rh)
+        return s->dist_max;
+    return s->rc[(size_t)fy * s->rw + (size_t)fx].cost;
+}
+
+double brki_sim_cost_at(const brki_sim *s, double u, double v)
+{
+    double fu = floor(u), fv = floor(v), c[4];
+    long x = (long)fu, y = (long)fv;
+    int i;
+    for (i = 0; i < 4; i++) {
+        long xx = x + (i & 1), yy = y + (i >> 1);
+        c[i] = xx < 0 || yy < 0 || xx >= (long)s->rw || yy >= (long)s->rh
+                   ? s->dist_max
+                   : s->rc[(size_t)yy * s->rw + (size_t)xx].cost;
+    }
+    return blend4(c, u - fu, v - fv);
+}
+
 /* Bilinear value of img (w x h) at continuous cell coordinates (x, y) -
- * cell centres at integers - with `out` off the image. */
+ * cell centres at integers - with `out` off the image (the whole point,
+ * unlike brki_sim_cost_at: a map cell there lands outside R). */
 static double bilinear(const float *img, size_t w, size_t h, double x,
                        double y, double out)
 {
-    double fx, fy, v00, v10, v01, v11;
+    double fx, fy, c[4];
     long ix, iy;
     if (!(x >= 0.0 && y >= 0.0 && x <= (double)(w - 1) &&
           y <= (double)(h - 1)))
@@ -1400,27 +1432,24 @@ static double bilinear(const float *img, size_t w, size_t h, double x,
     }
     if (w < 2 || h < 2)
         return img[(size_t)iy * w + (size_t)ix];
-    v00 = img[(size_t)iy * w + (size_t)ix];
-    v10 = img[(size_t)iy * w + (size_t)ix + 1];
-    v01 = img[((size_t)iy + 1) * w + (size_t)ix];
-    v11 = img[((size_t)iy + 1) * w + (size_t)ix + 1];
-    return (1 - fy) * ((1 - fx) * v00 + fx * v10) +
-           fy * ((1 - fx) * v01 + fx * v11);
+    c[0] = img[(size_t)iy * w + (size_t)ix];
+    c[1] = img[(size_t)iy * w + (size_t)ix + 1];
+    c[2] = img[((size_t)iy + 1) * w + (size_t)ix];
+    c[3] = img[((size_t)iy + 1) * w + (size_t)ix + 1];
+    return blend4(c, fx, fy);
 }
 
 static double bilinear_mdt(const brki_sim *s, double x, double y,
                            double cap)
 {
     size_t w = s->mdw, h = s->mdh;
-    double fx, fy, v[4];
+    double v[4];
     size_t ix, iy, k;
     if (!(x >= 0.0 && y >= 0.0 && x < (double)(w - 1) &&
           y < (double)(h - 1)))
         return cap;
     ix = (size_t)x;
     iy = (size_t)y;
-    fx = x - (double)ix;
-    fy = y - (double)iy;
     v[0] = brki_sim_mdt(s, iy * w + ix);
     v[1] = brki_sim_mdt(s, iy * w + ix + 1);
     v[2] = brki_sim_mdt(s, (iy + 1) * w + ix);
@@ -1428,8 +1457,7 @@ static double bilinear_mdt(const brki_sim *s, double x, double y,
     for (k = 0; k < 4; k++)
         if (v[k] > cap)
             v[k] = cap;
-    return (1 - fy) * ((1 - fx) * v[0] + fx * v[1]) +
-           fy * ((1 - fx) * v[2] + fx * v[3]);
+    return blend4(v, x - (double)ix, y - (double)iy);
 }
 
 double brki_sim_eval_smooth(const brki_sim *s, const brk_pose2 *pose,

@@ -181,6 +181,17 @@ void brki_sim_eval(const brki_sim *s, const brk_pose2 *pose,
  * cell (a cheaper, proportionally smaller Psi_1 for the polish). */
 void brki_sim_eval_thin(const brki_sim *s, const brk_pose2 *pose,
                         size_t mstride, size_t rstride, brki_sim_terms *t);
+/* The level-0 cost of a map cell landing at (u, v) in R - min(dist_max,
+ * weighted L1 distance to R), the map's half of D_psi - with cell centres
+ * at integer coordinates and dist_max off R:
+ *  - brki_sim_cost_cell: of the cell (u, v) lies in (u and v rounded half
+ *    up);
+ *  - brki_sim_cost_at: interpolated bilinearly between the four cells
+ *    around (u, v), each off R counting dist_max: continuous in the pose,
+ *    for placing cells to a fraction of a cell. */
+double brki_sim_cost_cell(const brki_sim *s, double u, double v);
+double brki_sim_cost_at(const brki_sim *s, double u, double v);
+
 /* Psi_1 with the distance images interpolated bilinearly (cell centres at
  * integer coordinates): continuous in the pose, for placing a map to a
  * fraction of a cell. The map side's agr - dis is interpolated with it. */

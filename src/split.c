@@ -79,11 +79,8 @@ static double cell_cost(const brki_sim *s, size_t width, uint32_t cell,
                         double c, double sn, const brk_pose2 *p)
 {
     double x = (double)(cell % width), y = (double)(cell / width);
-    double fx = floor(c * x - sn * y + p->tx + 0.5);
-    double fy = floor(sn * x + c * y + p->ty + 0.5);
-    if (fx < 0 || fy < 0 || fx >= (double)s->rw || fy >= (double)s->rh)
-        return s->dist_max;
-    return s->rc[(size_t)fy * s->rw + (size_t)fx].cost;
+    return brki_sim_cost_cell(s, c * x - sn * y + p->tx,
+                              sn * x + c * y + p->ty);
 }
 
 /* The cost of a map cell landing at (u, v) in R, interpolated bilinearly
@@ -91,17 +88,7 @@ static double cell_cost(const brki_sim *s, size_t width, uint32_t cell,
  * continuous in the pose, for placing a piece to a fraction of a cell. */
 static double cost_at(const brki_sim *s, double u, double v)
 {
-    double fu = floor(u), fv = floor(v), a = u - fu, b = v - fv, c[4];
-    long x = (long)fu, y = (long)fv;
-    int i;
-    for (i = 0; i < 4; i++) {
-        long xx = x + (i & 1), yy = y + (i >> 1);
-        c[i] = xx < 0 || yy < 0 || xx >= (long)s->rw || yy >= (long)s->rh
-                   ? s->dist_max
-                   : s->rc[(size_t)yy * s->rw + (size_t)xx].cost;
-    }
-    return (1 - b) * ((1 - a) * c[0] + a * c[1]) +
-           b * ((1 - a) * c[2] + a * c[3]);
+    return brki_sim_cost_at(s, u, v);
 }
 
 /* The summed cost_at() of n listed cells (x, y: the cells less their
