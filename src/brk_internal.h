@@ -218,29 +218,6 @@ brk_status brki_check_size(brk_ctx *ctx, size_t width, size_t height,
 /* Every parameter to its default (params.c). */
 void brki_params_init(double *params);
 
-/* Exact L1 distance transform on a raw row-major byte mask (nonzero =
- * target) of w x h, min(d, max_dist), into out[w*h]; BRK_DT_INFINITY
- * everywhere when no byte is set and max_dist is BRK_DT_INFINITY. No
- * allocation; w + h <= 2^29. dt_manhattan.c; brk_dt_manhattan() is built
- * on it. */
-void brki_dt_l1(const uint8_t *mask, size_t w, size_t h, uint32_t max_dist,
-                uint32_t *out);
-/* The same with the band height (rows) and the strip width (columns) of
- * the upward corrections given, 0 = automatic: for tests. */
-void brki_dt_l1_tuned(const uint8_t *mask, size_t w, size_t h,
-                      uint32_t max_dist, uint32_t *out, size_t band_rows,
-                      size_t strip_cols);
-
-/* The same, min(d, max_dist), into 16 bits a cell, for a mask of a bit a
- * cell (bit x & 63 of word x >> 6 of the row; rows of `words` words, bits
- * past w clear): rows first, then columns, which suits sparse masks and
- * small max_dist (the map side of a registration: brki_sim's mdt). */
-void brki_dt_l1_u16(const uint64_t *bits, size_t words, size_t w, size_t h,
-                    uint16_t max_dist, uint16_t *out);
-/* The same into 8 bits a cell, for max_dist <= 255. */
-void brki_dt_l1_u8(const uint64_t *bits, size_t words, size_t w, size_t h,
-                   uint8_t max_dist, uint8_t *out);
-
 /* Atomic output (io_write.c): opens a temporary file beside `path`;
  * brki_out_commit() closes it and renames it into place, brki_out_abort()
  * closes and removes it. Errors name `path`. */

@@ -1,10 +1,29 @@
 /*
- * dt_manhattan.c - exact L1 (taxicab) distance transform.
+ * dt_manhattan.c - the L1 (taxicab, Manhattan) distance transforms of the
+ * library (dt.h), each for the shape of its input and output:
  *
- * The L1 distance transform is separable: the distance from (x, y) to the
- * nearest target is min over rows y' of (r(x, y') + |y - y'|), where r is the
- * distance along row y' to the nearest target of that row. The column part is
- * the 1-D recurrence d[y] = min(d[y], d[y-1] + 1) run down and then up.
+ *  - brki_dt_l1: exact distance to the nearest target of a byte mask, 32
+ *    bits a cell, optionally truncated; brk_dt_manhattan() and the cost
+ *    image of the reference (similarity.c) are built on it. Banded and
+ *    vectorised, for large grids: described below.
+ *  - brki_dt_l1_u16, brki_dt_l1_u8: the same, capped, from a mask of a bit
+ *    a cell into 16 or 8 bits: rows first, then two passes across them.
+ *    For small, sparse windows with a small cap (the map side of a
+ *    registration), where the bit mask is already there.
+ *  - brki_dt_l1_seeded: the seeded transform of a float image, c[i] =
+ *    min over j of c[j] + |i - j|_1, by two raster passes with the
+ *    4-neighbourhood (Rosenfeld and Pfaltz 1966, exact for L1): targets
+ *    may start above 0 (similarity.c's weighted cost image, where a
+ *    down-weighted reference cell attracts less).
+ *  - brki_dt_l1_u8_label: the same two passes on 8-bit distances, each
+ *    cell also taking the label of the cell its distance comes from
+ *    (mask.c: the wall direction of the nearest occupied reference cell).
+ *
+ * brki_dt_l1. The L1 distance transform is separable: the distance from
+ * (x, y) to the nearest target is min over rows y' of (r(x, y') +
+ * |y - y'|), where r is the distance along row y' to the nearest target of
+ * that row. The column part is the 1-D recurrence d[y] = min(d[y],
+ * d[y-1] + 1) run down and then up.
  *
  * Memory traffic decides the speed, so the work is done in bands of rows
  * that fit in the L2 cache:
@@ -41,6 +60,7 @@
  * the same bits on every platform.
  */
 #include "brk_internal.h"
+#include "dt.h"
 
 #include <string.h>
 
@@ -583,9 +603,12 @@ static dt_par dt_params(size_t w, size_t h, uint32_t max_dist)
     return par;
 }
 
-void brki_dt_l1_tuned(const uint8_t *mask, size_t w, size_t h,
-                      uint32_t max_dist, uint32_t *out, size_t band_rows,
-                      size_t strip_cols)
+/* brki_dt_l1 with the band height (rows) and the strip width (columns) of
+ * the upward corrections given, 0 = automatic: tests/test_dt_manhattan.c,
+ * which includes this file, runs it on small bands and strips. */
+static void dt_l1_tuned(const uint8_t *mask, size_t w, size_t h,
+                        uint32_t max_dist, uint32_t *out, size_t band_rows,
+                        size_t strip_cols)
 {
     dt_src src;
     if (!w || !h)
@@ -601,7 +624,7 @@ void brki_dt_l1_tuned(const uint8_t *mask, size_t w, size_t h,
 void brki_dt_l1(const uint8_t *mask, size_t w, size_t h, uint32_t max_dist,
                 uint32_t *out)
 {
-    brki_dt_l1_tuned(mask, w, h, max_dist, out, 0, 0);
+    dt_l1_tuned(mask, w, h, max_dist, out, 0, 0);
 }
 
 /* Largest element offset (h-1)*rs + (w-1)*cs, or 0 on overflow (with
@@ -862,3 +885,80 @@ static size_t next_bit(const uint64_t *m, size_t x, size_t end)
 
 BRKI_DT_SMALL(uint8_t, 8, 0xffu)
 BRKI_DT_SMALL(uint16_t, 16, 0xffffu)
+
+/* ---- seeded transforms by two raster passes ---------------------------- */
+
+void brki_dt_l1_seeded(float *c, size_t w, size_t h, float cap)
+{
+    size_t x, y;
+    for (y = 0; y < h; y++) {
+        float *row = c + y * w;
+        const float *up = y ? row - w : NULL;
+        for (x = 0; x < w; x++) {
+            float v = row[x];
+            if (x && row[x - 1] + 1.0f < v)
+                v = row[x - 1] + 1.0f;
+            if (up && up[x] + 1.0f < v)
+                v = up[x] + 1.0f;
+            row[x] = v;
+        }
+    }
+    for (y = h; y-- > 0;) {
+        float *row = c + y * w;
+        const float *down = y + 1 < h ? row + w : NULL;
+        for (x = w; x-- > 0;) {
+            float v = row[x];
+            if (x + 1 < w && row[x + 1] + 1.0f < v)
+                v = row[x + 1] + 1.0f;
+            if (down && down[x] + 1.0f < v)
+                v = down[x] + 1.0f;
+            row[x] = v < cap ? v : cap;
+        }
+    }
+}
+
+/* One row d (labels r) of a pass of brki_dt_l1_u8_label: each cell takes
+ * the distance of the neighbour just passed in the row plus one when that
+ * is smaller, then that of the row done before (dn, rn; NULL for none).
+ * Left to right, or right to left when `back`. The neighbour just written
+ * is carried in a register. */
+static void dt8_label_row(uint8_t *d, uint8_t *r, const uint8_t *dn,
+                          const uint8_t *rn, size_t w, int back)
+{
+    unsigned dp = 0xffu; /* no neighbour yet: dp + 1 is never smaller */
+    uint8_t rp = 0;
+    size_t k;
+    for (k = 0; k < w; k++) {
+        size_t x = back ? w - 1 - k : k;
+        unsigned v = d[x];
+        uint8_t rv = r[x];
+        if (dp + 1 < v) {
+            v = dp + 1;
+            rv = rp;
+        }
+        if (dn && dn[x] + 1u < v) {
+            v = dn[x] + 1u;
+            rv = rn[x];
+        }
+        d[x] = (uint8_t)v;
+        r[x] = rv;
+        dp = v;
+        rp = rv;
+    }
+}
+
+/* Forward, each cell takes the left neighbour's distance plus one when
+ * that is smaller, then the upper one's; backward the right and the lower
+ * one's. */
+void brki_dt_l1_u8_label(uint8_t *d, uint8_t *lab, size_t w, size_t h)
+{
+    size_t y;
+    for (y = 0; y < h; y++)
+        dt8_label_row(d + y * w, lab + y * w,
+                      y > 0 ? d + (y - 1) * w : NULL,
+                      y > 0 ? lab + (y - 1) * w : NULL, w, 0);
+    for (y = h; y-- > 0;)
+        dt8_label_row(d + y * w, lab + y * w,
+                      y + 1 < h ? d + (y + 1) * w : NULL,
+                      y + 1 < h ? lab + (y + 1) * w : NULL, w, 1);
+}

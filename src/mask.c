@@ -19,6 +19,7 @@
  * cells reach them first (brki_mask_resolve), not to whichever came first.
  */
 #include "analyze_internal.h"
+#include "dt.h"
 
 #include <math.h>
 #include <string.h>
@@ -283,57 +284,17 @@ BRKI_HOT static void near_bits(const uint8_t *restrict dist, size_t n,
             brki_bit_set(bits, k);
 }
 
-/* One row d (directions r) of a raster pass: each cell takes the distance
- * of the neighbour just passed in the row plus one when that is smaller,
- * then that of the row done before (dn, rn; NULL for none). Left to right,
- * or right to left when `back`. The neighbour just written is carried in
- * a register. */
-static void distance_row(uint8_t *d, uint8_t *r, const uint8_t *dn,
-                         const uint8_t *rn, size_t w, int back)
-{
-    unsigned dp = DIST_CAP; /* no neighbour yet: never smaller */
-    uint8_t rp = DIR_NONE;
-    size_t k;
-    for (k = 0; k < w; k++) {
-        size_t x = back ? w - 1 - k : k;
-        unsigned v = d[x];
-        uint8_t rv = r[x];
-        if (dp + 1 < v) {
-            v = dp + 1;
-            rv = rp;
-        }
-        if (dn && dn[x] + 1u < v) {
-            v = dn[x] + 1u;
-            rv = rn[x];
-        }
-        d[x] = (uint8_t)v;
-        r[x] = rv;
-        dp = v;
-        rp = rv;
-    }
-}
-
 /* Truncated L1 distance to the nearest occupied cell and that cell's
- * direction: two raster passes with the 4-neighbourhood (exact for L1).
- * Forward, each cell takes the left neighbour's distance plus one when
- * that is smaller, then the upper one's; backward the right and the lower
- * one's (distance_row). */
+ * direction: the occupied cells seeded with distance 0 and their own
+ * direction, then the two raster passes of brki_dt_l1_u8_label. */
 static void distance_direction(const uint8_t *occ, size_t w, size_t h,
                                int wr, int64_t *cols, uint8_t *dist,
                                uint8_t *dir)
 {
-    size_t y;
     start_distance(occ, w * h, dist);
     memset(dir, DIR_NONE, w * h);
     directions(occ, w, h, wr, cols, dir, 0);
-    for (y = 0; y < h; y++)
-        distance_row(dist + y * w, dir + y * w,
-                     y > 0 ? dist + (y - 1) * w : NULL,
-                     y > 0 ? dir + (y - 1) * w : NULL, w, 0);
-    for (y = h; y-- > 0;)
-        distance_row(dist + y * w, dir + y * w,
-                     y + 1 < h ? dist + (y + 1) * w : NULL,
-                     y + 1 < h ? dir + (y + 1) * w : NULL, w, 1);
+    brki_dt_l1_u8_label(dist, dir, w, h);
 }
 
 static int clampi(int v, int lo, int hi)

@@ -8,51 +8,22 @@
  *   C(q) = min(dist_max, min over r with w_r > 0 of |q - r|_1 + pen(w_r)),
  *   pen(w) = (1 - w / 255) dist_max,
  * the Manhattan distance transform seeded with pen() instead of 0, so that
- * down-weighted (already explained) cells attract less. Two raster passes
- * with the 4-neighbour mask give it exactly (Rosenfeld and Pfaltz 1966);
- * with weights 255 and 0 only it equals brki_dt_l1() truncated at dist_max.
+ * down-weighted (already explained) cells attract less: brki_dt_l1_seeded
+ * (dt.h) gives it exactly; with weights 255 and 0 only it equals
+ * brki_dt_l1() truncated at dist_max, and a few distinct weights take one
+ * brki_dt_l1() each (ref_cost).
  *
  * Map side. The participating cells (occupied, and map_mask nonzero) and the
- * truncated Manhattan distance transform of them (brki_dt_l1) in the map's
- * own frame, for the reference-to-map half of D_psi. */
+ * truncated Manhattan distance transform of them (brki_dt_l1_u8 or _u16)
+ * in the map's own frame, for the reference-to-map half of D_psi. */
 #include "similarity.h"
 #include "registration.h" /* brki_map_part */
+#include "dt.h"
 
 #include <math.h>
 #include <stddef.h>
 #include <string.h>
 
-
-/* Exact L1 distance transform with initial values: c[i] becomes
- * min_j(c[j] + |i - j|_1), then min(.., cap). */
-static void wdt_l1(float *c, size_t w, size_t h, float cap)
-{
-    size_t x, y;
-    for (y = 0; y < h; y++) {
-        float *row = c + y * w;
-        const float *up = y ? row - w : NULL;
-        for (x = 0; x < w; x++) {
-            float v = row[x];
-            if (x && row[x - 1] + 1.0f < v)
-                v = row[x - 1] + 1.0f;
-            if (up && up[x] + 1.0f < v)
-                v = up[x] + 1.0f;
-            row[x] = v;
-        }
-    }
-    for (y = h; y-- > 0;) {
-        float *row = c + y * w;
-        const float *down = y + 1 < h ? row + w : NULL;
-        for (x = w; x-- > 0;) {
-            float v = row[x];
-            if (x + 1 < w && row[x + 1] + 1.0f < v)
-                v = row[x + 1] + 1.0f;
-            if (down && down[x] + 1.0f < v)
-                v = down[x] + 1.0f;
-            row[x] = v < cap ? v : cap;
-        }
-    }
-}
 
 /* The loops of ref_cost. */
 BRKI_HOT static void mask_of_weight(const uint8_t *restrict wv, size_t n,
@@ -91,7 +62,7 @@ static int ref_cost(const brki_sim *s, const uint8_t *wv, size_t nw,
         for (i = 0; i < n; i++)
             cost[i] = wv[i] ? (float)((1.0 - wv[i] / 255.0) * s->dist_max)
                             : dm;
-        wdt_l1(cost, s->rw, s->rh, dm);
+        brki_dt_l1_seeded(cost, s->rw, s->rh, dm);
         return 0;
     }
     if (nw == 1) {
@@ -203,7 +174,7 @@ static brk_status build_ref_level(brk_ctx *ctx, brki_sim *s, int l,
         for (i = 0; i < n; i++)
             lv->v[i] = bwmax[i] ? (float)(1.0 - share[bwmax[i]]) * dmax
                                 : dmax;
-        wdt_l1(lv->v, bw, bh, dmax);
+        brki_dt_l1_seeded(lv->v, bw, bh, dmax);
     }
     {
         size_t known = 0, walls = 0;

@@ -1,9 +1,14 @@
 /* test_dt_manhattan.c - the exact L1 distance transform against brute force
  * and an independent raster reference, with strides, truncation, wrapped
- * grids and argument checks. */
+ * grids and argument checks; the capped and the seeded variants (dt.h)
+ * against brute force. */
 #include "brk_test.h"
 
 #include "brk_internal.h"
+/* White box: the source itself, for dt_l1_tuned() (brki_dt_l1 with the
+ * band and strip sizes given). Its functions then come from here, not
+ * from libbrk.a. */
+#include "dt_manhattan.c"
 
 #define INF BRK_DT_INFINITY
 
@@ -312,6 +317,124 @@ static void test_dt_l1_small_brute(void **state)
     }
 }
 
+/* Brute force of the seeded transforms: out[i] = min over j of
+ * seed[j] + |i - j|_1 (the first j, in raster order, of the least), and
+ * that j into at (NULL: not wanted). */
+static void brute_seeded(const double *seed, size_t w, size_t h, double *out,
+                         size_t *at)
+{
+    size_t i, j, n = w * h;
+    for (i = 0; i < n; i++) {
+        double best = 0.0;
+        size_t bj = 0;
+        for (j = 0; j < n; j++) {
+            size_t dx = i % w > j % w ? i % w - j % w : j % w - i % w;
+            size_t dy = i / w > j / w ? i / w - j / w : j / w - i / w;
+            double v = seed[j] + (double)(dx + dy);
+            if (j == 0 || v < best) {
+                best = v;
+                bj = j;
+            }
+        }
+        out[i] = best;
+        if (at)
+            at[i] = bj;
+    }
+}
+
+/* brki_dt_l1_seeded (the weighted cost image): seeds of any value, the
+ * cap applied at the end. */
+static void test_dt_l1_seeded_brute(void **state)
+{
+    brki_rng rng;
+    unsigned it;
+    (void)state;
+    brki_rng_seed(&rng, 6, BRKI_RNG_STREAM);
+    for (it = 0; it < 200; it++) {
+        size_t w = 1 + brki_rng_below(&rng, 17), h = 1 + brki_rng_below(&rng, 13);
+        size_t n = w * h, i;
+        float cap = (float)(1 + brki_rng_below(&rng, 25)) + 0.5f;
+        float *c = malloc(n * sizeof *c);
+        double *seed = malloc(n * sizeof *seed), *want = malloc(n * sizeof *want);
+        assert_non_null(c);
+        assert_non_null(seed);
+        assert_non_null(want);
+        for (i = 0; i < n; i++) {
+            /* few seeds, in quarter cells from 0 up; the rest at the cap */
+            c[i] = brki_rng_below(&rng, 10) == 0
+                       ? 0.25f * (float)brki_rng_below(&rng, 40)
+                       : cap;
+            seed[i] = c[i];
+        }
+        brute_seeded(seed, w, h, want, NULL);
+        brki_dt_l1_seeded(c, w, h, cap);
+        for (i = 0; i < n; i++) {
+            double v = want[i] < (double)cap ? want[i] : (double)cap;
+            if ((double)c[i] != v)
+                fail_msg("%zu x %zu, cell %zu: %g, brute force %g", w, h, i,
+                         (double)c[i], v);
+        }
+        free(c);
+        free(seed);
+        free(want);
+    }
+}
+
+/* brki_dt_l1_u8_label (mask.c's distance and direction of the nearest
+ * reference cell): min(255, distance), and each cell's label is that of a
+ * target at that distance. */
+static void test_dt_l1_u8_label_brute(void **state)
+{
+    brki_rng rng;
+    unsigned it;
+    (void)state;
+    brki_rng_seed(&rng, 7, BRKI_RNG_STREAM);
+    for (it = 0; it < 200; it++) {
+        size_t w = 1 + brki_rng_below(&rng, 40), h = 1 + brki_rng_below(&rng, 30);
+        size_t n = w * h, i, any = 0;
+        uint8_t *d = malloc(n), *lab = malloc(n);
+        double *seed = malloc(n * sizeof *seed), *want = malloc(n * sizeof *want);
+        assert_non_null(d);
+        assert_non_null(lab);
+        assert_non_null(seed);
+        assert_non_null(want);
+        for (i = 0; i < n; i++) {
+            int target = brki_rng_below(&rng, 1000) < (it % 5 == 0 ? 2u : 40u);
+            d[i] = target ? 0 : 255;
+            lab[i] = target ? (uint8_t)(i % 180) : 255;
+            seed[i] = target ? 0.0 : 255.0;
+            any += (size_t)target;
+        }
+        brute_seeded(seed, w, h, want, NULL);
+        brki_dt_l1_u8_label(d, lab, w, h);
+        for (i = 0; i < n; i++) {
+            double v = want[i] < 255.0 ? want[i] : 255.0;
+            size_t j;
+            int found = 0;
+            assert_int_equal(d[i], (int)v);
+            if (!any || d[i] == 255) {
+                if (!any)
+                    assert_int_equal(lab[i], 255);
+                continue;
+            }
+            /* some target at distance d[i] carries the label */
+            for (j = 0; j < n && !found; j++) {
+                size_t dx = i % w > j % w ? i % w - j % w : j % w - i % w;
+                size_t dy = i / w > j / w ? i / w - j / w : j / w - i / w;
+                found = seed[j] == 0.0 && dx + dy == d[i] &&
+                        lab[i] == (uint8_t)(j % 180);
+            }
+            if (!found)
+                fail_msg("%zu x %zu, cell %zu: label %d of no target at "
+                         "distance %d", w, h, i, lab[i], d[i]);
+        }
+        free(d);
+        free(lab);
+        free(seed);
+        free(want);
+    }
+}
+
 static void test_dt_manhattan_bands(void **state)
 {
     /* The banded passes with tiny bands and strips, so that every path of
@@ -338,7 +461,7 @@ static void test_dt_manhattan_bands(void **state)
             for (i = 0; i < w; i++)
                 t[(h - 1) * w + i] = (uint8_t)(i % 5 == 0);
         brute(t, w, h, maxd, want);
-        brki_dt_l1_tuned(t, w, h, maxd, got, band, strip);
+        dt_l1_tuned(t, w, h, maxd, got, band, strip);
         assert_same(got, want, w, h, "bands");
         brki_dt_l1(t, w, h, maxd, got);
         assert_same(got, want, w, h, "brki_dt_l1");
@@ -700,6 +823,8 @@ int main(void)
         cmocka_unit_test(test_dt_manhattan_empty_and_full),
         cmocka_unit_test(test_dt_manhattan_truncation),
         cmocka_unit_test(test_dt_l1_small_brute),
+        cmocka_unit_test(test_dt_l1_seeded_brute),
+        cmocka_unit_test(test_dt_l1_u8_label_brute),
         cmocka_unit_test(test_dt_manhattan_bands),
         cmocka_unit_test(test_dt_manhattan_large),
         cmocka_unit_test(test_dt_manhattan_every_byte_pattern),
