@@ -29,17 +29,10 @@
 #define SPACING_MAX 12     /* spacing search radius, cells             */
 #define DIST_CAP 255       /* the distance field saturates here        */
 #define SPECK_REACH 4      /* specks join partitions this many gaps away */
-/* The constants below can be set at build time to measure alternatives
- * (bench/README.md lists what was measured). */
-#ifndef RESOLVE_DIRECTIONS /* wall directions in the final labelling     */
-#define RESOLVE_DIRECTIONS 0
-#endif
-#ifndef RATE_MIN           /* local agreement rate of a consistent region */
-#define RATE_MIN 0.5
-#endif
-#ifndef ISLAND_GAPS        /* smallest component of a region, in gaps     */
-#define ISLAND_GAPS 1
-#endif
+/* Whether the final labelling also compares wall directions, the local
+ * agreement rate of a consistent region and its smallest component (in
+ * gaps) are the context's tuning (tuning.h, brki_tune_mask), copied into
+ * the masker when it is made. */
 
 struct brki_masker {
     brk_allocator alloc;
@@ -63,6 +56,8 @@ struct brki_masker {
     uint32_t *cand;  /* n_occ scratch                                    */
     int dist_tol, gap;
     size_t min_island; /* smallest component taken into a region       */
+    double rate_min; /* local agreement rate of a consistent region     */
+    int resolve_directions; /* the final labelling compares directions */
     int block;       /* side of the blocks agreement rates are taken in  */
     size_t bw, bh;   /* the map in blocks                               */
     uint32_t *bt, *ba; /* per block: cells of T, agreeing cells of T     */
@@ -389,7 +384,9 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
         m->dist_tol = clampi((int)ceil(mask_dist), 1, DIST_CAP - 1);
     else
         m->dist_tol = clampi((int)ceil(s) + 1, 2, 16);
-    m->min_island = (size_t)(ISLAND_GAPS * m->gap);
+    m->min_island = (size_t)(ctx->tuning.mask.island_gaps * m->gap);
+    m->rate_min = ctx->tuning.mask.rate_min;
+    m->resolve_directions = ctx->tuning.mask.resolve_directions;
     m->block = clampi(4 * m->gap, 8, 64);
     m->bw = (m->mw + (size_t)m->block - 1) / (size_t)m->block;
     m->bh = (m->mh + (size_t)m->block - 1) / (size_t)m->block;
@@ -644,7 +641,7 @@ size_t brki_mask_grow(brki_masker *m, const brk_pose2 *pose,
      * piece of the map, most of the piece's cells agree; elsewhere only a
      * chance share does (walls of other partitions that cross R's walls,
      * clutter). Agreeing cells count only where the rate over the 3 x 3
-     * blocks around theirs reaches RATE_MIN. */
+     * blocks around theirs reaches m->rate_min. */
     memset(m->bt, 0, m->bw * m->bh * sizeof *m->bt);
     memset(m->ba, 0, m->bw * m->bh * sizeof *m->ba);
     memset(m->bdec, 0, m->bw * m->bh);
@@ -677,7 +674,7 @@ size_t brki_mask_grow(brki_masker *m, const brk_pose2 *pose,
                     nt += m->bt[(size_t)y * m->bw + (size_t)x];
                     na += m->ba[(size_t)y * m->bw + (size_t)x];
                 }
-        m->bdec[b] = (double)na >= RATE_MIN * (double)nt ? 1 : 2;
+        m->bdec[b] = (double)na >= m->rate_min * (double)nt ? 1 : 2;
         if (m->bdec[b] == 1)
             m->flag[i] = 1;
     }
@@ -764,14 +761,16 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
     if (!pp)
         return brki_error(ctx, BRK_E_NO_MEMORY,
                           "brk_analyze: out of memory");
-    /* The final labelling tests distance alone: wall directions keep the
-     * growing of one partition's region from running along the crossing
-     * walls of another, but cells are only passed on here next to settled
-     * cells, and the local direction of a map cell where partitions overlap
-     * is the mixture of both, which would leave a third of them out. */
+    /* The final labelling tests distance alone (unless the tuning's
+     * resolve_directions is set; it is not by default): wall directions
+     * keep the growing of one partition's region from running along the
+     * crossing walls of another, but cells are only passed on here next to
+     * settled cells, and the local direction of a map cell where
+     * partitions overlap is the mixture of both, which would leave a third
+     * of them out. */
     for (j = 0; j < n_poses; j++) {
         prepare(&pp[j], &poses[j]);
-        pp[j].directions = RESOLVE_DIRECTIONS;
+        pp[j].directions = m->resolve_directions;
     }
     /* flag 2: seed (uncontested member of its partition), 1: candidate
      * (contested, or leftover that agrees under some partition). The
@@ -781,8 +780,9 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
         uint16_t l = labels[k];
         int other = 0;
         for (j = 0; j < n_poses && !other; j++)
-            if (j + 1 != l && (RESOLVE_DIRECTIONS ? agrees_k(m, k, &pp[j])
-                                                  : brki_bit(near[j], k)))
+            if (j + 1 != l && (m->resolve_directions
+                                   ? agrees_k(m, k, &pp[j])
+                                   : brki_bit(near[j], k)))
                 other = 1;
         if (l != BRKI_LABEL_REMAINING && l >= 1 && l <= n_poses) {
             if (other) {
@@ -849,7 +849,7 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
                     if (m->flag[q] != 2)
                         continue;
                     lq = labels[brki_masker_index(m, q)];
-                    if (!(RESOLVE_DIRECTIONS
+                    if (!(m->resolve_directions
                               ? agrees_k(m, k, &pp[lq - 1])
                               : brki_bit(near[lq - 1], k)))
                         continue;

@@ -62,13 +62,9 @@
 #define DENSE_SHARE 0.85
 #define DENSE_PART 0.65
 /* On such a finer level the automatic rotation step moves the farthest
- * block by DENSE_ROT blocks (by one elsewhere): still finer than one block
- * of the level the rule passed over, and half the rotations to bound. On
- * the 2000 x 2700 building 16 of 16 seeds then find n_BN (14 with one
- * block, 1.5 blocks found 1 on one seed), in 0.6 to 1.0 of the time. */
-#ifndef DENSE_ROT
-#define DENSE_ROT 2.0
-#endif
+ * block by the tuning's reg.dense_rot blocks (tuning.h; by one elsewhere):
+ * still finer than one block of the level the rule passed over, and half
+ * the rotations to bound at the default of 2. */
 /* Points of the global stage, at most: every k-th block, weighted k times
  * (the walks and the polish then take every point). */
 #define GLOBAL_POINTS 256
@@ -1171,7 +1167,8 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
     S.guess = guess;
     S.same_th = 6.0 * DEG;
     S.same_u = 2.0 * sim.lv[g].f + 2.0;
-    st = global_stage(&S, g, &guess, ar, sr, lowered ? DENSE_ROT : 1.0);
+    st = global_stage(&S, g, &guess, ar, sr,
+                      lowered ? ctx->tuning.reg.dense_rot : 1.0);
     if (st != BRK_OK)
         goto done;
     if (initial) {
