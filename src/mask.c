@@ -5,7 +5,8 @@
  * agrees when it lands within the distance tolerance of an occupied
  * reference cell, so it adds to agr and adds little to D_psi).
  *
- * Two things that a distance test alone gets wrong (DESIGN.md, lessons):
+ * Two things that a distance test alone gets wrong (docs/design.md,
+ * "Lessons measured"):
  *  - crossing walls of different partitions lie on R at the crossing, and
  *    region growing glues them together. A cell agrees only if its local
  *    wall direction, turned by theta, also agrees with the wall direction
@@ -683,8 +684,9 @@ size_t brki_mask_grow(brki_masker *m, const brk_pose2 *pose,
      * min_island cells - one partition is everything the robot saw between
      * two bumps, furniture and far walls included, and a short stretch of
      * the path sees far walls as pieces of a few cells - and always the
-     * largest one; smaller pieces (single cells on drawn maps) stay in T
-     * (twice the gap lost small partitions, bench/README.md). */
+     * largest one; smaller pieces (single cells on drawn maps) stay in T.
+     * min_island is island_gaps (tuning.h) gaps: a larger bound leaves out
+     * the pieces that small partitions are made of. */
     for (k = 0; k < n_cand; k++) {
         uint32_t seed = m->occ[m->cand[k]];
         size_t start = tail, head = tail;

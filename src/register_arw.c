@@ -42,9 +42,9 @@
  * level of the global stage. */
 #define GLOBAL_SPAN 16.0
 /* ... but on blocks of at most 2^GLOBAL_MAX_LEVEL = 128 cells: coarser
- * blocks are larger than rooms (6 m at 5 cm a cell), and a large map's
- * global stage then aligns the blurred outline of the building instead of
- * its rooms (bench/README.md: the 2000^2 and 2000 x 2700 buildings). */
+ * blocks are larger than rooms (6 m at 5 cm a cell), and on them a large
+ * map's global stage aligns the blurred outline of the building instead
+ * of its rooms. */
 #define GLOBAL_MAX_LEVEL 7
 /* After each level the better half of the walks goes on, at least
  * KEEP_WALKS (the runner-up gives the margin of the confidence). */
@@ -53,12 +53,11 @@
 /* A part of the map whose bounding-box diagonal is under DENSE_PART of the
  * reference's (a window of T) takes no global level on which more than
  * DENSE_SHARE of R's known blocks hold a wall: there every block agrees
- * and the global stage has nothing to go by. In a building of rooms 4 to
- * 5 m wide that is blocks of 64 cells and up; the windows of the
- * 2000 x 2700 building then register their own partition (bench/README.md;
- * on 128-cell blocks they locked onto none, or onto a room next door). T
- * as a whole keeps the coarse level: its outline is what it goes by, and
- * the finer level would cost tens of times as much. */
+ * and the global stage has nothing to go by, so a window locks onto no
+ * partition, or onto a room next door. In a building of rooms 4 to 5 m
+ * wide that is blocks of 64 cells and up. T as a whole keeps the coarse
+ * level: its outline is what it goes by, and the finer level would cost
+ * tens of times as much. */
 #define DENSE_SHARE 0.85
 #define DENSE_PART 0.65
 /* On such a finer level the automatic rotation step moves the farthest
@@ -884,10 +883,9 @@ static void arw_level(search *S, walk *W, int l, hyp *x, long iters)
 
 /* ---- stage 3: polish on Psi_1 ---------------------------------------- */
 
-/* Points of each side in the last polish (interpolated Psi_1): 2000 place
- * a map to a tenth of a degree as well as 6000 did, at a third of the
- * cost (bench/README.md: rotation error median 0.07 against 0.05 degrees
- * on 36 broken real buildings, n_BN and partitions alike). */
+/* Points of each side in the last polish (interpolated Psi_1), at most:
+ * 2000 place a map to about a tenth of a degree, and each evaluation
+ * costs in proportion to them. */
 #define POLISH_CAP 2000
 /* Psi_1, interpolated, on thinned cells (at most about POLISH_CAP of
  * each). */
@@ -919,8 +917,9 @@ static void compass(search *S, hyp *x, double su, double su_min,
             double sg = (m & 1) ? -1.0 : 1.0;
             if (last >= 0 && m == (last ^ 1)) {
                 /* the move back leads to the point just left, which scored
-                 * below x: not evaluated, but counted as if it were so the
-                 * evaluation budget runs out where it always did */
+                 * below x: not evaluated, but counted as an evaluation, so
+                 * that the budget (max_evaluations) stops the search after
+                 * the same moves as when every move is scored */
                 S->evals += 1.0;
                 continue;
             }
