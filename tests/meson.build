@@ -19,6 +19,7 @@ unit_tests = [
   'params',
   'perturb',
   'rng',
+  'similarity',
   'status',
 ]
 slow_tests = [
