@@ -317,28 +317,27 @@ static void test_dt_l1_small_brute(void **state)
     }
 }
 
+/* |i - j|_1 of cells i and j of a grid w cells wide. */
+static size_t l1_between(size_t i, size_t j, size_t w)
+{
+    size_t dx = i % w > j % w ? i % w - j % w : j % w - i % w;
+    size_t dy = i / w > j / w ? i / w - j / w : j / w - i / w;
+    return dx + dy;
+}
+
 /* Brute force of the seeded transforms: out[i] = min over j of
- * seed[j] + |i - j|_1 (the first j, in raster order, of the least), and
- * that j into at (NULL: not wanted). */
-static void brute_seeded(const double *seed, size_t w, size_t h, double *out,
-                         size_t *at)
+ * seed[j] + |i - j|_1. */
+static void brute_seeded(const double *seed, size_t w, size_t h, double *out)
 {
     size_t i, j, n = w * h;
     for (i = 0; i < n; i++) {
-        double best = 0.0;
-        size_t bj = 0;
-        for (j = 0; j < n; j++) {
-            size_t dx = i % w > j % w ? i % w - j % w : j % w - i % w;
-            size_t dy = i / w > j / w ? i / w - j / w : j / w - i / w;
-            double v = seed[j] + (double)(dx + dy);
-            if (j == 0 || v < best) {
+        double best = seed[0] + (double)l1_between(i, 0, w);
+        for (j = 1; j < n; j++) {
+            double v = seed[j] + (double)l1_between(i, j, w);
+            if (v < best)
                 best = v;
-                bj = j;
-            }
         }
         out[i] = best;
-        if (at)
-            at[i] = bj;
     }
 }
 
@@ -351,11 +350,12 @@ static void test_dt_l1_seeded_brute(void **state)
     (void)state;
     brki_rng_seed(&rng, 6, BRKI_RNG_STREAM);
     for (it = 0; it < 200; it++) {
-        size_t w = 1 + brki_rng_below(&rng, 17), h = 1 + brki_rng_below(&rng, 13);
-        size_t n = w * h, i;
+        size_t w = 1 + brki_rng_below(&rng, 17);
+        size_t h = 1 + brki_rng_below(&rng, 13), n = w * h, i;
         float cap = (float)(1 + brki_rng_below(&rng, 25)) + 0.5f;
         float *c = malloc(n * sizeof *c);
-        double *seed = malloc(n * sizeof *seed), *want = malloc(n * sizeof *want);
+        double *seed = malloc(n * sizeof *seed);
+        double *want = malloc(n * sizeof *want);
         assert_non_null(c);
         assert_non_null(seed);
         assert_non_null(want);
@@ -366,7 +366,7 @@ static void test_dt_l1_seeded_brute(void **state)
                        : cap;
             seed[i] = c[i];
         }
-        brute_seeded(seed, w, h, want, NULL);
+        brute_seeded(seed, w, h, want);
         brki_dt_l1_seeded(c, w, h, cap);
         for (i = 0; i < n; i++) {
             double v = want[i] < (double)cap ? want[i] : (double)cap;
@@ -390,10 +390,11 @@ static void test_dt_l1_u8_label_brute(void **state)
     (void)state;
     brki_rng_seed(&rng, 7, BRKI_RNG_STREAM);
     for (it = 0; it < 200; it++) {
-        size_t w = 1 + brki_rng_below(&rng, 40), h = 1 + brki_rng_below(&rng, 30);
-        size_t n = w * h, i, any = 0;
+        size_t w = 1 + brki_rng_below(&rng, 40);
+        size_t h = 1 + brki_rng_below(&rng, 30), n = w * h, i, any = 0;
         uint8_t *d = malloc(n), *lab = malloc(n);
-        double *seed = malloc(n * sizeof *seed), *want = malloc(n * sizeof *want);
+        double *seed = malloc(n * sizeof *seed);
+        double *want = malloc(n * sizeof *want);
         assert_non_null(d);
         assert_non_null(lab);
         assert_non_null(seed);
@@ -405,7 +406,7 @@ static void test_dt_l1_u8_label_brute(void **state)
             seed[i] = target ? 0.0 : 255.0;
             any += (size_t)target;
         }
-        brute_seeded(seed, w, h, want, NULL);
+        brute_seeded(seed, w, h, want);
         brki_dt_l1_u8_label(d, lab, w, h);
         for (i = 0; i < n; i++) {
             double v = want[i] < 255.0 ? want[i] : 255.0;
@@ -418,12 +419,9 @@ static void test_dt_l1_u8_label_brute(void **state)
                 continue;
             }
             /* some target at distance d[i] carries the label */
-            for (j = 0; j < n && !found; j++) {
-                size_t dx = i % w > j % w ? i % w - j % w : j % w - i % w;
-                size_t dy = i / w > j / w ? i / w - j / w : j / w - i / w;
-                found = seed[j] == 0.0 && dx + dy == d[i] &&
+            for (j = 0; j < n && !found; j++)
+                found = seed[j] == 0.0 && l1_between(i, j, w) == d[i] &&
                         lab[i] == (uint8_t)(j % 180);
-            }
             if (!found)
                 fail_msg("%zu x %zu, cell %zu: label %d of no target at "
                          "distance %d", w, h, i, lab[i], d[i]);
