@@ -1,6 +1,7 @@
 /* registration.c - the result of brk_register_arw(): pose, Psi_1 and its
  * parts, confidence, the verdict and the ranked distinct hypotheses. */
 #include "registration.h"
+#include "pose.h"
 
 #include <math.h>
 #include <string.h>
@@ -91,22 +92,10 @@ brk_status brk_registration_hypothesis(const brk_registration *reg,
     return BRK_OK;
 }
 
-/* theta into (-pi, pi]. */
-static double wrap_angle(double a)
-{
-    const double pi = 3.14159265358979323846;
-    a = fmod(a, 2.0 * pi);
-    if (a <= -pi)
-        a += 2.0 * pi;
-    else if (a > pi)
-        a -= 2.0 * pi;
-    return a;
-}
-
 static void json_pose(brki_buf *b, const brk_pose2 *p, double resolution)
 {
     brki_buf_printf(b, "\"theta_deg\": ");
-    brki_buf_number(b, wrap_angle(p->theta) * (180.0 / 3.14159265358979323846));
+    brki_buf_number(b, brki_wrap(p->theta) * (180.0 / BRKI_PI));
     brki_buf_printf(b, ", \"tx\": ");
     brki_buf_number(b, p->tx);
     brki_buf_printf(b, ", \"ty\": ");
@@ -152,7 +141,7 @@ size_t brk_registration_json(const brk_registration *reg, double resolution,
     brki_buf_printf(&b, "{");
     json_pose(&b, &reg->pose, resolution);
     brki_buf_printf(&b, ", \"theta\": ");
-    brki_buf_number(&b, wrap_angle(reg->pose.theta));
+    brki_buf_number(&b, brki_wrap(reg->pose.theta));
     if (resolution > 0) {
         brki_buf_printf(&b, ", \"resolution\": ");
         brki_buf_number(&b, resolution);
