@@ -113,9 +113,9 @@ typedef struct brki_sim_cache {
 } brki_sim_cache;
 void brki_sim_cache_free(brki_sim_cache *c);
 /* The cache's reference side for ref and ref_weight (built when it holds
- * another): rw, rh, rc (the level-0 cost of a map cell landing on each
- * reference cell) and dist_max are read from *out, which is valid until
- * the cache is built again for other inputs. */
+ * another), for reading the level-0 cost of a map cell landing on R
+ * (brki_sim_cost_cell, brki_sim_cost_at) without a map side: *out is
+ * valid until the cache is built again for other inputs. */
 brk_status brki_sim_cache_ref(brk_ctx *ctx, brki_sim_cache *c,
                               const brk_grid *ref, const uint8_t *ref_weight,
                               const brki_sim **out);
