@@ -23,6 +23,7 @@
 
 #include "brk_internal.h"
 #include "mask.h"
+#include "registration.h"
 #include "report.h"
 #include "similarity.h"
 

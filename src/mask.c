@@ -5,7 +5,8 @@
  * agrees when it lands within the distance tolerance of an occupied
  * reference cell, so it adds to agr and adds little to D_psi).
  *
- * Two things that a distance test alone gets wrong (DESIGN.md, lessons):
+ * Two things that a distance test alone gets wrong (docs/design.md,
+ * "Lessons measured"):
  *  - crossing walls of different partitions lie on R at the crossing, and
  *    region growing glues them together. A cell agrees only if its local
  *    wall direction, turned by theta, also agrees with the wall direction
@@ -19,6 +20,7 @@
  * cells reach them first (brki_mask_resolve), not to whichever came first.
  */
 #include "mask.h"
+#include "dt.h"
 #include "simd.h"
 
 #include <math.h>
@@ -29,17 +31,10 @@
 #define SPACING_MAX 12     /* spacing search radius, cells             */
 #define DIST_CAP 255       /* the distance field saturates here        */
 #define SPECK_REACH 4      /* specks join partitions this many gaps away */
-/* The constants below can be set at build time to measure alternatives
- * (bench/README.md lists what was measured). */
-#ifndef RESOLVE_DIRECTIONS /* wall directions in the final labelling     */
-#define RESOLVE_DIRECTIONS 0
-#endif
-#ifndef RATE_MIN           /* local agreement rate of a consistent region */
-#define RATE_MIN 0.5
-#endif
-#ifndef ISLAND_GAPS        /* smallest component of a region, in gaps     */
-#define ISLAND_GAPS 1
-#endif
+/* Whether the final labelling also compares wall directions, the local
+ * agreement rate of a consistent region and its smallest component (in
+ * gaps) are the context's tuning (tuning.h, brki_tune_mask), copied into
+ * the masker when it is made. */
 
 struct brki_masker {
     brk_allocator alloc;
@@ -63,6 +58,8 @@ struct brki_masker {
     uint32_t *cand;  /* n_occ scratch                                    */
     int dist_tol, gap;
     size_t min_island; /* smallest component taken into a region       */
+    double rate_min; /* local agreement rate of a consistent region     */
+    int resolve_directions; /* the final labelling compares directions */
     int block;       /* side of the blocks agreement rates are taken in  */
     size_t bw, bh;   /* the map in blocks                               */
     uint32_t *bt, *ba; /* per block: cells of T, agreeing cells of T     */
@@ -284,57 +281,17 @@ BRKI_HOT static void near_bits(const uint8_t *restrict dist, size_t n,
             brki_bit_set(bits, k);
 }
 
-/* One row d (directions r) of a raster pass: each cell takes the distance
- * of the neighbour just passed in the row plus one when that is smaller,
- * then that of the row done before (dn, rn; NULL for none). Left to right,
- * or right to left when `back`. The neighbour just written is carried in
- * a register. */
-static void distance_row(uint8_t *d, uint8_t *r, const uint8_t *dn,
-                         const uint8_t *rn, size_t w, int back)
-{
-    unsigned dp = DIST_CAP; /* no neighbour yet: never smaller */
-    uint8_t rp = DIR_NONE;
-    size_t k;
-    for (k = 0; k < w; k++) {
-        size_t x = back ? w - 1 - k : k;
-        unsigned v = d[x];
-        uint8_t rv = r[x];
-        if (dp + 1 < v) {
-            v = dp + 1;
-            rv = rp;
-        }
-        if (dn && dn[x] + 1u < v) {
-            v = dn[x] + 1u;
-            rv = rn[x];
-        }
-        d[x] = (uint8_t)v;
-        r[x] = rv;
-        dp = v;
-        rp = rv;
-    }
-}
-
 /* Truncated L1 distance to the nearest occupied cell and that cell's
- * direction: two raster passes with the 4-neighbourhood (exact for L1).
- * Forward, each cell takes the left neighbour's distance plus one when
- * that is smaller, then the upper one's; backward the right and the lower
- * one's (distance_row). */
+ * direction: the occupied cells seeded with distance 0 and their own
+ * direction, then the two raster passes of brki_dt_l1_u8_label. */
 static void distance_direction(const uint8_t *occ, size_t w, size_t h,
                                int wr, int64_t *cols, uint8_t *dist,
                                uint8_t *dir)
 {
-    size_t y;
     start_distance(occ, w * h, dist);
     memset(dir, DIR_NONE, w * h);
     directions(occ, w, h, wr, cols, dir, 0);
-    for (y = 0; y < h; y++)
-        distance_row(dist + y * w, dir + y * w,
-                     y > 0 ? dist + (y - 1) * w : NULL,
-                     y > 0 ? dir + (y - 1) * w : NULL, w, 0);
-    for (y = h; y-- > 0;)
-        distance_row(dist + y * w, dir + y * w,
-                     y + 1 < h ? dist + (y + 1) * w : NULL,
-                     y + 1 < h ? dir + (y + 1) * w : NULL, w, 1);
+    brki_dt_l1_u8_label(dist, dir, w, h);
 }
 
 static int clampi(int v, int lo, int hi)
@@ -429,7 +386,9 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
         m->dist_tol = clampi((int)ceil(mask_dist), 1, DIST_CAP - 1);
     else
         m->dist_tol = clampi((int)ceil(s) + 1, 2, 16);
-    m->min_island = (size_t)(ISLAND_GAPS * m->gap);
+    m->min_island = (size_t)(ctx->tuning.mask.island_gaps * m->gap);
+    m->rate_min = ctx->tuning.mask.rate_min;
+    m->resolve_directions = ctx->tuning.mask.resolve_directions;
     m->block = clampi(4 * m->gap, 8, 64);
     m->bw = (m->mw + (size_t)m->block - 1) / (size_t)m->block;
     m->bh = (m->mh + (size_t)m->block - 1) / (size_t)m->block;
@@ -684,7 +643,7 @@ size_t brki_mask_grow(brki_masker *m, const brk_pose2 *pose,
      * piece of the map, most of the piece's cells agree; elsewhere only a
      * chance share does (walls of other partitions that cross R's walls,
      * clutter). Agreeing cells count only where the rate over the 3 x 3
-     * blocks around theirs reaches RATE_MIN. */
+     * blocks around theirs reaches m->rate_min. */
     memset(m->bt, 0, m->bw * m->bh * sizeof *m->bt);
     memset(m->ba, 0, m->bw * m->bh * sizeof *m->ba);
     memset(m->bdec, 0, m->bw * m->bh);
@@ -717,7 +676,7 @@ size_t brki_mask_grow(brki_masker *m, const brk_pose2 *pose,
                     nt += m->bt[(size_t)y * m->bw + (size_t)x];
                     na += m->ba[(size_t)y * m->bw + (size_t)x];
                 }
-        m->bdec[b] = (double)na >= RATE_MIN * (double)nt ? 1 : 2;
+        m->bdec[b] = (double)na >= m->rate_min * (double)nt ? 1 : 2;
         if (m->bdec[b] == 1)
             m->flag[i] = 1;
     }
@@ -726,8 +685,9 @@ size_t brki_mask_grow(brki_masker *m, const brk_pose2 *pose,
      * min_island cells - one partition is everything the robot saw between
      * two bumps, furniture and far walls included, and a short stretch of
      * the path sees far walls as pieces of a few cells - and always the
-     * largest one; smaller pieces (single cells on drawn maps) stay in T
-     * (twice the gap lost small partitions, bench/README.md). */
+     * largest one; smaller pieces (single cells on drawn maps) stay in T.
+     * min_island is island_gaps (tuning.h) gaps: a larger bound leaves out
+     * the pieces that small partitions are made of. */
     for (k = 0; k < n_cand; k++) {
         uint32_t seed = m->occ[m->cand[k]];
         size_t start = tail, head = tail;
@@ -804,14 +764,16 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
     if (!pp)
         return brki_error(ctx, BRK_E_NO_MEMORY,
                           "brk_analyze: out of memory");
-    /* The final labelling tests distance alone: wall directions keep the
-     * growing of one partition's region from running along the crossing
-     * walls of another, but cells are only passed on here next to settled
-     * cells, and the local direction of a map cell where partitions overlap
-     * is the mixture of both, which would leave a third of them out. */
+    /* The final labelling tests distance alone (unless the tuning's
+     * resolve_directions is set; it is not by default): wall directions
+     * keep the growing of one partition's region from running along the
+     * crossing walls of another, but cells are only passed on here next to
+     * settled cells, and the local direction of a map cell where
+     * partitions overlap is the mixture of both, which would leave a third
+     * of them out. */
     for (j = 0; j < n_poses; j++) {
         prepare(&pp[j], &poses[j]);
-        pp[j].directions = RESOLVE_DIRECTIONS;
+        pp[j].directions = m->resolve_directions;
     }
     /* flag 2: seed (uncontested member of its partition), 1: candidate
      * (contested, or leftover that agrees under some partition). The
@@ -821,8 +783,9 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
         uint16_t l = labels[k];
         int other = 0;
         for (j = 0; j < n_poses && !other; j++)
-            if (j + 1 != l && (RESOLVE_DIRECTIONS ? agrees_k(m, k, &pp[j])
-                                                  : brki_bit(near[j], k)))
+            if (j + 1 != l && (m->resolve_directions
+                                   ? agrees_k(m, k, &pp[j])
+                                   : brki_bit(near[j], k)))
                 other = 1;
         if (l != BRKI_LABEL_REMAINING && l >= 1 && l <= n_poses) {
             if (other) {
@@ -889,7 +852,7 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
                     if (m->flag[q] != 2)
                         continue;
                     lq = labels[brki_masker_index(m, q)];
-                    if (!(RESOLVE_DIRECTIONS
+                    if (!(m->resolve_directions
                               ? agrees_k(m, k, &pp[lq - 1])
                               : brki_bit(near[lq - 1], k)))
                         continue;

@@ -208,12 +208,7 @@ static brk_status recheck_one(brki_analysis *an, size_t i)
                  pose.theta * 180.0 / BRKI_PI, pose.tx, pose.ty, agree);
         return BRK_OK;
     }
-    mp.mask = NULL;
-    mp.cells = an->cells;
-    mp.ncells = n;
-    mp.turns = NULL;
-    mp.piece = 1;
-    mp.angle_range = mp.shift_range = 0.0;
+    mp = brki_map_part_cells(an->cells, n, NULL, 1);
     st = brki_sim_init_cached(an->ctx, &sim, &an->cache, an->reference, NULL,
                               an->map, &mp, 1);
     if (st != BRK_OK)

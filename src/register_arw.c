@@ -23,8 +23,9 @@
  *     point-to-point ICP): a compass search on (theta, u) on the map-side
  *     score, then on Psi_1 with interpolated distances, down to 1/8 cell.
  * The polished hypotheses are ranked by Psi_1; near duplicates merge. */
+#include "pose.h"
+#include "registration.h"
 #include "rng.h"
-#include "similarity.h"
 
 #include <float.h>
 #include <limits.h>
@@ -36,16 +37,14 @@
 #include <emmintrin.h>
 #endif
 
-#define PI 3.14159265358979323846
-#define DEG (PI / 180.0)
 
 /* The map spans at least this many blocks (bounding-box diagonal) on the
  * level of the global stage. */
 #define GLOBAL_SPAN 16.0
 /* ... but on blocks of at most 2^GLOBAL_MAX_LEVEL = 128 cells: coarser
- * blocks are larger than rooms (6 m at 5 cm a cell), and a large map's
- * global stage then aligns the blurred outline of the building instead of
- * its rooms (bench/README.md: the 2000^2 and 2000 x 2700 buildings). */
+ * blocks are larger than rooms (6 m at 5 cm a cell), and on them a large
+ * map's global stage aligns the blurred outline of the building instead
+ * of its rooms. */
 #define GLOBAL_MAX_LEVEL 7
 /* After each level the better half of the walks goes on, at least
  * KEEP_WALKS (the runner-up gives the margin of the confidence). */
@@ -54,35 +53,20 @@
 /* A part of the map whose bounding-box diagonal is under DENSE_PART of the
  * reference's (a window of T) takes no global level on which more than
  * DENSE_SHARE of R's known blocks hold a wall: there every block agrees
- * and the global stage has nothing to go by. In a building of rooms 4 to
- * 5 m wide that is blocks of 64 cells and up; the windows of the
- * 2000 x 2700 building then register their own partition (bench/README.md;
- * on 128-cell blocks they locked onto none, or onto a room next door). T
- * as a whole keeps the coarse level: its outline is what it goes by, and
- * the finer level would cost tens of times as much. */
+ * and the global stage has nothing to go by, so a window locks onto no
+ * partition, or onto a room next door. In a building of rooms 4 to 5 m
+ * wide that is blocks of 64 cells and up. T as a whole keeps the coarse
+ * level: its outline is what it goes by, and the finer level would cost
+ * tens of times as much. */
 #define DENSE_SHARE 0.85
 #define DENSE_PART 0.65
 /* On such a finer level the automatic rotation step moves the farthest
- * block by DENSE_ROT blocks (by one elsewhere): still finer than one block
- * of the level the rule passed over, and half the rotations to bound. On
- * the 2000 x 2700 building 16 of 16 seeds then find n_BN (14 with one
- * block, 1.5 blocks found 1 on one seed), in 0.6 to 1.0 of the time. */
-#ifndef DENSE_ROT
-#define DENSE_ROT 2.0
-#endif
+ * block by the tuning's reg.dense_rot blocks (tuning.h; by one elsewhere):
+ * still finer than one block of the level the rule passed over, and half
+ * the rotations to bound at the default of 2. */
 /* Points of the global stage, at most: every k-th block, weighted k times
  * (the walks and the polish then take every point). */
 #define GLOBAL_POINTS 256
-
-static double wrap(double a)
-{
-    a = fmod(a, 2.0 * PI);
-    if (a <= -PI)
-        a += 2.0 * PI;
-    else if (a > PI)
-        a -= 2.0 * PI;
-    return a;
-}
 
 #define MEMO 8
 
@@ -105,7 +89,7 @@ typedef struct search {
     double none; /* score of a pose that puts every map block off R */
     const uint8_t *turns; /* brki_map_part's: the rotations tried first */
     /* angle_range and shift_range about the guess: every stage stays
-     * inside (clamp_range); ar >= PI and sr <= 0 leave it open */
+     * inside (clamp_range); ar >= BRKI_PI and sr <= 0 leave it open */
     double ar, sr;
     hyp guess;
     /* the last full evaluations, by pose: the best hypothesis is scored
@@ -142,8 +126,8 @@ static double within(double v, double c, double r)
 
 static void clamp_range(const search *S, hyp *h)
 {
-    if (S->ar < PI) {
-        double d = wrap(h->th - S->guess.th);
+    if (S->ar < BRKI_PI) {
+        double d = brki_wrap(h->th - S->guess.th);
         if (d > S->ar || d < -S->ar)
             h->th = S->guess.th + within(d, 0.0, S->ar);
     }
@@ -186,7 +170,7 @@ static double eval_full(search *S, const hyp *h, brki_sim_terms *t)
 static int same_hyp(const search *S, const hyp *a, const hyp *b)
 {
     double dx = a->ux - b->ux, dy = a->uy - b->uy;
-    return fabs(wrap(a->th - b->th)) <= S->same_th &&
+    return fabs(brki_wrap(a->th - b->th)) <= S->same_th &&
            dx * dx + dy * dy <= S->same_u * S->same_u;
 }
 
@@ -603,7 +587,7 @@ static brk_status global_stage(search *S, int g, const hyp *guess,
     brk_ctx *ctx = S->ctx;
     const brki_sim *s = S->s;
     const brki_sim_level *lv = &s->lv[g];
-    double step = brki_param(ctx, BRKI_P_ANGLE_STEP) * DEG;
+    double step = brki_param(ctx, BRKI_P_ANGLE_STEP) * BRKI_DEG;
     double th0 = guess ? guess->th : 0.0, span;
     long nrot = 0, k, rot_lo;
     bnb B;
@@ -637,19 +621,19 @@ static brk_status global_stage(search *S, int g, const hyp *guess,
                 r = d;
         }
         step = r > rot_blocks ? rot_blocks / r : 1.0;
-        if (step < 0.5 * DEG)
-            step = 0.5 * DEG;
-        if (step > 10.0 * DEG)
-            step = 10.0 * DEG;
+        if (step < 0.5 * BRKI_DEG)
+            step = 0.5 * BRKI_DEG;
+        if (step > 10.0 * BRKI_DEG)
+            step = 10.0 * BRKI_DEG;
     }
     if (angle_range >= 180.0) {
-        nrot = (long)floor(2.0 * PI / step + 0.5);
+        nrot = (long)floor(2.0 * BRKI_PI / step + 0.5);
         if (nrot < 1)
             nrot = 1;
-        step = 2.0 * PI / (double)nrot;
+        step = 2.0 * BRKI_PI / (double)nrot;
         rot_lo = 0;
     } else {
-        long half = (long)floor(angle_range * DEG / step + 0.5);
+        long half = (long)floor(angle_range * BRKI_DEG / step + 0.5);
         nrot = 2 * half + 1;
         rot_lo = -half;
     }
@@ -688,7 +672,7 @@ static brk_status global_stage(search *S, int g, const hyp *guess,
     for (k = 0; k < nrot; k++) {
         long i, j, d = 1L << B.H;
         if (S->turns) {
-            double deg = fmod((th0 + (double)(rot_lo + k) * step) / DEG,
+            double deg = fmod((th0 + (double)(rot_lo + k) * step) / BRKI_DEG,
                               180.0);
             long q;
             if (deg < 0.0)
@@ -884,15 +868,14 @@ static void arw_level(search *S, walk *W, int l, hyp *x, long iters)
             fails = 0;
         }
     }
-    x->th = wrap(x->th);
+    x->th = brki_wrap(x->th);
 }
 
 /* ---- stage 3: polish on Psi_1 ---------------------------------------- */
 
-/* Points of each side in the last polish (interpolated Psi_1): 2000 place
- * a map to a tenth of a degree as well as 6000 did, at a third of the
- * cost (bench/README.md: rotation error median 0.07 against 0.05 degrees
- * on 36 broken real buildings, n_BN and partitions alike). */
+/* Points of each side in the last polish (interpolated Psi_1), at most:
+ * 2000 place a map to about a tenth of a degree, and each evaluation
+ * costs in proportion to them. */
 #define POLISH_CAP 2000
 /* Psi_1, interpolated, on thinned cells (at most about POLISH_CAP of
  * each). */
@@ -924,8 +907,9 @@ static void compass(search *S, hyp *x, double su, double su_min,
             double sg = (m & 1) ? -1.0 : 1.0;
             if (last >= 0 && m == (last ^ 1)) {
                 /* the move back leads to the point just left, which scored
-                 * below x: not evaluated, but counted as if it were so the
-                 * evaluation budget runs out where it always did */
+                 * below x: not evaluated, but counted as an evaluation, so
+                 * that the budget (max_evaluations) stops the search after
+                 * the same moves as when every move is scored */
                 S->evals += 1.0;
                 continue;
             }
@@ -971,7 +955,7 @@ static void polish(search *S, hyp *x, double su)
 {
     compass(S, x, su, 0.25, eval_map_side);
     compass(S, x, 0.25, 1.0 / 8.0, eval_thin);
-    x->th = wrap(x->th);
+    x->th = brki_wrap(x->th);
     x->score = eval_full(S, x, NULL);
 }
 
@@ -1053,13 +1037,7 @@ brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
                                    const brk_pose2 *initial,
                                    brk_registration **out)
 {
-    brki_map_part part;
-    part.mask = map_mask;
-    part.cells = NULL;
-    part.ncells = 0;
-    part.turns = NULL;
-    part.piece = 0;
-    part.angle_range = part.shift_range = 0.0;
+    brki_map_part part = brki_map_part_mask(map_mask);
     return brki_register_arw_cached(ctx, reference, ref_weight, map, &part,
                                     initial, NULL, out);
 }
@@ -1173,12 +1151,13 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
             p0 = *initial;
         from_pose(&sim, &p0, &guess);
     }
-    S.ar = ar >= 180.0 ? PI : ar * DEG;
+    S.ar = ar >= 180.0 ? BRKI_PI : ar * BRKI_DEG;
     S.sr = sr;
     S.guess = guess;
-    S.same_th = 6.0 * DEG;
+    S.same_th = 6.0 * BRKI_DEG;
     S.same_u = 2.0 * sim.lv[g].f + 2.0;
-    st = global_stage(&S, g, &guess, ar, sr, lowered ? DENSE_ROT : 1.0);
+    st = global_stage(&S, g, &guess, ar, sr,
+                      lowered ? ctx->tuning.reg.dense_rot : 1.0);
     if (st != BRK_OK)
         goto done;
     if (initial) {
@@ -1234,7 +1213,7 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
                     res[j - 1] = th;
                     walks[j - 1] = tw;
                 }
-            S.same_th = 3.0 * DEG;
+            S.same_th = 3.0 * BRKI_DEG;
             S.same_u = 2.0 * sim.lv[l].f + 2.0;
             for (i = 0, j = 0; i < nres; i++) {
                 size_t k;
@@ -1285,7 +1264,7 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
     for (i = 0; i < ndrop && nres < K && nres < nhyp_max; i++) {
         hyp x = drop[i];
         compass(&S, &x, drop_f[i], 1.0, eval_level1);
-        x.th = wrap(x.th);
+        x.th = brki_wrap(x.th);
         x.score = eval_full(&S, &x, NULL);
         res[nres++] = x;
     }
@@ -1296,7 +1275,7 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
             res[j] = res[j - 1];
             res[j - 1] = t;
         }
-    S.same_th = 2.0 * DEG;
+    S.same_th = 2.0 * BRKI_DEG;
     S.same_u = 3.0;
     for (i = 0, j = 0; i < nres; i++) {
         size_t k;

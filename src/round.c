@@ -49,13 +49,7 @@ brk_status brki_register_cells(brki_analysis *an, const uint8_t *weight,
                                const uint8_t *turns, int piece,
                                brk_registration **reg)
 {
-    brki_map_part part;
-    part.mask = NULL;
-    part.cells = cells;
-    part.ncells = n;
-    part.turns = turns;
-    part.piece = piece;
-    part.angle_range = part.shift_range = 0.0;
+    brki_map_part part = brki_map_part_cells(cells, n, turns, piece);
     return brki_register_arw_cached(an->ctx, an->reference, weight, an->map,
                                     &part, NULL, &an->cache, reg);
 }
@@ -169,7 +163,7 @@ brk_status brki_round_try(brki_analysis *an, brki_round *at,
         /* only poses refined to the end are kept for later rounds (the
          * coarser alternatives are a few degrees off, and their regions
          * are pieces of a partition, not partitions) */
-        int keep = nh && reg->hyp[h].polished;
+        int keep = brki_reg_polished(reg, h);
         if (!brki_reg_hypothesis(reg, nh, h, &pose, &score))
             continue;
         /* A hypothesis whose agreeing cells, estimated on a sample, come

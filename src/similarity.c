@@ -8,51 +8,23 @@
  *   C(q) = min(dist_max, min over r with w_r > 0 of |q - r|_1 + pen(w_r)),
  *   pen(w) = (1 - w / 255) dist_max,
  * the Manhattan distance transform seeded with pen() instead of 0, so that
- * down-weighted (already explained) cells attract less. Two raster passes
- * with the 4-neighbour mask give it exactly (Rosenfeld and Pfaltz 1966);
- * with weights 255 and 0 only it equals brki_dt_l1() truncated at dist_max.
+ * down-weighted (already explained) cells attract less: brki_dt_l1_seeded
+ * (dt.h) gives it exactly; with weights 255 and 0 only it equals
+ * brki_dt_l1() truncated at dist_max, and a few distinct weights take one
+ * brki_dt_l1() each (ref_cost).
  *
  * Map side. The participating cells (occupied, and map_mask nonzero) and the
- * truncated Manhattan distance transform of them (brki_dt_l1) in the map's
- * own frame, for the reference-to-map half of D_psi. */
+ * truncated Manhattan distance transform of them (brki_dt_l1_u8 or _u16)
+ * in the map's own frame, for the reference-to-map half of D_psi. */
 #include "similarity.h"
+#include "dt.h"
+#include "registration.h" /* brki_map_part */
 #include "simd.h"
 
 #include <math.h>
 #include <stddef.h>
 #include <string.h>
 
-
-/* Exact L1 distance transform with initial values: c[i] becomes
- * min_j(c[j] + |i - j|_1), then min(.., cap). */
-static void wdt_l1(float *c, size_t w, size_t h, float cap)
-{
-    size_t x, y;
-    for (y = 0; y < h; y++) {
-        float *row = c + y * w;
-        const float *up = y ? row - w : NULL;
-        for (x = 0; x < w; x++) {
-            float v = row[x];
-            if (x && row[x - 1] + 1.0f < v)
-                v = row[x - 1] + 1.0f;
-            if (up && up[x] + 1.0f < v)
-                v = up[x] + 1.0f;
-            row[x] = v;
-        }
-    }
-    for (y = h; y-- > 0;) {
-        float *row = c + y * w;
-        const float *down = y + 1 < h ? row + w : NULL;
-        for (x = w; x-- > 0;) {
-            float v = row[x];
-            if (x + 1 < w && row[x + 1] + 1.0f < v)
-                v = row[x + 1] + 1.0f;
-            if (down && down[x] + 1.0f < v)
-                v = down[x] + 1.0f;
-            row[x] = v < cap ? v : cap;
-        }
-    }
-}
 
 /* The loops of ref_cost. */
 BRKI_HOT static void mask_of_weight(const uint8_t *restrict wv, size_t n,
@@ -91,7 +63,7 @@ static int ref_cost(const brki_sim *s, const uint8_t *wv, size_t nw,
         for (i = 0; i < n; i++)
             cost[i] = wv[i] ? (float)((1.0 - wv[i] / 255.0) * s->dist_max)
                             : dm;
-        wdt_l1(cost, s->rw, s->rh, dm);
+        brki_dt_l1_seeded(cost, s->rw, s->rh, dm);
         return 0;
     }
     if (nw == 1) {
@@ -203,7 +175,7 @@ static brk_status build_ref_level(brk_ctx *ctx, brki_sim *s, int l,
         for (i = 0; i < n; i++)
             lv->v[i] = bwmax[i] ? (float)(1.0 - share[bwmax[i]]) * dmax
                                 : dmax;
-        wdt_l1(lv->v, bw, bh, dmax);
+        brki_dt_l1_seeded(lv->v, bw, bh, dmax);
     }
     {
         size_t known = 0, walls = 0;
@@ -852,13 +824,7 @@ brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
                          const uint8_t *ref_weight, const brk_grid *map,
                          const uint8_t *map_mask, int levels)
 {
-    brki_map_part part;
-    part.mask = map_mask;
-    part.cells = NULL;
-    part.ncells = 0;
-    part.turns = NULL;
-    part.piece = 0;
-    part.angle_range = part.shift_range = 0.0;
+    brki_map_part part = brki_map_part_mask(map_mask);
     return brki_sim_init_cached(ctx, s, NULL, ref, ref_weight, map, &part,
                                 levels);
 }
@@ -1382,12 +1348,44 @@ void brki_sim_eval_thin(const brki_sim *s, const brk_pose2 *pose,
     }
 }
 
+/* The bilinear blend of the values c[0] at (x0, y0), c[1] at (x0 + 1, y0),
+ * c[2] at (x0, y0 + 1) and c[3] at (x0 + 1, y0 + 1) at (x0 + a, y0 + b),
+ * 0 <= a, b <= 1: the arithmetic of every interpolation here. */
+static double blend4(const double c[4], double a, double b)
+{
+    return (1 - b) * ((1 - a) * c[0] + a * c[1]) +
+           b * ((1 - a) * c[2] + a * c[3]);
+}
+
+double brki_sim_cost_cell(const brki_sim *s, double u, double v)
+{
+    double fx = floor(u + 0.5), fy = floor(v + 0.5);
+    if (fx < 0 || fy < 0 || fx >= (double)s->rw || fy >= (double)s->rh)
+        return s->dist_max;
+    return s->rc[(size_t)fy * s->rw + (size_t)fx].cost;
+}
+
+double brki_sim_cost_at(const brki_sim *s, double u, double v)
+{
+    double fu = floor(u), fv = floor(v), c[4];
+    long x = (long)fu, y = (long)fv;
+    int i;
+    for (i = 0; i < 4; i++) {
+        long xx = x + (i & 1), yy = y + (i >> 1);
+        c[i] = xx < 0 || yy < 0 || xx >= (long)s->rw || yy >= (long)s->rh
+                   ? s->dist_max
+                   : s->rc[(size_t)yy * s->rw + (size_t)xx].cost;
+    }
+    return blend4(c, u - fu, v - fv);
+}
+
 /* Bilinear value of img (w x h) at continuous cell coordinates (x, y) -
- * cell centres at integers - with `out` off the image. */
+ * cell centres at integers - with `out` off the image (the whole point,
+ * unlike brki_sim_cost_at: a map cell there lands outside R). */
 static double bilinear(const float *img, size_t w, size_t h, double x,
                        double y, double out)
 {
-    double fx, fy, v00, v10, v01, v11;
+    double fx, fy, c[4];
     long ix, iy;
     if (!(x >= 0.0 && y >= 0.0 && x <= (double)(w - 1) &&
           y <= (double)(h - 1)))
@@ -1406,27 +1404,24 @@ static double bilinear(const float *img, size_t w, size_t h, double x,
     }
     if (w < 2 || h < 2)
         return img[(size_t)iy * w + (size_t)ix];
-    v00 = img[(size_t)iy * w + (size_t)ix];
-    v10 = img[(size_t)iy * w + (size_t)ix + 1];
-    v01 = img[((size_t)iy + 1) * w + (size_t)ix];
-    v11 = img[((size_t)iy + 1) * w + (size_t)ix + 1];
-    return (1 - fy) * ((1 - fx) * v00 + fx * v10) +
-           fy * ((1 - fx) * v01 + fx * v11);
+    c[0] = img[(size_t)iy * w + (size_t)ix];
+    c[1] = img[(size_t)iy * w + (size_t)ix + 1];
+    c[2] = img[((size_t)iy + 1) * w + (size_t)ix];
+    c[3] = img[((size_t)iy + 1) * w + (size_t)ix + 1];
+    return blend4(c, fx, fy);
 }
 
 static double bilinear_mdt(const brki_sim *s, double x, double y,
                            double cap)
 {
     size_t w = s->mdw, h = s->mdh;
-    double fx, fy, v[4];
+    double v[4];
     size_t ix, iy, k;
     if (!(x >= 0.0 && y >= 0.0 && x < (double)(w - 1) &&
           y < (double)(h - 1)))
         return cap;
     ix = (size_t)x;
     iy = (size_t)y;
-    fx = x - (double)ix;
-    fy = y - (double)iy;
     v[0] = brki_sim_mdt(s, iy * w + ix);
     v[1] = brki_sim_mdt(s, iy * w + ix + 1);
     v[2] = brki_sim_mdt(s, (iy + 1) * w + ix);
@@ -1434,8 +1429,7 @@ static double bilinear_mdt(const brki_sim *s, double x, double y,
     for (k = 0; k < 4; k++)
         if (v[k] > cap)
             v[k] = cap;
-    return (1 - fy) * ((1 - fx) * v[0] + fx * v[1]) +
-           fy * ((1 - fx) * v[2] + fx * v[3]);
+    return blend4(v, x - (double)ix, y - (double)iy);
 }
 
 double brki_sim_eval_smooth(const brki_sim *s, const brk_pose2 *pose,
