@@ -89,7 +89,7 @@ $(B)/obj/%.o: src/%.c include/brk.h $(LIB_HDR)
 $(B)/pic/%.o: src/%.c include/brk.h $(LIB_HDR)
 	@mkdir -p $(@D)
 	$(CC) $(ALL_CFLAGS) -fPIC -c $< -o $@
-$(B)/cli/%.o: src/cli/%.c src/cli/cli.h include/brk.h
+$(B)/cli/%.o: src/cli/%.c src/cli/cli.h include/brk.h src/pose.h
 	@mkdir -p $(@D)
 	$(CC) $(WARN) $(CFLAGS) -Iinclude -c $< -o $@
 

@@ -20,10 +20,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-#ifndef M_PI
-#define M_PI 3.14159265358979323846
-#endif
-
 #define MAX_BEAMS 65536          /* more beams on one line are refused   */
 #define MAX_LINE (64u << 20)     /* bytes of one line                    */
 #define MARGIN 2                 /* free cells around the scans' extent  */
@@ -287,9 +283,7 @@ brk_status brk_perturb_carmen(brk_ctx *ctx, const char *log_path,
         size_t n = w.first[i + 1] - w.first[i];
         for (b = 0; b < n; b++) {
             double r = w.r[w.first[i] + b];
-            double a = n == 1 ? t
-                              : t - 0.5 * M_PI +
-                                    M_PI * (double)b / (double)(n - 1);
+            double a = brki_beam_angle(t, b, n);
             double ex, ey;
             if (!(r > 0) || r >= max_r - 1e-6)
                 continue;
@@ -330,14 +324,12 @@ brk_status brk_perturb_carmen(brk_ctx *ctx, const char *log_path,
         double x = w.pose[3 * i], y = w.pose[3 * i + 1], t = w.pose[3 * i + 2];
         size_t n = w.first[i + 1] - w.first[i];
         st = brki_scans_pose(ctx, &scans, &cap_poses, (x - xmin) / resolution,
-                             (ymax - y) / resolution, brki_wrap_angle(-t));
+                             (ymax - y) / resolution, brki_wrap(-t));
         if (st != BRK_OK)
             goto done;
         for (b = 0; b < n; b++) {
             double r = w.r[w.first[i] + b];
-            double a = n == 1 ? t
-                              : t - 0.5 * M_PI +
-                                    M_PI * (double)b / (double)(n - 1);
+            double a = brki_beam_angle(t, b, n);
             int hit = 1;
             if (!(r > 0) || r >= max_r - 1e-6)
                 continue;

@@ -18,11 +18,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-#ifndef M_PI
-#define M_PI 3.14159265358979323846
-#endif
-
-#define DEG (M_PI / 180.0)
 /* Hard limits of the walk, so that no map makes it run away. */
 #define MAX_WAYPOINTS 2000
 #define MAX_POSES 200000
@@ -32,19 +27,6 @@
  * passed through it per beam that ended there (as log-odds mappers weigh
  * a hit against about three passes): noisy real scans keep their walls. */
 #define OCC_RATIO 3
-
-
-double brki_wrap_angle(double a)
-{
-    if (!isfinite(a))
-        return a;
-    a = fmod(a, 2.0 * M_PI);
-    if (a > M_PI)
-        a -= 2.0 * M_PI;
-    else if (a <= -M_PI)
-        a += 2.0 * M_PI;
-    return a;
-}
 
 /* ---- scan streams ------------------------------------------------------ */
 
@@ -116,61 +98,6 @@ brk_status brki_scans_beam(brk_ctx *ctx, brki_scans *s, double ex, double ey,
     if (s->n_poses)
         s->first[s->n_poses] = s->n_beams;
     return BRK_OK;
-}
-
-/* ---- rigid transforms (brk.h convention) ------------------------------- */
-
-static brk_pose2 tf_make(double theta, double tx, double ty)
-{
-    brk_pose2 t;
-    t.theta = theta;
-    t.tx = tx;
-    t.ty = ty;
-    return t;
-}
-
-static void tf_apply(const brk_pose2 *t, double x, double y, double *ox,
-                     double *oy)
-{
-    double c, s;
-    if (t->theta == 0.0) { /* exact: bumps = 0 must give map == reference */
-        *ox = x + t->tx;
-        *oy = y + t->ty;
-        return;
-    }
-    c = cos(t->theta);
-    s = sin(t->theta);
-    *ox = c * x - s * y + t->tx;
-    *oy = s * x + c * y + t->ty;
-}
-
-/* a o b: first b, then a. */
-static brk_pose2 tf_compose(const brk_pose2 *a, const brk_pose2 *b)
-{
-    double x, y;
-    tf_apply(a, b->tx, b->ty, &x, &y);
-    return tf_make(a->theta + b->theta, x, y);
-}
-
-static brk_pose2 tf_inverse(const brk_pose2 *a)
-{
-    brk_pose2 r = tf_make(-a->theta, 0, 0);
-    double x, y;
-    tf_apply(&r, -a->tx, -a->ty, &x, &y);
-    r.tx = x;
-    r.ty = y;
-    return r;
-}
-
-/* Turning by theta about (cx, cy). */
-static brk_pose2 tf_about(double theta, double cx, double cy)
-{
-    brk_pose2 r = tf_make(theta, 0, 0);
-    double x, y;
-    tf_apply(&r, cx, cy, &x, &y);
-    r.tx = cx - x;
-    r.ty = cy - y;
-    return r;
 }
 
 static long cell_of(double v) { return (long)floor(v + 0.5); }
@@ -408,10 +335,7 @@ static brk_status scan_at(walk *W, uint32_t c, double theta)
     if (st != BRK_OK)
         return st;
     for (j = 0; j < W->beams; j++) {
-        double a = W->beams == 1
-                       ? theta
-                       : theta - 0.5 * M_PI +
-                             M_PI * (double)j / (double)(W->beams - 1);
+        double a = brki_beam_angle(theta, (size_t)j, (size_t)W->beams);
         double ex, ey;
         int hit = cast(W->env, px, py, a, W->range, W->seen, &ex, &ey);
         st = brki_scans_beam(W->ctx, W->scans, ex, ey, hit);
@@ -539,7 +463,7 @@ static brk_status simulate(brk_ctx *ctx, brki_rng *rng, const brk_grid *env,
     /* Start at a random cell of the region. */
     cur = W.queue[brki_rng_below(rng, (uint32_t)reach)];
     W.path[0] = cur;
-    W.last_theta = 2.0 * M_PI * brki_rng_uniform(rng) - M_PI;
+    W.last_theta = 2.0 * BRKI_PI * brki_rng_uniform(rng) - BRKI_PI;
     st = drive(&W, 1, 1);
     if (st != BRK_OK)
         goto done;
@@ -706,7 +630,7 @@ brk_status brki_perturb_build(brk_ctx *ctx, brki_rng *rng,
     brk_status st = BRK_OK;
     double pb = brki_param(ctx, BRKI_P_PERTURB_PB);
     double K = brki_param(ctx, BRKI_P_PERTURB_BUMPS);
-    double theta_max = brki_param(ctx, BRKI_P_PERTURB_THETA_MAX) * DEG;
+    double theta_max = brki_param(ctx, BRKI_P_PERTURB_THETA_MAX) * BRKI_DEG;
     double shift_max = brki_param(ctx, BRKI_P_PERTURB_SHIFT_MAX);
     double min_part;
     size_t seg, salt_n = 0;
@@ -769,34 +693,34 @@ brk_status brki_perturb_build(brk_ctx *ctx, brki_rng *rng,
         bumps[i].pose = bpose[i];
         bumps[i].theta = (brki_rng_uniform(rng) - 0.5) * theta_max;
         bumps[i].shift = brki_rng_uniform(rng) * shift_max;
-        bumps[i].direction = brki_rng_uniform(rng) * 2.0 * M_PI - M_PI;
+        bumps[i].direction = brki_rng_uniform(rng) * 2.0 * BRKI_PI - BRKI_PI;
     }
 
     /* 2. The error of every segment (accumulated: each bump is applied on
      * top of the earlier ones), then the frame change. */
     {
-        double ft = brki_param(ctx, BRKI_P_PERTURB_FRAME_THETA) * DEG;
+        double ft = brki_param(ctx, BRKI_P_PERTURB_FRAME_THETA) * BRKI_DEG;
         double cx = 0.5 * (double)(ref_w - 1), cy = 0.5 * (double)(ref_h - 1);
-        brk_pose2 rc = tf_about(ft, cx, cy);
-        brk_pose2 sh = tf_make(0, brki_param(ctx, BRKI_P_PERTURB_FRAME_TX),
-                               brki_param(ctx, BRKI_P_PERTURB_FRAME_TY));
-        brk_pose2 E = tf_make(0, 0, 0);
-        F = ft == 0 ? sh : tf_compose(&sh, &rc);
+        brk_pose2 rc = brki_chain_about(ft, cx, cy);
+        brk_pose2 sh = brki_pose(0, brki_param(ctx, BRKI_P_PERTURB_FRAME_TX),
+                                 brki_param(ctx, BRKI_P_PERTURB_FRAME_TY));
+        brk_pose2 E = brki_pose(0, 0, 0);
+        F = ft == 0 ? sh : brki_chain_compose(&sh, &rc);
         for (k = 0; k <= nb; k++) {
             if (k > 0) {
                 size_t p = bumps[k - 1].pose;
                 double qx, qy;
                 brk_pose2 rot, shift, t;
-                tf_apply(&E, S->px[p], S->py[p], &qx, &qy);
-                rot = tf_about(bumps[k - 1].theta, qx, qy);
-                shift = tf_make(0, bumps[k - 1].shift *
-                                       cos(bumps[k - 1].direction),
-                                bumps[k - 1].shift *
-                                    sin(bumps[k - 1].direction));
-                t = tf_compose(&rot, &E);
-                E = tf_compose(&shift, &t);
+                brki_chain_apply(&E, S->px[p], S->py[p], &qx, &qy);
+                rot = brki_chain_about(bumps[k - 1].theta, qx, qy);
+                shift = brki_pose(0, bumps[k - 1].shift *
+                                         cos(bumps[k - 1].direction),
+                                  bumps[k - 1].shift *
+                                      sin(bumps[k - 1].direction));
+                t = brki_chain_compose(&rot, &E);
+                E = brki_chain_compose(&shift, &t);
             }
-            seg_tf[k] = tf_compose(&F, &E);
+            seg_tf[k] = brki_chain_compose(&F, &E);
         }
     }
 
@@ -811,13 +735,13 @@ brk_status brki_perturb_build(brk_ctx *ctx, brki_rng *rng,
         double x, y;
         while (seg < nb && bumps[seg].pose <= k)
             seg++;
-        tf_apply(&seg_tf[seg], S->px[k], S->py[k], &x, &y);
+        brki_chain_apply(&seg_tf[seg], S->px[k], S->py[k], &x, &y);
         if (x < minx) minx = x;
         if (x > maxx) maxx = x;
         if (y < miny) miny = y;
         if (y > maxy) maxy = y;
         for (b = S->first[k]; b < S->first[k + 1]; b++) {
-            tf_apply(&seg_tf[seg], S->ex[b], S->ey[b], &x, &y);
+            brki_chain_apply(&seg_tf[seg], S->ex[b], S->ey[b], &x, &y);
             if (x < minx) minx = x;
             if (x > maxx) maxx = x;
             if (y < miny) miny = y;
@@ -840,10 +764,10 @@ brk_status brki_perturb_build(brk_ctx *ctx, brki_rng *rng,
     if (st != BRK_OK)
         goto done;
     {
-        brk_pose2 C = tf_make(0, -(double)x0, -(double)y0);
+        brk_pose2 C = brki_pose(0, -(double)x0, -(double)y0);
         for (k = 0; k <= nb; k++)
             if (x0 || y0)
-                seg_tf[k] = tf_compose(&C, &seg_tf[k]);
+                seg_tf[k] = brki_chain_compose(&C, &seg_tf[k]);
     }
 
     /* 4. Render the reference from the true poses and the map from the
@@ -858,11 +782,11 @@ brk_status brki_perturb_build(brk_ctx *ctx, brki_rng *rng,
         double sx, sy;
         while (seg < nb && bumps[seg].pose <= k)
             seg++;
-        tf_apply(&seg_tf[seg], S->px[k], S->py[k], &sx, &sy);
+        brki_chain_apply(&seg_tf[seg], S->px[k], S->py[k], &sx, &sy);
         for (b = S->first[k]; b < S->first[k + 1]; b++) {
             double ex, ey;
             trace(&R, S->px[k], S->py[k], S->ex[b], S->ey[b], S->hit[b], 0);
-            tf_apply(&seg_tf[seg], S->ex[b], S->ey[b], &ex, &ey);
+            brki_chain_apply(&seg_tf[seg], S->ex[b], S->ey[b], &ex, &ey);
             trace(&M, sx, sy, ex, ey, S->hit[b], (uint32_t)seg + 1);
         }
     }
@@ -962,16 +886,16 @@ brk_status brki_perturb_build(brk_ctx *ctx, brki_rng *rng,
         if (!seg_cells[seg])
             continue;
         sc->segments++;
-        a = tf_inverse(&seg_tf[seg - 1]);
+        a = brki_chain_inverse(&seg_tf[seg - 1]);
         cx = seg_cx[seg] / (double)seg_cells[seg];
         cy = seg_cy[seg] / (double)seg_cells[seg];
         for (g = 0; g < n_groups; g++) {
             double ax, ay, bx, by;
-            if (fabs(brki_wrap_angle(a.theta - groups[g].abs.theta)) >
-                0.5 * DEG)
+            if (brki_turn_between(a.theta, groups[g].abs.theta) >
+                0.5 * BRKI_DEG)
                 continue;
-            tf_apply(&a, cx, cy, &ax, &ay);
-            tf_apply(&groups[g].abs, cx, cy, &bx, &by);
+            brki_chain_apply(&a, cx, cy, &ax, &ay);
+            brki_chain_apply(&groups[g].abs, cx, cy, &bx, &by);
             if (hypot(ax - bx, ay - by) < 1.0)
                 break;
         }
@@ -1022,24 +946,24 @@ brk_status brki_perturb_build(brk_ctx *ctx, brki_rng *rng,
         p = &sc->parts[g->index];
         p->cells = g->cells;
         p->fraction = (double)g->cells / (double)sc->occupied;
-        p->theta = brki_wrap_angle(g->abs.theta);
+        p->theta = brki_wrap(g->abs.theta);
         p->tx = g->abs.tx;
         p->ty = g->abs.ty;
         p->first_segment = g->first_segment;
         p->segments = g->segments;
     }
     {
-        brk_pose2 a0 = tf_make(sc->parts[0].theta, sc->parts[0].tx,
-                               sc->parts[0].ty);
-        brk_pose2 inv0 = tf_inverse(&a0);
+        brk_pose2 a0 = brki_pose(sc->parts[0].theta, sc->parts[0].tx,
+                                 sc->parts[0].ty);
+        brk_pose2 inv0 = brki_chain_inverse(&a0);
         for (i = 0; i < n_parts; i++) {
             brki_part *p = &sc->parts[i];
-            brk_pose2 ai = tf_make(p->theta, p->tx, p->ty);
-            brk_pose2 rel = tf_compose(&inv0, &ai);
-            p->rel_theta = i == 0 ? 0.0 : brki_wrap_angle(rel.theta);
+            brk_pose2 ai = brki_pose(p->theta, p->tx, p->ty);
+            brk_pose2 rel = brki_chain_compose(&inv0, &ai);
+            p->rel_theta = i == 0 ? 0.0 : brki_wrap(rel.theta);
             p->rel_tx = i == 0 ? 0.0 : rel.tx;
             p->rel_ty = i == 0 ? 0.0 : rel.ty;
-            p->norm = fabs(p->rel_theta) / M_PI;
+            p->norm = fabs(p->rel_theta) / BRKI_PI;
         }
     }
     for (i = 0; i < mw * mh; i++) {
@@ -1061,7 +985,7 @@ brk_status brki_perturb_build(brk_ctx *ctx, brki_rng *rng,
     sc->bumps = bumps;
     bumps = NULL;
     for (i = 0; i < sc->n_bumps; i++)
-        sc->bumps[i].theta = brki_wrap_angle(sc->bumps[i].theta);
+        sc->bumps[i].theta = brki_wrap(sc->bumps[i].theta);
     sc->n_poses = n;
     sc->seed = ctx->seed;
     sc->from_carmen = from_carmen;

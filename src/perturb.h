@@ -7,6 +7,7 @@
 #define BRK_PERTURB_H
 
 #include "brk_internal.h"
+#include "pose.h"
 
 /* A stream of scans: for every pose its true sensor pose (grid cells,
  * radians, the grid frame of brk.h) and its beams as end points, also in
@@ -28,6 +29,16 @@ brk_status brki_scans_pose(brk_ctx *ctx, brki_scans *s, size_t *cap_poses,
                            double x, double y, double theta);
 brk_status brki_scans_beam(brk_ctx *ctx, brki_scans *s, double ex, double ey,
                            int hit);
+
+/* The direction of beam j of n of a scan taken facing `heading`: the beams
+ * spread evenly over 180 degrees, the first at -90 and the last at +90
+ * (a single beam looks ahead). */
+static inline double brki_beam_angle(double heading, size_t j, size_t n)
+{
+    return n == 1 ? heading
+                  : heading - 0.5 * BRKI_PI +
+                        BRKI_PI * (double)j / (double)(n - 1);
+}
 
 typedef struct brki_part {
     size_t cells;
@@ -78,8 +89,5 @@ brk_status brki_perturb_build(brk_ctx *ctx, brki_rng *rng,
                               double origin_x, double origin_y,
                               double origin_yaw, int from_carmen,
                               brk_scenario **out);
-
-/* Wraps into (-pi, pi]. */
-double brki_wrap_angle(double a);
 
 #endif

@@ -24,6 +24,7 @@
  *     score, then on Psi_1 with interpolated distances, down to 1/8 cell.
  * The polished hypotheses are ranked by Psi_1; near duplicates merge. */
 #include "similarity.h"
+#include "pose.h"
 
 #include <float.h>
 #include <limits.h>
@@ -34,9 +35,6 @@
 #ifdef __SSE2__
 #include <emmintrin.h>
 #endif
-
-#define PI 3.14159265358979323846
-#define DEG (PI / 180.0)
 
 /* The map spans at least this many blocks (bounding-box diagonal) on the
  * level of the global stage. */
@@ -72,16 +70,6 @@
 /* Points of the global stage, at most: every k-th block, weighted k times
  * (the walks and the polish then take every point). */
 #define GLOBAL_POINTS 256
-
-static double wrap(double a)
-{
-    a = fmod(a, 2.0 * PI);
-    if (a <= -PI)
-        a += 2.0 * PI;
-    else if (a > PI)
-        a -= 2.0 * PI;
-    return a;
-}
 
 #define MEMO 8
 
@@ -141,8 +129,8 @@ static double within(double v, double c, double r)
 
 static void clamp_range(const search *S, hyp *h)
 {
-    if (S->ar < PI) {
-        double d = wrap(h->th - S->guess.th);
+    if (S->ar < BRKI_PI) {
+        double d = brki_wrap(h->th - S->guess.th);
         if (d > S->ar || d < -S->ar)
             h->th = S->guess.th + within(d, 0.0, S->ar);
     }
@@ -185,7 +173,7 @@ static double eval_full(search *S, const hyp *h, brki_sim_terms *t)
 static int same_hyp(const search *S, const hyp *a, const hyp *b)
 {
     double dx = a->ux - b->ux, dy = a->uy - b->uy;
-    return fabs(wrap(a->th - b->th)) <= S->same_th &&
+    return fabs(brki_wrap(a->th - b->th)) <= S->same_th &&
            dx * dx + dy * dy <= S->same_u * S->same_u;
 }
 
@@ -602,7 +590,7 @@ static brk_status global_stage(search *S, int g, const hyp *guess,
     brk_ctx *ctx = S->ctx;
     const brki_sim *s = S->s;
     const brki_sim_level *lv = &s->lv[g];
-    double step = brki_param(ctx, BRKI_P_ANGLE_STEP) * DEG;
+    double step = brki_param(ctx, BRKI_P_ANGLE_STEP) * BRKI_DEG;
     double th0 = guess ? guess->th : 0.0, span;
     long nrot = 0, k, rot_lo;
     bnb B;
@@ -636,19 +624,19 @@ static brk_status global_stage(search *S, int g, const hyp *guess,
                 r = d;
         }
         step = r > rot_blocks ? rot_blocks / r : 1.0;
-        if (step < 0.5 * DEG)
-            step = 0.5 * DEG;
-        if (step > 10.0 * DEG)
-            step = 10.0 * DEG;
+        if (step < 0.5 * BRKI_DEG)
+            step = 0.5 * BRKI_DEG;
+        if (step > 10.0 * BRKI_DEG)
+            step = 10.0 * BRKI_DEG;
     }
     if (angle_range >= 180.0) {
-        nrot = (long)floor(2.0 * PI / step + 0.5);
+        nrot = (long)floor(2.0 * BRKI_PI / step + 0.5);
         if (nrot < 1)
             nrot = 1;
-        step = 2.0 * PI / (double)nrot;
+        step = 2.0 * BRKI_PI / (double)nrot;
         rot_lo = 0;
     } else {
-        long half = (long)floor(angle_range * DEG / step + 0.5);
+        long half = (long)floor(angle_range * BRKI_DEG / step + 0.5);
         nrot = 2 * half + 1;
         rot_lo = -half;
     }
@@ -687,7 +675,7 @@ static brk_status global_stage(search *S, int g, const hyp *guess,
     for (k = 0; k < nrot; k++) {
         long i, j, d = 1L << B.H;
         if (S->turns) {
-            double deg = fmod((th0 + (double)(rot_lo + k) * step) / DEG,
+            double deg = fmod((th0 + (double)(rot_lo + k) * step) / BRKI_DEG,
                               180.0);
             long q;
             if (deg < 0.0)
@@ -883,7 +871,7 @@ static void arw_level(search *S, walk *W, int l, hyp *x, long iters)
             fails = 0;
         }
     }
-    x->th = wrap(x->th);
+    x->th = brki_wrap(x->th);
 }
 
 /* ---- stage 3: polish on Psi_1 ---------------------------------------- */
@@ -970,7 +958,7 @@ static void polish(search *S, hyp *x, double su)
 {
     compass(S, x, su, 0.25, eval_map_side);
     compass(S, x, 0.25, 1.0 / 8.0, eval_thin);
-    x->th = wrap(x->th);
+    x->th = brki_wrap(x->th);
     x->score = eval_full(S, x, NULL);
 }
 
@@ -1172,10 +1160,10 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
             p0 = *initial;
         from_pose(&sim, &p0, &guess);
     }
-    S.ar = ar >= 180.0 ? PI : ar * DEG;
+    S.ar = ar >= 180.0 ? BRKI_PI : ar * BRKI_DEG;
     S.sr = sr;
     S.guess = guess;
-    S.same_th = 6.0 * DEG;
+    S.same_th = 6.0 * BRKI_DEG;
     S.same_u = 2.0 * sim.lv[g].f + 2.0;
     st = global_stage(&S, g, &guess, ar, sr, lowered ? DENSE_ROT : 1.0);
     if (st != BRK_OK)
@@ -1233,7 +1221,7 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
                     res[j - 1] = th;
                     walks[j - 1] = tw;
                 }
-            S.same_th = 3.0 * DEG;
+            S.same_th = 3.0 * BRKI_DEG;
             S.same_u = 2.0 * sim.lv[l].f + 2.0;
             for (i = 0, j = 0; i < nres; i++) {
                 size_t k;
@@ -1284,7 +1272,7 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
     for (i = 0; i < ndrop && nres < K && nres < nhyp_max; i++) {
         hyp x = drop[i];
         compass(&S, &x, drop_f[i], 1.0, eval_level1);
-        x.th = wrap(x.th);
+        x.th = brki_wrap(x.th);
         x.score = eval_full(&S, &x, NULL);
         res[nres++] = x;
     }
@@ -1295,7 +1283,7 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
             res[j] = res[j - 1];
             res[j - 1] = t;
         }
-    S.same_th = 2.0 * DEG;
+    S.same_th = 2.0 * BRKI_DEG;
     S.same_u = 3.0;
     for (i = 0, j = 0; i < nres; i++) {
         size_t k;

@@ -9,10 +9,6 @@
 #include <math.h>
 #include <string.h>
 
-#ifndef M_PI
-#define M_PI 3.14159265358979323846
-#endif
-
 void brk_scenario_free(brk_scenario *sc)
 {
     brk_allocator a;
@@ -96,8 +92,6 @@ double brk_scenario_partition(const brk_scenario *sc, size_t index,
     }
 }
 
-static double deg(double rad) { return rad * 180.0 / M_PI; }
-
 static void key_num(brki_buf *b, const char *key, double v, int comma)
 {
     brki_buf_printf(b, "\"%s\": ", key);
@@ -159,12 +153,12 @@ size_t brk_scenario_json(const brk_scenario *sc, char *buffer,
                         i ? "," : "", i, i + 1);
         key_num(&b, "cells", (double)p->cells, 1);
         key_num(&b, "fraction", p->fraction, 1);
-        key_num(&b, "theta_deg", deg(p->rel_theta), 1);
+        key_num(&b, "theta_deg", brki_degrees(p->rel_theta), 1);
         key_num(&b, "tx", p->rel_tx, 1);
         key_num(&b, "ty", p->rel_ty, 1);
         key_num(&b, "norm", p->norm, 1);
         brki_buf_printf(&b, "\"absolute\": {");
-        key_num(&b, "theta_deg", deg(p->theta), 1);
+        key_num(&b, "theta_deg", brki_degrees(p->theta), 1);
         key_num(&b, "tx", p->tx, 1);
         key_num(&b, "ty", p->ty, 0);
         brki_buf_printf(&b, "}, ");
@@ -177,9 +171,10 @@ size_t brk_scenario_json(const brk_scenario *sc, char *buffer,
         const brki_bump *u = &sc->bumps[i];
         brki_buf_printf(&b, "%s\n    {", i ? "," : "");
         key_num(&b, "pose", (double)u->pose, 1);
-        key_num(&b, "theta_deg", deg(u->theta), 1);
+        key_num(&b, "theta_deg", brki_degrees(u->theta), 1);
         key_num(&b, "shift", u->shift, 1);
-        key_num(&b, "direction_deg", deg(u->direction), 0);
+        key_num(&b, "direction_deg", brki_degrees(u->direction),
+                0);
         brki_buf_printf(&b, "}");
     }
     brki_buf_printf(&b, "%s],\n  \"parameters\": {", sc->n_bumps ? "\n  " : "");

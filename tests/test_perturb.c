@@ -320,7 +320,7 @@ static void test_perturb_truth_matches_bump(void **state)
      * depends on which of the two segments is larger. */
     rel = brk_scenario_partition(sc, 1, BRK_PART_REL_THETA);
     want = sc->parts[0].first_segment == 1 ? -bump : bump;
-    assert_true(fabs(brki_wrap_angle(rel - want)) < 1e-9);
+    assert_true(fabs(brki_wrap(rel - want)) < 1e-9);
     assert_true(fabs(brk_scenario_partition(sc, 1, BRK_PART_NORM) -
                      fabs(bump) / M_PI) < 1e-9);
     /* the absolute transforms lay every partition onto the reference */

@@ -1,8 +1,11 @@
-/* cli.h - shared pieces of the brk tool. The tool uses only <brk.h>. */
+/* cli.h - shared pieces of the brk tool. The tool uses only <brk.h>, and
+ * the angles and transforms of src/pose.h (all static inline), so that it
+ * turns and prints poses with the library's arithmetic. */
 #ifndef BRK_CLI_H
 #define BRK_CLI_H
 
 #include <brk.h>
+#include "../pose.h"
 #include <stdint.h>
 #include <stdio.h>
 

@@ -14,8 +14,6 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#define PI 3.14159265358979323846
-
 static void analyze_usage(FILE *f)
 {
     fprintf(f,
@@ -75,10 +73,10 @@ static void print_table(const brk_report *rep, const char *map)
                i, brk_report_partition(rep, i, BRK_PART_CELLS),
                100.0 * brk_report_partition(rep, i, BRK_PART_FRACTION),
                100.0 * brk_report_partition(rep, i, BRK_PART_NORM),
-               brk_report_partition(rep, i, BRK_PART_REL_THETA) * 180.0 / PI,
+               brki_degrees(brk_report_partition(rep, i, BRK_PART_REL_THETA)),
                brk_report_partition(rep, i, BRK_PART_REL_TX),
                brk_report_partition(rep, i, BRK_PART_REL_TY),
-               brk_report_partition(rep, i, BRK_PART_THETA) * 180.0 / PI,
+               brki_degrees(brk_report_partition(rep, i, BRK_PART_THETA)),
                brk_report_partition(rep, i, BRK_PART_TX),
                brk_report_partition(rep, i, BRK_PART_TY),
                brk_report_partition(rep, i, BRK_PART_CONFIDENCE));
@@ -197,22 +195,6 @@ static void plot(uint8_t *img, size_t iw, size_t ih, size_t ox, size_t pw,
     p[2] = c[2];
 }
 
-static void apply(const brk_pose2 *t, double x, double y, double *ox,
-                  double *oy)
-{
-    double c = cos(t->theta), s = sin(t->theta);
-    *ox = c * x - s * y + t->tx;
-    *oy = s * x + c * y + t->ty;
-}
-
-static void invert(const brk_pose2 *t, brk_pose2 *inv)
-{
-    double c = cos(t->theta), s = sin(t->theta);
-    inv->theta = -t->theta;
-    inv->tx = -(c * t->tx + s * t->ty);
-    inv->ty = -(-s * t->tx + c * t->ty);
-}
-
 static brk_pose2 part_pose(const brk_report *rep, size_t i)
 {
     brk_pose2 p;
@@ -246,13 +228,13 @@ static int write_overlay(brk_ctx *ctx, const char *tmp, const char *path,
         for (x = mw; x < mw + gap; x++)
             memset(img + 3 * (y * iw + x), 96, 3);
     t0 = n ? part_pose(rep, 0) : id;
-    invert(&t0, &inv0);
+    inv0 = brki_pose_inverse_unwrapped(&t0);
     for (y = 0; y < rh; y++)
         for (x = 0; x < rw; x++) {
             double qx, qy;
             if (brk_grid_get(ref, x, y) != BRK_CELL_OCCUPIED)
                 continue;
-            apply(&inv0, (double)x, (double)y, &qx, &qy);
+            brki_pose_apply(&inv0, (double)x, (double)y, &qx, &qy);
             plot(img, iw, ih, 0, mw, mh, qx, qy, grey);
             plot(img, iw, ih, mw + gap, rw, rh, (double)x, (double)y, grey);
         }
@@ -272,7 +254,7 @@ static int write_overlay(brk_ctx *ctx, const char *tmp, const char *path,
                 t = part_pose(rep, l - 1);
             }
             plot(img, iw, ih, 0, mw, mh, (double)x, (double)y, c);
-            apply(&t, (double)x, (double)y, &qx, &qy);
+            brki_pose_apply(&t, (double)x, (double)y, &qx, &qy);
             plot(img, iw, ih, mw + gap, rw, rh, qx, qy, c);
         }
     st = brk_image_write(ctx, tmp, img, iw, ih, 3, 8, 0);

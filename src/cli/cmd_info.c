@@ -111,7 +111,7 @@ static void describe(cli_text *t, const char *path, const brk_grid *g, int json)
         num(b, sizeof b, oy);
         cli_text_add(t, "  origin      x %s m, y %s m, yaw %.2f deg"
                " (pose of the bottom-left cell)\n",
-            a, b, oyaw * 180.0 / 3.14159265358979323846);
+            a, b, brki_degrees(oyaw));
     } else {
         cli_text_add(t, "  resolution  unknown (no YAML)\n");
     }

@@ -10,8 +10,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define PI 3.14159265358979323846
-
 static void register_usage(FILE *f)
 {
     fprintf(f,
@@ -63,7 +61,7 @@ static int parse_initial(const char *s, brk_pose2 *p)
     if (cli_parse_double(buf, &v[0]) || cli_parse_double(a, &v[1]) ||
         cli_parse_double(b, &v[2]))
         return -1;
-    p->theta = v[0] * PI / 180.0;
+    p->theta = brki_radians(v[0]);
     p->tx = v[1];
     p->ty = v[2];
     return 0;
@@ -279,7 +277,7 @@ int cmd_register(int argc, char **argv)
             goto done;
     }
     if (!json || strcmp(json, "-") != 0) {
-        double deg = fmod(pose.theta * 180.0 / PI, 360.0);
+        double deg = fmod(brki_degrees(pose.theta), 360.0);
         if (deg > 180.0)
             deg -= 360.0;
         if (deg <= -180.0)
