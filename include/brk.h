@@ -14,6 +14,15 @@
  *    reference cells: x' = cos(theta) x - sin(theta) y + tx,
  *                     y' = sin(theta) x + cos(theta) y + ty.
  *    Angles are radians and translations cells in the C API.
+ *  - Output buffers (brk_grid_export, brk_dt_manhattan, brk_report_labels,
+ *    brk_scenario_labels): cell (x, y) of a width x height output goes to
+ *    element y * row_stride + x * col_stride of a buffer of `count`
+ *    elements (bytes for brk_grid_export); strides 0, 0 mean row-major and
+ *    contiguous (width, 1). Every such offset must lie in [0, count) and
+ *    be at most PTRDIFF_MAX, so a stride may be negative only along a
+ *    dimension of one cell (point the buffer at its lowest element
+ *    instead). Strides that break this, or whose offsets overflow, give
+ *    BRK_E_SIZE_MISMATCH and nothing is written.
  *  - A brk_ctx and the objects made with it must not be used by two threads
  *    at once; distinct contexts share nothing.
  */
@@ -262,8 +271,8 @@ BRK_API brk_status brk_grid_set(brk_grid *grid, size_t x, size_t y,
                                 brk_cell cell);
 /*! brk_grid_export() : writes the brk_cell code of every cell into dst,
  *  cell (x,y) at dst[y * row_stride + x * col_stride] (strides in bytes;
- *  0, 0 means row-major contiguous). dst_size is the buffer size in bytes
- *  and is checked against the extreme offsets. */
+ *  0, 0 means row-major contiguous). dst_size is the buffer size in bytes;
+ *  strides and size follow the rule of output buffers (top of this file). */
 BRK_API brk_status brk_grid_export(const brk_grid *grid, uint8_t *dst,
                                    size_t dst_size, ptrdiff_t row_stride,
                                    ptrdiff_t col_stride);
@@ -337,8 +346,10 @@ BRK_API brk_status brk_image_write(brk_ctx *ctx, const char *path,
  *  where the grid has no occupied cell and max_dist is BRK_DT_INFINITY.
  *  Cell (x,y) goes to out[y * row_stride + x * col_stride] (strides in
  *  elements; 0, 0 means row-major contiguous); out_count is the buffer's
- *  length in elements. Linear time, integer arithmetic, bit-identical on
- *  every platform. */
+ *  length in elements (the rule of output buffers, top of this file; here
+ *  a negative stride along more than one cell, and strides that make cells
+ *  share an element, are BRK_E_INVALID_ARGUMENT). Linear time, integer
+ *  arithmetic, bit-identical on every platform. */
 BRK_API brk_status brk_dt_manhattan(brk_ctx *ctx, const brk_grid *grid,
                                     uint32_t max_dist, uint32_t *out,
                                     size_t out_count, ptrdiff_t row_stride,
@@ -453,7 +464,8 @@ BRK_API double brk_report_round(const brk_report *report, size_t index,
                                 brk_round_value what);
 /*! brk_report_labels() : the label of every map cell (BRK_LABEL_NONE,
  *  k >= 1 for partition k-1, BRK_LABEL_UNASSIGNED) into out, cell (x,y) at
- *  out[y * row_stride + x * col_stride] (elements; 0, 0 = row-major). */
+ *  out[y * row_stride + x * col_stride] (elements; 0, 0 = row-major; the
+ *  rule of output buffers, top of this file). */
 BRK_API brk_status brk_report_labels(const brk_report *report, uint16_t *out,
                                      size_t out_count, ptrdiff_t row_stride,
                                      ptrdiff_t col_stride);

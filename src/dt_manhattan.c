@@ -41,6 +41,7 @@
  * the same bits on every platform.
  */
 #include "brk_internal.h"
+#include "strided.h"
 
 #include <string.h>
 
@@ -604,42 +605,20 @@ void brki_dt_l1(const uint8_t *mask, size_t w, size_t h, uint32_t max_dist,
     brki_dt_l1_tuned(mask, w, h, max_dist, out, 0, 0);
 }
 
-/* Largest element offset (h-1)*rs + (w-1)*cs, or 0 on overflow (with
- * *ok = 0). Strides are >= 0 here. */
-static size_t dt_extent(size_t w, size_t h, size_t rs, size_t cs, int *ok)
-{
-    size_t a, b;
-    *ok = 1;
-    if (rs && h - 1 > ((size_t)-1) / rs) {
-        *ok = 0;
-        return 0;
-    }
-    a = (h - 1) * rs;
-    if (cs && w - 1 > ((size_t)-1) / cs) {
-        *ok = 0;
-        return 0;
-    }
-    b = (w - 1) * cs;
-    if (a > (size_t)-1 - b) {
-        *ok = 0;
-        return 0;
-    }
-    return a + b;
-}
-
 brk_status brk_dt_manhattan(brk_ctx *ctx, const brk_grid *grid,
                             uint32_t max_dist, uint32_t *out,
                             size_t out_count, ptrdiff_t row_stride,
                             ptrdiff_t col_stride)
 {
-    size_t w, h, vw, vh, last, need;
+    size_t w, h, vw, vh;
     size_t inner, outer, n_in, n_out;
     ptrdiff_t pitch;
     uint32_t *tmp = NULL, *dst;
     uint8_t *gathered = NULL;
     ptrdiff_t src_rs, src_cs;
     dt_src src;
-    int ok, transposed, direct, any;
+    brk_status st;
+    int transposed, direct, any;
 
     if (!ctx)
         return BRK_E_INVALID_ARGUMENT;
@@ -690,15 +669,10 @@ brk_status brk_dt_manhattan(brk_ctx *ctx, const brk_grid *grid,
                           "brk_dt_manhattan: strides (%td, %td) make cells "
                           "of a %zu x %zu grid share elements",
                           row_stride, col_stride, w, h);
-    last = dt_extent(w, h, (size_t)row_stride, (size_t)col_stride, &ok);
-    if (!ok || last >= out_count) {
-        need = ok ? last + 1 : (size_t)-1;
-        return brki_error(ctx, BRK_E_SIZE_MISMATCH,
-                          "brk_dt_manhattan: out_count %zu is smaller than "
-                          "the %zu elements a %zu x %zu grid with strides "
-                          "(%td, %td) needs",
-                          out_count, need, w, h, row_stride, col_stride);
-    }
+    st = brki_strided_out(ctx, "brk_dt_manhattan", w, h, out_count,
+                          &row_stride, &col_stride);
+    if (st != BRK_OK)
+        return st;
 
     /* Orientation: rows of the virtual problem are contiguous in out when
      * possible (row-major, or transposed for column-major buffers); else

@@ -1,5 +1,7 @@
-/* grid.c - the occupancy grid: owned cells or a borrowed strided view. */
+/* grid.c - the occupancy grid: owned cells or a borrowed strided view;
+ * and the check of strided output buffers (strided.h). */
 #include "brk_internal.h"
+#include "strided.h"
 
 #include <math.h>
 #include <string.h>
@@ -25,6 +27,46 @@ static int strides_fit(size_t w, size_t h, ptrdiff_t rs, ptrdiff_t cs)
     if (!mul_fits(w - 1, cs, &a) || !mul_fits(h - 1, rs, &b))
         return 0;
     return a <= (size_t)BRKI_PTRDIFF_MAX - b;
+}
+
+brk_status brki_strided_out(brk_ctx *ctx, const char *fn, size_t w,
+                            size_t h, size_t count, ptrdiff_t *row_stride,
+                            ptrdiff_t *col_stride)
+{
+    ptrdiff_t rs, cs;
+    size_t a, b;
+    if (*row_stride == 0 && *col_stride == 0) {
+        if (w > (size_t)BRKI_PTRDIFF_MAX)
+            return brki_error(ctx, BRK_E_SIZE_MISMATCH,
+                              "%s: rows of %zu cells overflow the offsets",
+                              fn, w);
+        *row_stride = (ptrdiff_t)w;
+        *col_stride = 1;
+    }
+    rs = *row_stride;
+    cs = *col_stride;
+    if (w == 0 || h == 0)
+        return BRK_OK;
+    /* Offsets y*rs + x*cs from 0 to (h-1)*rs + (w-1)*cs: a negative
+     * stride along more than one cell reaches below 0. */
+    if ((w > 1 && cs < 0) || (h > 1 && rs < 0))
+        return brki_error(ctx, BRK_E_SIZE_MISMATCH,
+                          "%s: strides (%td, %td) reach before the start of "
+                          "the buffer",
+                          fn, rs, cs);
+    if (!mul_fits(w - 1, cs, &a) || !mul_fits(h - 1, rs, &b) ||
+        a > (size_t)BRKI_PTRDIFF_MAX - b)
+        return brki_error(ctx, BRK_E_SIZE_MISMATCH,
+                          "%s: strides (%td, %td) overflow the offsets of "
+                          "%zu x %zu cells",
+                          fn, rs, cs, w, h);
+    if (a + b >= count)
+        return brki_error(ctx, BRK_E_SIZE_MISMATCH,
+                          "%s: out_count %zu is smaller than the %zu "
+                          "elements a %zu x %zu grid with strides (%td, %td) "
+                          "needs",
+                          fn, count, a + b + 1, w, h, rs, cs);
+    return BRK_OK;
 }
 
 static brk_grid *grid_alloc(brk_ctx *ctx)
@@ -245,25 +287,16 @@ brk_status brk_grid_export(const brk_grid *grid, uint8_t *dst,
                            size_t dst_size, ptrdiff_t row_stride,
                            ptrdiff_t col_stride)
 {
-    size_t x, y, w, h, a, b;
+    size_t x, y, w, h;
+    brk_status st;
     if (!grid || !dst)
         return BRK_E_INVALID_ARGUMENT;
     w = grid->width;
     h = grid->height;
-    if (row_stride == 0 && col_stride == 0) {
-        if (w > BRKI_PTRDIFF_MAX)
-            return BRK_E_SIZE_MISMATCH;
-        row_stride = (ptrdiff_t)w;
-        col_stride = 1;
-    }
-    /* Every offset must lie in [0, dst_size): with offsets y*rs + x*cs the
-     * extremes are at the corners, so negative strides cannot be used from
-     * dst (point dst at the lowest address instead). */
-    if (row_stride < 0 || col_stride < 0)
-        return BRK_E_SIZE_MISMATCH;
-    if (!mul_fits(w - 1, col_stride, &a) || !mul_fits(h - 1, row_stride, &b) ||
-        a > (size_t)-1 - b || a + b >= dst_size)
-        return BRK_E_SIZE_MISMATCH;
+    st = brki_strided_out(NULL, "brk_grid_export", w, h, dst_size,
+                          &row_stride, &col_stride);
+    if (st != BRK_OK)
+        return st;
     for (y = 0; y < h; y++)
         for (x = 0; x < w; x++)
             dst[y * (size_t)row_stride + x * (size_t)col_stride] =

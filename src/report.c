@@ -9,6 +9,7 @@
  * cells of partition i into the frame in which partition 0 is correct.
  */
 #include "analyze_internal.h"
+#include "strided.h"
 
 #include <inttypes.h>
 #include <math.h>
@@ -247,22 +248,15 @@ brk_status brk_report_labels(const brk_report *report, uint16_t *out,
                              ptrdiff_t col_stride)
 {
     size_t x, y, w, h, k;
-    double lo, hi, rs, cs;
+    brk_status st;
     if (!report || !out)
         return BRK_E_INVALID_ARGUMENT;
     w = report->width;
     h = report->height;
-    if (row_stride == 0 && col_stride == 0) {
-        row_stride = (ptrdiff_t)w;
-        col_stride = 1;
-    }
-    /* Extreme offsets, in doubles so that no product overflows. */
-    rs = (double)row_stride * (double)(h - 1);
-    cs = (double)col_stride * (double)(w - 1);
-    lo = (rs < 0 ? rs : 0) + (cs < 0 ? cs : 0);
-    hi = (rs > 0 ? rs : 0) + (cs > 0 ? cs : 0);
-    if (lo < 0.0 || hi >= (double)out_count)
-        return BRK_E_SIZE_MISMATCH;
+    st = brki_strided_out(NULL, "brk_report_labels", w, h, out_count,
+                          &row_stride, &col_stride);
+    if (st != BRK_OK)
+        return st;
     if (row_stride == (ptrdiff_t)w && col_stride == 1) {
         memset(out, 0, w * h * sizeof *out);
     } else {

@@ -4,6 +4,7 @@
  * occupied map cell and the true partitions, and truth.json.
  */
 #include "perturb.h"
+#include "strided.h"
 
 #include <inttypes.h>
 #include <math.h>
@@ -38,22 +39,13 @@ brk_status brk_scenario_labels(const brk_scenario *sc, uint16_t *out,
                                ptrdiff_t col_stride)
 {
     size_t x, y;
-    ptrdiff_t lo = 0, hi = 0, c;
+    brk_status st;
     if (!sc || !out)
         return BRK_E_INVALID_ARGUMENT;
-    if (sc->width == 0 || sc->height == 0)
-        return BRK_OK;
-    if (row_stride == 0 && col_stride == 0) {
-        row_stride = (ptrdiff_t)sc->width;
-        col_stride = 1;
-    }
-    /* The extreme offsets must lie inside the buffer. */
-    c = (ptrdiff_t)(sc->height - 1) * row_stride;
-    if (c < lo) lo = c; else hi = c;
-    c = (ptrdiff_t)(sc->width - 1) * col_stride;
-    if (c < 0) lo += c; else hi += c;
-    if (lo < 0 || (size_t)hi >= out_count)
-        return BRK_E_SIZE_MISMATCH;
+    st = brki_strided_out(NULL, "brk_scenario_labels", sc->width,
+                          sc->height, out_count, &row_stride, &col_stride);
+    if (st != BRK_OK)
+        return st;
     for (y = 0; y < sc->height; y++)
         for (x = 0; x < sc->width; x++)
             out[(ptrdiff_t)y * row_stride + (ptrdiff_t)x * col_stride] =

@@ -20,6 +20,7 @@ unit_tests = [
   'perturb',
   'rng',
   'status',
+  'strided',
 ]
 slow_tests = [
   'analyze',
