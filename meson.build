@@ -105,6 +105,7 @@ install_man(
   'man/brk_ctx_new.3',
   'man/brk_dt_manhattan.3',
   'man/brk_grid_new.3',
+  'man/brk_grid_pair_resolution.3',
   'man/brk_grid_read.3',
   'man/brk_param_set.3',
   'man/brk_perturb.3',

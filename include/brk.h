@@ -285,6 +285,14 @@ BRK_API void brk_grid_origin(const brk_grid *grid, double *x, double *y,
 BRK_API brk_status brk_grid_set_resolution(brk_grid *grid, double resolution);
 BRK_API brk_status brk_grid_set_origin(brk_grid *grid, double x, double y,
                                        double yaw);
+/*! brk_grid_pair_resolution() : the metres per cell of a reference and a
+ *  map taken together, for every output of their registration or analysis
+ *  in metres: the reference's resolution when it has one (> 0; the
+ *  transforms' tx, ty are reference cells), else the map's, else 0 (also
+ *  for NULL grids). brk_analyze and brk_register_arw refuse pairs whose
+ *  resolutions are both known and differ (BRK_E_RESOLUTION). */
+BRK_API double brk_grid_pair_resolution(const brk_grid *reference,
+                                        const brk_grid *map);
 
 /* Frozen: a rigid transform, radians and cells (see the conventions). */
 typedef struct brk_pose2 {

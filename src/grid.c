@@ -319,6 +319,13 @@ void brk_grid_origin(const brk_grid *grid, double *x, double *y, double *yaw)
         *yaw = grid ? grid->origin_yaw : 0.0;
 }
 
+double brk_grid_pair_resolution(const brk_grid *reference,
+                                const brk_grid *map)
+{
+    double r = brk_grid_resolution(reference);
+    return r > 0.0 ? r : brk_grid_resolution(map);
+}
+
 brk_status brk_grid_set_resolution(brk_grid *grid, double resolution)
 {
     if (!grid)

@@ -183,6 +183,9 @@ static void test_abi_grid_functions(void **state)
     assert_int_equal(brk_grid_copy(ctx, g, &c), BRK_OK);
     assert_int_equal(brk_grid_transform(ctx, g, &id, 40, 30, &t), BRK_OK);
     assert_int_equal(brk_grid_get(t, 2, 2), BRK_CELL_OCCUPIED);
+    /* t has no resolution (brk_grid_transform copies no metadata) */
+    assert_true(brk_grid_pair_resolution(t, g) == 0.05);
+    assert_true(brk_grid_pair_resolution(t, t) == 0.0);
     assert_int_equal(brk_grid_wrap(ctx, raw, 3, 2, 3, 1, BRK_WRAP_NONZERO,
                                    &w), BRK_OK);
     assert_int_equal(brk_grid_get(w, 1, 0), BRK_CELL_OCCUPIED);

@@ -225,6 +225,26 @@ static void test_grid_wrap_nonzero(void **state)
     brk_grid_free(w);
 }
 
+static void test_grid_pair_resolution(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *r = make_pattern(ctx), *m = make_pattern(ctx);
+    /* neither known, or no grids */
+    assert_true(brk_grid_pair_resolution(r, m) == 0.0);
+    assert_true(brk_grid_pair_resolution(NULL, NULL) == 0.0);
+    /* only the map's */
+    assert_status_ok(ctx, brk_grid_set_resolution(m, 0.1));
+    assert_true(brk_grid_pair_resolution(r, m) == 0.1);
+    assert_true(brk_grid_pair_resolution(NULL, m) == 0.1);
+    /* the reference's first: the transforms' shifts are its cells */
+    assert_status_ok(ctx, brk_grid_set_resolution(r, 0.05));
+    assert_true(brk_grid_pair_resolution(r, m) == 0.05);
+    assert_true(brk_grid_pair_resolution(m, r) == 0.1);
+    assert_true(brk_grid_pair_resolution(r, NULL) == 0.05);
+    brk_grid_free(m);
+    brk_grid_free(r);
+}
+
 static void test_grid_copy_keeps_metadata(void **state)
 {
     brk_ctx *ctx = *state;
@@ -380,6 +400,7 @@ int main(void)
         cmocka_unit_test(test_grid_wrap_codes_validated),
         cmocka_unit_test(test_grid_wrap_nonzero),
         cmocka_unit_test(test_grid_copy_keeps_metadata),
+        cmocka_unit_test(test_grid_pair_resolution),
         cmocka_unit_test(test_grid_export_strides),
         cmocka_unit_test(test_grid_transform_identity_and_shift),
         cmocka_unit_test(test_grid_transform_rotation_convention),

@@ -173,10 +173,8 @@ void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
     }
 
     /* The same bytes as `brk analyze --json`: no times, metres when the
-     * map (or else the reference) has a resolution. */
-    res = brk_grid_resolution(map);
-    if (!(res > 0))
-        res = brk_grid_resolution(ref);
+     * pair has a resolution. */
+    res = brk_grid_pair_resolution(ref, map);
     len = brk_report_json(rep, res, 0, NULL, 0);
     json = (char *)mxMalloc(len + 1);
     brk_report_json(rep, res, 0, json, len + 1);

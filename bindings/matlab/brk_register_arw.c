@@ -149,11 +149,9 @@ void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
     }
     mxSetField(r, 0, "hypotheses", hyp);
 
-    /* The same JSON as `brk register`: metres when the reference (or
-     * else the map) has a resolution. */
-    res = brk_grid_resolution(ref);
-    if (!(res > 0))
-        res = brk_grid_resolution(map);
+    /* The same JSON as `brk register`: metres when the pair has a
+     * resolution. */
+    res = brk_grid_pair_resolution(ref, map);
     len = brk_registration_json(reg, res, NULL, 0);
     json = (char *)mxMalloc(len + 1);
     brk_registration_json(reg, res, json, len + 1);

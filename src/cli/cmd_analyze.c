@@ -455,8 +455,7 @@ int cmd_analyze(int argc, char **argv)
         goto done;
     }
     if (json) {
-        double res = brk_grid_resolution(map) > 0 ? brk_grid_resolution(map)
-                                                  : brk_grid_resolution(ref);
+        double res = brk_grid_pair_resolution(ref, map);
         size_t len = brk_report_json(rep, res, times, NULL, 0);
         json_text = malloc(len + 1);
         if (!json_text) {

@@ -246,9 +246,7 @@ int cmd_register(int argc, char **argv)
         goto done;
     }
     brk_registration_pose(reg, &pose);
-    res = brk_grid_resolution(ref);
-    if (res <= 0)
-        res = brk_grid_resolution(map);
+    res = brk_grid_pair_resolution(ref, map);
 
     /* Images first, the JSON last: when one output cannot be written the
      * run fails and the outputs written before it are removed. */

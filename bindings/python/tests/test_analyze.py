@@ -51,6 +51,20 @@ def test_analyze_json(report):
     assert report.to_json(with_times=True) != ""
 
 
+def test_analyze_resolution_of_the_pair(plan, broken):
+    # metres come from the reference's resolution, else the map's
+    # (brk_grid_pair_resolution), as in brk analyze
+    for ref_res, map_res, want in ((0.05, 0.0, 0.05), (0.0, 0.05, 0.05),
+                                   (0.0, 0.0, 0.0)):
+        a = libbrk.Grid.from_array(plan, resolution=ref_res)
+        b = libbrk.Grid.from_array(broken, resolution=map_res)
+        rep = libbrk.analyze(a, b, seed=1)
+        assert rep.resolution == want
+        assert (json.loads(rep.to_json()).get("resolution") == want) == \
+            (want > 0)
+        assert libbrk.lib.brk_grid_pair_resolution(a._ptr, b._ptr) == want
+
+
 def test_analyze_is_deterministic(plan, broken, report):
     again = libbrk.analyze(plan, broken, seed=1)
     assert again.to_json() == report.to_json()

@@ -113,6 +113,20 @@ def test_register_empty_map_raises(plan):
         libbrk.register(np.zeros_like(plan), plan, seed=1)
 
 
+def test_register_resolution_of_the_pair(plan, moved):
+    # metres come from the reference's resolution, else the map's
+    # (brk_grid_pair_resolution), as in brk register
+    _, m = moved
+    cells = m.to_array()
+    for ref_res, map_res, want in ((0.05, 0.0, 0.05), (0.0, 0.05, 0.05),
+                                   (0.05, 0.05, 0.05), (0.0, 0.0, 0.0)):
+        a = libbrk.Grid.from_array(plan, resolution=ref_res)
+        b = libbrk.Grid.from_array(cells, nonzero=False, resolution=map_res)
+        r = libbrk.register(a, b, seed=1)
+        assert r.resolution == want
+        assert ("tx_m" in json.loads(r.to_json())) == (want > 0)
+
+
 def test_register_resolution_mismatch_raises(plan, moved):
     _, m = moved
     a = libbrk.Grid.from_array(plan, resolution=0.05)

@@ -156,6 +156,8 @@ void brk_grid_origin(const brk_grid *grid, double *x, double *y,
 brk_status brk_grid_set_resolution(brk_grid *grid, double resolution);
 brk_status brk_grid_set_origin(brk_grid *grid, double x, double y,
                                double yaw);
+double brk_grid_pair_resolution(const brk_grid *reference,
+                                const brk_grid *map);
 
 typedef struct brk_pose2 {
     double theta;

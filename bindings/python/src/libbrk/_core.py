@@ -1076,7 +1076,8 @@ class Registration:
     :class:`Hypothesis` list, the first is the result), ``parts`` (every
     value of the result by name: score, d_psi, agree, disagree, overlap,
     confidence, evaluations, map_cells, inlier_fraction) and
-    ``resolution`` (of the reference, used by :meth:`to_json`).
+    ``resolution`` (of the reference, else of the map, used by
+    :meth:`to_json`).
     """
 
     __slots__ = {
@@ -1239,9 +1240,9 @@ def register(
         if out[0] == ffi.NULL:
             raise ctx._failure(lib.BRK_E_INTERNAL, "register: no result")
         # the resolution of the JSON, as brk register: the reference's,
-        # else the map's
-        reg = Registration._adopt(out[0], ctx,
-                                  r.resolution or m.resolution)
+        # else the map's (brk_grid_pair_resolution)
+        reg = Registration._adopt(
+            out[0], ctx, float(lib.brk_grid_pair_resolution(r._ptr, m._ptr)))
         if st == lib.BRK_E_REJECTED and not accept_rejected:
             detail = _cstr(lib.brk_ctx_last_error(ctx._ptr)) or reg.reason
             raise RegistrationRejected(st, detail, registration=reg)
@@ -1352,7 +1353,7 @@ class Report:
     :class:`Partition`), ``rounds`` (list of :class:`Round`), ``labels``
     (``uint16`` ``(H, W)``: 0 not occupied, k >= 1 partition k-1,
     ``LABEL_UNASSIGNED`` 65535 occupied but unassigned), ``resolution``
-    (of the map, used by :meth:`to_json`).
+    (of the reference, else of the map, used by :meth:`to_json`).
     """
 
     __slots__ = {
@@ -1366,7 +1367,7 @@ class Report:
         "partitions": "list of Partition, in the order found",
         "rounds": "list of Round, one per registration of the loop",
         "labels": "uint16 (H, W): 0 free, k partition k-1, 65535 unassigned",
-        "resolution": "metres per cell of the map (0: unknown)",
+        "resolution": "metres per cell of the reference, else of the map",
     }
     _ptr: Any
     _ctx: "Context"
@@ -1427,7 +1428,8 @@ class Report:
         """``brk_report_json``: the JSON ``brk analyze`` writes, byte for
         byte, for the same inputs, parameters and seed.  `with_times` adds
         wall-clock times (which differ between runs); metres are added
-        when the resolution (default: the map's) is > 0."""
+        when the resolution (default: the reference's, else the map's) is
+        > 0."""
         res = self.resolution if resolution is None else _real(
             "resolution", resolution)
         return _json_text(lib.brk_report_json, self._ptr, res,
@@ -1467,7 +1469,8 @@ def analyze(
         st = lib.brk_analyze(ctx._ptr, r._ptr, m._ptr, out)
         if st != lib.BRK_OK:
             raise ctx._failure(st, "analyze")
-        res = m.resolution or r.resolution
+        # as brk analyze: the reference's, else the map's
+        res = float(lib.brk_grid_pair_resolution(r._ptr, m._ptr))
         return Report._adopt(out[0], ctx, res)
 
 
