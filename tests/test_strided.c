@@ -185,33 +185,55 @@ static void test_strided_dt_manhattan(void **state)
     brk_grid_free(g);
 }
 
+/* brk_report_labels and brk_scenario_labels through one signature. */
+typedef brk_status (*labels_fn)(const void *obj, uint16_t *out,
+                                size_t count, ptrdiff_t rs, ptrdiff_t cs);
+
+static brk_status report_labels(const void *obj, uint16_t *out,
+                                size_t count, ptrdiff_t rs, ptrdiff_t cs)
+{
+    return brk_report_labels(obj, out, count, rs, cs);
+}
+
+static brk_status scenario_labels(const void *obj, uint16_t *out,
+                                  size_t count, ptrdiff_t rs, ptrdiff_t cs)
+{
+    return brk_scenario_labels(obj, out, count, rs, cs);
+}
+
+/* The labels of a w x h map: refused strides write nothing, column-major
+ * strides that fit are taken. */
+static void check_labels(brk_ctx *ctx, labels_fn fn, const void *obj,
+                         size_t w, size_t h)
+{
+    size_t i, k, n = 4 * w * h;
+    uint16_t *buf = malloc(n * sizeof *buf);
+    ptrdiff_t rs, cs;
+    assert_true(w >= 3 && h >= 3);
+    assert_non_null(buf);
+    for (i = 0; i < n; i++)
+        buf[i] = 7;
+    for (k = 0; k < N_HUGE; k++) {
+        huge_case(k, w, h, &rs, &cs);
+        assert_status(BRK_E_SIZE_MISMATCH, fn(obj, buf, HUGE_COUNT, rs, cs));
+    }
+    assert_status(BRK_E_SIZE_MISMATCH, fn(obj, buf, n, -(ptrdiff_t)w, 1));
+    assert_status(BRK_E_SIZE_MISMATCH, fn(obj, buf, n, (ptrdiff_t)w, -1));
+    assert_status(BRK_E_SIZE_MISMATCH, fn(obj, buf, w * h - 1, 0, 0));
+    for (i = 0; i < n; i++)
+        assert_int_equal(buf[i], 7);
+    assert_status_ok(ctx, fn(obj, buf, w * h, 1, (ptrdiff_t)h));
+    free(buf);
+}
+
 static void test_strided_report_labels(void **state)
 {
     brk_ctx *ctx = *state;
     brk_grid *g = rooms(ctx, 60, 40);
     brk_report *rep = NULL;
-    uint16_t *buf;
-    ptrdiff_t rs, cs;
-    size_t i, k, n = 4 * 60 * 40;
     assert_status_ok(ctx, brk_analyze(ctx, g, g, &rep));
     assert_int_equal(brk_report_width(rep), 60);
-    buf = malloc(n * sizeof *buf);
-    assert_non_null(buf);
-    for (i = 0; i < n; i++)
-        buf[i] = 7;
-    for (k = 0; k < N_HUGE; k++) {
-        huge_case(k, 60, 40, &rs, &cs);
-        assert_status(BRK_E_SIZE_MISMATCH,
-                      brk_report_labels(rep, buf, HUGE_COUNT, rs, cs));
-    }
-    assert_status(BRK_E_SIZE_MISMATCH,
-                  brk_report_labels(rep, buf, n, 60, -1));
-    assert_status(BRK_E_SIZE_MISMATCH,
-                  brk_report_labels(rep, buf, 60 * 40 - 1, 0, 0));
-    for (i = 0; i < n; i++)
-        assert_int_equal(buf[i], 7);
-    assert_status_ok(ctx, brk_report_labels(rep, buf, 60 * 40, 1, 40));
-    free(buf);
+    check_labels(ctx, report_labels, rep, 60, 40);
     brk_report_free(rep);
     brk_grid_free(g);
 }
@@ -221,32 +243,10 @@ static void test_strided_scenario_labels(void **state)
     brk_ctx *ctx = *state;
     brk_grid *g = rooms(ctx, 60, 40);
     brk_scenario *sc = NULL;
-    uint16_t *buf;
-    ptrdiff_t rs, cs;
-    size_t i, k, w, h, n;
     assert_status_ok(ctx, brk_perturb(ctx, g, &sc));
-    w = brk_grid_width(brk_scenario_map(sc));
-    h = brk_grid_height(brk_scenario_map(sc));
-    assert_true(w >= 3 && h >= 3);
-    n = 4 * w * h;
-    buf = malloc(n * sizeof *buf);
-    assert_non_null(buf);
-    for (i = 0; i < n; i++)
-        buf[i] = 7;
-    for (k = 0; k < N_HUGE; k++) {
-        huge_case(k, w, h, &rs, &cs);
-        assert_status(BRK_E_SIZE_MISMATCH,
-                      brk_scenario_labels(sc, buf, HUGE_COUNT, rs, cs));
-    }
-    assert_status(BRK_E_SIZE_MISMATCH,
-                  brk_scenario_labels(sc, buf, n, -(ptrdiff_t)w, 1));
-    assert_status(BRK_E_SIZE_MISMATCH,
-                  brk_scenario_labels(sc, buf, w * h - 1, 0, 0));
-    for (i = 0; i < n; i++)
-        assert_int_equal(buf[i], 7);
-    assert_status_ok(ctx, brk_scenario_labels(sc, buf, w * h, 1,
-                                              (ptrdiff_t)h));
-    free(buf);
+    check_labels(ctx, scenario_labels, sc,
+                 brk_grid_width(brk_scenario_map(sc)),
+                 brk_grid_height(brk_scenario_map(sc)));
     brk_scenario_free(sc);
     brk_grid_free(g);
 }
