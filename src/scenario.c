@@ -4,14 +4,11 @@
  * occupied map cell and the true partitions, and truth.json.
  */
 #include "perturb.h"
+#include "strided.h"
 
 #include <inttypes.h>
 #include <math.h>
 #include <string.h>
-
-#ifndef M_PI
-#define M_PI 3.14159265358979323846
-#endif
 
 void brk_scenario_free(brk_scenario *sc)
 {
@@ -42,22 +39,13 @@ brk_status brk_scenario_labels(const brk_scenario *sc, uint16_t *out,
                                ptrdiff_t col_stride)
 {
     size_t x, y;
-    ptrdiff_t lo = 0, hi = 0, c;
+    brk_status st;
     if (!sc || !out)
         return BRK_E_INVALID_ARGUMENT;
-    if (sc->width == 0 || sc->height == 0)
-        return BRK_OK;
-    if (row_stride == 0 && col_stride == 0) {
-        row_stride = (ptrdiff_t)sc->width;
-        col_stride = 1;
-    }
-    /* The extreme offsets must lie inside the buffer. */
-    c = (ptrdiff_t)(sc->height - 1) * row_stride;
-    if (c < lo) lo = c; else hi = c;
-    c = (ptrdiff_t)(sc->width - 1) * col_stride;
-    if (c < 0) lo += c; else hi += c;
-    if (lo < 0 || (size_t)hi >= out_count)
-        return BRK_E_SIZE_MISMATCH;
+    st = brki_strided_out(NULL, "brk_scenario_labels", sc->width,
+                          sc->height, out_count, &row_stride, &col_stride);
+    if (st != BRK_OK)
+        return st;
     for (y = 0; y < sc->height; y++)
         for (x = 0; x < sc->width; x++)
             out[(ptrdiff_t)y * row_stride + (ptrdiff_t)x * col_stride] =
@@ -95,8 +83,6 @@ double brk_scenario_partition(const brk_scenario *sc, size_t index,
     default: return NAN;
     }
 }
-
-static double deg(double rad) { return rad * 180.0 / M_PI; }
 
 static void key_num(brki_buf *b, const char *key, double v, int comma)
 {
@@ -159,12 +145,12 @@ size_t brk_scenario_json(const brk_scenario *sc, char *buffer,
                         i ? "," : "", i, i + 1);
         key_num(&b, "cells", (double)p->cells, 1);
         key_num(&b, "fraction", p->fraction, 1);
-        key_num(&b, "theta_deg", deg(p->rel_theta), 1);
+        key_num(&b, "theta_deg", brki_degrees(p->rel_theta), 1);
         key_num(&b, "tx", p->rel_tx, 1);
         key_num(&b, "ty", p->rel_ty, 1);
         key_num(&b, "norm", p->norm, 1);
         brki_buf_printf(&b, "\"absolute\": {");
-        key_num(&b, "theta_deg", deg(p->theta), 1);
+        key_num(&b, "theta_deg", brki_degrees(p->theta), 1);
         key_num(&b, "tx", p->tx, 1);
         key_num(&b, "ty", p->ty, 0);
         brki_buf_printf(&b, "}, ");
@@ -177,9 +163,10 @@ size_t brk_scenario_json(const brk_scenario *sc, char *buffer,
         const brki_bump *u = &sc->bumps[i];
         brki_buf_printf(&b, "%s\n    {", i ? "," : "");
         key_num(&b, "pose", (double)u->pose, 1);
-        key_num(&b, "theta_deg", deg(u->theta), 1);
+        key_num(&b, "theta_deg", brki_degrees(u->theta), 1);
         key_num(&b, "shift", u->shift, 1);
-        key_num(&b, "direction_deg", deg(u->direction), 0);
+        key_num(&b, "direction_deg", brki_degrees(u->direction),
+                0);
         brki_buf_printf(&b, "}");
     }
     brki_buf_printf(&b, "%s],\n  \"parameters\": {", sc->n_bumps ? "\n  " : "");

@@ -21,6 +21,7 @@ unit_tests = [
   'rng',
   'similarity',
   'status',
+  'strided',
 ]
 slow_tests = [
   'analyze',
