@@ -32,18 +32,14 @@
 static brk_status check_inputs(brk_ctx *ctx, const brk_grid *reference,
                                const brk_grid *map)
 {
-    double rr, mr;
+    brk_status st;
     if (!reference || !map)
         return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
                           "brk_analyze: %s is NULL",
                           reference ? "map" : "reference");
-    rr = reference->resolution;
-    mr = map->resolution;
-    if (rr > 0.0 && mr > 0.0 && fabs(rr - mr) > 1e-6 * (rr > mr ? rr : mr))
-        return brki_error(ctx, BRK_E_RESOLUTION,
-                          "brk_analyze: the reference has %g m per cell and "
-                          "the map %g m per cell; resample one of them",
-                          rr, mr);
+    st = brki_check_resolutions(ctx, "brk_analyze", reference, map);
+    if (st != BRK_OK)
+        return st;
     if (brk_grid_count(reference, BRK_CELL_OCCUPIED) == 0)
         return brki_error(ctx, BRK_E_EMPTY,
                           "brk_analyze: the reference has no occupied cell");
@@ -93,8 +89,7 @@ static brk_status analysis_init(brki_analysis *an, brk_ctx *ctx,
                                 const brk_grid *map)
 {
     size_t nref = reference->width * reference->height, n;
-    double res = map->resolution > 0.0 ? map->resolution
-                                       : reference->resolution;
+    double res = brk_grid_pair_resolution(reference, map);
     brk_status st;
     memset(an, 0, sizeof *an);
     an->ctx = ctx;

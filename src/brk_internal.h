@@ -137,6 +137,13 @@ static inline double brki_param(const brk_ctx *ctx, int index)
     return ctx->params[index];
 }
 
+/* BRK_E_RESOLUTION (with a message naming fn) when both grids have a
+ * resolution and the two differ by more than 1e-6 of the larger; grid.c.
+ * brk_grid_pair_resolution() is the one that counts for metres. */
+brk_status brki_check_resolutions(brk_ctx *ctx, const char *fn,
+                                  const brk_grid *reference,
+                                  const brk_grid *map);
+
 /* Checks width * height against max_cells and overflow. */
 brk_status brki_check_size(brk_ctx *ctx, size_t width, size_t height,
                            const char *what);

@@ -326,6 +326,19 @@ double brk_grid_pair_resolution(const brk_grid *reference,
     return r > 0.0 ? r : brk_grid_resolution(map);
 }
 
+brk_status brki_check_resolutions(brk_ctx *ctx, const char *fn,
+                                  const brk_grid *reference,
+                                  const brk_grid *map)
+{
+    double rr = reference->resolution, mr = map->resolution;
+    if (rr > 0.0 && mr > 0.0 && fabs(rr - mr) > 1e-6 * (rr > mr ? rr : mr))
+        return brki_error(ctx, BRK_E_RESOLUTION,
+                          "%s: the reference has %g m per cell and the map "
+                          "%g m per cell; resample one of them",
+                          fn, rr, mr);
+    return BRK_OK;
+}
+
 brk_status brk_grid_set_resolution(brk_grid *grid, double resolution)
 {
     if (!grid)

@@ -1055,7 +1055,7 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
     search S;
     brk_status st;
     brk_registration *reg = NULL;
-    double diag = 0.0, ar, sr, rr, mr, s_none, s2, margin, q, conf;
+    double diag = 0.0, ar, sr, s_none, s2, margin, q, conf;
     double min_conf, min_ov;
     int levels, g, l, nwalks, w, lowered = 0;
     size_t K, i, j, nres;
@@ -1078,13 +1078,9 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
                     !isfinite(initial->ty)))
         return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
                           "brk_register_arw: initial pose is not finite");
-    rr = reference->resolution;
-    mr = map->resolution;
-    if (rr > 0 && mr > 0 && fabs(rr - mr) > 1e-6 * (rr > mr ? rr : mr))
-        return brki_error(ctx, BRK_E_RESOLUTION,
-                          "brk_register_arw: the reference has %g m per "
-                          "cell, the map %g m per cell; resample one first",
-                          rr, mr);
+    st = brki_check_resolutions(ctx, "brk_register_arw", reference, map);
+    if (st != BRK_OK)
+        return st;
     if (!occupied_bbox(map, part, &diag))
         return brki_error(ctx, BRK_E_EMPTY,
                           "brk_register_arw: the map has no occupied cell%s",
