@@ -16,6 +16,7 @@ unit_tests = [
   'grid',
   'io',
   'jsonbuf',
+  'mask',
   'params',
   'perturb',
   'rng',
