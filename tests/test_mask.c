@@ -4,6 +4,7 @@
 #define BRK_TEST_ROOMS /* rooms() */
 #include "brk_test.h"
 #include "mask.h"
+#include "brk_internal.h" /* brki_free */
 
 #include <math.h>
 
@@ -266,6 +267,228 @@ static void test_mask_near(void **state)
     brk_grid_free(r);
 }
 
+/* Growing takes the cells of T that agree under the pose, as connected
+ * pieces: every piece of at least the gap (in cells), never a smaller
+ * one beside them. The map is R with its top wall cleared but for a piece
+ * of `gap` cells and one of a cell less, far from each other and from
+ * every other cell: under the identity the first is in the region, the
+ * second not. (With pieces of two gaps, as regions were first grown,
+ * neither would be: mask.c's ISLAND_GAPS, still set at build time.)
+ * Taken, the region leaves T, and growing returns none of its cells
+ * again. */
+static void test_mask_grow_take(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *r = rooms(ctx, 300, 220, 5), *m = NULL;
+    brki_masker *mk = NULL;
+    const uint32_t *occ;
+    const uint8_t *in_t;
+    uint32_t *region, *again;
+    uint8_t *in_region;
+    brk_pose2 id = {0.0, 0.0, 0.0}, far = {0.0, 5000.0, 0.0};
+    size_t n, k, grown, rest, n_t = 0;
+    long g, a0 = 110, b0 = 140, yy, xx;
+    assert_status_ok(ctx, brki_masker_new(ctx, r, r, 0.0, 12.0, &mk));
+    g = brki_masker_gap(mk);
+    brki_masker_free(mk);
+    assert_true(g >= 2 && g <= 4);
+    assert_status_ok(ctx, brk_grid_copy(ctx, r, &m));
+    fill(m, 100, 0, 160, 1, BRK_CELL_FREE);
+    fill(m, a0, 0, a0 + g - 1, 0, BRK_CELL_OCCUPIED);
+    fill(m, b0, 0, b0 + g - 2, 0, BRK_CELL_OCCUPIED);
+    /* nothing else within three gaps of either piece */
+    for (yy = 0; yy <= 3 * g; yy++)
+        for (xx = a0 - 3 * g; xx <= b0 + 3 * g; xx++) {
+            int a = yy == 0 && xx >= a0 && xx < a0 + g;
+            int b = yy == 0 && xx >= b0 && xx < b0 + g - 1;
+            assert_int_equal(brk_grid_get(m, (size_t)xx, (size_t)yy),
+                             a || b ? BRK_CELL_OCCUPIED : BRK_CELL_FREE);
+        }
+    assert_status_ok(ctx, brki_masker_new(ctx, r, m, 0.0, 12.0, &mk));
+    assert_int_equal(brki_masker_gap(mk), g);
+    n = brki_masker_occupied(mk, &occ);
+    region = calloc(n, sizeof *region);
+    again = calloc(n, sizeof *again);
+    in_region = calloc(300 * 220, 1);
+    assert_true(region && again && in_region);
+    in_t = brki_masker_in_t(mk);
+    for (k = 0; k < n; k++)
+        assert_int_equal(in_t[k], 1); /* T is every occupied cell at first */
+    assert_int_equal(brki_mask_grow(mk, &far, region), 0);
+    grown = brki_mask_grow(mk, &id, region);
+    assert_true((double)grown > 0.95 * (double)n && grown <= n);
+    for (k = 0; k < grown; k++) { /* occupied cells, each once */
+        assert_true(brki_masker_index(mk, region[k]) < n);
+        assert_int_equal(in_region[region[k]], 0);
+        in_region[region[k]] = 1;
+    }
+    for (xx = a0; xx < a0 + g; xx++)
+        assert_int_equal(in_region[xx], 1);
+    for (xx = b0; xx < b0 + g - 1; xx++)
+        assert_int_equal(in_region[xx], 0);
+    assert_int_equal(brki_mask_grow(mk, &id, again), grown); /* the same */
+    /* taken, the region leaves T */
+    brki_mask_take(mk, region, grown);
+    for (k = 0; k < n; k++) {
+        assert_int_equal(in_t[k], !in_region[occ[k]]);
+        n_t += in_t[k];
+    }
+    assert_int_equal(n_t, n - grown);
+    rest = brki_mask_grow(mk, &id, again);
+    assert_true(rest >= 1 && rest <= n_t); /* the piece of g - 1 at least */
+    for (k = 0; k < rest; k++) {
+        size_t i = brki_masker_index(mk, again[k]);
+        assert_true(i < n && in_t[i]);
+    }
+    /* the estimate on every cell is the exact count of T's agreeing cells
+     * (here all of them: the map is R, less what it lacks) */
+    assert_int_equal(brki_mask_estimate(mk, &id, 1), n_t);
+    free(region);
+    free(again);
+    free(in_region);
+    brki_masker_free(mk);
+    brk_grid_free(m);
+    brk_grid_free(r);
+}
+
+/* The reference cells a region explains: each within the distance
+ * tolerance (a square of that half side) of a region cell's image under
+ * the pose gets the weight, and a weight is never raised. */
+static void test_mask_explain(void **state)
+{
+    brk_ctx *ctx = *state;
+    brk_grid *r = rooms(ctx, 200, 150, 3);
+    brki_masker *mk = NULL;
+    const uint32_t *occ;
+    uint32_t *region;
+    uint8_t *w, *want;
+    brk_pose2 shift = {0.0, 7.0, -3.0};
+    size_t n, k, m = 0, lowered = 0;
+    long tol, dx, dy;
+    assert_status_ok(ctx, brki_masker_new(ctx, r, r, 0.0, 12.0, &mk));
+    n = brki_masker_occupied(mk, &occ);
+    tol = brki_masker_dist_tol(mk);
+    region = malloc(n * sizeof *region);
+    w = malloc(200 * 150);
+    want = malloc(200 * 150);
+    assert_true(region && w && want);
+    for (k = 0; k < n; k++) /* the left half */
+        if (occ[k] % 200 < 100)
+            region[m++] = occ[k];
+    memset(w, 255, 200 * 150);
+    memset(want, 255, 200 * 150);
+    for (k = 0; k < m; k++) {
+        long x = (long)(region[k] % 200) + 7, y = (long)(region[k] / 200) - 3;
+        for (dy = -tol; dy <= tol; dy++)
+            for (dx = -tol; dx <= tol; dx++)
+                if (x + dx >= 0 && x + dx < 200 && y + dy >= 0 &&
+                    y + dy < 150)
+                    want[(y + dy) * 200 + x + dx] = 64;
+    }
+    brki_mask_explain(mk, region, m, &shift, 64, w);
+    for (k = 0; k < 200 * 150; k++) {
+        assert_int_equal(w[k], want[k]);
+        lowered += w[k] == 64;
+    }
+    assert_true(lowered > m && lowered < 200 * 150 / 2);
+    /* a higher weight changes nothing; a lower one lowers again */
+    brki_mask_explain(mk, region, m, &shift, 200, w);
+    assert_memory_equal(w, want, 200 * 150);
+    brki_mask_explain(mk, region, 1, &shift, 10, w);
+    for (k = 0; k < 200 * 150; k++) {
+        long x = (long)(k % 200), y = (long)(k / 200);
+        long x0 = (long)(region[0] % 200) + 7, y0 = (long)(region[0] / 200) - 3;
+        int in = labs(x - x0) <= tol && labs(y - y0) <= tol;
+        assert_int_equal(w[k], in ? 10 : want[k]);
+    }
+    free(region);
+    free(w);
+    free(want);
+    brki_masker_free(mk);
+    brk_grid_free(r);
+}
+
+/* The final labelling, on a map whose right part is turned by 20 degrees
+ * (two pieces, under their true poses): the cells of a band left in T
+ * across both go to the piece they belong to, reached through the
+ * agreeing cells of its partition, and cells of piece 0 labelled as
+ * partition 2, which lie on R under partition 1's pose only, go to
+ * partition 1. A cell no pose lays onto R keeps its label. */
+static void test_mask_resolve(void **state)
+{
+    brk_ctx *ctx = *state;
+    static const piece p[2] = {{0, 0, 0, 0, 0, 0, 0, 0, 0, 0},
+                               {200, 0, 319, 239, 20.0, 200, 120, 4, -3, 0}};
+    brk_grid *r = rooms(ctx, 320, 240, 3);
+    broken b;
+    brki_masker *mk = NULL;
+    const uint32_t *occ;
+    uint16_t *labels, *before;
+    uint64_t *bits = NULL;
+    const uint64_t **near = NULL;
+    brk_pose2 poses[2];
+    size_t n, k, band = 0, band_right = 0, band_wrong = 0, moved = 0,
+              moved_right = 0, others = 0, others_changed = 0, unexplained = 0;
+    break_map(ctx, r, p, 2, 360, 300, &b);
+    poses[0] = b.truth[0];
+    poses[1] = b.truth[1];
+    assert_status_ok(ctx, brki_masker_new(ctx, r, b.map, 0.0, 12.0, &mk));
+    n = brki_masker_occupied(mk, &occ);
+    labels = malloc(n * sizeof *labels);
+    before = malloc(n * sizeof *before);
+    assert_true(labels && before);
+    for (k = 0; k < n; k++) {
+        size_t x = occ[k] % 360;
+        labels[k] = b.labels[occ[k]];
+        if (x >= 170 && x < 230)
+            labels[k] = BRKI_LABEL_REMAINING; /* the band */
+        else if (labels[k] == 1 && x >= 100 && x < 120)
+            labels[k] = 2; /* cells of piece 0 under the other pose */
+        before[k] = labels[k];
+    }
+    assert_status_ok(ctx, brki_mask_near_all(ctx, mk, poses, 2, &bits,
+                                             &near));
+    assert_status_ok(ctx, brki_mask_resolve(ctx, mk, poses, near, 2,
+                                            labels));
+    for (k = 0; k < n; k++) {
+        size_t x = occ[k] % 360;
+        uint16_t t = b.labels[occ[k]];
+        assert_true(labels[k] == 1 || labels[k] == 2 ||
+                    labels[k] == BRKI_LABEL_REMAINING);
+        if (!brki_bit(near[0], k) && !brki_bit(near[1], k)) {
+            assert_int_equal(labels[k], before[k]);
+            unexplained++;
+        } else if (x >= 170 && x < 230) {
+            band++;
+            band_right += labels[k] == t;
+            band_wrong += labels[k] != t && labels[k] != BRKI_LABEL_REMAINING;
+        } else if (t == 1 && x >= 100 && x < 120) {
+            moved++;
+            moved_right += labels[k] == 1;
+        } else {
+            others++;
+            others_changed += labels[k] != t;
+        }
+    }
+    /* (550 of 625, 21 and 120 of 129 when written; the wrong ones lie
+     * where the pieces overlap) */
+    if (band < 500 || band_right < 0.8 * (double)band ||
+        band_wrong > 0.05 * (double)band || moved < 100 ||
+        moved_right < 0.9 * (double)moved || others < 3000 ||
+        others_changed > 0.01 * (double)others)
+        fail_msg("band: %zu of %zu right, %zu wrong; moved: %zu of %zu; "
+                 "others: %zu of %zu changed; %zu unexplained", band_right,
+                 band, band_wrong, moved_right, moved, others_changed,
+                 others, unexplained);
+    brki_free(&ctx->alloc, bits);
+    brki_free(&ctx->alloc, (void *)near);
+    free(labels);
+    free(before);
+    brki_masker_free(mk);
+    broken_free(&b);
+    brk_grid_free(r);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -281,6 +504,15 @@ int main(void)
                                         brk_test_ctx_setup,
                                         brk_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_mask_near, brk_test_ctx_setup,
+                                        brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_mask_grow_take,
+                                        brk_test_ctx_setup,
+                                        brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_mask_explain,
+                                        brk_test_ctx_setup,
+                                        brk_test_ctx_teardown),
+        cmocka_unit_test_setup_teardown(test_mask_resolve,
+                                        brk_test_ctx_setup,
                                         brk_test_ctx_teardown),
     };
     return cmocka_run_group_tests_name("mask", tests, NULL, NULL);
