@@ -19,6 +19,7 @@ unit_tests = [
   'mask',
   'params',
   'perturb',
+  'report',
   'rng',
   'status',
 ]
