@@ -136,9 +136,6 @@ static brk_grid *rings(brk_ctx *ctx, size_t side)
     return g;
 }
 
-/* The directions of R's walls: the two of a building of rooms, none when
- * walls run every way. A window over two partitions that overlap, turned
- * by 30 degrees against each other, keeps the cells of the larger. */
 /* Degrees between two turns, modulo 180. */
 static double turn_gap(double a_deg, double b_deg)
 {
@@ -294,6 +291,9 @@ static void test_analyze_drop_left_behind(void **state)
     brk_grid_free(r);
 }
 
+/* The directions of R's walls: the two of a building of rooms, none when
+ * walls run every way. A window over two partitions that overlap, turned
+ * by 30 degrees against each other, keeps the cells of the larger. */
 static void test_analyze_window_one_turn(void **state)
 {
     brk_ctx *ctx = *state;
@@ -635,12 +635,36 @@ static void test_analyze_real_maps_self(void **state)
     }
 }
 
-/* Each true partition's turn: the found partition that holds most of its
- * cells is turned within 2 degrees of it. A partition found under a turn
- * by 90 or 180 degrees of its pose (an alias where rooms are alike) has
- * the right size but the wrong ||T_i||. */
-static void check_turns(const brk_report *rep, const brk_scenario *sc,
-                        const char *what)
+/* ---- broken maps of brk_perturb ------------------------------------------
+ * Maps of the paper's kind from brk_perturb (a simulated lidar robot with
+ * bump noise through a real building, in the repository's examples/).
+ * Each case is analysed with the default tuning and comes out right
+ * (expect_right(): n_BN exactly, partition sizes within 3 points of the
+ * truth, each partition's turn within 2 degrees). Where a pass or a
+ * threshold of ctx->tuning (tuning.h) is what makes it right, the case is
+ * analysed once more with that changed (outcome_with()), and what the
+ * analysis then gets wrong is asserted (expect_with()). */
+
+/* What an analysis found, against the truth of its scenario. */
+typedef struct outcome {
+    unsigned n_bn, true_n_bn;
+    size_t n, nt;                /* partitions found, true            */
+    double found[64], truth[64]; /* their shares, largest first       */
+    double size_off;             /* the largest |found - true| share, in
+                                    that order (one missing: 0)       */
+    size_t size_at;
+    double turn_off;             /* degrees: the largest of the true
+                                    partitions' (turn_error())        */
+    size_t turn_at;
+    double turn_true, turn_found;
+} outcome;
+
+/* Each true partition's turn against that of the found partition that
+ * holds most of its cells. A partition found under a turn by 90 or 180
+ * degrees of its pose (an alias where rooms are alike) has the right size
+ * but the wrong ||T_i||. 180 for a true partition none holds any of. */
+static void turn_error(const brk_report *rep, const brk_scenario *sc,
+                       outcome *o)
 {
     const brk_grid *map = brk_scenario_map(sc);
     size_t w = brk_grid_width(map), h = brk_grid_height(map), i, t, f;
@@ -657,48 +681,89 @@ static void check_turns(const brk_report *rep, const brk_scenario *sc,
     for (i = 0; i < w * h; i++)
         if (tl[i] >= 1 && tl[i] <= nt && fl[i] >= 1 && fl[i] <= nf)
             common[(tl[i] - 1) * (nf + 1) + fl[i] - 1]++;
+    o->turn_off = 0.0;
+    o->turn_at = 0;
     for (t = 0; t < nt; t++) {
         size_t best = 0, bf = nf;
-        double d;
+        double d = 180.0;
         for (f = 0; f < nf; f++)
             if (common[t * (nf + 1) + f] > best) {
                 best = common[t * (nf + 1) + f];
                 bf = f;
             }
-        assert_true(bf < nf);
-        d = remainder(brk_report_partition(rep, bf, BRK_PART_THETA) -
-                          brk_scenario_partition(sc, t, BRK_PART_THETA),
-                      2.0 * PI) * 180.0 / PI;
-        if (fabs(d) > 2.0)
-            fail_msg("%s: true partition %zu (%.0f cells) at %.2f deg is "
-                     "mostly partition %zu, at %.2f deg", what, t,
-                     brk_scenario_partition(sc, t, BRK_PART_CELLS),
-                     brk_scenario_partition(sc, t, BRK_PART_THETA) * 180.0 /
-                         PI,
-                     bf, brk_report_partition(rep, bf, BRK_PART_THETA) *
-                             180.0 / PI);
+        if (bf < nf)
+            d = fabs(remainder(brk_report_partition(rep, bf, BRK_PART_THETA) -
+                                   brk_scenario_partition(sc, t,
+                                                          BRK_PART_THETA),
+                               2.0 * PI)) *
+                180.0 / PI;
+        if (d > o->turn_off || t == 0) {
+            o->turn_off = d;
+            o->turn_at = t;
+            o->turn_true =
+                brk_scenario_partition(sc, t, BRK_PART_THETA) * 180.0 / PI;
+            o->turn_found =
+                bf < nf ? brk_report_partition(rep, bf, BRK_PART_THETA) *
+                              180.0 / PI
+                        : NAN;
+        }
     }
     free(common);
     free(tl);
     free(fl);
 }
 
-/* Broken maps of the paper's kind from brk_perturb (a simulated lidar
- * robot with bump noise through a real building, in the repository's
- * examples/): n_BN exactly, partition sizes within 3 points of the truth,
- * and each partition's turn within 2 degrees (check_turns). */
-/* perturbed_env() breaks env (named env_path in messages); perturbed()
- * reads it first and returns 0 when env_path cannot be read (the test is
- * then skipped). */
-static void perturbed_env(brk_ctx *ctx, const brk_grid *env,
-                          const char *env_path, unsigned bumps, uint64_t seed)
+static void outcome_of(const brk_report *rep, const brk_scenario *sc,
+                       outcome *o)
 {
-    brk_scenario *sc = NULL;
-    brk_report *rep = NULL;
-    double found[64], truth[64];
-    size_t n, i;
+    size_t i, m;
+    memset(o, 0, sizeof *o);
+    o->n_bn = brk_report_n_bn(rep);
+    o->true_n_bn = brk_scenario_n_bn(sc);
+    o->n = brk_report_partition_count(rep);
+    o->nt = brk_scenario_partition_count(sc);
+    assert_true(o->n < 64 && o->nt < 64);
+    for (i = 0; i < o->n; i++)
+        o->found[i] = brk_report_partition(rep, i, BRK_PART_FRACTION);
+    for (i = 0; i < o->nt; i++)
+        o->truth[i] = brk_scenario_partition(sc, i, BRK_PART_FRACTION);
+    qsort(o->found, o->n, sizeof *o->found, cmp_desc);
+    qsort(o->truth, o->nt, sizeof *o->truth, cmp_desc);
+    m = o->n > o->nt ? o->n : o->nt;
+    for (i = 0; i < m; i++) {
+        double d = fabs(o->found[i] - o->truth[i]); /* past the end: 0 */
+        if (d > o->size_off) {
+            o->size_off = d;
+            o->size_at = i;
+        }
+    }
+    turn_error(rep, sc, o);
+}
+
+static void print_outcome(const outcome *o, const char *what,
+                          const char *change)
+{
+    size_t i;
+    print_message("%s with %s: n_bn %u (true %u); shares found / true:",
+                  what, change, o->n_bn, o->true_n_bn);
+    for (i = 0; i < (o->n > o->nt ? o->n : o->nt); i++)
+        print_message(" %.3f/%.3f", o->found[i], o->truth[i]);
+    print_message("; turn %.2f deg off (true partition %zu at %.2f)\n",
+                  o->turn_off, o->turn_at, o->turn_true);
+}
+
+/* A scenario and its name in messages. */
+typedef struct scenario_case {
+    brk_scenario *sc;
+    char what[4300];
+} scenario_case;
+
+/* Breaks env (named env_path in messages) with the generator's parameters
+ * as these tests were written against. */
+static void case_from(brk_ctx *ctx, scenario_case *c, const brk_grid *env,
+                      const char *env_path, unsigned bumps, uint64_t seed)
+{
     brk_ctx_seed(ctx, seed);
-    /* the generator's parameters as this test was written against */
     assert_status_ok(ctx, brk_param_set(ctx, BRK_PARAM_PERTURB_BUMPS, bumps));
     assert_status_ok(ctx, brk_param_set(ctx, BRK_PARAM_PERTURB_RANGE, 160));
     assert_status_ok(ctx, brk_param_set(ctx, BRK_PARAM_PERTURB_BEAMS, 181));
@@ -707,49 +772,99 @@ static void perturbed_env(brk_ctx *ctx, const brk_grid *env,
                      brk_param_set(ctx, BRK_PARAM_PERTURB_SHIFT_MAX, 2));
     assert_status_ok(ctx,
                      brk_param_set(ctx, BRK_PARAM_PERTURB_THETA_MAX, 360));
-    assert_status_ok(ctx, brk_perturb(ctx, env, &sc));
-    assert_status_ok(ctx, brk_analyze(ctx, brk_scenario_reference(sc),
-                                      brk_scenario_map(sc), &rep));
-    n = brk_report_partition_count(rep);
-    if (brk_report_n_bn(rep) != brk_scenario_n_bn(sc))
-        fail_msg("%s, %u bumps, seed %llu: n_bn %u found, %u true", env_path,
-                 bumps, (unsigned long long)seed, brk_report_n_bn(rep),
-                 brk_scenario_n_bn(sc));
-    assert_true(n < 64);
-    for (i = 0; i < n; i++) {
-        found[i] = brk_report_partition(rep, i, BRK_PART_FRACTION);
-        truth[i] = brk_scenario_partition(sc, i, BRK_PART_FRACTION);
-    }
-    qsort(found, n, sizeof *found, cmp_desc);
-    qsort(truth, n, sizeof *truth, cmp_desc);
-    for (i = 0; i < n; i++)
-        if (fabs(found[i] - truth[i]) > 0.03)
-            fail_msg("%s, %u bumps, seed %llu: partition %zu of %.3f, true "
-                     "%.3f",
-                     env_path, bumps, (unsigned long long)seed, i, found[i],
-                     truth[i]);
-    check_labels(rep, brk_scenario_map(sc));
-    {
-        char what[4300];
-        snprintf(what, sizeof what, "%s, %u bumps, seed %llu", env_path,
-                 bumps, (unsigned long long)seed);
-        check_turns(rep, sc, what);
-    }
-    brk_report_free(rep);
-    brk_scenario_free(sc);
+    c->sc = NULL;
+    assert_status_ok(ctx, brk_perturb(ctx, env, &c->sc));
+    snprintf(c->what, sizeof c->what, "%s, %u bumps, seed %llu", env_path,
+             bumps, (unsigned long long)seed);
 }
 
-static int perturbed(brk_ctx *ctx, const char *env_path, unsigned bumps,
-                     uint64_t seed)
+/* The same from the map file env_path; 0 when it cannot be read (the test
+ * is then skipped). */
+static int case_open(brk_ctx *ctx, scenario_case *c, const char *env_path,
+                     unsigned bumps, uint64_t seed)
 {
     brk_grid *env = NULL;
     if (brk_grid_read(ctx, env_path, &env) != BRK_OK) {
         print_message("skipping %s: %s\n", env_path, brk_ctx_last_error(ctx));
         return 0;
     }
-    perturbed_env(ctx, env, env_path, bumps, seed);
+    case_from(ctx, c, env, env_path, bumps, seed);
     brk_grid_free(env);
     return 1;
+}
+
+static void case_close(scenario_case *c)
+{
+    brk_scenario_free(c->sc);
+}
+
+/* Analyses the case under ctx->tuning as it is; the labels are checked
+ * against the report whatever the tuning. *rep gets the report when not
+ * NULL (the caller frees it). */
+static void analyze_case(brk_ctx *ctx, const scenario_case *c, outcome *o,
+                         brk_report **rep_out)
+{
+    brk_report *rep = NULL;
+    assert_status_ok(ctx, brk_analyze(ctx, brk_scenario_reference(c->sc),
+                                      brk_scenario_map(c->sc), &rep));
+    check_labels(rep, brk_scenario_map(c->sc));
+    outcome_of(rep, c->sc, o);
+    if (rep_out)
+        *rep_out = rep;
+    else
+        brk_report_free(rep);
+}
+
+/* n_BN exactly, partition sizes within 3 points of the truth, and each
+ * partition's turn within 2 degrees. */
+static void assert_right(const outcome *o, const char *what)
+{
+    if (o->n_bn != o->true_n_bn)
+        fail_msg("%s: n_bn %u found, %u true", what, o->n_bn, o->true_n_bn);
+    if (o->size_off > 0.03)
+        fail_msg("%s: partition %zu of %.3f, true %.3f", what, o->size_at,
+                 o->found[o->size_at], o->truth[o->size_at]);
+    if (o->turn_off > 2.0)
+        fail_msg("%s: true partition %zu at %.2f deg is mostly a partition "
+                 "at %.2f deg", what, o->turn_at, o->turn_true,
+                 o->turn_found);
+}
+
+static void expect_right(brk_ctx *ctx, const scenario_case *c)
+{
+    outcome o;
+    analyze_case(ctx, c, &o, NULL);
+    assert_right(&o, c->what);
+}
+
+/* The case analysed under ctx->tuning as the caller changed it; the
+ * defaults are restored after. *rep as for analyze_case(). */
+static void outcome_with(brk_ctx *ctx, const scenario_case *c, outcome *o,
+                         brk_report **rep)
+{
+    analyze_case(ctx, c, o, rep);
+    brki_tuning_default(&ctx->tuning);
+}
+
+/* Fails, showing the outcome, unless cond holds of an analysis of case c
+ * with `change` to its tuning. */
+#define expect_with(cond, o, c, change)                                    \
+    do {                                                                   \
+        if (!(cond)) {                                                     \
+            print_outcome(o, (c)->what, change);                           \
+            fail_msg("%s with %s: not %s", (c)->what, change, #cond);      \
+        }                                                                  \
+    } while (0)
+
+/* A case that the library analyses right, and nothing more. */
+static void perturbed(brk_ctx *ctx, const char *env_path, unsigned bumps,
+                      uint64_t seed)
+{
+    scenario_case c;
+    if (!case_open(ctx, &c, env_path, bumps, seed))
+        return;
+    expect_right(ctx, &c);
+    case_close(&c);
 }
 
 #define WILLOW "examples/willow-2010-turtlebot/willow-2010-02-18-0.10.yaml"
@@ -776,24 +891,46 @@ static void test_analyze_perturbed_three_bumps(void **state)
  * pieces of twice the gap, as regions were first grown, that partition
  * grew to 24 cells and the analysis ended at n_BN 4. Now it grows to 69
  * cells, short of the minimum of 72 but above the three quarters of it
- * that a round takes (the final labelling gives it more). Fails with
- * -DISLAND_GAPS=2 and with -DTENTATIVE=1.0 (both n_BN 4). */
+ * that a round takes (the final labelling gives it more). With
+ * round.tentative = 1.0, a round taking only regions of the minimum size,
+ * n_BN is 4. (mask.c's ISLAND_GAPS = 2, pieces of twice the gap, gave
+ * n_BN 4 as well; it is still set at build time.) */
 static void test_analyze_perturbed_five_bumps(void **state)
 {
-    perturbed(*state, "examples/aws-bookstore/map.yaml", 5, 13);
+    brk_ctx *ctx = *state;
+    scenario_case c;
+    outcome o;
+    if (!case_open(ctx, &c, "examples/aws-bookstore/map.yaml", 5, 13))
+        return;
+    expect_right(ctx, &c);
+    ctx->tuning.round.tentative = 1.0;
+    outcome_with(ctx, &c, &o, NULL);
+    expect_with(o.true_n_bn == 5 && o.n_bn == 4, &o, &c,
+                "round.tentative = 1.0");
+    case_close(&c);
 }
 
 /* Five bumps through the willow garage, with the windows that register
  * only the cells no partition found so far explains (brk_analyze(3)):
- * n_BN 5, as true; with every window whole (-DUNEXPLAINED_FLOOR=1000000000)
- * the analysis ends at n_BN 4. The test acts through the regions of the
- * rounds before (from round 1 on they come out slightly different; round
- * 2 takes its partition at -8.21 degrees instead of -8.40), after which
- * the last round's windows grow the last partition to 260 cells instead
- * of 134 (bench/README.md). */
+ * n_BN 5, as true; with every window whole (windows.unexplained_floor =
+ * 1000000000) the analysis ends at n_BN 4. The change acts through the
+ * regions of the rounds before (from round 1 on they come out slightly
+ * different; round 2 takes its partition at -8.21 degrees instead of
+ * -8.40), after which the last round's windows grow the last partition to
+ * 260 cells instead of 134 (bench/README.md). */
 static void test_analyze_perturbed_window_unexplained(void **state)
 {
-    perturbed(*state, WILLOW, 5, 8);
+    brk_ctx *ctx = *state;
+    scenario_case c;
+    outcome o;
+    if (!case_open(ctx, &c, WILLOW, 5, 8))
+        return;
+    expect_right(ctx, &c);
+    ctx->tuning.windows.unexplained_floor = 1000000000;
+    outcome_with(ctx, &c, &o, NULL);
+    expect_with(o.true_n_bn == 5 && o.n_bn == 4, &o, &c,
+                "windows.unexplained_floor = 1000000000");
+    case_close(&c);
 }
 
 /* Four bumps through a small house, whose rooms are rectangles. Its
@@ -801,11 +938,21 @@ static void test_analyze_perturbed_window_unexplained(void **state)
  * pieces, each under an alias of its pose turned by 90 degrees (-41.48 and
  * -41.34 degrees, with different shifts). Registered together, the two
  * pieces give -130.10 degrees, under which 199 of their 211 cells agree,
- * and they are one partition: n_BN 4, as true. Fails with -DALIAS_SMALL=0,
- * which never registers pairs (n_BN 5). */
+ * and they are one partition: n_BN 4, as true. With merge.alias_small = 0,
+ * which registers no pair of partitions for an alias, n_BN is 5. */
 static void test_analyze_perturbed_alias_pieces(void **state)
 {
-    perturbed(*state, "examples/aws-small-house/map.yaml", 4, 5);
+    brk_ctx *ctx = *state;
+    scenario_case c;
+    outcome o;
+    if (!case_open(ctx, &c, "examples/aws-small-house/map.yaml", 4, 5))
+        return;
+    expect_right(ctx, &c);
+    ctx->tuning.merge.alias_small = 0;
+    outcome_with(ctx, &c, &o, NULL);
+    expect_with(o.true_n_bn == 4 && o.n_bn == 5, &o, &c,
+                "merge.alias_small = 0");
+    case_close(&c);
 }
 
 /* Five bumps through the willow garage. Its last partition, 351 cells
@@ -813,34 +960,71 @@ static void test_analyze_perturbed_alias_pieces(void **state)
  * round, by a window whose registration is rejected, and its region grows
  * to 196 cells: under the minimum of 254 (growing checks wall directions
  * and ends at gaps), above the three quarters of it (191) that a round
- * takes. The final labelling gives it 337 cells: n_BN 5, as true. Fails
- * with -DTENTATIVE=1.0 (n_BN 4), as it did when only a round after the
+ * takes. The final labelling gives it 337 cells: n_BN 5, as true. With
+ * round.tentative = 1.0, n_BN is 4, as it was when only a round after the
  * cells left behind had left T took three quarters. */
 static void test_analyze_perturbed_tentative_region(void **state)
 {
-    perturbed(*state, WILLOW, 5, 5);
+    brk_ctx *ctx = *state;
+    scenario_case c;
+    outcome o;
+    if (!case_open(ctx, &c, WILLOW, 5, 5))
+        return;
+    expect_right(ctx, &c);
+    ctx->tuning.round.tentative = 1.0;
+    outcome_with(ctx, &c, &o, NULL);
+    expect_with(o.true_n_bn == 5 && o.n_bn == 4, &o, &c,
+                "round.tentative = 1.0");
+    case_close(&c);
 }
 
 /* Three bumps through the Nav2 depot. A region of 53 cells at 94.06
  * degrees is taken under the minimum of 60; it is a piece of the
  * partition turned by 97.61 degrees, found at 98.25 degrees, under which
  * only 28 of the 63 cells it ends with agree. Registered together, the two
- * give 97.57 degrees and are one partition: n_BN 3, as true. Fails with
- * -DTENT_PAIRS=0, which registers no pair of a region taken under the
- * minimum size (n_BN 4: the piece keeps 63 cells). */
+ * give 97.57 degrees and are one partition: n_BN 3, as true. With
+ * merge.tent_pairs = 0, which registers no pair of a region taken under
+ * the minimum size, n_BN is 4: the piece keeps its 63 cells. */
 static void test_analyze_perturbed_tentative_pair(void **state)
 {
-    perturbed(*state, "examples/nav2-depot/depot.yaml", 3, 3);
+    brk_ctx *ctx = *state;
+    scenario_case c;
+    outcome o;
+    brk_report *rep = NULL;
+    size_t i, n63 = 0;
+    if (!case_open(ctx, &c, "examples/nav2-depot/depot.yaml", 3, 3))
+        return;
+    expect_right(ctx, &c);
+    ctx->tuning.merge.tent_pairs = 0;
+    outcome_with(ctx, &c, &o, &rep);
+    for (i = 0; i < brk_report_partition_count(rep); i++)
+        n63 += brk_report_partition(rep, i, BRK_PART_CELLS) == 63.0;
+    expect_with(o.true_n_bn == 3 && o.n_bn == 4 && n63 == 1, &o, &c,
+                "merge.tent_pairs = 0");
+    brk_report_free(rep);
+    case_close(&c);
 }
 
 /* Four bumps through the bookstore. The window that finds the smallest
  * partition (182 cells, at 43.27 degrees) lays it onto R at 135.71
  * degrees, a turn by 92 degrees; its 132 cells alone fit their own pose
- * (brk_analyze(3): the poses of small partitions checked again), and the
- * check of the turns fails without that. */
+ * (brk_analyze(3): the poses of small partitions checked again). With
+ * merge.recheck = 0 the partition keeps the turn by 92 degrees: n_BN and
+ * the sizes are right, that partition's turn is 92.4 degrees off. */
 static void test_analyze_perturbed_recheck_pose(void **state)
 {
-    perturbed(*state, "examples/aws-bookstore/map.yaml", 4, 1);
+    brk_ctx *ctx = *state;
+    scenario_case c;
+    outcome o;
+    if (!case_open(ctx, &c, "examples/aws-bookstore/map.yaml", 4, 1))
+        return;
+    expect_right(ctx, &c);
+    ctx->tuning.merge.recheck = 0;
+    outcome_with(ctx, &c, &o, NULL);
+    expect_with(o.n_bn == o.true_n_bn && o.size_off <= 0.03 &&
+                    o.turn_off > 88.0 && o.turn_off < 96.0,
+                &o, &c, "merge.recheck = 0");
+    case_close(&c);
 }
 
 static void count_weighted(void *userdata, brk_log_level level,
@@ -861,15 +1045,19 @@ static void count_weighted(void *userdata, brk_log_level level,
 static void test_analyze_perturbed_weighted_window(void **state)
 {
     brk_ctx *ctx = *state;
-    int n = 0, ran;
+    scenario_case c;
+    int n = 0;
+    if (!case_open(ctx, &c, "examples/aws-small-house/map.yaml", 3, 6))
+        return;
     brk_ctx_set_log(ctx, count_weighted, &n);
-    ran = perturbed(ctx, "examples/aws-small-house/map.yaml", 3, 6);
+    expect_right(ctx, &c);
     brk_ctx_set_log(ctx, NULL, NULL);
-    assert_true(!ran || n >= 1);
+    assert_true(n >= 1);
+    case_close(&c);
 }
 
 /* Counts the tests of split.c that found two partitions (the debug line
- * of the verdict ends so); perturbed_split_once() expects one. */
+ * of the verdict ends so). */
 static void count_split(void *userdata, brk_log_level level,
                         const char *message)
 {
@@ -877,6 +1065,16 @@ static void count_split(void *userdata, brk_log_level level,
     (void)level;
     if (n >= 14 && strcmp(message + n - 14, "two partitions") == 0)
         ++*(int *)userdata;
+}
+
+/* The case is right, and split.c found two partitions once. */
+static void expect_split_once(brk_ctx *ctx, const scenario_case *c)
+{
+    int n = 0;
+    brk_ctx_set_log(ctx, count_split, &n);
+    expect_right(ctx, c);
+    brk_ctx_set_log(ctx, NULL, NULL);
+    assert_int_equal(n, 1);
 }
 
 /* Four bumps through the Nav2 depot, two of whose partitions (1376 and
@@ -887,22 +1085,24 @@ static void count_split(void *userdata, brk_log_level level,
  * merged as one piece, n_BN would be 3. Placed again each on the cells
  * that lie nearer to R under it (brk_analyze(3): partitions turned a
  * little apart), they are two: n_BN 4, sizes within 3 points, turns
- * within 2 degrees. Fails with -DSPLIT=0: the test of each partition
- * alone after the final labelling then finds the two, but the larger with
- * 28.5% of the cells (true 35.2%). */
-static void perturbed_split_once(brk_ctx *ctx, const char *env_path,
-                                 unsigned bumps, uint64_t seed)
-{
-    int n = 0, ran;
-    brk_ctx_set_log(ctx, count_split, &n);
-    ran = perturbed(ctx, env_path, bumps, seed);
-    brk_ctx_set_log(ctx, NULL, NULL);
-    assert_true(!ran || n == 1);
-}
-
+ * within 2 degrees. With split.pairs = 0 the test of each partition alone
+ * after the final labelling still finds the two, but the larger with
+ * 28.9 % of the cells (true 35.2 %). */
 static void test_analyze_perturbed_near_turns(void **state)
 {
-    perturbed_split_once(*state, "examples/nav2-depot/depot.yaml", 4, 1);
+    brk_ctx *ctx = *state;
+    scenario_case c;
+    outcome o;
+    if (!case_open(ctx, &c, "examples/nav2-depot/depot.yaml", 4, 1))
+        return;
+    expect_split_once(ctx, &c);
+    ctx->tuning.split.pairs = 0;
+    outcome_with(ctx, &c, &o, NULL);
+    expect_with(o.true_n_bn == 4 && o.n_bn == 4 && o.size_at == 0 &&
+                    fabs(o.found[0] - 0.289) < 0.002 &&
+                    fabs(o.truth[0] - 0.352) < 0.001,
+                &o, &c, "split.pairs = 0");
+    case_close(&c);
 }
 
 /* Five bumps through the small house, two of whose partitions (656 and
@@ -913,11 +1113,19 @@ static void test_analyze_perturbed_near_turns(void **state)
  * cells or more from R under its pose, registered alone, give a second
  * pose, and the partition is two pieces (brk_analyze(3)), of 687 cells at
  * -71.51 and 132 cells at -70.56 degrees (true -69.76): n_BN 5, sizes
- * within 3 points, turns within 2 degrees. Fails with -DSPLIT_ONE=0 (n_BN
- * 4). */
+ * within 3 points, turns within 2 degrees. With split.one = 0, n_BN 4. */
 static void test_analyze_perturbed_near_piece(void **state)
 {
-    perturbed_split_once(*state, "examples/aws-small-house/map.yaml", 5, 21);
+    brk_ctx *ctx = *state;
+    scenario_case c;
+    outcome o;
+    if (!case_open(ctx, &c, "examples/aws-small-house/map.yaml", 5, 21))
+        return;
+    expect_split_once(ctx, &c);
+    ctx->tuning.split.one = 0;
+    outcome_with(ctx, &c, &o, NULL);
+    expect_with(o.true_n_bn == 5 && o.n_bn == 4, &o, &c, "split.one = 0");
+    case_close(&c);
 }
 
 /* What the log of an analysis of a large map shows: its occupied cells,
@@ -948,6 +1156,24 @@ static void watch_large(void *userdata, brk_log_level level,
         lg->settled++;
 }
 
+/* The case analysed under ctx->tuning as it is, watching the log; *json
+ * gets the report's JSON (without times; the caller frees it). */
+static void analyze_large(brk_ctx *ctx, const scenario_case *c,
+                          outcome *o, large_log *lg, char **json)
+{
+    brk_report *rep = NULL;
+    size_t n;
+    memset(lg, 0, sizeof *lg);
+    brk_ctx_set_log(ctx, watch_large, lg);
+    analyze_case(ctx, c, o, &rep);
+    brk_ctx_set_log(ctx, NULL, NULL);
+    n = brk_report_json(rep, 0.05, 0, NULL, 0);
+    *json = malloc(n + 1);
+    assert_non_null(*json);
+    brk_report_json(rep, 0.05, 0, *json, n + 1);
+    brk_report_free(rep);
+}
+
 /* Three bumps through a building of 2000 x 2700 cells (bench_analyze's
  * timing case, seed 6): 258 343 occupied cells. A map of 100 000 or more
  * is registered in windows from the first round on, never as a whole
@@ -959,33 +1185,52 @@ static void watch_large(void *userdata, brk_log_level level,
  * of other partitions: the second settles the round, and the windows and
  * the weighted-down registration after it are not tried. The two regions
  * end up one partition (their pair registered together): n_BN 3, sizes
- * within 3 points, turns within 2 degrees. The log checks fail with
- * -DWHOLE_T_MAX=1000000000 and -DSECONDED=0, whose analyses give the same
- * report at up to twice the time. The slowest test here: brk_perturb
- * takes about 12 s to simulate the robot through so large a building, and
- * under valgrind many minutes; BRK_TEST_NO_LARGE=1 in the environment
- * skips it (scripts/sanitize.sh sets it for valgrind). */
+ * within 3 points, turns within 2 degrees. With round.whole_t_max =
+ * 1000000000 T is registered as a whole first, and with round.seconded =
+ * 0 no round is settled so; both analyses give the same report (at up to
+ * twice the time). The slowest test here: brk_perturb takes about 12 s to
+ * simulate the robot through so large a building, and under valgrind many
+ * minutes; BRK_TEST_NO_LARGE=1 in the environment skips it
+ * (scripts/sanitize.sh sets it for valgrind). */
 static void test_analyze_large_map_windows(void **state)
 {
     brk_ctx *ctx = *state;
     const char *no_large = getenv("BRK_TEST_NO_LARGE");
     brk_grid *env;
+    scenario_case c;
     large_log lg;
+    outcome o;
+    char *json, *other;
     if (no_large && strcmp(no_large, "1") == 0) {
         print_message("skipping the large map: BRK_TEST_NO_LARGE=1\n");
         skip();
     }
     env = dense_building(ctx, 2000, 2700, 99);
     assert_non_null(env);
-    memset(&lg, 0, sizeof lg);
-    brk_ctx_set_log(ctx, watch_large, &lg);
-    perturbed_env(ctx, env, "a 2000 x 2700 building", 3, 6);
-    brk_ctx_set_log(ctx, NULL, NULL);
+    case_from(ctx, &c, env, "a 2000 x 2700 building", 3, 6);
+    brk_grid_free(env);
+    analyze_large(ctx, &c, &o, &lg, &json);
+    assert_right(&o, c.what);
     assert_int_equal(lg.occupied, 258343);
     assert_true(lg.round0);
     assert_false(lg.whole_first);
     assert_int_equal(lg.settled, 1);
-    brk_grid_free(env);
+
+    ctx->tuning.round.whole_t_max = 1000000000;
+    analyze_large(ctx, &c, &o, &lg, &other);
+    brki_tuning_default(&ctx->tuning);
+    assert_true(lg.whole_first);
+    assert_string_equal(other, json);
+    free(other);
+
+    ctx->tuning.round.seconded = 0;
+    analyze_large(ctx, &c, &o, &lg, &other);
+    brki_tuning_default(&ctx->tuning);
+    assert_int_equal(lg.settled, 0);
+    assert_string_equal(other, json);
+    free(other);
+    free(json);
+    case_close(&c);
 }
 
 int main(void)
