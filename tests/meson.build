@@ -16,10 +16,13 @@ unit_tests = [
   'grid',
   'io',
   'jsonbuf',
+  'mask',
   'params',
   'perturb',
+  'report',
   'rng',
   'similarity',
+  'split',
   'status',
   'strided',
 ]

@@ -1,5 +1,6 @@
 /* test_analyze.c - brk_analyze: the degree of brokenness of maps whose
  * partitions are known because the test breaks them itself. */
+#define BRK_TEST_ROOMS /* rooms(), break_map() */
 #include "brk_test.h"
 #include "analysis.h" /* the stages, against exact counts */
 #include "similarity.h" /* brki_register_arw_cached: a window's turns */
@@ -8,186 +9,7 @@
 
 #include <math.h>
 
-#define PI 3.14159265358979323846
-
-/* ---- a room-like reference ---------------------------------------------- */
-
-/* A small LCG for the layouts, independent of the library's PRNG. */
-static uint32_t lcg(uint32_t *s)
-{
-    *s = *s * 1664525u + 1013904223u;
-    return *s >> 8;
-}
-
-static void fill(brk_grid *g, long x0, long y0, long x1, long y1,
-                 brk_cell c)
-{
-    long x, y, w = (long)brk_grid_width(g), h = (long)brk_grid_height(g);
-    for (y = y0; y <= y1; y++)
-        for (x = x0; x <= x1; x++)
-            if (x >= 0 && y >= 0 && x < w && y < h)
-                brk_grid_set(g, (size_t)x, (size_t)y, c);
-}
-
-static void outline(brk_grid *g, long x0, long y0, long x1, long y1)
-{
-    fill(g, x0, y0, x1, y0, BRK_CELL_OCCUPIED);
-    fill(g, x0, y1, x1, y1, BRK_CELL_OCCUPIED);
-    fill(g, x0, y0, x0, y1, BRK_CELL_OCCUPIED);
-    fill(g, x1, y0, x1, y1, BRK_CELL_OCCUPIED);
-}
-
-/* Walls 2 cells thick, rooms of uneven size with doors, furniture
- * outlines, pillars and a slanted wall: no symmetry to confuse a match. */
-static brk_grid *rooms(brk_ctx *ctx, size_t w, size_t h, uint32_t seed)
-{
-    brk_grid *g = NULL;
-    long W = (long)w, H = (long)h, i, t;
-    long vx[3], hy[2];
-    uint32_t s = seed;
-    assert_status_ok(ctx, brk_grid_new(ctx, w, h, &g));
-    fill(g, 0, 0, W - 1, 1, BRK_CELL_OCCUPIED);
-    fill(g, 0, H - 2, W - 1, H - 1, BRK_CELL_OCCUPIED);
-    fill(g, 0, 0, 1, H - 1, BRK_CELL_OCCUPIED);
-    fill(g, W - 2, 0, W - 1, H - 1, BRK_CELL_OCCUPIED);
-    vx[0] = W * 27 / 100;
-    vx[1] = W * 52 / 100;
-    vx[2] = W * 78 / 100;
-    hy[0] = H * 40 / 100;
-    hy[1] = H * 63 / 100;
-    /* vertical walls, the middle one only in the upper half */
-    fill(g, vx[0], 0, vx[0] + 1, H - 1, BRK_CELL_OCCUPIED);
-    fill(g, vx[1], 0, vx[1] + 1, hy[1], BRK_CELL_OCCUPIED);
-    fill(g, vx[2], hy[0], vx[2] + 1, H - 1, BRK_CELL_OCCUPIED);
-    /* horizontal walls of different extent */
-    fill(g, 0, hy[0], vx[1], hy[0] + 1, BRK_CELL_OCCUPIED);
-    fill(g, vx[1], hy[1], W - 1, hy[1] + 1, BRK_CELL_OCCUPIED);
-    /* doors */
-    for (i = 0; i < 3; i++) {
-        long y = 8 + (long)(lcg(&s) % (uint32_t)(H - 30));
-        fill(g, vx[i], y, vx[i] + 1, y + 11, BRK_CELL_FREE);
-    }
-    for (i = 0; i < 2; i++) {
-        long x0 = i ? vx[1] : 0, x1 = i ? W : vx[1];
-        long x = x0 + 6 + (long)(lcg(&s) % (uint32_t)(x1 - x0 - 24));
-        fill(g, x, hy[i], x + 11, hy[i] + 1, BRK_CELL_FREE);
-    }
-    /* furniture outlines and pillars */
-    for (i = 0; i < 14; i++) {
-        long x = 6 + (long)(lcg(&s) % (uint32_t)(W - 40));
-        long y = 6 + (long)(lcg(&s) % (uint32_t)(H - 40));
-        long bw = 5 + (long)(lcg(&s) % 20), bh = 4 + (long)(lcg(&s) % 14);
-        outline(g, x, y, x + bw, y + bh);
-    }
-    for (i = 0; i < 10; i++) {
-        long x = 4 + (long)(lcg(&s) % (uint32_t)(W - 10));
-        long y = 4 + (long)(lcg(&s) % (uint32_t)(H - 10));
-        fill(g, x, y, x + 2, y + 2, BRK_CELL_OCCUPIED);
-    }
-    /* a slanted wall in the lower left room */
-    for (t = 0; t < W / 5; t++) {
-        long x = 8 + t, y = H - 10 - t / 2;
-        fill(g, x, y, x + 1, y, BRK_CELL_OCCUPIED);
-    }
-    return g;
-}
-
-/* ---- breaking it -------------------------------------------------------- */
-
-/* A piece of R that the broken map draws with its own rigid motion A:
- * q = Rot(phi) (p - c) + c + d. Cells of R inside [x0, x1] x [y0, y1] go
- * to the first exclusive piece containing them, else to piece 0 (the rest);
- * an `again` piece draws its cells once more (the robot came back). */
-typedef struct piece {
-    long x0, y0, x1, y1;
-    double phi_deg, cx, cy, dx, dy;
-    int again;
-} piece;
-
-typedef struct broken {
-    brk_grid *map;
-    size_t n;            /* pieces                                */
-    size_t cells[8];     /* map cells drawn by each piece          */
-    brk_pose2 truth[8];  /* T = A^-1: map cells -> reference cells */
-    uint16_t *labels;    /* truth label of every map cell          */
-} broken;
-
-static void apply(const piece *p, double x, double y, double *qx, double *qy)
-{
-    double a = p->phi_deg * PI / 180.0, c = cos(a), s = sin(a);
-    *qx = c * (x - p->cx) - s * (y - p->cy) + p->cx + p->dx;
-    *qy = s * (x - p->cx) + c * (y - p->cy) + p->cy + p->dy;
-}
-
-static brk_pose2 inverse_of(const piece *p)
-{
-    /* A(p) = Rot p + (c + d - Rot c)  =>  A^-1(q) = Rot^T q - Rot^T (c + d
-     * - Rot c) = Rot^T q + (c - Rot^T (c + d)). */
-    double a = p->phi_deg * PI / 180.0, c = cos(a), s = sin(a);
-    double ex = p->cx + p->dx, ey = p->cy + p->dy;
-    brk_pose2 t;
-    t.theta = -a;
-    t.tx = p->cx - (c * ex + s * ey);
-    t.ty = p->cy - (-s * ex + c * ey);
-    return t;
-}
-
-static int inside(const piece *p, size_t x, size_t y)
-{
-    return (long)x >= p->x0 && (long)x <= p->x1 && (long)y >= p->y0 &&
-           (long)y <= p->y1;
-}
-
-static void draw(broken *b, size_t k, const piece *p, double x, double y)
-{
-    double qx, qy;
-    long X, Y;
-    size_t mw = brk_grid_width(b->map), mh = brk_grid_height(b->map);
-    apply(p, x, y, &qx, &qy);
-    X = (long)floor(qx + 0.5);
-    Y = (long)floor(qy + 0.5);
-    if (X < 0 || Y < 0 || X >= (long)mw || Y >= (long)mh)
-        return;
-    if (brk_grid_get(b->map, (size_t)X, (size_t)Y) == BRK_CELL_OCCUPIED)
-        return;
-    brk_grid_set(b->map, (size_t)X, (size_t)Y, BRK_CELL_OCCUPIED);
-    b->labels[(size_t)Y * mw + (size_t)X] = (uint16_t)(k + 1);
-    b->cells[k]++;
-}
-
-static void break_map(brk_ctx *ctx, const brk_grid *ref, const piece *pieces,
-                      size_t n, size_t mw, size_t mh, broken *b)
-{
-    size_t x, y, k;
-    memset(b, 0, sizeof *b);
-    b->n = n;
-    assert_status_ok(ctx, brk_grid_new(ctx, mw, mh, &b->map));
-    b->labels = calloc(mw * mh, sizeof *b->labels);
-    assert_non_null(b->labels);
-    for (k = 0; k < n; k++)
-        b->truth[k] = inverse_of(&pieces[k]);
-    for (y = 0; y < brk_grid_height(ref); y++)
-        for (x = 0; x < brk_grid_width(ref); x++) {
-            size_t owner = 0;
-            if (brk_grid_get(ref, x, y) != BRK_CELL_OCCUPIED)
-                continue;
-            for (k = 1; k < n; k++)
-                if (!pieces[k].again && inside(&pieces[k], x, y)) {
-                    owner = k;
-                    break;
-                }
-            draw(b, owner, &pieces[owner], (double)x, (double)y);
-            for (k = 1; k < n; k++)
-                if (pieces[k].again && inside(&pieces[k], x, y))
-                    draw(b, k, &pieces[k], (double)x, (double)y);
-        }
-}
-
-static void broken_free(broken *b)
-{
-    brk_grid_free(b->map);
-    free(b->labels);
-}
+#define PI BRK_TEST_PI
 
 /* ---- checks ------------------------------------------------------------- */
 
@@ -301,265 +123,6 @@ static void right_part_turned(brk_ctx *ctx, brk_grid **r, broken *b)
     break_map(ctx, *r, p, 2, 360, 300, b);
 }
 
-/* brki_masker_index() finds each occupied cell's place in the list of
- * them, and no place for any other cell. */
-static void test_analyze_masker_index(void **state)
-{
-    brk_ctx *ctx = *state;
-    brk_grid *r = rooms(ctx, 300, 220, 5);
-    brki_masker *mk = NULL;
-    const uint32_t *occ;
-    size_t n, k, i, others = 0;
-    assert_status_ok(ctx, brki_masker_new(ctx, r, r, 0.0, 12.0, &mk));
-    n = brki_masker_occupied(mk, &occ);
-    assert_true(n > 1000);
-    for (k = 0; k < n; k++)
-        assert_int_equal(brki_masker_index(mk, occ[k]), k);
-    for (i = 0, k = 0; i < 300 * 220; i++) {
-        if (k < n && occ[k] == i) {
-            k++;
-            continue;
-        }
-        assert_true(brki_masker_index(mk, i) == (size_t)-1);
-        others++;
-    }
-    assert_int_equal(k, n);
-    assert_int_equal(others, 300 * 220 - n);
-    assert_true(brki_masker_index(mk, 300 * 220) == (size_t)-1);
-    assert_true(brki_masker_index(mk, (size_t)-2) == (size_t)-1);
-    brki_masker_free(mk);
-    brk_grid_free(r);
-}
-
-/* The sampled estimate that spares growing hypotheses that cannot win
- * follows the exact number of agreeing cells: all of R under the identity,
- * none far off, and a share in between for a part of the map. */
-static void test_analyze_mask_estimate(void **state)
-{
-    brk_ctx *ctx = *state;
-    brk_grid *r = rooms(ctx, 300, 220, 5);
-    brki_masker *mk = NULL;
-    const uint32_t *occ;
-    uint32_t *taken;
-    size_t n, k, exact = 0, ntaken = 0, est, grown;
-    brk_pose2 id = {0.0, 0.0, 0.0}, far = {0.0, 5000.0, 0.0};
-    assert_status_ok(ctx, brki_masker_new(ctx, r, r, 0.0, 12.0, &mk));
-    n = brki_masker_occupied(mk, &occ);
-    assert_true(n > 1000);
-    taken = calloc(n, sizeof *taken);
-    assert_non_null(taken);
-    est = brki_mask_estimate(mk, &id, 8);
-    assert_true((double)est > 0.85 * (double)n &&
-                (double)est < 1.15 * (double)n);
-    assert_int_equal(brki_mask_estimate(mk, &far, 8), 0);
-    /* half of the cells taken by an earlier partition (and a cell that is
-     * not occupied, which brki_mask_take ignores) */
-    for (k = 0; k < n; k++)
-        if ((occ[k] % 300) < 150)
-            taken[ntaken++] = occ[k];
-        else
-            exact++;
-    brki_mask_take(mk, taken, ntaken);
-    taken[0] = 150 * 300 + 150; /* free: inside a room */
-    assert_int_equal(brk_grid_get(r, 150, 150), BRK_CELL_FREE);
-    brki_mask_take(mk, taken, 1);
-    est = brki_mask_estimate(mk, &id, 8);
-    assert_true((double)est > 0.8 * (double)exact &&
-                (double)est < 1.2 * (double)exact);
-    /* growing takes only what is left of T */
-    grown = brki_mask_grow(mk, &id, taken);
-    assert_true(grown > 0 && grown <= exact);
-    for (k = 0; k < grown; k++)
-        assert_true(taken[k] % 300 >= 150);
-    free(taken);
-    brki_masker_free(mk);
-    brk_grid_free(r);
-}
-
-/* A window's cells less those a found partition explains: under the
- * identity every cell of R against itself lies on R, far off none does,
- * and the cells kept keep their order. */
-static void test_analyze_mask_unexplained(void **state)
-{
-    brk_ctx *ctx = *state;
-    brk_grid *r = rooms(ctx, 300, 220, 5);
-    brki_masker *mk = NULL;
-    const uint32_t *occ;
-    uint32_t *cells;
-    size_t n, k, m;
-    brk_pose2 poses[2] = {{0.0, 5000.0, 0.0}, {0.0, 0.0, 0.0}};
-    assert_status_ok(ctx, brki_masker_new(ctx, r, r, 0.0, 12.0, &mk));
-    n = brki_masker_occupied(mk, &occ);
-    assert_true(n > 1000);
-    cells = calloc(n, sizeof *cells);
-    assert_non_null(cells);
-    /* every third cell, far off: all kept, in order */
-    for (k = m = 0; k < n; k += 3)
-        cells[m++] = occ[k];
-    assert_int_equal(brki_mask_unexplained(mk, poses, 1, cells, m), m);
-    for (k = 0; k < m; k++)
-        assert_int_equal(cells[k], occ[3 * k]);
-    /* no partition yet: all kept */
-    memcpy(cells, occ, n * sizeof *cells);
-    assert_int_equal(brki_mask_unexplained(mk, poses, 0, cells, n), n);
-    /* the identity among the poses explains every cell */
-    assert_int_equal(brki_mask_unexplained(mk, poses, 2, cells, n), 0);
-    free(cells);
-    brki_masker_free(mk);
-    /* the same rooms with a short wall inside a room that R lacks: under
-     * the identity only its cells are left */
-    {
-        brk_grid *m2 = rooms(ctx, 300, 220, 5);
-        size_t x;
-        for (x = 140; x <= 160; x++) {
-            assert_int_equal(brk_grid_get(m2, x, 150), BRK_CELL_FREE);
-            brk_grid_set(m2, x, 150, BRK_CELL_OCCUPIED);
-        }
-        assert_status_ok(ctx, brki_masker_new(ctx, r, m2, 0.0, 12.0, &mk));
-        n = brki_masker_occupied(mk, &occ);
-        cells = calloc(n, sizeof *cells);
-        assert_non_null(cells);
-        memcpy(cells, occ, n * sizeof *cells);
-        m = brki_mask_unexplained(mk, &poses[1], 1, cells, n);
-        assert_int_equal(m, 21);
-        for (k = 0; k < m; k++)
-            assert_int_equal(cells[k], 150 * 300 + 140 + k);
-        brk_grid_free(m2);
-    }
-    free(cells);
-    brki_masker_free(mk);
-    brk_grid_free(r);
-}
-
-/* The wall direction of a map cell, summed over its window cell by cell:
- * the definition the masker's column sums must reproduce exactly. */
-static unsigned direction_by_cells(const brk_grid *g, long x, long y, long r)
-{
-    long n = 0, sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0, xx, yy;
-    double mx, my, cxx, cyy, cxy, tr, deg;
-    int q;
-    for (yy = y - r; yy <= y + r; yy++)
-        for (xx = x - r; xx <= x + r; xx++) {
-            long dx = xx - x, dy = yy - y;
-            if (xx < 0 || yy < 0 || xx >= (long)brk_grid_width(g) ||
-                yy >= (long)brk_grid_height(g) ||
-                brk_grid_get(g, (size_t)xx, (size_t)yy) != BRK_CELL_OCCUPIED)
-                continue;
-            n++;
-            sx += dx;
-            sy += dy;
-            sxx += dx * dx;
-            syy += dy * dy;
-            sxy += dx * dy;
-        }
-    if (n < 3)
-        return 255;
-    mx = (double)sx / (double)n;
-    my = (double)sy / (double)n;
-    cxx = (double)sxx / (double)n - mx * mx;
-    cyy = (double)syy / (double)n - my * my;
-    cxy = (double)sxy / (double)n - mx * my;
-    tr = cxx + cyy;
-    if (tr <= 1e-12 ||
-        sqrt((cxx - cyy) * (cxx - cyy) + 4.0 * cxy * cxy) < 0.5 * tr)
-        return 255;
-    deg = 0.5 * atan2(2.0 * cxy, cxx - cyy) * (180.0 / 3.14159265358979323846);
-    if (deg < 0.0)
-        deg += 180.0;
-    q = (int)floor(deg + 0.5);
-    return q >= 180 ? (unsigned)(q - 180) : (unsigned)q;
-}
-
-/* The masker's wall directions (from sums over the columns of a moving
- * band of rows) are those of the window summed cell by cell, at every
- * occupied cell: walls at several angles, specks, cells at the edges. */
-static void test_analyze_mask_directions(void **state)
-{
-    brk_ctx *ctx = *state;
-    brk_grid *g = rooms(ctx, 160, 120, 9);
-    brki_masker *mk = NULL;
-    const uint32_t *occ;
-    size_t n, k, clear = 0;
-    long r, t;
-    /* slanted walls, a speck and the grid's corners and edges */
-    for (t = 0; t < 90; t++) {
-        brk_grid_set(g, (size_t)(20 + t), (size_t)(10 + t / 3),
-                     BRK_CELL_OCCUPIED);
-        brk_grid_set(g, (size_t)(150 - t / 2), (size_t)(20 + t),
-                     BRK_CELL_OCCUPIED);
-    }
-    brk_grid_set(g, 0, 0, BRK_CELL_OCCUPIED);
-    brk_grid_set(g, 159, 119, BRK_CELL_OCCUPIED);
-    brk_grid_set(g, 159, 60, BRK_CELL_OCCUPIED);
-    brk_grid_set(g, 80, 0, BRK_CELL_OCCUPIED);
-    brk_grid_set(g, 81, 0, BRK_CELL_OCCUPIED);
-    assert_status_ok(ctx, brki_masker_new(ctx, g, g, 0.0, 12.0, &mk));
-    n = brki_masker_occupied(mk, &occ);
-    r = (long)ceil(2.0 * brki_masker_spacing(mk, 0));
-    r = r < 3 ? 3 : r > 24 ? 24 : r;
-    assert_true(n > 500);
-    for (k = 0; k < n; k++) {
-        long x = (long)(occ[k] % 160), y = (long)(occ[k] / 160);
-        unsigned d = brki_masker_direction(mk, occ[k]);
-        assert_int_equal(d, direction_by_cells(g, x, y, r));
-        clear += d != 255;
-    }
-    assert_true(clear > n / 2); /* mostly walls with a clear direction */
-    assert_int_equal(brki_masker_direction(mk, 60 * 160 + 60), 255);
-    brki_masker_free(mk);
-    brk_grid_free(g);
-}
-
-/* The distance test of every occupied cell under a transform, as bits:
- * the same as looking for an occupied reference cell within the masker's
- * tolerance (L1) of the cell's rounded image, one cell at a time. */
-static void test_analyze_mask_near(void **state)
-{
-    brk_ctx *ctx = *state;
-    brk_grid *r = rooms(ctx, 200, 150, 3);
-    brki_masker *mk = NULL;
-    const uint32_t *occ;
-    uint64_t *bits;
-    brk_pose2 pose = {0.03, 4.4, -2.6};
-    size_t n, k, on = 0, off = 0;
-    long tol, dx, dy;
-    double c = cos(pose.theta), sn = sin(pose.theta);
-    assert_status_ok(ctx, brki_masker_new(ctx, r, r, 0.0, 12.0, &mk));
-    n = brki_masker_occupied(mk, &occ);
-    tol = brki_masker_dist_tol(mk);
-    assert_int_equal(brki_mask_near_words(mk), (n + 63) / 64);
-    bits = malloc(brki_mask_near_words(mk) * sizeof *bits);
-    assert_non_null(bits);
-    memset(bits, 0xa5, brki_mask_near_words(mk) * sizeof *bits);
-    brki_mask_near(mk, &pose, bits);
-    for (k = 0; k < n; k++) {
-        double x = (double)(occ[k] % 200), y = (double)(occ[k] / 200);
-        long X = (long)floor(c * x - sn * y + pose.tx + 0.5);
-        long Y = (long)floor(sn * x + c * y + pose.ty + 0.5);
-        int want = 0, got = (int)((bits[k / 64] >> (k % 64)) & 1u);
-        for (dy = -tol; dy <= tol && !want; dy++)
-            for (dx = -tol; dx <= tol && !want; dx++) {
-                long xx = X + dx, yy = Y + dy;
-                if (labs(dx) + labs(dy) > tol || xx < 0 || yy < 0 ||
-                    xx >= 200 || yy >= 150 || X < 0 || Y < 0 || X >= 200 ||
-                    Y >= 150)
-                    continue;
-                want = brk_grid_get(r, (size_t)xx, (size_t)yy) ==
-                       BRK_CELL_OCCUPIED;
-            }
-        assert_int_equal(got, want);
-        on += (size_t)got;
-        off += (size_t)!got;
-    }
-    assert_true(on > n / 4 && off > n / 20); /* both kinds were tested */
-    /* the bits past the last cell are clear */
-    if (n % 64)
-        assert_true((bits[n / 64] >> (n % 64)) == 0);
-    free(bits);
-    brki_masker_free(mk);
-    brk_grid_free(r);
-}
-
 /* Rings of every radius: walls in every direction. */
 static brk_grid *rings(brk_ctx *ctx, size_t side)
 {
@@ -574,9 +137,6 @@ static brk_grid *rings(brk_ctx *ctx, size_t side)
     return g;
 }
 
-/* The directions of R's walls: the two of a building of rooms, none when
- * walls run every way. A window over two partitions that overlap, turned
- * by 30 degrees against each other, keeps the cells of the larger. */
 /* Degrees between two turns, modulo 180. */
 static double turn_gap(double a_deg, double b_deg)
 {
@@ -732,6 +292,9 @@ static void test_analyze_drop_left_behind(void **state)
     brk_grid_free(r);
 }
 
+/* The directions of R's walls: the two of a building of rooms, none when
+ * walls run every way. A window over two partitions that overlap, turned
+ * by 30 degrees against each other, keeps the cells of the larger. */
 static void test_analyze_window_one_turn(void **state)
 {
     brk_ctx *ctx = *state;
@@ -1073,12 +636,36 @@ static void test_analyze_real_maps_self(void **state)
     }
 }
 
-/* Each true partition's turn: the found partition that holds most of its
- * cells is turned within 2 degrees of it. A partition found under a turn
- * by 90 or 180 degrees of its pose (an alias where rooms are alike) has
- * the right size but the wrong ||T_i||. */
-static void check_turns(const brk_report *rep, const brk_scenario *sc,
-                        const char *what)
+/* ---- broken maps of brk_perturb ------------------------------------------
+ * Maps of the paper's kind from brk_perturb (a simulated lidar robot with
+ * bump noise through a real building, in the repository's examples/).
+ * Each case is analysed with the default tuning and comes out right
+ * (expect_right(): n_BN exactly, partition sizes within 3 points of the
+ * truth, each partition's turn within 2 degrees). Where a pass or a
+ * threshold of ctx->tuning (tuning.h) is what makes it right, the case is
+ * analysed once more with that changed (outcome_with()), and what the
+ * analysis then gets wrong is asserted (expect_with()). */
+
+/* What an analysis found, against the truth of its scenario. */
+typedef struct outcome {
+    unsigned n_bn, true_n_bn;
+    size_t n, nt;                /* partitions found, true            */
+    double found[64], truth[64]; /* their shares, largest first       */
+    double size_off;             /* the largest |found - true| share, in
+                                    that order (one missing: 0)       */
+    size_t size_at;
+    double turn_off;             /* degrees: the largest of the true
+                                    partitions' (turn_error())        */
+    size_t turn_at;
+    double turn_true, turn_found;
+} outcome;
+
+/* Each true partition's turn against that of the found partition that
+ * holds most of its cells. A partition found under a turn by 90 or 180
+ * degrees of its pose (an alias where rooms are alike) has the right size
+ * but the wrong ||T_i||. 180 for a true partition none holds any of. */
+static void turn_error(const brk_report *rep, const brk_scenario *sc,
+                       outcome *o)
 {
     const brk_grid *map = brk_scenario_map(sc);
     size_t w = brk_grid_width(map), h = brk_grid_height(map), i, t, f;
@@ -1095,48 +682,89 @@ static void check_turns(const brk_report *rep, const brk_scenario *sc,
     for (i = 0; i < w * h; i++)
         if (tl[i] >= 1 && tl[i] <= nt && fl[i] >= 1 && fl[i] <= nf)
             common[(tl[i] - 1) * (nf + 1) + fl[i] - 1]++;
+    o->turn_off = 0.0;
+    o->turn_at = 0;
     for (t = 0; t < nt; t++) {
         size_t best = 0, bf = nf;
-        double d;
+        double d = 180.0;
         for (f = 0; f < nf; f++)
             if (common[t * (nf + 1) + f] > best) {
                 best = common[t * (nf + 1) + f];
                 bf = f;
             }
-        assert_true(bf < nf);
-        d = remainder(brk_report_partition(rep, bf, BRK_PART_THETA) -
-                          brk_scenario_partition(sc, t, BRK_PART_THETA),
-                      2.0 * PI) * 180.0 / PI;
-        if (fabs(d) > 2.0)
-            fail_msg("%s: true partition %zu (%.0f cells) at %.2f deg is "
-                     "mostly partition %zu, at %.2f deg", what, t,
-                     brk_scenario_partition(sc, t, BRK_PART_CELLS),
-                     brk_scenario_partition(sc, t, BRK_PART_THETA) * 180.0 /
-                         PI,
-                     bf, brk_report_partition(rep, bf, BRK_PART_THETA) *
-                             180.0 / PI);
+        if (bf < nf)
+            d = fabs(remainder(brk_report_partition(rep, bf, BRK_PART_THETA) -
+                                   brk_scenario_partition(sc, t,
+                                                          BRK_PART_THETA),
+                               2.0 * PI)) *
+                180.0 / PI;
+        if (d > o->turn_off || t == 0) {
+            o->turn_off = d;
+            o->turn_at = t;
+            o->turn_true =
+                brk_scenario_partition(sc, t, BRK_PART_THETA) * 180.0 / PI;
+            o->turn_found =
+                bf < nf ? brk_report_partition(rep, bf, BRK_PART_THETA) *
+                              180.0 / PI
+                        : NAN;
+        }
     }
     free(common);
     free(tl);
     free(fl);
 }
 
-/* Broken maps of the paper's kind from brk_perturb (a simulated lidar
- * robot with bump noise through a real building, in the repository's
- * examples/): n_BN exactly, partition sizes within 3 points of the truth,
- * and each partition's turn within 2 degrees (check_turns). */
-/* perturbed_env() breaks env (named env_path in messages); perturbed()
- * reads it first and returns 0 when env_path cannot be read (the test is
- * then skipped). */
-static void perturbed_env(brk_ctx *ctx, const brk_grid *env,
-                          const char *env_path, unsigned bumps, uint64_t seed)
+static void outcome_of(const brk_report *rep, const brk_scenario *sc,
+                       outcome *o)
 {
-    brk_scenario *sc = NULL;
-    brk_report *rep = NULL;
-    double found[64], truth[64];
-    size_t n, i;
+    size_t i, m;
+    memset(o, 0, sizeof *o);
+    o->n_bn = brk_report_n_bn(rep);
+    o->true_n_bn = brk_scenario_n_bn(sc);
+    o->n = brk_report_partition_count(rep);
+    o->nt = brk_scenario_partition_count(sc);
+    assert_true(o->n < 64 && o->nt < 64);
+    for (i = 0; i < o->n; i++)
+        o->found[i] = brk_report_partition(rep, i, BRK_PART_FRACTION);
+    for (i = 0; i < o->nt; i++)
+        o->truth[i] = brk_scenario_partition(sc, i, BRK_PART_FRACTION);
+    qsort(o->found, o->n, sizeof *o->found, cmp_desc);
+    qsort(o->truth, o->nt, sizeof *o->truth, cmp_desc);
+    m = o->n > o->nt ? o->n : o->nt;
+    for (i = 0; i < m; i++) {
+        double d = fabs(o->found[i] - o->truth[i]); /* past the end: 0 */
+        if (d > o->size_off) {
+            o->size_off = d;
+            o->size_at = i;
+        }
+    }
+    turn_error(rep, sc, o);
+}
+
+static void print_outcome(const outcome *o, const char *what,
+                          const char *change)
+{
+    size_t i;
+    print_message("%s with %s: n_bn %u (true %u); shares found / true:",
+                  what, change, o->n_bn, o->true_n_bn);
+    for (i = 0; i < (o->n > o->nt ? o->n : o->nt); i++)
+        print_message(" %.3f/%.3f", o->found[i], o->truth[i]);
+    print_message("; turn %.2f deg off (true partition %zu at %.2f)\n",
+                  o->turn_off, o->turn_at, o->turn_true);
+}
+
+/* A scenario and its name in messages. */
+typedef struct scenario_case {
+    brk_scenario *sc;
+    char what[4300];
+} scenario_case;
+
+/* Breaks env (named env_path in messages) with the generator's parameters
+ * as these tests were written against. */
+static void case_from(brk_ctx *ctx, scenario_case *c, const brk_grid *env,
+                      const char *env_path, unsigned bumps, uint64_t seed)
+{
     brk_ctx_seed(ctx, seed);
-    /* the generator's parameters as this test was written against */
     assert_status_ok(ctx, brk_param_set(ctx, BRK_PARAM_PERTURB_BUMPS, bumps));
     assert_status_ok(ctx, brk_param_set(ctx, BRK_PARAM_PERTURB_RANGE, 160));
     assert_status_ok(ctx, brk_param_set(ctx, BRK_PARAM_PERTURB_BEAMS, 181));
@@ -1145,49 +773,99 @@ static void perturbed_env(brk_ctx *ctx, const brk_grid *env,
                      brk_param_set(ctx, BRK_PARAM_PERTURB_SHIFT_MAX, 2));
     assert_status_ok(ctx,
                      brk_param_set(ctx, BRK_PARAM_PERTURB_THETA_MAX, 360));
-    assert_status_ok(ctx, brk_perturb(ctx, env, &sc));
-    assert_status_ok(ctx, brk_analyze(ctx, brk_scenario_reference(sc),
-                                      brk_scenario_map(sc), &rep));
-    n = brk_report_partition_count(rep);
-    if (brk_report_n_bn(rep) != brk_scenario_n_bn(sc))
-        fail_msg("%s, %u bumps, seed %llu: n_bn %u found, %u true", env_path,
-                 bumps, (unsigned long long)seed, brk_report_n_bn(rep),
-                 brk_scenario_n_bn(sc));
-    assert_true(n < 64);
-    for (i = 0; i < n; i++) {
-        found[i] = brk_report_partition(rep, i, BRK_PART_FRACTION);
-        truth[i] = brk_scenario_partition(sc, i, BRK_PART_FRACTION);
-    }
-    qsort(found, n, sizeof *found, cmp_desc);
-    qsort(truth, n, sizeof *truth, cmp_desc);
-    for (i = 0; i < n; i++)
-        if (fabs(found[i] - truth[i]) > 0.03)
-            fail_msg("%s, %u bumps, seed %llu: partition %zu of %.3f, true "
-                     "%.3f",
-                     env_path, bumps, (unsigned long long)seed, i, found[i],
-                     truth[i]);
-    check_labels(rep, brk_scenario_map(sc));
-    {
-        char what[4300];
-        snprintf(what, sizeof what, "%s, %u bumps, seed %llu", env_path,
-                 bumps, (unsigned long long)seed);
-        check_turns(rep, sc, what);
-    }
-    brk_report_free(rep);
-    brk_scenario_free(sc);
+    c->sc = NULL;
+    assert_status_ok(ctx, brk_perturb(ctx, env, &c->sc));
+    snprintf(c->what, sizeof c->what, "%s, %u bumps, seed %llu", env_path,
+             bumps, (unsigned long long)seed);
 }
 
-static int perturbed(brk_ctx *ctx, const char *env_path, unsigned bumps,
-                     uint64_t seed)
+/* The same from the map file env_path; 0 when it cannot be read (the test
+ * is then skipped). */
+static int case_open(brk_ctx *ctx, scenario_case *c, const char *env_path,
+                     unsigned bumps, uint64_t seed)
 {
     brk_grid *env = NULL;
     if (brk_grid_read(ctx, env_path, &env) != BRK_OK) {
         print_message("skipping %s: %s\n", env_path, brk_ctx_last_error(ctx));
         return 0;
     }
-    perturbed_env(ctx, env, env_path, bumps, seed);
+    case_from(ctx, c, env, env_path, bumps, seed);
     brk_grid_free(env);
     return 1;
+}
+
+static void case_close(scenario_case *c)
+{
+    brk_scenario_free(c->sc);
+}
+
+/* Analyses the case under ctx->tuning as it is; the labels are checked
+ * against the report whatever the tuning. *rep gets the report when not
+ * NULL (the caller frees it). */
+static void analyze_case(brk_ctx *ctx, const scenario_case *c, outcome *o,
+                         brk_report **rep_out)
+{
+    brk_report *rep = NULL;
+    assert_status_ok(ctx, brk_analyze(ctx, brk_scenario_reference(c->sc),
+                                      brk_scenario_map(c->sc), &rep));
+    check_labels(rep, brk_scenario_map(c->sc));
+    outcome_of(rep, c->sc, o);
+    if (rep_out)
+        *rep_out = rep;
+    else
+        brk_report_free(rep);
+}
+
+/* n_BN exactly, partition sizes within 3 points of the truth, and each
+ * partition's turn within 2 degrees. */
+static void assert_right(const outcome *o, const char *what)
+{
+    if (o->n_bn != o->true_n_bn)
+        fail_msg("%s: n_bn %u found, %u true", what, o->n_bn, o->true_n_bn);
+    if (o->size_off > 0.03)
+        fail_msg("%s: partition %zu of %.3f, true %.3f", what, o->size_at,
+                 o->found[o->size_at], o->truth[o->size_at]);
+    if (o->turn_off > 2.0)
+        fail_msg("%s: true partition %zu at %.2f deg is mostly a partition "
+                 "at %.2f deg", what, o->turn_at, o->turn_true,
+                 o->turn_found);
+}
+
+static void expect_right(brk_ctx *ctx, const scenario_case *c)
+{
+    outcome o;
+    analyze_case(ctx, c, &o, NULL);
+    assert_right(&o, c->what);
+}
+
+/* The case analysed under ctx->tuning as the caller changed it; the
+ * defaults are restored after. *rep as for analyze_case(). */
+static void outcome_with(brk_ctx *ctx, const scenario_case *c, outcome *o,
+                         brk_report **rep)
+{
+    analyze_case(ctx, c, o, rep);
+    brki_tuning_default(&ctx->tuning);
+}
+
+/* Fails, showing the outcome, unless cond holds of an analysis of case c
+ * with `change` to its tuning. */
+#define expect_with(cond, o, c, change)                                    \
+    do {                                                                   \
+        if (!(cond)) {                                                     \
+            print_outcome(o, (c)->what, change);                           \
+            fail_msg("%s with %s: not %s", (c)->what, change, #cond);      \
+        }                                                                  \
+    } while (0)
+
+/* A case that the library analyses right, and nothing more. */
+static void perturbed(brk_ctx *ctx, const char *env_path, unsigned bumps,
+                      uint64_t seed)
+{
+    scenario_case c;
+    if (!case_open(ctx, &c, env_path, bumps, seed))
+        return;
+    expect_right(ctx, &c);
+    case_close(&c);
 }
 
 #define WILLOW "examples/willow-2010-turtlebot/willow-2010-02-18-0.10.yaml"
@@ -1214,24 +892,50 @@ static void test_analyze_perturbed_three_bumps(void **state)
  * pieces of twice the gap, as regions were first grown, that partition
  * grew to 24 cells and the analysis ended at n_BN 4. Now it grows to 69
  * cells, short of the minimum of 72 but above the three quarters of it
- * that a round takes (the final labelling gives it more). Fails with
- * -DISLAND_GAPS=2 and with -DTENTATIVE=1.0 (both n_BN 4). */
+ * that a round takes (the final labelling gives it more). With
+ * round.tentative = 1.0, a round taking only regions of the minimum size,
+ * n_BN is 4, and so it is with mask.island_gaps = 2 (pieces of twice the
+ * gap). */
 static void test_analyze_perturbed_five_bumps(void **state)
 {
-    perturbed(*state, "examples/aws-bookstore/map.yaml", 5, 13);
+    brk_ctx *ctx = *state;
+    scenario_case c;
+    outcome o;
+    if (!case_open(ctx, &c, "examples/aws-bookstore/map.yaml", 5, 13))
+        return;
+    expect_right(ctx, &c);
+    ctx->tuning.round.tentative = 1.0;
+    outcome_with(ctx, &c, &o, NULL);
+    expect_with(o.true_n_bn == 5 && o.n_bn == 4, &o, &c,
+                "round.tentative = 1.0");
+    ctx->tuning.mask.island_gaps = 2;
+    outcome_with(ctx, &c, &o, NULL);
+    expect_with(o.true_n_bn == 5 && o.n_bn == 4, &o, &c,
+                "mask.island_gaps = 2");
+    case_close(&c);
 }
 
 /* Five bumps through the willow garage, with the windows that register
  * only the cells no partition found so far explains (brk_analyze(3)):
- * n_BN 5, as true; with every window whole (-DUNEXPLAINED_FLOOR=1000000000)
- * the analysis ends at n_BN 4. The test acts through the regions of the
- * rounds before (from round 1 on they come out slightly different; round
- * 2 takes its partition at -8.21 degrees instead of -8.40), after which
- * the last round's windows grow the last partition to 260 cells instead
- * of 134 (bench/README.md). */
+ * n_BN 5, as true; with every window whole (windows.unexplained_floor =
+ * 1000000000) the analysis ends at n_BN 4. The change acts through the
+ * regions of the rounds before (from round 1 on they come out slightly
+ * different; round 2 takes its partition at -8.21 degrees instead of
+ * -8.40), after which the last round's windows grow the last partition to
+ * 260 cells instead of 134 (bench/README.md). */
 static void test_analyze_perturbed_window_unexplained(void **state)
 {
-    perturbed(*state, WILLOW, 5, 8);
+    brk_ctx *ctx = *state;
+    scenario_case c;
+    outcome o;
+    if (!case_open(ctx, &c, WILLOW, 5, 8))
+        return;
+    expect_right(ctx, &c);
+    ctx->tuning.windows.unexplained_floor = 1000000000;
+    outcome_with(ctx, &c, &o, NULL);
+    expect_with(o.true_n_bn == 5 && o.n_bn == 4, &o, &c,
+                "windows.unexplained_floor = 1000000000");
+    case_close(&c);
 }
 
 /* Four bumps through a small house, whose rooms are rectangles. Its
@@ -1239,11 +943,21 @@ static void test_analyze_perturbed_window_unexplained(void **state)
  * pieces, each under an alias of its pose turned by 90 degrees (-41.48 and
  * -41.34 degrees, with different shifts). Registered together, the two
  * pieces give -130.10 degrees, under which 199 of their 211 cells agree,
- * and they are one partition: n_BN 4, as true. Fails with -DALIAS_SMALL=0,
- * which never registers pairs (n_BN 5). */
+ * and they are one partition: n_BN 4, as true. With merge.alias_small = 0,
+ * which registers no pair of partitions for an alias, n_BN is 5. */
 static void test_analyze_perturbed_alias_pieces(void **state)
 {
-    perturbed(*state, "examples/aws-small-house/map.yaml", 4, 5);
+    brk_ctx *ctx = *state;
+    scenario_case c;
+    outcome o;
+    if (!case_open(ctx, &c, "examples/aws-small-house/map.yaml", 4, 5))
+        return;
+    expect_right(ctx, &c);
+    ctx->tuning.merge.alias_small = 0;
+    outcome_with(ctx, &c, &o, NULL);
+    expect_with(o.true_n_bn == 4 && o.n_bn == 5, &o, &c,
+                "merge.alias_small = 0");
+    case_close(&c);
 }
 
 /* Five bumps through the willow garage. Its last partition, 351 cells
@@ -1251,34 +965,71 @@ static void test_analyze_perturbed_alias_pieces(void **state)
  * round, by a window whose registration is rejected, and its region grows
  * to 196 cells: under the minimum of 254 (growing checks wall directions
  * and ends at gaps), above the three quarters of it (191) that a round
- * takes. The final labelling gives it 337 cells: n_BN 5, as true. Fails
- * with -DTENTATIVE=1.0 (n_BN 4), as it did when only a round after the
+ * takes. The final labelling gives it 337 cells: n_BN 5, as true. With
+ * round.tentative = 1.0, n_BN is 4, as it was when only a round after the
  * cells left behind had left T took three quarters. */
 static void test_analyze_perturbed_tentative_region(void **state)
 {
-    perturbed(*state, WILLOW, 5, 5);
+    brk_ctx *ctx = *state;
+    scenario_case c;
+    outcome o;
+    if (!case_open(ctx, &c, WILLOW, 5, 5))
+        return;
+    expect_right(ctx, &c);
+    ctx->tuning.round.tentative = 1.0;
+    outcome_with(ctx, &c, &o, NULL);
+    expect_with(o.true_n_bn == 5 && o.n_bn == 4, &o, &c,
+                "round.tentative = 1.0");
+    case_close(&c);
 }
 
 /* Three bumps through the Nav2 depot. A region of 53 cells at 94.06
  * degrees is taken under the minimum of 60; it is a piece of the
  * partition turned by 97.61 degrees, found at 98.25 degrees, under which
  * only 28 of the 63 cells it ends with agree. Registered together, the two
- * give 97.57 degrees and are one partition: n_BN 3, as true. Fails with
- * -DTENT_PAIRS=0, which registers no pair of a region taken under the
- * minimum size (n_BN 4: the piece keeps 63 cells). */
+ * give 97.57 degrees and are one partition: n_BN 3, as true. With
+ * merge.tent_pairs = 0, which registers no pair of a region taken under
+ * the minimum size, n_BN is 4: the piece keeps its 63 cells. */
 static void test_analyze_perturbed_tentative_pair(void **state)
 {
-    perturbed(*state, "examples/nav2-depot/depot.yaml", 3, 3);
+    brk_ctx *ctx = *state;
+    scenario_case c;
+    outcome o;
+    brk_report *rep = NULL;
+    size_t i, n63 = 0;
+    if (!case_open(ctx, &c, "examples/nav2-depot/depot.yaml", 3, 3))
+        return;
+    expect_right(ctx, &c);
+    ctx->tuning.merge.tent_pairs = 0;
+    outcome_with(ctx, &c, &o, &rep);
+    for (i = 0; i < brk_report_partition_count(rep); i++)
+        n63 += brk_report_partition(rep, i, BRK_PART_CELLS) == 63.0;
+    expect_with(o.true_n_bn == 3 && o.n_bn == 4 && n63 == 1, &o, &c,
+                "merge.tent_pairs = 0");
+    brk_report_free(rep);
+    case_close(&c);
 }
 
 /* Four bumps through the bookstore. The window that finds the smallest
  * partition (182 cells, at 43.27 degrees) lays it onto R at 135.71
  * degrees, a turn by 92 degrees; its 132 cells alone fit their own pose
- * (brk_analyze(3): the poses of small partitions checked again), and the
- * check of the turns fails without that. */
+ * (brk_analyze(3): the poses of small partitions checked again). With
+ * merge.recheck = 0 the partition keeps the turn by 92 degrees: n_BN and
+ * the sizes are right, that partition's turn is 92.4 degrees off. */
 static void test_analyze_perturbed_recheck_pose(void **state)
 {
-    perturbed(*state, "examples/aws-bookstore/map.yaml", 4, 1);
+    brk_ctx *ctx = *state;
+    scenario_case c;
+    outcome o;
+    if (!case_open(ctx, &c, "examples/aws-bookstore/map.yaml", 4, 1))
+        return;
+    expect_right(ctx, &c);
+    ctx->tuning.merge.recheck = 0;
+    outcome_with(ctx, &c, &o, NULL);
+    expect_with(o.n_bn == o.true_n_bn && o.size_off <= 0.03 &&
+                    o.turn_off > 88.0 && o.turn_off < 96.0,
+                &o, &c, "merge.recheck = 0");
+    case_close(&c);
 }
 
 static void count_weighted(void *userdata, brk_log_level level,
@@ -1299,15 +1050,19 @@ static void count_weighted(void *userdata, brk_log_level level,
 static void test_analyze_perturbed_weighted_window(void **state)
 {
     brk_ctx *ctx = *state;
-    int n = 0, ran;
+    scenario_case c;
+    int n = 0;
+    if (!case_open(ctx, &c, "examples/aws-small-house/map.yaml", 3, 6))
+        return;
     brk_ctx_set_log(ctx, count_weighted, &n);
-    ran = perturbed(ctx, "examples/aws-small-house/map.yaml", 3, 6);
+    expect_right(ctx, &c);
     brk_ctx_set_log(ctx, NULL, NULL);
-    assert_true(!ran || n >= 1);
+    assert_true(n >= 1);
+    case_close(&c);
 }
 
 /* Counts the tests of split.c that found two partitions (the debug line
- * of the verdict ends so); perturbed_split_once() expects one. */
+ * of the verdict ends so). */
 static void count_split(void *userdata, brk_log_level level,
                         const char *message)
 {
@@ -1315,6 +1070,16 @@ static void count_split(void *userdata, brk_log_level level,
     (void)level;
     if (n >= 14 && strcmp(message + n - 14, "two partitions") == 0)
         ++*(int *)userdata;
+}
+
+/* The case is right, and split.c found two partitions once. */
+static void expect_split_once(brk_ctx *ctx, const scenario_case *c)
+{
+    int n = 0;
+    brk_ctx_set_log(ctx, count_split, &n);
+    expect_right(ctx, c);
+    brk_ctx_set_log(ctx, NULL, NULL);
+    assert_int_equal(n, 1);
 }
 
 /* Four bumps through the Nav2 depot, two of whose partitions (1376 and
@@ -1325,22 +1090,24 @@ static void count_split(void *userdata, brk_log_level level,
  * merged as one piece, n_BN would be 3. Placed again each on the cells
  * that lie nearer to R under it (brk_analyze(3): partitions turned a
  * little apart), they are two: n_BN 4, sizes within 3 points, turns
- * within 2 degrees. Fails with -DSPLIT=0: the test of each partition
- * alone after the final labelling then finds the two, but the larger with
- * 28.5% of the cells (true 35.2%). */
-static void perturbed_split_once(brk_ctx *ctx, const char *env_path,
-                                 unsigned bumps, uint64_t seed)
-{
-    int n = 0, ran;
-    brk_ctx_set_log(ctx, count_split, &n);
-    ran = perturbed(ctx, env_path, bumps, seed);
-    brk_ctx_set_log(ctx, NULL, NULL);
-    assert_true(!ran || n == 1);
-}
-
+ * within 2 degrees. With split.pairs = 0 the test of each partition alone
+ * after the final labelling still finds the two, but the larger with
+ * 28.9 % of the cells (true 35.2 %). */
 static void test_analyze_perturbed_near_turns(void **state)
 {
-    perturbed_split_once(*state, "examples/nav2-depot/depot.yaml", 4, 1);
+    brk_ctx *ctx = *state;
+    scenario_case c;
+    outcome o;
+    if (!case_open(ctx, &c, "examples/nav2-depot/depot.yaml", 4, 1))
+        return;
+    expect_split_once(ctx, &c);
+    ctx->tuning.split.pairs = 0;
+    outcome_with(ctx, &c, &o, NULL);
+    expect_with(o.true_n_bn == 4 && o.n_bn == 4 && o.size_at == 0 &&
+                    fabs(o.found[0] - 0.289) < 0.002 &&
+                    fabs(o.truth[0] - 0.352) < 0.001,
+                &o, &c, "split.pairs = 0");
+    case_close(&c);
 }
 
 /* Five bumps through the small house, two of whose partitions (656 and
@@ -1351,11 +1118,19 @@ static void test_analyze_perturbed_near_turns(void **state)
  * cells or more from R under its pose, registered alone, give a second
  * pose, and the partition is two pieces (brk_analyze(3)), of 687 cells at
  * -71.51 and 132 cells at -70.56 degrees (true -69.76): n_BN 5, sizes
- * within 3 points, turns within 2 degrees. Fails with -DSPLIT_ONE=0 (n_BN
- * 4). */
+ * within 3 points, turns within 2 degrees. With split.one = 0, n_BN 4. */
 static void test_analyze_perturbed_near_piece(void **state)
 {
-    perturbed_split_once(*state, "examples/aws-small-house/map.yaml", 5, 21);
+    brk_ctx *ctx = *state;
+    scenario_case c;
+    outcome o;
+    if (!case_open(ctx, &c, "examples/aws-small-house/map.yaml", 5, 21))
+        return;
+    expect_split_once(ctx, &c);
+    ctx->tuning.split.one = 0;
+    outcome_with(ctx, &c, &o, NULL);
+    expect_with(o.true_n_bn == 5 && o.n_bn == 4, &o, &c, "split.one = 0");
+    case_close(&c);
 }
 
 /* What the log of an analysis of a large map shows: its occupied cells,
@@ -1386,6 +1161,24 @@ static void watch_large(void *userdata, brk_log_level level,
         lg->settled++;
 }
 
+/* The case analysed under ctx->tuning as it is, watching the log; *json
+ * gets the report's JSON (without times; the caller frees it). */
+static void analyze_large(brk_ctx *ctx, const scenario_case *c,
+                          outcome *o, large_log *lg, char **json)
+{
+    brk_report *rep = NULL;
+    size_t n;
+    memset(lg, 0, sizeof *lg);
+    brk_ctx_set_log(ctx, watch_large, lg);
+    analyze_case(ctx, c, o, &rep);
+    brk_ctx_set_log(ctx, NULL, NULL);
+    n = brk_report_json(rep, 0.05, 0, NULL, 0);
+    *json = malloc(n + 1);
+    assert_non_null(*json);
+    brk_report_json(rep, 0.05, 0, *json, n + 1);
+    brk_report_free(rep);
+}
+
 /* Three bumps through a building of 2000 x 2700 cells (bench_analyze's
  * timing case, seed 6): 258 343 occupied cells. A map of 100 000 or more
  * is registered in windows from the first round on, never as a whole
@@ -1397,33 +1190,52 @@ static void watch_large(void *userdata, brk_log_level level,
  * of other partitions: the second settles the round, and the windows and
  * the weighted-down registration after it are not tried. The two regions
  * end up one partition (their pair registered together): n_BN 3, sizes
- * within 3 points, turns within 2 degrees. The log checks fail with
- * -DWHOLE_T_MAX=1000000000 and -DSECONDED=0, whose analyses give the same
- * report at up to twice the time. The slowest test here: brk_perturb
- * takes about 12 s to simulate the robot through so large a building, and
- * under valgrind many minutes; BRK_TEST_NO_LARGE=1 in the environment
- * skips it (scripts/sanitize.sh sets it for valgrind). */
+ * within 3 points, turns within 2 degrees. With round.whole_t_max =
+ * 1000000000 T is registered as a whole first, and with round.seconded =
+ * 0 no round is settled so; both analyses give the same report (at up to
+ * twice the time). The slowest test here: brk_perturb takes about 12 s to
+ * simulate the robot through so large a building, and under valgrind many
+ * minutes; BRK_TEST_NO_LARGE=1 in the environment skips it
+ * (scripts/sanitize.sh sets it for valgrind). */
 static void test_analyze_large_map_windows(void **state)
 {
     brk_ctx *ctx = *state;
     const char *no_large = getenv("BRK_TEST_NO_LARGE");
     brk_grid *env;
+    scenario_case c;
     large_log lg;
+    outcome o;
+    char *json, *other;
     if (no_large && strcmp(no_large, "1") == 0) {
         print_message("skipping the large map: BRK_TEST_NO_LARGE=1\n");
         skip();
     }
     env = dense_building(ctx, 2000, 2700, 99);
     assert_non_null(env);
-    memset(&lg, 0, sizeof lg);
-    brk_ctx_set_log(ctx, watch_large, &lg);
-    perturbed_env(ctx, env, "a 2000 x 2700 building", 3, 6);
-    brk_ctx_set_log(ctx, NULL, NULL);
+    case_from(ctx, &c, env, "a 2000 x 2700 building", 3, 6);
+    brk_grid_free(env);
+    analyze_large(ctx, &c, &o, &lg, &json);
+    assert_right(&o, c.what);
     assert_int_equal(lg.occupied, 258343);
     assert_true(lg.round0);
     assert_false(lg.whole_first);
     assert_int_equal(lg.settled, 1);
-    brk_grid_free(env);
+
+    ctx->tuning.round.whole_t_max = 1000000000;
+    analyze_large(ctx, &c, &o, &lg, &other);
+    brki_tuning_default(&ctx->tuning);
+    assert_true(lg.whole_first);
+    assert_string_equal(other, json);
+    free(other);
+
+    ctx->tuning.round.seconded = 0;
+    analyze_large(ctx, &c, &o, &lg, &other);
+    brki_tuning_default(&ctx->tuning);
+    assert_int_equal(lg.settled, 0);
+    assert_string_equal(other, json);
+    free(other);
+    free(json);
+    case_close(&c);
 }
 
 int main(void)
@@ -1444,21 +1256,6 @@ int main(void)
         cmocka_unit_test_setup_teardown(
             test_analyze_three_bumps_small_partition, brk_test_ctx_setup,
             brk_test_ctx_teardown),
-        cmocka_unit_test_setup_teardown(test_analyze_mask_unexplained,
-                                        brk_test_ctx_setup,
-                                        brk_test_ctx_teardown),
-        cmocka_unit_test_setup_teardown(test_analyze_masker_index,
-                                        brk_test_ctx_setup,
-                                        brk_test_ctx_teardown),
-        cmocka_unit_test_setup_teardown(test_analyze_mask_estimate,
-                                        brk_test_ctx_setup,
-                                        brk_test_ctx_teardown),
-        cmocka_unit_test_setup_teardown(test_analyze_mask_directions,
-                                        brk_test_ctx_setup,
-                                        brk_test_ctx_teardown),
-        cmocka_unit_test_setup_teardown(test_analyze_mask_near,
-                                        brk_test_ctx_setup,
-                                        brk_test_ctx_teardown),
         cmocka_unit_test_setup_teardown(test_analyze_drop_left_behind,
                                         brk_test_ctx_setup,
                                         brk_test_ctx_teardown),
