@@ -164,7 +164,7 @@ brk_status brki_window_try(brki_analysis *an, brki_round *at,
 brk_status brki_windows_try(brki_analysis *an, brki_round *at);
 
 /* The directions R's walls run in: sig[d] = 1 (d = 0..179 degrees) where
- * many occupied reference cells (rhist: brki_masker_ref_directions) have a
+ * many occupied reference cells (rhist: brki_mask_ref_directions) have a
  * wall direction within dir_half degrees of d. Returns how many degrees
  * are marked, or 0 with none marked when they are more than dir_sig_max:
  * walls in that many directions do not tell partitions apart. */

@@ -77,7 +77,7 @@ static void analysis_free(brki_analysis *an)
     brki_free(&ctx->alloc, an->tent);
     brki_free(&ctx->alloc, an->near_bits);
     brki_free(&ctx->alloc, (void *)an->near);
-    brki_masker_free(an->mk);
+    brki_mask_free(an->mk);
     brki_sim_cache_free(&an->cache);
     brk_report_free(an->rep);
     memset(an, 0, sizeof *an);
@@ -97,14 +97,14 @@ static brk_status analysis_init(brki_analysis *an, brk_ctx *ctx,
     an->reference = reference;
     an->map = map;
     an->t_start = brki_now();
-    st = brki_masker_new(ctx, reference, map,
+    st = brki_mask_new(ctx, reference, map,
                          brki_param(ctx, BRKI_P_MASK_DIST),
                          brki_param(ctx, BRKI_P_DIRECTION_TOL), &an->mk);
     if (st != BRK_OK)
         return st;
-    n = an->n_occ = brki_masker_occupied(an->mk, &an->occ);
+    n = an->n_occ = brki_mask_occupied(an->mk, &an->occ);
     an->turns = brki_window_turns(&an->tune->windows,
-                                  brki_masker_ref_directions(an->mk), an->sig);
+                                  brki_mask_ref_directions(an->mk), an->sig);
     st = brki_report_new(ctx, map->width, map->height, an->occ, n, res,
                          &an->rep);
     if (st != BRK_OK)
@@ -145,8 +145,8 @@ static brk_status analysis_init(brki_analysis *an, brk_ctx *ctx,
     brki_log(ctx, BRK_LOG_INFO,
              "analyze: %zu occupied cells, partitions of at least %zu "
              "cells (regions of %zu); mask within %d cells, gaps up to %d",
-             n, an->min_cells, an->take_min, brki_masker_dist_tol(an->mk),
-             brki_masker_gap(an->mk));
+             n, an->min_cells, an->take_min, brki_mask_dist_tol(an->mk),
+             brki_mask_gap(an->mk));
     if (an->turns)
         brki_log(ctx, BRK_LOG_DEBUG,
                  "analyze: the reference's walls run in %d of 180 "

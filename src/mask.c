@@ -313,7 +313,7 @@ static void cell_xy(const brki_masker *m, size_t i, long *x, long *y)
     *x = (long)(i - r * m->mw);
 }
 
-void brki_masker_free(brki_masker *m)
+void brki_mask_free(brki_masker *m)
 {
     brk_allocator a;
     if (!m)
@@ -337,7 +337,7 @@ void brki_masker_free(brki_masker *m)
     brki_free(&a, m);
 }
 
-brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
+brk_status brki_mask_new(brk_ctx *ctx, const brk_grid *reference,
                            const brk_grid *map, double mask_dist,
                            double direction_tol_deg, brki_masker **out)
 {
@@ -369,7 +369,7 @@ brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
     if (m->n_occ > UINT32_MAX || m->mw * m->mh > UINT32_MAX) {
         brki_free(a, rocc);
         brki_free(a, mocc);
-        brki_masker_free(m);
+        brki_mask_free(m);
         return brki_error(ctx, BRK_E_TOO_LARGE,
                           "brk_analyze: map of %zu x %zu cells is too "
                           "large to analyse",
@@ -455,28 +455,28 @@ nomem:
     brki_free(a, mocc);
     brki_free(a, rdist);
     brki_free(a, cols);
-    brki_masker_free(m);
+    brki_mask_free(m);
     return brki_error(ctx, BRK_E_NO_MEMORY,
                       "brk_analyze: out of memory for the masks of a %zu x "
                       "%zu map",
                       map->width, map->height);
 }
 
-size_t brki_masker_occupied(const brki_masker *m, const uint32_t **cells)
+size_t brki_mask_occupied(const brki_masker *m, const uint32_t **cells)
 {
     if (cells)
         *cells = m->occ;
     return m->n_occ;
 }
 
-void brki_masker_coords(const brki_masker *m, const uint32_t **x,
+void brki_mask_coords(const brki_masker *m, const uint32_t **x,
                         const uint32_t **y)
 {
     *x = m->occx;
     *y = m->occy;
 }
 
-size_t brki_masker_index(const brki_masker *m, size_t cell)
+size_t brki_mask_index(const brki_masker *m, size_t cell)
 {
     size_t y, x, lo, hi;
     if (cell >= m->mw * m->mh)
@@ -495,25 +495,25 @@ size_t brki_masker_index(const brki_masker *m, size_t cell)
     return lo < m->row0[y + 1] && m->occx[lo] == x ? lo : (size_t)-1;
 }
 
-const uint8_t *brki_masker_in_t(const brki_masker *m) { return m->in_t; }
-int brki_masker_dist_tol(const brki_masker *m) { return m->dist_tol; }
-int brki_masker_gap(const brki_masker *m) { return m->gap; }
-double brki_masker_spacing(const brki_masker *m, int of_reference)
+const uint8_t *brki_mask_in_t(const brki_masker *m) { return m->in_t; }
+int brki_mask_dist_tol(const brki_masker *m) { return m->dist_tol; }
+int brki_mask_gap(const brki_masker *m) { return m->gap; }
+double brki_mask_spacing(const brki_masker *m, int of_reference)
 {
     return of_reference ? m->spacing_r : m->spacing_m;
 }
 
-const uint8_t *brki_masker_directions(const brki_masker *m)
+const uint8_t *brki_mask_directions(const brki_masker *m)
 {
     return m->odir;
 }
 
-const size_t *brki_masker_ref_directions(const brki_masker *m)
+const size_t *brki_mask_ref_directions(const brki_masker *m)
 {
     return m->rhist;
 }
 
-unsigned brki_masker_direction(const brki_masker *m, size_t cell)
+unsigned brki_mask_direction(const brki_masker *m, size_t cell)
 {
     size_t lo = 0, hi = m->n_occ;
     while (lo < hi) { /* occ is ascending */
@@ -578,7 +578,7 @@ static int agrees(const brki_masker *m, size_t cell, const prepared *p)
     long x, y;
     cell_xy(m, cell, &x, &y);
     return agrees_dir(m,
-                      p->directions ? brki_masker_direction(m, cell)
+                      p->directions ? brki_mask_direction(m, cell)
                                     : DIR_NONE,
                       (double)x, (double)y, p);
 }
@@ -818,7 +818,7 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
                 q = (size_t)yy * m->mw + (size_t)xx;
                 if (m->flag[q] != 1 || !agrees(m, q, p))
                     continue;
-                kq = brki_masker_index(m, q); /* flagged: occupied */
+                kq = brki_mask_index(m, q); /* flagged: occupied */
                 m->flag[q] = 2;
                 labels[kq] = l;
                 m->queue[tail++] = (uint32_t)kq;
@@ -851,7 +851,7 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
                     q = (size_t)yy * m->mw + (size_t)xx;
                     if (m->flag[q] != 2)
                         continue;
-                    lq = labels[brki_masker_index(m, q)];
+                    lq = labels[brki_mask_index(m, q)];
                     if (!(m->resolve_directions
                               ? agrees_k(m, k, &pp[lq - 1])
                               : brki_bit(near[lq - 1], k)))

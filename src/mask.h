@@ -33,34 +33,34 @@ typedef struct brki_masker brki_masker;
  * field and the wall direction of its nearest occupied cell, the map's
  * local wall directions, both maps' cell spacing, and from them the
  * tolerances (mask_dist <= 0: automatic). */
-brk_status brki_masker_new(brk_ctx *ctx, const brk_grid *reference,
+brk_status brki_mask_new(brk_ctx *ctx, const brk_grid *reference,
                            const brk_grid *map, double mask_dist,
                            double direction_tol_deg, brki_masker **out);
-void brki_masker_free(brki_masker *m);
+void brki_mask_free(brki_masker *m);
 
 /* The occupied map cells (row-major indices, raster order). */
-size_t brki_masker_occupied(const brki_masker *m, const uint32_t **cells);
+size_t brki_mask_occupied(const brki_masker *m, const uint32_t **cells);
 /* Their columns and rows, in the same order. */
-void brki_masker_coords(const brki_masker *m, const uint32_t **x,
+void brki_mask_coords(const brki_masker *m, const uint32_t **x,
                         const uint32_t **y);
-/* The index in brki_masker_occupied() of the map cell `cell`, or
+/* The index in brki_mask_occupied() of the map cell `cell`, or
  * (size_t)-1 when it is not an occupied cell (a search in its row). */
-size_t brki_masker_index(const brki_masker *m, size_t cell);
+size_t brki_mask_index(const brki_masker *m, size_t cell);
 /* The tolerances in use: L1 distance to R (cells) and the gap region
  * growing bridges (Chebyshev, cells); the measured median spacings. */
-int brki_masker_dist_tol(const brki_masker *m);
-int brki_masker_gap(const brki_masker *m);
-double brki_masker_spacing(const brki_masker *m, int of_reference);
+int brki_mask_dist_tol(const brki_masker *m);
+int brki_mask_gap(const brki_masker *m);
+double brki_mask_spacing(const brki_masker *m, int of_reference);
 /* The wall direction of map cell `cell` (row-major index) in whole degrees
  * 0..179, 255 where there is none (not occupied, or no clear direction);
  * a binary search over the occupied cells. */
-unsigned brki_masker_direction(const brki_masker *m, size_t cell);
+unsigned brki_mask_direction(const brki_masker *m, size_t cell);
 /* The same for every occupied cell, in the order of
- * brki_masker_occupied(). */
-const uint8_t *brki_masker_directions(const brki_masker *m);
+ * brki_mask_occupied(). */
+const uint8_t *brki_mask_directions(const brki_masker *m);
 /* How many occupied reference cells have each wall direction 0..179
  * (180 counts). */
-const size_t *brki_masker_ref_directions(const brki_masker *m);
+const size_t *brki_mask_ref_directions(const brki_masker *m);
 
 /* T, the cells not yet in a partition: every occupied cell of the map at
  * first; brki_mask_take() removes the given cells (row-major indices of
@@ -69,8 +69,8 @@ const size_t *brki_masker_ref_directions(const brki_masker *m);
  * sequence instead of a label per map cell. */
 void brki_mask_take(brki_masker *m, const uint32_t *cells, size_t n);
 /* T as the masker keeps it: n_occ bytes, in the order of the cells of
- * brki_masker_occupied(), 1 for a cell of T. */
-const uint8_t *brki_masker_in_t(const brki_masker *m);
+ * brki_mask_occupied(), 1 for a cell of T. */
+const uint8_t *brki_mask_in_t(const brki_masker *m);
 
 /* The largest region of cells of T that agree under `pose`, connected
  * across gaps up to the masker's gap. Writes its cell indices into region
@@ -94,7 +94,7 @@ size_t brki_mask_estimate(const brki_masker *m, const brk_pose2 *pose,
  * transforms of several partitions (and leftover cells that agree under
  * one) go to the partition whose uncontested cells reach them first
  * through agreeing cells (breadth first, gaps bridged as in growing).
- * labels: one per occupied cell, in the order of brki_masker_occupied():
+ * labels: one per occupied cell, in the order of brki_mask_occupied():
  * 0, k = partition k-1, BRKI_LABEL_REMAINING; rewritten in place.
  * near[j] is brki_mask_near() of poses[j]. */
 brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
@@ -105,7 +105,7 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
 /* Which occupied cells lie on R under `pose` by the distance test alone
  * (within the distance tolerance of an occupied reference cell; wall
  * directions are not compared): brki_bit(bits, k) for the k-th cell of
- * brki_masker_occupied(). bits has brki_mask_near_words() words.
+ * brki_mask_occupied(). bits has brki_mask_near_words() words.
  * The merging of partitions and the final labelling ask this of every
  * cell for every partition's transform. */
 size_t brki_mask_near_words(const brki_masker *m);

@@ -72,7 +72,7 @@ static size_t agreeing(brki_analysis *an, const uint32_t *cells, size_t n,
     uint32_t *scratch = an->region;
     size_t q, m = 0;
     for (q = 0; q < n; q++)
-        if (labels[brki_masker_index(an->mk, cells[q])] == label)
+        if (labels[brki_mask_index(an->mk, cells[q])] == label)
             scratch[m++] = cells[q];
     *total = m;
     return m - brki_mask_unexplained(an->mk, pose, 1, scratch, m);

@@ -219,7 +219,7 @@ int brki_round_settled(const brki_analysis *an, const brki_round *at)
 /* Registers T as a whole (brki_round_try) and counts it. */
 static brk_status try_whole_t(brki_analysis *an, brki_round *at)
 {
-    const uint8_t *in_t = brki_masker_in_t(an->mk);
+    const uint8_t *in_t = brki_mask_in_t(an->mk);
     size_t k, n = 0;
     for (k = 0; k < an->n_occ; k++)
         if (in_t[k])
@@ -440,7 +440,7 @@ static brk_status take_region(brki_analysis *an, const brki_round *at,
     brk_status st;
     *target = same_partition(rep, &at->best_pose, region, len,
                              an->map->width,
-                             2.0 * brki_masker_dist_tol(an->mk));
+                             2.0 * brki_mask_dist_tol(an->mk));
     if (*target < 0) {
         brki_report_part part;
         part.pose = at->best_pose;
@@ -454,7 +454,7 @@ static brk_status take_region(brki_analysis *an, const brki_round *at,
         an->tent[*target] = len < an->min_cells;
     }
     for (k = 0; k < len; k++)
-        labels[brki_masker_index(an->mk, region[k])] =
+        labels[brki_mask_index(an->mk, region[k])] =
             (uint16_t)(*target + 1);
     brki_mask_take(an->mk, region, len);
     brki_report_part_at(rep, (size_t)*target)->cells += len;

@@ -122,9 +122,9 @@ static void count_blocks(brki_analysis *an)
 {
     brki_seeder *sd = &an->sd;
     const uint32_t *ox, *oy;
-    const uint8_t *in_t = brki_masker_in_t(an->mk);
+    const uint8_t *in_t = brki_mask_in_t(an->mk);
     size_t k, b, block = an->tune->windows.seed_block;
-    brki_masker_coords(an->mk, &ox, &oy);
+    brki_mask_coords(an->mk, &ox, &oy);
     memset(sd->count, 0, sd->bw * sd->bh * sizeof *sd->count);
     memset(sd->taken, 0, sd->bw * sd->bh * sizeof *sd->taken);
     memset(sd->used, 0, sd->bw * sd->bh);
@@ -146,11 +146,11 @@ int brki_window_next(brki_analysis *an, int first, size_t *n)
     const brki_tune_windows *tw = &an->tune->windows;
     brki_seeder *sd = &an->sd;
     const uint32_t *ox, *oy;
-    const uint8_t *in_t = brki_masker_in_t(an->mk);
+    const uint8_t *in_t = brki_mask_in_t(an->mk);
     size_t k, b, best, bestv, target, sum = 0, min_cells = an->min_cells;
     size_t block = tw->seed_block, remaining = an->remaining;
     long bx, by, r, x, y, x0, y0, x1, y1;
-    brki_masker_coords(an->mk, &ox, &oy);
+    brki_mask_coords(an->mk, &ox, &oy);
     if (first)
         count_blocks(an);
     target = remaining / tw->window_share > 2 * min_cells
@@ -249,9 +249,9 @@ size_t brki_window_one_turn(const brki_tune_windows *tw,
 {
     size_t hist[180], on_t[180], k, j, m = 0, best = 0, none = 0, n_occ;
     const uint32_t *occ;
-    const uint8_t *odir = brki_masker_directions(mk);
+    const uint8_t *odir = brki_mask_directions(mk);
     int d, t, turn = 0;
-    n_occ = brki_masker_occupied(mk, &occ);
+    n_occ = brki_mask_occupied(mk, &occ);
     if (turns)
         memset(turns, 1, 180);
     memset(hist, 0, sizeof hist);
@@ -307,7 +307,7 @@ brk_status brki_drop_left_behind(brki_analysis *an, size_t *n)
 {
     brk_ctx *ctx = an->ctx;
     uint16_t *labels = brki_report_labels_of(an->rep);
-    const uint8_t *in_t = brki_masker_in_t(an->mk);
+    const uint8_t *in_t = brki_mask_in_t(an->mk);
     uint64_t *bits = NULL;
     const uint64_t **near = NULL;
     uint16_t *save = brki_alloc_n(&ctx->alloc, an->n_occ, sizeof *save);

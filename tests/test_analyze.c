@@ -218,8 +218,8 @@ static void test_analyze_drop_left_behind(void **state)
     size_t n, k, nt = 0, nd = 0, band = 0, band_out = 0, other = 0,
               other_out = 0;
     right_part_turned(ctx, &r, &b);
-    assert_status_ok(ctx, brki_masker_new(ctx, r, b.map, 0.0, 12.0, &mk));
-    n = brki_masker_occupied(mk, &occ);
+    assert_status_ok(ctx, brki_mask_new(ctx, r, b.map, 0.0, 12.0, &mk));
+    n = brki_mask_occupied(mk, &occ);
     assert_status_ok(ctx, brki_report_new(ctx, 360, 300, occ, n, 0.0, &rep));
     taken = calloc(n, sizeof *taken);
     cells = calloc(n, sizeof *cells);
@@ -255,9 +255,9 @@ static void test_analyze_drop_left_behind(void **state)
     assert_status_ok(ctx, brki_report_add_part(ctx, rep, &part));
     assert_status_ok(ctx,
                      brki_drop_left_behind(&an, &nd));
-    in_t = brki_masker_in_t(mk);
+    in_t = brki_mask_in_t(mk);
     for (k = 0; k < nd; k++) { /* listed: occupied cells that were in T */
-        size_t i = brki_masker_index(mk, cells[k]);
+        size_t i = brki_mask_index(mk, cells[k]);
         assert_true(i < n);
         assert_int_equal(labels[i], BRKI_LABEL_REMAINING);
     }
@@ -287,7 +287,7 @@ static void test_analyze_drop_left_behind(void **state)
     free(cells);
     free(before);
     brk_report_free(rep);
-    brki_masker_free(mk);
+    brki_mask_free(mk);
     broken_free(&b);
     brk_grid_free(r);
 }
@@ -310,33 +310,33 @@ static void test_analyze_window_one_turn(void **state)
                   {60, 0, 319, 239, 30.0, 190, 120, 0, 0, 0}};
     broken b;
 
-    assert_status_ok(ctx, brki_masker_new(ctx, o, o, 0.0, 12.0, &mk));
+    assert_status_ok(ctx, brki_mask_new(ctx, o, o, 0.0, 12.0, &mk));
     assert_int_equal(brki_window_turns(&ctx->tuning.windows,
-                                       brki_masker_ref_directions(mk), sig),
+                                       brki_mask_ref_directions(mk), sig),
                      0);
     for (k = 0; k < 180; k++)
         assert_int_equal(sig[k], 0);
-    brki_masker_free(mk);
+    brki_mask_free(mk);
 
     break_map(ctx, r, p, 2, 380, 330, &b);
-    assert_status_ok(ctx, brki_masker_new(ctx, r, b.map, 0.0, 12.0, &mk));
+    assert_status_ok(ctx, brki_mask_new(ctx, r, b.map, 0.0, 12.0, &mk));
     turns = brki_window_turns(&ctx->tuning.windows,
-                                       brki_masker_ref_directions(mk), sig);
+                                       brki_mask_ref_directions(mk), sig);
     assert_true(turns >= 19 && turns <= 60);
     assert_true(sig[0] && sig[179] && sig[90] && !sig[45] && !sig[135]);
-    n = brki_masker_occupied(mk, &occ);
+    n = brki_mask_occupied(mk, &occ);
     cells = malloc(n * sizeof *cells);
     assert_non_null(cells);
     memcpy(cells, occ, n * sizeof *cells);
     kept = brki_window_one_turn(&ctx->tuning.windows, mk, sig, cells, n, 1, NULL);
     assert_true(kept < n);
     for (k = 0; k < n; k++)
-        if (brki_masker_direction(mk, occ[k]) < 180)
+        if (brki_mask_direction(mk, occ[k]) < 180)
             dirs[b.labels[occ[k]]]++;
     for (k = 0; k < kept; k++) {
         if (k > 0)
             assert_true(cells[k] > cells[k - 1]); /* in order */
-        if (brki_masker_direction(mk, cells[k]) < 180)
+        if (brki_mask_direction(mk, cells[k]) < 180)
             kept_dirs[b.labels[cells[k]]]++;
     }
     assert_true(dirs[2] > dirs[1]);
@@ -347,7 +347,7 @@ static void test_analyze_window_one_turn(void **state)
     assert_int_equal(brki_window_one_turn(&ctx->tuning.windows, mk, sig, cells, n, n, NULL), n);
     window_turns_registered(ctx, r, &b, mk, sig, cells, occ, n);
     free(cells);
-    brki_masker_free(mk);
+    brki_mask_free(mk);
     broken_free(&b);
     brk_grid_free(r);
     brk_grid_free(o);

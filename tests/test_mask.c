@@ -8,7 +8,7 @@
 
 #include <math.h>
 
-/* brki_masker_index() finds each occupied cell's place in the list of
+/* brki_mask_index() finds each occupied cell's place in the list of
  * them, and no place for any other cell. */
 static void test_mask_index(void **state)
 {
@@ -17,24 +17,24 @@ static void test_mask_index(void **state)
     brki_masker *mk = NULL;
     const uint32_t *occ;
     size_t n, k, i, others = 0;
-    assert_status_ok(ctx, brki_masker_new(ctx, r, r, 0.0, 12.0, &mk));
-    n = brki_masker_occupied(mk, &occ);
+    assert_status_ok(ctx, brki_mask_new(ctx, r, r, 0.0, 12.0, &mk));
+    n = brki_mask_occupied(mk, &occ);
     assert_true(n > 1000);
     for (k = 0; k < n; k++)
-        assert_int_equal(brki_masker_index(mk, occ[k]), k);
+        assert_int_equal(brki_mask_index(mk, occ[k]), k);
     for (i = 0, k = 0; i < 300 * 220; i++) {
         if (k < n && occ[k] == i) {
             k++;
             continue;
         }
-        assert_true(brki_masker_index(mk, i) == (size_t)-1);
+        assert_true(brki_mask_index(mk, i) == (size_t)-1);
         others++;
     }
     assert_int_equal(k, n);
     assert_int_equal(others, 300 * 220 - n);
-    assert_true(brki_masker_index(mk, 300 * 220) == (size_t)-1);
-    assert_true(brki_masker_index(mk, (size_t)-2) == (size_t)-1);
-    brki_masker_free(mk);
+    assert_true(brki_mask_index(mk, 300 * 220) == (size_t)-1);
+    assert_true(brki_mask_index(mk, (size_t)-2) == (size_t)-1);
+    brki_mask_free(mk);
     brk_grid_free(r);
 }
 
@@ -50,8 +50,8 @@ static void test_mask_estimate(void **state)
     uint32_t *taken;
     size_t n, k, exact = 0, ntaken = 0, est, grown;
     brk_pose2 id = {0.0, 0.0, 0.0}, far = {0.0, 5000.0, 0.0};
-    assert_status_ok(ctx, brki_masker_new(ctx, r, r, 0.0, 12.0, &mk));
-    n = brki_masker_occupied(mk, &occ);
+    assert_status_ok(ctx, brki_mask_new(ctx, r, r, 0.0, 12.0, &mk));
+    n = brki_mask_occupied(mk, &occ);
     assert_true(n > 1000);
     taken = calloc(n, sizeof *taken);
     assert_non_null(taken);
@@ -79,7 +79,7 @@ static void test_mask_estimate(void **state)
     for (k = 0; k < grown; k++)
         assert_true(taken[k] % 300 >= 150);
     free(taken);
-    brki_masker_free(mk);
+    brki_mask_free(mk);
     brk_grid_free(r);
 }
 
@@ -95,8 +95,8 @@ static void test_mask_unexplained(void **state)
     uint32_t *cells;
     size_t n, k, m;
     brk_pose2 poses[2] = {{0.0, 5000.0, 0.0}, {0.0, 0.0, 0.0}};
-    assert_status_ok(ctx, brki_masker_new(ctx, r, r, 0.0, 12.0, &mk));
-    n = brki_masker_occupied(mk, &occ);
+    assert_status_ok(ctx, brki_mask_new(ctx, r, r, 0.0, 12.0, &mk));
+    n = brki_mask_occupied(mk, &occ);
     assert_true(n > 1000);
     cells = calloc(n, sizeof *cells);
     assert_non_null(cells);
@@ -112,7 +112,7 @@ static void test_mask_unexplained(void **state)
     /* the identity among the poses explains every cell */
     assert_int_equal(brki_mask_unexplained(mk, poses, 2, cells, n), 0);
     free(cells);
-    brki_masker_free(mk);
+    brki_mask_free(mk);
     /* the same rooms with a short wall inside a room that R lacks: under
      * the identity only its cells are left */
     {
@@ -122,8 +122,8 @@ static void test_mask_unexplained(void **state)
             assert_int_equal(brk_grid_get(m2, x, 150), BRK_CELL_FREE);
             brk_grid_set(m2, x, 150, BRK_CELL_OCCUPIED);
         }
-        assert_status_ok(ctx, brki_masker_new(ctx, r, m2, 0.0, 12.0, &mk));
-        n = brki_masker_occupied(mk, &occ);
+        assert_status_ok(ctx, brki_mask_new(ctx, r, m2, 0.0, 12.0, &mk));
+        n = brki_mask_occupied(mk, &occ);
         cells = calloc(n, sizeof *cells);
         assert_non_null(cells);
         memcpy(cells, occ, n * sizeof *cells);
@@ -134,7 +134,7 @@ static void test_mask_unexplained(void **state)
         brk_grid_free(m2);
     }
     free(cells);
-    brki_masker_free(mk);
+    brki_mask_free(mk);
     brk_grid_free(r);
 }
 
@@ -200,20 +200,20 @@ static void test_mask_directions(void **state)
     brk_grid_set(g, 159, 60, BRK_CELL_OCCUPIED);
     brk_grid_set(g, 80, 0, BRK_CELL_OCCUPIED);
     brk_grid_set(g, 81, 0, BRK_CELL_OCCUPIED);
-    assert_status_ok(ctx, brki_masker_new(ctx, g, g, 0.0, 12.0, &mk));
-    n = brki_masker_occupied(mk, &occ);
-    r = (long)ceil(2.0 * brki_masker_spacing(mk, 0));
+    assert_status_ok(ctx, brki_mask_new(ctx, g, g, 0.0, 12.0, &mk));
+    n = brki_mask_occupied(mk, &occ);
+    r = (long)ceil(2.0 * brki_mask_spacing(mk, 0));
     r = r < 3 ? 3 : r > 24 ? 24 : r;
     assert_true(n > 500);
     for (k = 0; k < n; k++) {
         long x = (long)(occ[k] % 160), y = (long)(occ[k] / 160);
-        unsigned d = brki_masker_direction(mk, occ[k]);
+        unsigned d = brki_mask_direction(mk, occ[k]);
         assert_int_equal(d, direction_by_cells(g, x, y, r));
         clear += d != 255;
     }
     assert_true(clear > n / 2); /* mostly walls with a clear direction */
-    assert_int_equal(brki_masker_direction(mk, 60 * 160 + 60), 255);
-    brki_masker_free(mk);
+    assert_int_equal(brki_mask_direction(mk, 60 * 160 + 60), 255);
+    brki_mask_free(mk);
     brk_grid_free(g);
 }
 
@@ -231,9 +231,9 @@ static void test_mask_near(void **state)
     size_t n, k, on = 0, off = 0;
     long tol, dx, dy;
     double c = cos(pose.theta), sn = sin(pose.theta);
-    assert_status_ok(ctx, brki_masker_new(ctx, r, r, 0.0, 12.0, &mk));
-    n = brki_masker_occupied(mk, &occ);
-    tol = brki_masker_dist_tol(mk);
+    assert_status_ok(ctx, brki_mask_new(ctx, r, r, 0.0, 12.0, &mk));
+    n = brki_mask_occupied(mk, &occ);
+    tol = brki_mask_dist_tol(mk);
     assert_int_equal(brki_mask_near_words(mk), (n + 63) / 64);
     bits = malloc(brki_mask_near_words(mk) * sizeof *bits);
     assert_non_null(bits);
@@ -263,7 +263,7 @@ static void test_mask_near(void **state)
     if (n % 64)
         assert_true((bits[n / 64] >> (n % 64)) == 0);
     free(bits);
-    brki_masker_free(mk);
+    brki_mask_free(mk);
     brk_grid_free(r);
 }
 
@@ -288,9 +288,9 @@ static void test_mask_grow_take(void **state)
     brk_pose2 id = {0.0, 0.0, 0.0}, far = {0.0, 5000.0, 0.0};
     size_t n, k, grown, rest, n_t = 0;
     long g, a0 = 110, b0 = 140, yy, xx;
-    assert_status_ok(ctx, brki_masker_new(ctx, r, r, 0.0, 12.0, &mk));
-    g = brki_masker_gap(mk);
-    brki_masker_free(mk);
+    assert_status_ok(ctx, brki_mask_new(ctx, r, r, 0.0, 12.0, &mk));
+    g = brki_mask_gap(mk);
+    brki_mask_free(mk);
     assert_true(g >= 2 && g <= 4);
     assert_status_ok(ctx, brk_grid_copy(ctx, r, &m));
     fill(m, 100, 0, 160, 1, BRK_CELL_FREE);
@@ -304,21 +304,21 @@ static void test_mask_grow_take(void **state)
             assert_int_equal(brk_grid_get(m, (size_t)xx, (size_t)yy),
                              a || b ? BRK_CELL_OCCUPIED : BRK_CELL_FREE);
         }
-    assert_status_ok(ctx, brki_masker_new(ctx, r, m, 0.0, 12.0, &mk));
-    assert_int_equal(brki_masker_gap(mk), g);
-    n = brki_masker_occupied(mk, &occ);
+    assert_status_ok(ctx, brki_mask_new(ctx, r, m, 0.0, 12.0, &mk));
+    assert_int_equal(brki_mask_gap(mk), g);
+    n = brki_mask_occupied(mk, &occ);
     region = calloc(n, sizeof *region);
     again = calloc(n, sizeof *again);
     in_region = calloc(300 * 220, 1);
     assert_true(region && again && in_region);
-    in_t = brki_masker_in_t(mk);
+    in_t = brki_mask_in_t(mk);
     for (k = 0; k < n; k++)
         assert_int_equal(in_t[k], 1); /* T is every occupied cell at first */
     assert_int_equal(brki_mask_grow(mk, &far, region), 0);
     grown = brki_mask_grow(mk, &id, region);
     assert_true((double)grown > 0.95 * (double)n && grown <= n);
     for (k = 0; k < grown; k++) { /* occupied cells, each once */
-        assert_true(brki_masker_index(mk, region[k]) < n);
+        assert_true(brki_mask_index(mk, region[k]) < n);
         assert_int_equal(in_region[region[k]], 0);
         in_region[region[k]] = 1;
     }
@@ -337,16 +337,16 @@ static void test_mask_grow_take(void **state)
     rest = brki_mask_grow(mk, &id, again);
     assert_true(rest >= 1 && rest <= n_t); /* the piece of g - 1 at least */
     for (k = 0; k < rest; k++) {
-        size_t i = brki_masker_index(mk, again[k]);
+        size_t i = brki_mask_index(mk, again[k]);
         assert_true(i < n && in_t[i]);
     }
     /* the estimate on every cell is the exact count of T's agreeing cells
      * (here all of them: the map is R, less what it lacks) */
     assert_int_equal(brki_mask_estimate(mk, &id, 1), n_t);
-    brki_masker_free(mk);
+    brki_mask_free(mk);
     /* pieces of two gaps at least: neither piece */
     ctx->tuning.mask.island_gaps = 2;
-    assert_status_ok(ctx, brki_masker_new(ctx, r, m, 0.0, 12.0, &mk));
+    assert_status_ok(ctx, brki_mask_new(ctx, r, m, 0.0, 12.0, &mk));
     brki_tuning_default(&ctx->tuning);
     memset(in_region, 0, 300 * 220);
     grown = brki_mask_grow(mk, &id, region);
@@ -359,7 +359,7 @@ static void test_mask_grow_take(void **state)
     free(region);
     free(again);
     free(in_region);
-    brki_masker_free(mk);
+    brki_mask_free(mk);
     brk_grid_free(m);
     brk_grid_free(r);
 }
@@ -378,9 +378,9 @@ static void test_mask_explain(void **state)
     brk_pose2 shift = {0.0, 7.0, -3.0};
     size_t n, k, m = 0, lowered = 0;
     long tol, dx, dy;
-    assert_status_ok(ctx, brki_masker_new(ctx, r, r, 0.0, 12.0, &mk));
-    n = brki_masker_occupied(mk, &occ);
-    tol = brki_masker_dist_tol(mk);
+    assert_status_ok(ctx, brki_mask_new(ctx, r, r, 0.0, 12.0, &mk));
+    n = brki_mask_occupied(mk, &occ);
+    tol = brki_mask_dist_tol(mk);
     region = malloc(n * sizeof *region);
     w = malloc(200 * 150);
     want = malloc(200 * 150);
@@ -417,7 +417,7 @@ static void test_mask_explain(void **state)
     free(region);
     free(w);
     free(want);
-    brki_masker_free(mk);
+    brki_mask_free(mk);
     brk_grid_free(r);
 }
 
@@ -445,8 +445,8 @@ static void test_mask_resolve(void **state)
     break_map(ctx, r, p, 2, 360, 300, &b);
     poses[0] = b.truth[0];
     poses[1] = b.truth[1];
-    assert_status_ok(ctx, brki_masker_new(ctx, r, b.map, 0.0, 12.0, &mk));
-    n = brki_masker_occupied(mk, &occ);
+    assert_status_ok(ctx, brki_mask_new(ctx, r, b.map, 0.0, 12.0, &mk));
+    n = brki_mask_occupied(mk, &occ);
     labels = malloc(n * sizeof *labels);
     before = malloc(n * sizeof *before);
     assert_true(labels && before);
@@ -497,7 +497,7 @@ static void test_mask_resolve(void **state)
     brki_free(&ctx->alloc, (void *)near);
     free(labels);
     free(before);
-    brki_masker_free(mk);
+    brki_mask_free(mk);
     broken_free(&b);
     brk_grid_free(r);
 }

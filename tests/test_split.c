@@ -54,8 +54,8 @@ static void state_new(brk_ctx *ctx, state *s, const brk_grid *r,
     an->tune = &ctx->tuning;
     an->reference = r;
     an->map = map;
-    assert_status_ok(ctx, brki_masker_new(ctx, r, map, 0.0, 12.0, &an->mk));
-    an->n_occ = brki_masker_occupied(an->mk, &an->occ);
+    assert_status_ok(ctx, brki_mask_new(ctx, r, map, 0.0, 12.0, &an->mk));
+    an->n_occ = brki_mask_occupied(an->mk, &an->occ);
     assert_status_ok(ctx, brki_report_new(ctx, brk_grid_width(map),
                                           brk_grid_height(map), an->occ,
                                           an->n_occ, 0.0, &an->rep));
@@ -91,7 +91,7 @@ static void state_free(brk_ctx *ctx, state *s)
     brki_free(&ctx->alloc, (void *)an->near);
     brki_sim_cache_free(&an->cache);
     brk_report_free(an->rep);
-    brki_masker_free(an->mk);
+    brki_mask_free(an->mk);
     free(an->cells);
     free(an->region);
 }
