@@ -340,7 +340,18 @@ static int write_file(const char *tmp, const char *path, const char *text,
 
 /* ---- the command -------------------------------------------------------- */
 
-int cmd_analyze(int argc, char **argv)
+/* What the command line asks for. */
+typedef struct analyze_opts {
+    const char *json, *csv, *labels, *overlay, *refpath, *mappath;
+    uint64_t seed;
+    int times;
+    char **params;
+    size_t np;
+} analyze_opts;
+
+/* Parses the command line into o (o->params: the caller frees it); CLI_OK,
+ * or the exit status of a usage error or of --help (*done set). */
+static int parse_options(int argc, char **argv, analyze_opts *o, int *done)
 {
     static const struct option longopts[] = {
         {"help", no_argument, NULL, 'h'},
@@ -352,192 +363,234 @@ int cmd_analyze(int argc, char **argv)
         {"seed", required_argument, NULL, 's'},
         {NULL, 0, NULL, 0},
     };
-    const char *json = NULL, *csv = NULL, *labels_path = NULL,
-               *overlay = NULL, *refpath, *mappath;
-    uint64_t seed = 0;
-    int ch, rc = CLI_OK, times = 0;
-    brk_ctx *ctx;
-    brk_grid *ref = NULL, *map = NULL;
-    brk_report *rep = NULL;
-    uint16_t *labels = NULL;
-    brk_status st;
-    char **params = calloc((size_t)argc + 1, sizeof *params);
-    size_t np = 0, i, w, h, nout = 0, json_len = 0;
-    staged out[3];
-    char *json_text = NULL;
-
-    if (!params) {
-        cli_error(NULL, "out of memory");
-        return CLI_FAIL;
-    }
+    int ch;
+    *done = 0;
     while ((ch = getopt_long(argc, argv, ":hj:tc:l:O:s:P:", longopts,
                              NULL)) != -1) {
         switch (ch) {
         case 'h':
-            free(params);
             analyze_usage(stdout);
+            *done = 1;
             return CLI_OK;
         case 'j':
-            json = optarg;
+            o->json = optarg;
             break;
         case 't':
-            times = 1;
+            o->times = 1;
             break;
         case 'c':
-            csv = optarg;
+            o->csv = optarg;
             break;
         case 'l':
-            labels_path = optarg;
+            o->labels = optarg;
             break;
         case 'O':
-            overlay = optarg;
+            o->overlay = optarg;
             break;
         case 's':
-            if (cli_parse_u64(optarg, &seed) != 0) {
-                free(params);
+            if (cli_parse_u64(optarg, &o->seed) != 0)
                 return cli_usage("analyze",
                                  "--seed wants a whole number, not '%s'",
                                  optarg);
-            }
             break;
         case 'P':
-            params[np++] = optarg;
+            o->params[o->np++] = optarg;
             break;
         case ':':
         default:
-            free(params);
             return cli_bad_option("analyze", ch, argv);
         }
     }
-    if (argc - optind != 2) {
-        free(params);
+    if (argc - optind != 2)
         return cli_usage("analyze", "needs two files: reference map");
-    }
-    if ((labels_path && strcmp(labels_path, "-") == 0) ||
-        (overlay && strcmp(overlay, "-") == 0) ||
-        (csv && strcmp(csv, "-") == 0)) {
-        free(params);
+    if ((o->labels && strcmp(o->labels, "-") == 0) ||
+        (o->overlay && strcmp(o->overlay, "-") == 0) ||
+        (o->csv && strcmp(o->csv, "-") == 0))
         return cli_usage("analyze", "--labels, --overlay and --csv write "
                                     "files; - is not supported");
-    }
-    refpath = argv[optind];
-    mappath = argv[optind + 1];
-    rc = cli_open("analyze", seed, params, np, &ctx);
+    o->refpath = argv[optind];
+    o->mappath = argv[optind + 1];
+    return CLI_OK;
+}
+
+/* Reads both maps and analyses them; errors name the file they are
+ * about. */
+static int run(brk_ctx *ctx, const analyze_opts *o, brk_grid **ref,
+               brk_grid **map, brk_report **rep)
+{
+    brk_status st;
+    int rc = cli_read_map(ctx, o->refpath, ref);
     if (rc == CLI_OK)
-        rc = cli_read_map(ctx, refpath, &ref);
-    if (rc == CLI_OK)
-        rc = cli_read_map(ctx, mappath, &map);
+        rc = cli_read_map(ctx, o->mappath, map);
     if (rc != CLI_OK)
-        goto done;
-    st = brk_analyze(ctx, ref, map, &rep);
+        return rc;
+    st = brk_analyze(ctx, *ref, *map, rep);
     if (st == BRK_E_RESOLUTION) {
-        cli_error(NULL, "%s, %s: %s", refpath, mappath,
+        cli_error(NULL, "%s, %s: %s", o->refpath, o->mappath,
                   brk_ctx_last_error(ctx));
-        rc = CLI_FAIL;
-        goto done;
+        return CLI_FAIL;
     }
-    if (st != BRK_OK) {
-        /* name the file the problem is about */
-        const char *what = st == BRK_E_EMPTY &&
-                                   brk_grid_count(ref, BRK_CELL_OCCUPIED) == 0
-                               ? refpath
-                               : mappath;
-        rc = cli_fail(ctx, what, st);
-        goto done;
+    if (st != BRK_OK)
+        return cli_fail(ctx,
+                        st == BRK_E_EMPTY &&
+                                brk_grid_count(*ref, BRK_CELL_OCCUPIED) == 0
+                            ? o->refpath
+                            : o->mappath,
+                        st);
+    return CLI_OK;
+}
+
+/* The outputs of one run, staged beside their targets until all are
+ * written. */
+typedef struct outputs {
+    staged out[3];
+    size_t n;
+    char *json_text;
+    size_t json_len;
+    uint16_t *labels;
+} outputs;
+
+/* Writes the JSON, labels and overlay files under temporary names (the
+ * JSON text for stdout is kept in os->json_text). */
+static int stage_outputs(brk_ctx *ctx, const analyze_opts *o,
+                         const brk_grid *ref, const brk_grid *map,
+                         const brk_report *rep, outputs *os)
+{
+    size_t w = brk_report_width(rep), h = brk_report_height(rep);
+    brk_status st;
+    int rc = CLI_OK;
+    if (o->json) {
+        double res = brk_grid_pair_resolution(ref, map);
+        size_t len = brk_report_json(rep, res, o->times, NULL, 0);
+        os->json_text = malloc(len + 1);
+        if (!os->json_text) {
+            cli_error(o->json, "out of memory");
+            return CLI_FAIL;
+        }
+        brk_report_json(rep, res, o->times, os->json_text, len + 1);
+        os->json_len = len;
+        if (strcmp(o->json, "-") != 0) {
+            rc = stage(&os->out[os->n], o->json);
+            if (rc != CLI_OK)
+                return rc;
+            os->n++;
+            rc = write_file(os->out[os->n - 1].tmp, o->json, os->json_text,
+                            os->json_len);
+            if (rc != CLI_OK)
+                return rc;
+        }
     }
+    if (o->labels || o->overlay) {
+        os->labels = malloc(w * h * sizeof *os->labels);
+        if (!os->labels) {
+            cli_error(o->mappath, "out of memory for the labels");
+            return CLI_FAIL;
+        }
+        brk_report_labels(rep, os->labels, w * h, 0, 0);
+    }
+    if (o->labels) {
+        rc = stage(&os->out[os->n], o->labels);
+        if (rc != CLI_OK)
+            return rc;
+        os->n++;
+        st = brk_image_write(ctx, os->out[os->n - 1].tmp, os->labels, w, h,
+                             1, 16, 0);
+        if (st != BRK_OK)
+            return cli_fail(ctx, o->labels, st);
+    }
+    if (o->overlay) {
+        rc = stage(&os->out[os->n], o->overlay);
+        if (rc != CLI_OK)
+            return rc;
+        os->n++;
+        rc = write_overlay(ctx, os->out[os->n - 1].tmp, o->overlay, ref, map,
+                           rep, os->labels);
+    }
+    return rc;
+}
+
+/* Renames the staged files into place. */
+static int commit_outputs(outputs *os)
+{
+    size_t i;
+    for (i = 0; i < os->n; i++) {
+        if (rename(os->out[i].tmp, os->out[i].path) != 0) {
+            cli_error(os->out[i].path, "cannot write: %s", strerror(errno));
+            return CLI_FAIL;
+        }
+        free(os->out[i].tmp);
+        os->out[i].tmp = NULL;
+    }
+    return CLI_OK;
+}
+
+static void outputs_free(outputs *os)
+{
+    size_t i;
+    for (i = 0; i < os->n; i++)
+        if (os->out[i].tmp) {
+            remove(os->out[i].tmp);
+            free(os->out[i].tmp);
+        }
+    free(os->json_text);
+    free(os->labels);
+}
+
+/* The result on stdout: the JSON for --json -, else the table. */
+static int print_result(const analyze_opts *o, const outputs *os,
+                        const brk_report *rep)
+{
+    if (o->json && strcmp(o->json, "-") == 0)
+        return cli_write_text("-", os->json_text, os->json_len);
+    print_table(rep, o->mappath);
+    if (fflush(stdout) != 0 || ferror(stdout)) {
+        cli_error("stdout", "cannot write: %s", strerror(errno));
+        return CLI_FAIL;
+    }
+    return CLI_OK;
+}
+
+int cmd_analyze(int argc, char **argv)
+{
+    analyze_opts o;
+    outputs os;
+    brk_ctx *ctx = NULL;
+    brk_grid *ref = NULL, *map = NULL;
+    brk_report *rep = NULL;
+    int rc, done;
+
+    memset(&o, 0, sizeof o);
+    memset(&os, 0, sizeof os);
+    o.params = calloc((size_t)argc + 1, sizeof *o.params);
+    if (!o.params) {
+        cli_error(NULL, "out of memory");
+        return CLI_FAIL;
+    }
+    rc = parse_options(argc, argv, &o, &done);
+    if (rc != CLI_OK || done) {
+        free(o.params);
+        return rc;
+    }
+    rc = cli_open("analyze", o.seed, o.params, o.np, &ctx); /* frees params */
+    if (rc == CLI_OK)
+        rc = run(ctx, &o, &ref, &map, &rep);
     /* Every output or none: check where they go, write them beside their
      * targets under temporary names, then rename them all into place and
      * append the CSV row last. */
-    if ((json && strcmp(json, "-") != 0 && !writable(json)) ||
-        (labels_path && !writable(labels_path)) ||
-        (overlay && !writable(overlay)) || (csv && !writable(csv))) {
+    if (rc == CLI_OK &&
+        ((o.json && strcmp(o.json, "-") != 0 && !writable(o.json)) ||
+         (o.labels && !writable(o.labels)) ||
+         (o.overlay && !writable(o.overlay)) || (o.csv && !writable(o.csv))))
         rc = CLI_FAIL;
-        goto done;
-    }
-    if (json) {
-        double res = brk_grid_pair_resolution(ref, map);
-        size_t len = brk_report_json(rep, res, times, NULL, 0);
-        json_text = malloc(len + 1);
-        if (!json_text) {
-            cli_error(json, "out of memory");
-            rc = CLI_FAIL;
-            goto done;
-        }
-        brk_report_json(rep, res, times, json_text, len + 1);
-        json_len = len;
-        if (strcmp(json, "-") != 0) {
-            rc = stage(&out[nout], json);
-            if (rc == CLI_OK)
-                nout++;
-            if (rc == CLI_OK)
-                rc = write_file(out[nout - 1].tmp, json, json_text, json_len);
-            if (rc != CLI_OK)
-                goto done;
-        }
-    }
-    w = brk_report_width(rep);
-    h = brk_report_height(rep);
-    if (labels_path || overlay) {
-        labels = malloc(w * h * sizeof *labels);
-        if (!labels) {
-            cli_error(mappath, "out of memory for the labels");
-            rc = CLI_FAIL;
-            goto done;
-        }
-        brk_report_labels(rep, labels, w * h, 0, 0);
-    }
-    if (labels_path) {
-        rc = stage(&out[nout], labels_path);
-        if (rc != CLI_OK)
-            goto done;
-        nout++;
-        st = brk_image_write(ctx, out[nout - 1].tmp, labels, w, h, 1, 16, 0);
-        if (st != BRK_OK) {
-            rc = cli_fail(ctx, labels_path, st);
-            goto done;
-        }
-    }
-    if (overlay) {
-        rc = stage(&out[nout], overlay);
-        if (rc != CLI_OK)
-            goto done;
-        nout++;
-        rc = write_overlay(ctx, out[nout - 1].tmp, overlay, ref, map, rep,
-                           labels);
-        if (rc != CLI_OK)
-            goto done;
-    }
-    for (i = 0; i < nout; i++) {
-        if (rename(out[i].tmp, out[i].path) != 0) {
-            cli_error(out[i].path, "cannot write: %s", strerror(errno));
-            rc = CLI_FAIL;
-            goto done;
-        }
-        free(out[i].tmp);
-        out[i].tmp = NULL;
-    }
-    if (csv) {
-        rc = append_csv(csv, refpath, mappath, seed, rep);
-        if (rc != CLI_OK)
-            goto done;
-    }
-    if (json && strcmp(json, "-") == 0) {
-        rc = cli_write_text("-", json_text, json_len);
-    } else {
-        print_table(rep, mappath);
-        if (fflush(stdout) != 0 || ferror(stdout)) {
-            cli_error("stdout", "cannot write: %s", strerror(errno));
-            rc = CLI_FAIL;
-        }
-    }
-done:
-    for (i = 0; i < nout; i++)
-        if (out[i].tmp) {
-            remove(out[i].tmp);
-            free(out[i].tmp);
-        }
-    free(json_text);
-    free(labels);
+    if (rc == CLI_OK)
+        rc = stage_outputs(ctx, &o, ref, map, rep, &os);
+    if (rc == CLI_OK)
+        rc = commit_outputs(&os);
+    if (rc == CLI_OK && o.csv)
+        rc = append_csv(o.csv, o.refpath, o.mappath, o.seed, rep);
+    if (rc == CLI_OK)
+        rc = print_result(&o, &os, rep);
+    outputs_free(&os);
     brk_report_free(rep);
     brk_grid_free(ref);
     brk_grid_free(map);
