@@ -159,6 +159,7 @@ typedef enum brk_param {
     BRK_PARAM_MAX_CELLS = 100,       /* "max_cells": refuse larger grids   */
     BRK_PARAM_OCCUPIED_THRESH = 101, /* "occupied_thresh": images w/o YAML */
     BRK_PARAM_FREE_THRESH = 102,     /* "free_thresh": images w/o YAML     */
+    BRK_PARAM_WALLS = 103,           /* "walls": 1 = free-space edges too  */
     /* registration (brk_register_arw) */
     BRK_PARAM_C_LOCK = 200,          /* "c_lock"                           */
     BRK_PARAM_DIST_MAX = 201,        /* "dist_max": distance truncation    */
@@ -180,6 +181,8 @@ typedef enum brk_param {
     BRK_PARAM_EXPLAINED_WEIGHT = 303,    /* "explained_weight"             */
     BRK_PARAM_MASK_DIST = 304,           /* "mask_dist" (0 = automatic)    */
     BRK_PARAM_DIRECTION_TOL = 305,       /* "direction_tol" (degrees)      */
+    BRK_PARAM_MIN_SIGNIFICANCE = 306,    /* "min_significance"             */
+    BRK_PARAM_MIN_EXPLAINED = 307,       /* "min_explained" (fraction)     */
     /* generator (brk_perturb) */
     BRK_PARAM_PERTURB_BUMPS = 400,       /* "bumps"                        */
     BRK_PARAM_PERTURB_PB = 401,          /* "pb"                           */
@@ -256,6 +259,12 @@ BRK_API brk_status brk_grid_wrap(brk_ctx *ctx, const void *data, size_t width,
 /*! brk_grid_copy() : an owned, writable copy (cells and metadata). */
 BRK_API brk_status brk_grid_copy(brk_ctx *ctx, const brk_grid *src,
                                  brk_grid **out);
+/*! brk_grid_walls() : an owned copy in which every cell that is not free
+ *  but has a free 4-neighbour is occupied as well: the walls of maps that
+ *  draw them only as the edge between free and unknown space (parameter
+ *  walls = 1 of brk_analyze() and brk_register_arw() reads grids so). */
+BRK_API brk_status brk_grid_walls(brk_ctx *ctx, const brk_grid *grid,
+                                  brk_grid **out);
 BRK_API void brk_grid_free(brk_grid *grid);
 
 BRK_API size_t brk_grid_width(const brk_grid *grid);
@@ -438,8 +447,21 @@ typedef enum brk_part_value {
     BRK_PART_REL_TY = 7,
     BRK_PART_NORM = 8,      /* ||T_i|| = |wrap(rel_theta)| / pi           */
     BRK_PART_SCORE = 9,     /* Psi of the partition's registration        */
-    BRK_PART_CONFIDENCE = 10
+    BRK_PART_CONFIDENCE = 10,
+    BRK_PART_SIGNIFICANCE = 11 /* its test against chance (brk_analyze(3)):
+                                  at least min_significance              */
 } brk_part_value;
+
+/* What an analysis found (append-only). */
+typedef enum brk_verdict {
+    BRK_VERDICT_OK = 0,       /* partitions that pass their test explain
+                                 at least min_explained of the map        */
+    BRK_VERDICT_PARTIAL = 1,  /* partitions pass, but explain less        */
+    BRK_VERDICT_NO_MATCH = 2  /* no partition passes: n_BN is undefined   */
+} brk_verdict;
+
+/* brk_report_n_bn() of a report whose verdict is BRK_VERDICT_NO_MATCH. */
+#define BRK_N_BN_UNDEFINED 0xffffffffu
 
 /* Per-round trace values (append-only). */
 typedef enum brk_round_value {
@@ -456,10 +478,21 @@ typedef enum brk_round_value {
 BRK_API brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
                                const brk_grid *map, brk_report **out);
 BRK_API void brk_report_free(brk_report *report);
-/*! n_BN = partitions - 1 (0 when nothing was found). */
+/*! n_BN = partitions - 1; BRK_N_BN_UNDEFINED when no partition passed its
+ *  test (verdict BRK_VERDICT_NO_MATCH) or report is NULL. */
 BRK_API unsigned brk_report_n_bn(const brk_report *report);
-/*! T_G = sum of ||T_i|| for i >= 1, as a fraction. */
+/*! T_G = sum of ||T_i|| for i >= 1, as a fraction; NaN when n_BN is
+ *  undefined. */
 BRK_API double brk_report_t_global(const brk_report *report);
+/*! The map's scale the analysis found (parameter scale_range): the factor
+ *  that takes map cells to reference cells, under which every partition's
+ *  transform is (x' = scale * R(theta) x + t); 1 when rigid, NaN for
+ *  NULL. */
+BRK_API double brk_report_scale(const brk_report *report);
+/*! The verdict of the analysis; BRK_VERDICT_NO_MATCH for NULL. */
+BRK_API brk_verdict brk_report_verdict(const brk_report *report);
+/*! "ok", "partial", "no_match"; "unknown" for any other value. Static. */
+BRK_API const char *brk_verdict_name(brk_verdict verdict);
 BRK_API size_t brk_report_partition_count(const brk_report *report);
 BRK_API size_t brk_report_occupied_cells(const brk_report *report);
 BRK_API double brk_report_unassigned_fraction(const brk_report *report);

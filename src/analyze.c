@@ -203,6 +203,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
                        const brk_grid *map, brk_report **out)
 {
     brki_analysis an;
+    brk_grid *ref_walls = NULL, *map_walls = NULL;
     brk_status st;
     size_t round_no;
     int more = 1;
@@ -212,9 +213,14 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     *out = NULL;
     if (!ctx)
         return BRK_E_INVALID_ARGUMENT;
-    st = check_inputs(ctx, reference, map);
-    if (st != BRK_OK)
+    st = brki_walls_of(ctx, &reference, &map, &ref_walls, &map_walls);
+    if (st == BRK_OK)
+        st = check_inputs(ctx, reference, map);
+    if (st != BRK_OK) {
+        brk_grid_free(ref_walls);
+        brk_grid_free(map_walls);
         return st;
+    }
     st = analysis_init(&an, ctx, reference, map);
     for (round_no = 0; st == BRK_OK && more && round_no < an.max_rounds;
          round_no++) {
@@ -227,6 +233,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         st = after_rounds(&an);
     if (st == BRK_OK)
         st = brki_report_finish(ctx, an.rep, an.min_cells,
+                                brki_param(ctx, BRKI_P_MIN_EXPLAINED),
                                 brki_now() - an.t_start);
     if (st == BRK_OK) {
         brki_log(ctx, BRK_LOG_DEBUG,
@@ -243,5 +250,7 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         an.rep = NULL;
     }
     analysis_free(&an);
+    brk_grid_free(ref_walls);
+    brk_grid_free(map_walls);
     return st;
 }

@@ -144,6 +144,13 @@ brk_status brki_check_resolutions(brk_ctx *ctx, const char *fn,
                                   const brk_grid *reference,
                                   const brk_grid *map);
 
+/* Under the parameter walls = 1, *reference and *map become their
+ * brk_grid_walls() copies, returned in *ref_walls and *map_walls for the
+ * caller to free; else nothing changes (both NULL). grid.c. */
+brk_status brki_walls_of(brk_ctx *ctx, const brk_grid **reference,
+                         const brk_grid **map, brk_grid **ref_walls,
+                         brk_grid **map_walls);
+
 /* Checks width * height against max_cells and overflow. */
 brk_status brki_check_size(brk_ctx *ctx, size_t width, size_t height,
                            const char *what);

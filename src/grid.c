@@ -203,6 +203,58 @@ brk_status brk_grid_copy(brk_ctx *ctx, const brk_grid *src, brk_grid **out)
     return BRK_OK;
 }
 
+brk_status brk_grid_walls(brk_ctx *ctx, const brk_grid *grid,
+                          brk_grid **out)
+{
+    brk_grid *g;
+    brk_status st;
+    size_t x, y, w, h;
+    if (!out)
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
+                          "brk_grid_walls: out is NULL");
+    *out = NULL;
+    if (!ctx)
+        return BRK_E_INVALID_ARGUMENT;
+    st = brk_grid_copy(ctx, grid, &g);
+    if (st != BRK_OK)
+        return st;
+    w = grid->width;
+    h = grid->height;
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            if (brki_cell(grid, x, y) != BRK_CELL_UNKNOWN)
+                continue;
+            if ((x > 0 && brki_cell(grid, x - 1, y) == BRK_CELL_FREE) ||
+                (x + 1 < w && brki_cell(grid, x + 1, y) == BRK_CELL_FREE) ||
+                (y > 0 && brki_cell(grid, x, y - 1) == BRK_CELL_FREE) ||
+                (y + 1 < h && brki_cell(grid, x, y + 1) == BRK_CELL_FREE))
+                g->owned[y * w + x] = BRK_CELL_OCCUPIED;
+        }
+    *out = g;
+    return BRK_OK;
+}
+
+brk_status brki_walls_of(brk_ctx *ctx, const brk_grid **reference,
+                         const brk_grid **map, brk_grid **ref_walls,
+                         brk_grid **map_walls)
+{
+    brk_status st;
+    *ref_walls = *map_walls = NULL;
+    if (brki_param(ctx, BRKI_P_WALLS) < 1.0 || !*reference || !*map)
+        return BRK_OK;
+    st = brk_grid_walls(ctx, *reference, ref_walls);
+    if (st == BRK_OK)
+        st = brk_grid_walls(ctx, *map, map_walls);
+    if (st != BRK_OK) {
+        brk_grid_free(*ref_walls);
+        *ref_walls = NULL;
+        return st;
+    }
+    *reference = *ref_walls;
+    *map = *map_walls;
+    return BRK_OK;
+}
+
 void brk_grid_free(brk_grid *grid)
 {
     brk_allocator a;

@@ -25,6 +25,9 @@
       "images without YAML: occupied if (255 - v) / 255 > this")            \
     X(FREE_THRESH, "free_thresh", 0, 1, 0.196, 0,                           \
       "images without YAML: free if (255 - v) / 255 < this")                \
+    X(WALLS, "walls", 0, 1, 0, 1,                                           \
+      "walls: 0 the occupied cells, 1 also the non-free cells that touch "  \
+      "free space")                                                         \
     /* registration (brk_register_arw) */                                   \
     X(C_LOCK, "c_lock", 0, 1000, 1.0, 0,                                    \
       "weight of agr - dis against D_psi in Psi_1")                         \
@@ -66,6 +69,12 @@
       "cells within this distance of R agree (0 = from the map's spacing)") \
     X(DIRECTION_TOL, "direction_tol", 0, 90, 12, 0,                         \
       "local wall directions must agree within this many degrees")          \
+    X(MIN_SIGNIFICANCE, "min_significance", 0, 1000, 8, 0,                  \
+      "a partition is kept only when its test against chance reaches this " \
+      "(0 = no test)")                                                      \
+    X(MIN_EXPLAINED, "min_explained", 0, 1, 0.5, 0,                         \
+      "verdict partial when the partitions hold less than this share of "   \
+      "the map's occupied cells")                                           \
     /* generator (brk_perturb) */                                           \
     X(PERTURB_BUMPS, "bumps", 0, 1000, 2, 1,                                \
       "bumps at random poses of the path (used when pb is 0)")              \

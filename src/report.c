@@ -32,8 +32,10 @@ struct brk_report {
     brki_report_round *rounds;
     size_t unassigned;         /* occupied cells in no partition       */
     double time;               /* seconds, whole run                   */
+    brk_verdict verdict;
     uint64_t seed;
-    double resolution;         /* the map's, 0 if unknown              */
+    double resolution;         /* metres per cell, 0 if unknown        */
+    double scale;              /* map cells -> reference cells         */
 };
 
 brk_status brki_report_new(brk_ctx *ctx, size_t width, size_t height,
@@ -66,9 +68,13 @@ brk_status brki_report_new(brk_ctx *ctx, size_t width, size_t height,
         r->labels[k] = BRKI_LABEL_REMAINING;
     r->seed = ctx->seed;
     r->resolution = resolution;
+    r->verdict = BRK_VERDICT_NO_MATCH; /* until brki_report_finish */
+    r->scale = 1.0;
     *out = r;
     return BRK_OK;
 }
+
+void brki_report_set_scale(brk_report *r, double scale) { r->scale = scale; }
 
 size_t brki_report_n_parts(const brk_report *r) { return r->n_parts; }
 
@@ -104,45 +110,86 @@ void brki_report_join(brk_report *r, size_t keep, size_t drop)
     r->n_parts--;
 }
 
-brk_status brki_report_finish(brk_ctx *ctx, brk_report *r,
-                              size_t min_cells, double seconds)
+void brki_report_reject(brk_report *r, size_t i)
 {
-    size_t *count, k, kept = 0, n_found;
+    size_t k;
+    for (k = 0; k < r->n_cells; k++)
+        if (r->labels[k] == i + 1)
+            r->labels[k] = (uint16_t)BRK_LABEL_UNASSIGNED;
+    r->parts[i].cells = 0;
+}
+
+/* The order of the partitions kept: largest first, equal sizes in the
+ * order found (an insertion sort: a few dozen partitions at most). */
+static void by_size(const size_t *count, const size_t *kept, size_t n,
+                    size_t *order)
+{
+    size_t i, j;
+    for (i = 0; i < n; i++) {
+        size_t k = kept[i];
+        for (j = i; j > 0 && count[order[j - 1]] < count[k]; j--)
+            order[j] = order[j - 1];
+        order[j] = k;
+    }
+}
+
+brk_status brki_report_finish(brk_ctx *ctx, brk_report *r,
+                              size_t min_cells, double min_explained,
+                              double seconds)
+{
+    size_t *count, *kept, *order, k, n_kept = 0, n_found = r->n_parts;
+    size_t explained = 0;
     uint16_t *map_to;
-    count = brki_calloc(&ctx->alloc, r->n_parts + 1, sizeof *count);
-    map_to = brki_calloc(&ctx->alloc, r->n_parts + 1, sizeof *map_to);
-    if (!count || !map_to) {
+    brki_report_part *parts;
+    count = brki_calloc(&ctx->alloc, 3 * (n_found + 1), sizeof *count);
+    map_to = brki_calloc(&ctx->alloc, n_found + 1, sizeof *map_to);
+    parts = brki_alloc_n(&ctx->alloc, n_found + 1, sizeof *parts);
+    if (!count || !map_to || !parts) {
         brki_free(&ctx->alloc, count);
         brki_free(&ctx->alloc, map_to);
+        brki_free(&ctx->alloc, parts);
         return brki_error(ctx, BRK_E_NO_MEMORY, "brk_analyze: out of memory");
     }
+    kept = count + n_found + 1;
+    order = kept + n_found + 1;
     for (k = 0; k < r->n_cells; k++) {
         uint16_t l = r->labels[k];
-        if (l >= 1 && l <= r->n_parts)
+        if (l >= 1 && l <= n_found)
             count[l - 1]++;
     }
-    n_found = r->n_parts;
-    for (k = 0; k < n_found; k++) {
-        if (count[k] >= min_cells) {
-            map_to[k] = (uint16_t)(kept + 1);
-            r->parts[kept] = r->parts[k];
-            r->parts[kept].cells = count[k];
-            kept++;
-        } else {
-            map_to[k] = (uint16_t)BRK_LABEL_UNASSIGNED;
-        }
+    for (k = 0; k < n_found; k++)
+        if (count[k] >= min_cells)
+            kept[n_kept++] = k;
+    by_size(count, kept, n_kept, order);
+    for (k = 0; k < n_found; k++)
+        map_to[k] = (uint16_t)BRK_LABEL_UNASSIGNED;
+    for (k = 0; k < n_kept; k++) {
+        map_to[order[k]] = (uint16_t)(k + 1);
+        parts[k] = r->parts[order[k]];
+        parts[k].cells = count[order[k]];
+        explained += parts[k].cells;
     }
-    r->n_parts = kept;
+    memcpy(r->parts, parts, n_kept * sizeof *parts);
+    r->n_parts = n_kept;
     r->unassigned = 0;
     for (k = 0; k < r->n_cells; k++) {
         uint16_t *l = &r->labels[k];
-        if (*l != BRK_LABEL_UNASSIGNED && *l >= 1)
+        if (*l != BRK_LABEL_UNASSIGNED && *l >= 1 && *l <= n_found)
             *l = map_to[*l - 1];
+        else if (*l != BRK_LABEL_NONE)
+            *l = (uint16_t)BRK_LABEL_UNASSIGNED;
         if (*l == BRK_LABEL_UNASSIGNED)
             r->unassigned++;
     }
+    if (n_kept == 0)
+        r->verdict = BRK_VERDICT_NO_MATCH;
+    else if ((double)explained < min_explained * (double)r->n_cells)
+        r->verdict = BRK_VERDICT_PARTIAL;
+    else
+        r->verdict = BRK_VERDICT_OK;
     brki_free(&ctx->alloc, count);
     brki_free(&ctx->alloc, map_to);
+    brki_free(&ctx->alloc, parts);
     r->time = seconds;
     return BRK_OK;
 }
@@ -226,7 +273,7 @@ static double norm_of(const brk_report *r, size_t i)
 unsigned brk_report_n_bn(const brk_report *report)
 {
     if (!report || report->n_parts == 0)
-        return 0;
+        return BRK_N_BN_UNDEFINED;
     return (unsigned)(report->n_parts - 1);
 }
 
@@ -234,11 +281,34 @@ double brk_report_t_global(const brk_report *report)
 {
     double t = 0.0;
     size_t i;
-    if (!report)
+    if (!report || report->n_parts == 0)
         return NAN;
     for (i = 1; i < report->n_parts; i++)
         t += norm_of(report, i);
     return t;
+}
+
+double brk_report_scale(const brk_report *report)
+{
+    return report ? report->scale : NAN;
+}
+
+brk_verdict brk_report_verdict(const brk_report *report)
+{
+    return report ? report->verdict : BRK_VERDICT_NO_MATCH;
+}
+
+const char *brk_verdict_name(brk_verdict verdict)
+{
+    switch (verdict) {
+    case BRK_VERDICT_OK:
+        return "ok";
+    case BRK_VERDICT_PARTIAL:
+        return "partial";
+    case BRK_VERDICT_NO_MATCH:
+        return "no_match";
+    }
+    return "unknown";
 }
 
 size_t brk_report_partition_count(const brk_report *report)
@@ -301,6 +371,8 @@ double brk_report_partition(const brk_report *report, size_t index,
         return p->score;
     case BRK_PART_CONFIDENCE:
         return p->confidence;
+    case BRK_PART_SIGNIFICANCE:
+        return p->significance;
     }
     return NAN;
 }
@@ -410,8 +482,11 @@ size_t brk_report_json(const brk_report *report, double resolution,
     }
     if (!(resolution > 0.0) || !isfinite(resolution))
         resolution = 0.0;
-    brki_buf_printf(&b, "{\n  ");
-    key_number(&b, "n_bn", (double)brk_report_n_bn(report));
+    brki_buf_printf(&b, "{\n  \"verdict\": \"%s\",\n  ",
+                    brk_verdict_name(report->verdict));
+    key_number(&b, "n_bn", report->n_parts
+                               ? (double)brk_report_n_bn(report)
+                               : NAN); /* null: undefined */
     brki_buf_printf(&b, ",\n  ");
     key_number(&b, "t_global", brk_report_t_global(report));
     brki_buf_printf(&b, ",\n  ");
@@ -426,6 +501,8 @@ size_t brk_report_json(const brk_report *report, double resolution,
     brki_buf_printf(&b, ",\n  ");
     key_number(&b, "height", (double)report->height);
     brki_buf_printf(&b, ",\n  \"seed\": %" PRIu64, report->seed);
+    brki_buf_printf(&b, ",\n  ");
+    key_number(&b, "scale", report->scale);
     if (resolution > 0.0) {
         brki_buf_printf(&b, ",\n  ");
         key_number(&b, "resolution", resolution);
@@ -449,6 +526,8 @@ size_t brk_report_json(const brk_report *report, double resolution,
         key_number(&b, "score", p->score);
         brki_buf_printf(&b, ",\n      ");
         key_number(&b, "confidence", p->confidence);
+        brki_buf_printf(&b, ",\n      ");
+        key_number(&b, "significance", p->significance);
         brki_buf_printf(&b, ",\n      \"absolute\": {\n");
         transform_json(&b, &p->pose, resolution, "        ");
         brki_buf_printf(&b, "\n      }\n    }");

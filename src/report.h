@@ -19,6 +19,8 @@ typedef struct brki_report_part {
     size_t cells;      /* #L_i (after the final labelling)        */
     double score;      /* Psi of the registration that found it  */
     double confidence;
+    double significance; /* the partition's test (significance.c);
+                            NaN until tested                     */
 } brki_report_part;
 
 typedef struct brki_report_round {
@@ -32,6 +34,9 @@ typedef struct brki_report_round {
 brk_status brki_report_new(brk_ctx *ctx, size_t width, size_t height,
                            const uint32_t *cells, size_t n,
                            double resolution, brk_report **out);
+
+/* The map's scale (1 unless the analysis searched it). */
+void brki_report_set_scale(brk_report *r, double scale);
 
 /* Appends a partition / a round; BRK_E_NO_MEMORY on failure. */
 brk_status brki_report_add_part(brk_ctx *ctx, brk_report *r,
@@ -55,10 +60,18 @@ uint16_t *brki_report_labels_of(brk_report *r);
  * stays as it is. */
 void brki_report_join(brk_report *r, size_t keep, size_t drop);
 
+/* Partition i fails its test: its cells become unassigned (the
+ * partition stays, with no cells, until brki_report_finish). */
+void brki_report_reject(brk_report *r, size_t i);
+
 /* The end of an analysis: counts the cells of every partition, dissolves
- * those under min_cells into "unassigned", renumbers the rest in the order
- * found, and records the run's time in seconds. */
+ * those under min_cells into "unassigned", numbers the rest largest first
+ * (the paper's #L_0 >= #L_1 >= ...; equal sizes in the order found), sets
+ * the verdict (no_match without a partition, partial when they hold less
+ * than min_explained of the occupied cells, else ok) and records the run's
+ * time in seconds. */
 brk_status brki_report_finish(brk_ctx *ctx, brk_report *r,
-                              size_t min_cells, double seconds);
+                              size_t min_cells, double min_explained,
+                              double seconds);
 
 #endif

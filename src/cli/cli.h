@@ -13,6 +13,7 @@
 #define CLI_OK 0
 #define CLI_FAIL 1
 #define CLI_USAGE 2
+#define CLI_NO_MATCH 3 /* brk analyze: no part of the map matches */
 
 /* Commands: argv[0] is the command name; getopt state is reset before. */
 int cmd_info(int argc, char **argv);

@@ -49,6 +49,14 @@ static void print_table(const brk_report *rep, const char *map)
 {
     size_t n = brk_report_partition_count(rep), i;
     printf("map: %s\n", map);
+    printf("verdict: %s\n", brk_verdict_name(brk_report_verdict(rep)));
+    if (n == 0) {
+        printf("n_BN undefined: no partition passes its test\n");
+        printf("unassigned: %zu of %zu occupied cells (100.0%%)\n",
+               brk_report_occupied_cells(rep),
+               brk_report_occupied_cells(rep));
+        return;
+    }
     printf("%-6s %-8s", "n_BN", "T_G (%)");
     for (i = 1; i < n; i++)
         printf(" ||T_%zu|| (%%)", i);
@@ -64,12 +72,12 @@ static void print_table(const brk_report *rep, const char *map)
         printf(" %12.1f",
                100.0 * brk_report_partition(rep, i, BRK_PART_FRACTION));
     printf(" %-8.2f\n\n", brk_report_time(rep));
-    printf("%-4s %8s %8s %8s %10s %8s %8s %10s %9s %9s %6s\n", "part",
+    printf("%-4s %8s %8s %8s %10s %8s %8s %10s %9s %9s %6s %6s\n", "part",
            "cells", "L (%)", "T (%)", "rel (deg)", "rel tx", "rel ty",
-           "abs (deg)", "abs tx", "abs ty", "conf");
+           "abs (deg)", "abs tx", "abs ty", "conf", "sig");
     for (i = 0; i < n; i++)
         printf("%-4zu %8.0f %8.1f %8.1f %10.2f %8.1f %8.1f %10.2f %9.1f "
-               "%9.1f %6.2f\n",
+               "%9.1f %6.2f %6.1f\n",
                i, brk_report_partition(rep, i, BRK_PART_CELLS),
                100.0 * brk_report_partition(rep, i, BRK_PART_FRACTION),
                100.0 * brk_report_partition(rep, i, BRK_PART_NORM),
@@ -79,7 +87,8 @@ static void print_table(const brk_report *rep, const char *map)
                brki_degrees(brk_report_partition(rep, i, BRK_PART_THETA)),
                brk_report_partition(rep, i, BRK_PART_TX),
                brk_report_partition(rep, i, BRK_PART_TY),
-               brk_report_partition(rep, i, BRK_PART_CONFIDENCE));
+               brk_report_partition(rep, i, BRK_PART_CONFIDENCE),
+               brk_report_partition(rep, i, BRK_PART_SIGNIFICANCE));
     printf("unassigned: %.0f of %zu occupied cells (%.1f%%)\n",
            brk_report_unassigned_fraction(rep) *
                (double)brk_report_occupied_cells(rep),
@@ -106,8 +115,8 @@ static void put_field(cli_text *t, const char *v)
 }
 
 #define CSV_HEADER                                                        \
-    "reference,map,seed,n_bn,t_global,unassigned_fraction,occupied_cells," \
-    "time_s,fractions,norms\n"
+    "reference,map,seed,verdict,n_bn,t_global,unassigned_fraction,"        \
+    "occupied_cells,time_s,fractions,norms\n"
 
 /* Builds the row first and appends it (with the header when the file is
  * empty) in one write, so that a failure never leaves half a row. */
@@ -122,10 +131,15 @@ static int append_csv(const char *path, const char *reference,
     put_field(&t, reference);
     cli_text_add(&t, ",");
     put_field(&t, map);
-    cli_text_add(&t, ",%llu,%u,%.6f,%.6f,%zu,%.3f,", (unsigned long long)seed,
-        brk_report_n_bn(rep), brk_report_t_global(rep),
-        brk_report_unassigned_fraction(rep), brk_report_occupied_cells(rep),
-        brk_report_time(rep));
+    cli_text_add(&t, ",%llu,%s,", (unsigned long long)seed,
+                 brk_verdict_name(brk_report_verdict(rep)));
+    if (n > 0) /* n_BN and T_G are empty fields when undefined */
+        cli_text_add(&t, "%u,%.6f", brk_report_n_bn(rep),
+                     brk_report_t_global(rep));
+    else
+        cli_text_add(&t, ",");
+    cli_text_add(&t, ",%.6f,%zu,%.3f,", brk_report_unassigned_fraction(rep),
+                 brk_report_occupied_cells(rep), brk_report_time(rep));
     for (i = 0; i < n; i++)
         cli_text_add(&t, "%s%.6f", i ? " " : "",
             brk_report_partition(rep, i, BRK_PART_FRACTION));
@@ -550,6 +564,25 @@ static int print_result(const analyze_opts *o, const outputs *os,
     return CLI_OK;
 }
 
+/* The verdict on stderr when it is not ok, and the exit status it gives:
+ * CLI_NO_MATCH (3) when no part of the map matches the reference. */
+static int report_verdict(const analyze_opts *o, const brk_report *rep)
+{
+    switch (brk_report_verdict(rep)) {
+    case BRK_VERDICT_NO_MATCH:
+        cli_error(o->mappath, "no part of it matches %s", o->refpath);
+        return CLI_NO_MATCH;
+    case BRK_VERDICT_PARTIAL:
+        cli_error(o->mappath,
+                  "warning: its partitions explain only %.1f%% of its "
+                  "occupied cells (verdict partial)",
+                  100.0 * (1.0 - brk_report_unassigned_fraction(rep)));
+        return CLI_OK;
+    default:
+        return CLI_OK;
+    }
+}
+
 int cmd_analyze(int argc, char **argv)
 {
     analyze_opts o;
@@ -590,6 +623,8 @@ int cmd_analyze(int argc, char **argv)
         rc = append_csv(o.csv, o.refpath, o.mappath, o.seed, rep);
     if (rc == CLI_OK)
         rc = print_result(&o, &os, rep);
+    if (rc == CLI_OK)
+        rc = report_verdict(&o, rep);
     outputs_free(&os);
     brk_report_free(rep);
     brk_grid_free(ref);
