@@ -58,6 +58,7 @@ lib_sources = files(
   'src/rng.c',
   'src/round.c',
   'src/scenario.c',
+  'src/significance.c',
   'src/similarity.c',
   'src/split.c',
   'src/status.c',

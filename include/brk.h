@@ -181,8 +181,9 @@ typedef enum brk_param {
     BRK_PARAM_EXPLAINED_WEIGHT = 303,    /* "explained_weight"             */
     BRK_PARAM_MASK_DIST = 304,           /* "mask_dist" (0 = automatic)    */
     BRK_PARAM_DIRECTION_TOL = 305,       /* "direction_tol" (degrees)      */
-    BRK_PARAM_MIN_SIGNIFICANCE = 306,    /* "min_significance"             */
-    BRK_PARAM_MIN_EXPLAINED = 307,       /* "min_explained" (fraction)     */
+    BRK_PARAM_MAX_CONFLICT = 306,        /* "max_conflict" (fraction)      */
+    BRK_PARAM_MAX_CHANCE = 307,          /* "max_chance" (fraction)        */
+    BRK_PARAM_MIN_EXPLAINED = 308,       /* "min_explained" (fraction)     */
     /* generator (brk_perturb) */
     BRK_PARAM_PERTURB_BUMPS = 400,       /* "bumps"                        */
     BRK_PARAM_PERTURB_PB = 401,          /* "pb"                           */
@@ -448,8 +449,11 @@ typedef enum brk_part_value {
     BRK_PART_NORM = 8,      /* ||T_i|| = |wrap(rel_theta)| / pi           */
     BRK_PART_SCORE = 9,     /* Psi of the partition's registration        */
     BRK_PART_CONFIDENCE = 10,
-    BRK_PART_SIGNIFICANCE = 11 /* its test against chance (brk_analyze(3)):
-                                  at least min_significance              */
+    BRK_PART_CONFLICT = 11, /* its significance test (brk_analyze(3)): the
+                               share of the known cells around it that
+                               contradict R; at most max_conflict        */
+    BRK_PART_CHANCE = 12    /* the mean share of its cells that agree at
+                               poses chosen by chance; at most max_chance */
 } brk_part_value;
 
 /* What an analysis found (append-only). */

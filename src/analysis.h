@@ -208,6 +208,13 @@ brk_status brki_recheck_poses(brki_analysis *an);
  * one piece (an->near: each partition's brki_mask_near() bits). */
 brk_status brki_merge_alike(brki_analysis *an);
 
+/* ---- significance.c ----------------------------------------------------- */
+
+/* Tests every partition against chance (conflicts around it under its
+ * pose, agreement at chance poses); those that fail are rejected, their
+ * cells unassigned. */
+brk_status brki_significance(brki_analysis *an);
+
 /* ---- split.c ------------------------------------------------------------ */
 
 /* Partitions i and j of the report, about to be merged as one piece: when

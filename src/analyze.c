@@ -232,6 +232,8 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
     if (st == BRK_OK)
         st = after_rounds(&an);
     if (st == BRK_OK)
+        st = brki_significance(&an);
+    if (st == BRK_OK)
         st = brki_report_finish(ctx, an.rep, an.min_cells,
                                 brki_param(ctx, BRKI_P_MIN_EXPLAINED),
                                 brki_now() - an.t_start);

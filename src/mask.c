@@ -942,3 +942,13 @@ brk_status brki_mask_near_all(brk_ctx *ctx, const brki_masker *m,
     }
     return BRK_OK;
 }
+
+int brki_mask_ref_near(const brki_masker *m, size_t u, size_t v)
+{
+    return brki_bit(m->rnear, v * m->rw + u);
+}
+
+unsigned brki_mask_ref_direction(const brki_masker *m, size_t u, size_t v)
+{
+    return m->rdir[v * m->rw + u];
+}

@@ -119,6 +119,12 @@ void brki_mask_explain(const brki_masker *m, const uint32_t *region,
                        size_t n, const brk_pose2 *pose, uint8_t weight,
                        uint8_t *ref_weight);
 
+/* Reference cell (u, v) (inside R): whether an occupied R cell lies within
+ * the distance tolerance of it (L1), and the wall direction (0..179, 255:
+ * none) of the nearest one. */
+int brki_mask_ref_near(const brki_masker *m, size_t u, size_t v);
+unsigned brki_mask_ref_direction(const brki_masker *m, size_t u, size_t v);
+
 /* brki_mask_near() of each of n poses at once: *bits gets n bit sets and
  * (*near)[j] points at the j-th. The caller frees both (brki_free), also on
  * failure. */

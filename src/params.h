@@ -69,9 +69,12 @@
       "cells within this distance of R agree (0 = from the map's spacing)") \
     X(DIRECTION_TOL, "direction_tol", 0, 90, 12, 0,                         \
       "local wall directions must agree within this many degrees")          \
-    X(MIN_SIGNIFICANCE, "min_significance", 0, 1000, 8, 0,                  \
-      "a partition is kept only when its test against chance reaches this " \
-      "(0 = no test)")                                                      \
+    X(MAX_CONFLICT, "max_conflict", 0, 1, 0.06, 0,                          \
+      "a partition is kept only when at most this share of the known cells "\
+      "around it contradict R under its pose (1 = no test)")                \
+    X(MAX_CHANCE, "max_chance", 0, 1, 0.3, 0,                               \
+      "... and its cells agree with R at poses chosen by chance in at most "\
+      "this share, on the mean (1 = no test)")                              \
     X(MIN_EXPLAINED, "min_explained", 0, 1, 0.5, 0,                         \
       "verdict partial when the partitions hold less than this share of "   \
       "the map's occupied cells")                                           \

@@ -371,8 +371,10 @@ double brk_report_partition(const brk_report *report, size_t index,
         return p->score;
     case BRK_PART_CONFIDENCE:
         return p->confidence;
-    case BRK_PART_SIGNIFICANCE:
-        return p->significance;
+    case BRK_PART_CONFLICT:
+        return p->conflict;
+    case BRK_PART_CHANCE:
+        return p->chance;
     }
     return NAN;
 }
@@ -527,7 +529,9 @@ size_t brk_report_json(const brk_report *report, double resolution,
         brki_buf_printf(&b, ",\n      ");
         key_number(&b, "confidence", p->confidence);
         brki_buf_printf(&b, ",\n      ");
-        key_number(&b, "significance", p->significance);
+        key_number(&b, "conflict", p->conflict);
+        brki_buf_printf(&b, ",\n      ");
+        key_number(&b, "chance", p->chance);
         brki_buf_printf(&b, ",\n      \"absolute\": {\n");
         transform_json(&b, &p->pose, resolution, "        ");
         brki_buf_printf(&b, "\n      }\n    }");

@@ -19,8 +19,9 @@ typedef struct brki_report_part {
     size_t cells;      /* #L_i (after the final labelling)        */
     double score;      /* Psi of the registration that found it  */
     double confidence;
-    double significance; /* the partition's test (significance.c);
-                            NaN until tested                     */
+    double conflict;   /* the test of significance.c: the share of */
+    double chance;     /* conflicts, and the agreement at chance   */
+                       /* poses; NaN until tested                  */
 } brki_report_part;
 
 typedef struct brki_report_round {

@@ -447,7 +447,7 @@ static brk_status take_region(brki_analysis *an, const brki_round *at,
         part.cells = 0;
         part.score = at->best_score;
         part.confidence = at->confidence;
-        part.significance = NAN;
+        part.conflict = part.chance = NAN;
         st = brki_report_add_part(an->ctx, rep, &part);
         if (st != BRK_OK)
             return st;

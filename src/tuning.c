@@ -65,4 +65,14 @@ void brki_tuning_default(brki_tuning *t)
     t->mask.island_gaps = 1;
 
     t->reg.dense_rot = 2.0;
+
+    t->sig.radius = 4;
+    t->sig.window_cells = 2000;
+    t->sig.min_known = 50;
+    t->sig.null_cells = 300;
+    t->sig.null_poses = 16;
+    t->sig.null_shift = 2;
+    t->sig.null_turn = 1.0;
+    t->sig.unique_chance = 0.12;
+    t->sig.unique_conflict = 0.10;
 }

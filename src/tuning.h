@@ -140,6 +140,26 @@ typedef struct brki_tune_register {
                              many blocks                                2.0 */
 } brki_tune_register;
 
+/* The significance test of every partition (significance.c). */
+typedef struct brki_tune_significance {
+    int radius;           /* cells: the neighbourhood of a partition, the
+                             windows of (2r+1)^2 cells around its cells   4 */
+    size_t window_cells;  /* windows around every k-th cell, at most this
+                             many                                      2000 */
+    size_t min_known;     /* a partition with fewer cells of evidence is
+                             rejected                                    50 */
+    size_t null_cells;    /* cells of the partition placed at chance poses,
+                             at most                                    300 */
+    size_t null_poses;    /* chance poses (each searched locally)        16 */
+    int null_shift;       /* cells: the local search, +- this             2 */
+    double null_turn;     /* degrees: and +- this, about the centroid  1.0 */
+    double unique_chance; /* a partition that agrees at chance poses in at
+                             most this share ...                       0.12 */
+    double unique_conflict; /* ... may have up to this share of conflicts
+                             (maps of one building made at different times
+                             differ in doors and furniture)            0.10 */
+} brki_tune_significance;
+
 typedef struct brki_tuning {
     brki_tune_round round;
     brki_tune_windows windows;
@@ -147,6 +167,7 @@ typedef struct brki_tuning {
     brki_tune_split split;
     brki_tune_mask mask;
     brki_tune_register reg;
+    brki_tune_significance sig;
 } brki_tuning;
 
 /* Every field to its default (the numbers at the right above). */

@@ -72,12 +72,12 @@ static void print_table(const brk_report *rep, const char *map)
         printf(" %12.1f",
                100.0 * brk_report_partition(rep, i, BRK_PART_FRACTION));
     printf(" %-8.2f\n\n", brk_report_time(rep));
-    printf("%-4s %8s %8s %8s %10s %8s %8s %10s %9s %9s %6s %6s\n", "part",
-           "cells", "L (%)", "T (%)", "rel (deg)", "rel tx", "rel ty",
-           "abs (deg)", "abs tx", "abs ty", "conf", "sig");
+    printf("%-4s %8s %8s %8s %10s %8s %8s %10s %9s %9s %6s %8s %6s\n",
+           "part", "cells", "L (%)", "T (%)", "rel (deg)", "rel tx", "rel ty",
+           "abs (deg)", "abs tx", "abs ty", "conf", "conflict", "chance");
     for (i = 0; i < n; i++)
         printf("%-4zu %8.0f %8.1f %8.1f %10.2f %8.1f %8.1f %10.2f %9.1f "
-               "%9.1f %6.2f %6.1f\n",
+               "%9.1f %6.2f %8.3f %6.3f\n",
                i, brk_report_partition(rep, i, BRK_PART_CELLS),
                100.0 * brk_report_partition(rep, i, BRK_PART_FRACTION),
                100.0 * brk_report_partition(rep, i, BRK_PART_NORM),
@@ -88,7 +88,8 @@ static void print_table(const brk_report *rep, const char *map)
                brk_report_partition(rep, i, BRK_PART_TX),
                brk_report_partition(rep, i, BRK_PART_TY),
                brk_report_partition(rep, i, BRK_PART_CONFIDENCE),
-               brk_report_partition(rep, i, BRK_PART_SIGNIFICANCE));
+               brk_report_partition(rep, i, BRK_PART_CONFLICT),
+               brk_report_partition(rep, i, BRK_PART_CHANCE));
     printf("unassigned: %.0f of %zu occupied cells (%.1f%%)\n",
            brk_report_unassigned_fraction(rep) *
                (double)brk_report_occupied_cells(rep),
