@@ -132,7 +132,7 @@ def main():
                                      row["largest"], row["l0_deg"],
                                      row["seconds"]))
                 else:
-                    refused = "resolution" in row.get("error", "")
+                    refused = "m per cell" in row.get("error", "")
                     bad += not refused
                     print("%-14s %-22s %-22s %4d %s" % (
                         kind, r, m, seed,

@@ -102,6 +102,12 @@ typedef struct brki_analysis {
     size_t dropped_at; /* partitions at the last brki_drop_left_behind */
     double t_start, reg_time;
     size_t reg_calls;
+    /* the significance test's scratch (significance.c), made when first
+     * needed: a byte per map cell, cell lists, R's wall cells */
+    uint8_t *sig_seen;
+    uint32_t *sig_cells, *sig_rwall;
+    size_t sig_nr;
+    size_t failed_in_row; /* new partitions that failed the test, in a row */
 } brki_analysis;
 
 /* The best region of one round over its registrations. */
@@ -214,6 +220,10 @@ brk_status brki_merge_alike(brki_analysis *an);
  * pose, agreement at chance poses); those that fail are rejected, their
  * cells unassigned. */
 brk_status brki_significance(brki_analysis *an);
+/* The same test of partition i alone, on the labels as they are; *pass
+ * gets its outcome, nothing is rejected. */
+brk_status brki_significance_one(brki_analysis *an, size_t i, int *pass);
+void brki_significance_free(brki_analysis *an);
 
 /* ---- split.c ------------------------------------------------------------ */
 

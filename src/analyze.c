@@ -77,6 +77,7 @@ static void analysis_free(brki_analysis *an)
     brki_free(&ctx->alloc, an->tent);
     brki_free(&ctx->alloc, an->near_bits);
     brki_free(&ctx->alloc, (void *)an->near);
+    brki_significance_free(an);
     brki_mask_free(an->mk);
     brki_sim_cache_free(&an->cache);
     brk_report_free(an->rep);
@@ -199,14 +200,43 @@ static brk_status after_rounds(brki_analysis *an)
     return st;
 }
 
+/* The rounds, until one finds no region worth taking, max_partitions are
+ * found, or stop_after new partitions in a row fail the significance test
+ * (what is left then matches the reference by chance at best). */
+static brk_status rounds(brki_analysis *an)
+{
+    size_t round_no, stop = an->tune->sig.stop_after;
+    brk_status st = BRK_OK;
+    int more = 1;
+    for (round_no = 0; st == BRK_OK && more && round_no < an->max_rounds;
+         round_no++) {
+        size_t before = brki_report_n_parts(an->rep);
+        int pass = 1;
+        if (an->remaining < an->min_cells || before >= an->max_parts)
+            break;
+        st = brki_round_run(an, round_no, &more);
+        if (st != BRK_OK || stop == 0 ||
+            brki_report_n_parts(an->rep) == before)
+            continue;
+        st = brki_significance_one(an, before, &pass);
+        an->failed_in_row = pass ? 0 : an->failed_in_row + 1;
+        if (an->failed_in_row >= stop) {
+            brki_log(an->ctx, BRK_LOG_INFO,
+                     "round %zu: %zu new partitions in a row fail the "
+                     "significance test: the rounds end", round_no,
+                     an->failed_in_row);
+            break;
+        }
+    }
+    return st;
+}
+
 brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
                        const brk_grid *map, brk_report **out)
 {
     brki_analysis an;
     brk_grid *ref_walls = NULL, *map_walls = NULL;
     brk_status st;
-    size_t round_no;
-    int more = 1;
     if (!out)
         return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
                           "brk_analyze: out is NULL");
@@ -222,13 +252,8 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
         return st;
     }
     st = analysis_init(&an, ctx, reference, map);
-    for (round_no = 0; st == BRK_OK && more && round_no < an.max_rounds;
-         round_no++) {
-        if (an.remaining < an.min_cells ||
-            brki_report_n_parts(an.rep) >= an.max_parts)
-            break;
-        st = brki_round_run(&an, round_no, &more);
-    }
+    if (st == BRK_OK)
+        st = rounds(&an);
     if (st == BRK_OK)
         st = after_rounds(&an);
     if (st == BRK_OK)

@@ -229,25 +229,46 @@ static double chance_agreement(brki_analysis *an, size_t i,
     return sum / (double)ts->null_poses;
 }
 
-/* The occupied reference cells with a wall direction, into *out (the
- * caller frees it). */
-static brk_status wall_cells(brki_analysis *an, uint32_t **out, size_t *n)
+/* The occupied reference cells with a wall direction, into an->sig_rwall,
+ * and the other scratch of the test, when first needed. */
+static brk_status scratch(brki_analysis *an)
 {
+    brk_ctx *ctx = an->ctx;
+    const brki_tune_significance *ts = &an->tune->sig;
     const brk_grid *ref = an->reference;
     size_t u, v, m = 0, total = brk_grid_count(ref, BRK_CELL_OCCUPIED);
-    uint32_t *w = brki_alloc_n(&an->ctx->alloc, total ? total : 1, sizeof *w);
-    *out = w;
-    *n = 0;
-    if (!w)
-        return brki_error(an->ctx, BRK_E_NO_MEMORY,
+    size_t side = 2 * (size_t)ts->radius + 1;
+    if (an->sig_seen)
+        return BRK_OK;
+    an->sig_seen = brki_calloc(&ctx->alloc, an->map->width * an->map->height,
+                               1);
+    an->sig_cells = brki_alloc_n(&ctx->alloc,
+                                 side * side * ts->window_cells +
+                                     2 * ts->null_cells + an->n_occ,
+                                 sizeof *an->sig_cells);
+    an->sig_rwall = brki_alloc_n(&ctx->alloc, total ? total : 1,
+                                 sizeof *an->sig_rwall);
+    if (!an->sig_seen || !an->sig_cells || !an->sig_rwall) {
+        brki_significance_free(an);
+        return brki_error(ctx, BRK_E_NO_MEMORY,
                           "brk_analyze: out of memory");
+    }
     for (v = 0; v < ref->height; v++)
         for (u = 0; u < ref->width; u++)
             if (brki_occupied(ref, u, v) &&
                 brki_mask_ref_direction(an->mk, u, v) < 180)
-                w[m++] = (uint32_t)(v * ref->width + u);
-    *n = m;
+                an->sig_rwall[m++] = (uint32_t)(v * ref->width + u);
+    an->sig_nr = m;
     return BRK_OK;
+}
+
+void brki_significance_free(brki_analysis *an)
+{
+    brki_free(&an->ctx->alloc, an->sig_seen);
+    brki_free(&an->ctx->alloc, an->sig_cells);
+    brki_free(&an->ctx->alloc, an->sig_rwall);
+    an->sig_seen = NULL;
+    an->sig_cells = an->sig_rwall = NULL;
 }
 
 /* The test of the header: conflicts up to max_conflict with chance
@@ -267,59 +288,79 @@ static int passes(const brki_tune_significance *ts, double max_conflict,
            p->chance <= ts->unique_chance;
 }
 
+/* Partition i's two figures into its report entry; *pass: its outcome. */
+static brk_status test_one(brki_analysis *an, size_t i, int *pass)
+{
+    const brki_tune_significance *ts = &an->tune->sig;
+    brki_report_part *p = brki_report_part_at(an->rep, i);
+    const uint16_t *labels = brki_report_labels_of(an->rep);
+    size_t side = 2 * (size_t)ts->radius + 1;
+    uint32_t *visited = an->sig_cells;
+    uint32_t *S = visited + side * side * ts->window_cells;
+    uint32_t *cells = S + 2 * ts->null_cells;
+    size_t n = 0, known = 0, k;
+    brk_status st = scratch(an);
+    *pass = 0;
+    if (st != BRK_OK)
+        return st;
+    visited = an->sig_cells;
+    S = visited + side * side * ts->window_cells;
+    cells = S + 2 * ts->null_cells;
+    for (k = 0; k < an->n_occ; k++)
+        if (labels[k] == i + 1)
+            cells[n++] = an->occ[k];
+    if (n == 0)
+        return BRK_OK;
+    p->conflict = conflict_rate(an, i, cells, n, an->sig_seen, visited,
+                                &known);
+    p->chance = chance_agreement(an, i, cells, n, an->sig_rwall, an->sig_nr,
+                                 S, S + ts->null_cells);
+    *pass = passes(ts, brki_param(an->ctx, BRKI_P_MAX_CONFLICT),
+                   brki_param(an->ctx, BRKI_P_MAX_CHANCE), known, p);
+    brki_log(an->ctx, BRK_LOG_DEBUG,
+             "  partition %zu (%zu cells): %zu known cells around it, %.3f "
+             "of them conflicting; %.3f agreeing at chance poses%s",
+             i, n, known, p->conflict, p->chance, *pass ? "" : ": fails");
+    return BRK_OK;
+}
+
+brk_status brki_significance_one(brki_analysis *an, size_t i, int *pass)
+{
+    if (brki_param(an->ctx, BRKI_P_MAX_CONFLICT) >= 1.0 &&
+        brki_param(an->ctx, BRKI_P_MAX_CHANCE) >= 1.0) {
+        *pass = 1;
+        return BRK_OK;
+    }
+    return test_one(an, i, pass);
+}
+
 brk_status brki_significance(brki_analysis *an)
 {
     brk_ctx *ctx = an->ctx;
-    const brki_tune_significance *ts = &an->tune->sig;
-    double max_conflict = brki_param(ctx, BRKI_P_MAX_CONFLICT);
-    double max_chance = brki_param(ctx, BRKI_P_MAX_CHANCE);
-    size_t np = brki_report_n_parts(an->rep), i, nr, side = 2 * ts->radius + 1;
-    size_t nvis = side * side * ts->window_cells;
-    uint8_t *seen;
-    uint32_t *visited, *rwall = NULL, *S;
+    size_t np = brki_report_n_parts(an->rep), i;
     uint8_t *fails;
-    brk_status st;
-    if (np == 0 || (max_conflict >= 1.0 && max_chance >= 1.0))
+    brk_status st = BRK_OK;
+    if (np == 0 || (brki_param(ctx, BRKI_P_MAX_CONFLICT) >= 1.0 &&
+                    brki_param(ctx, BRKI_P_MAX_CHANCE) >= 1.0))
         return BRK_OK;
     fails = brki_calloc(&ctx->alloc, np, 1);
-    seen = brki_calloc(&ctx->alloc, an->map->width * an->map->height, 1);
-    visited = brki_alloc_n(&ctx->alloc, nvis + 2 * ts->null_cells,
-                           sizeof *visited);
-    if (!seen || !visited || !fails) {
-        brki_free(&ctx->alloc, fails);
-        brki_free(&ctx->alloc, seen);
-        brki_free(&ctx->alloc, visited);
+    if (!fails)
         return brki_error(ctx, BRK_E_NO_MEMORY, "brk_analyze: out of memory");
-    }
-    S = visited + nvis;
-    st = wall_cells(an, &rwall, &nr);
     for (i = 0; st == BRK_OK && i < np; i++) {
-        brki_report_part *p = brki_report_part_at(an->rep, i);
-        size_t n = 0, known = 0, k;
-        const uint16_t *labels = brki_report_labels_of(an->rep);
-        for (k = 0; k < an->n_occ; k++)
-            if (labels[k] == i + 1)
-                an->cells[n++] = an->occ[k];
-        if (n == 0)
-            continue;
-        p->conflict = conflict_rate(an, i, an->cells, n, seen, visited,
-                                    &known);
-        p->chance = chance_agreement(an, i, an->cells, n, rwall, nr, S,
-                                     S + ts->null_cells);
-        fails[i] = !passes(ts, max_conflict, max_chance, known, p);
-        brki_log(ctx, BRK_LOG_INFO,
-                 "partition %zu (%zu cells): %zu known cells around it, "
-                 "%.3f of them conflicting; %.3f agreeing at chance poses%s",
-                 i, n, known, p->conflict, p->chance,
-                 fails[i] ? ": rejected" : "");
+        int pass;
+        st = test_one(an, i, &pass);
+        fails[i] = !pass;
+        if (st == BRK_OK && !pass)
+            brki_log(ctx, BRK_LOG_INFO,
+                     "partition %zu: %.3f of the known cells around it "
+                     "conflict, %.3f agree at chance poses: rejected",
+                     i, brki_report_part_get(an->rep, i)->conflict,
+                     brki_report_part_get(an->rep, i)->chance);
     }
     /* all tested on the labels as they came, then the rejected go */
     for (i = 0; st == BRK_OK && i < np; i++)
         if (fails[i])
             brki_report_reject(an->rep, i);
     brki_free(&ctx->alloc, fails);
-    brki_free(&ctx->alloc, rwall);
-    brki_free(&ctx->alloc, seen);
-    brki_free(&ctx->alloc, visited);
     return st;
 }

@@ -158,6 +158,8 @@ typedef struct brki_tune_significance {
     double unique_conflict; /* ... may have up to this share of conflicts
                              (maps of one building made at different times
                              differ in doors and furniture)            0.10 */
+    size_t stop_after;    /* the rounds end when this many new partitions
+                             in a row fail the test (0: never)           2 */
 } brki_tune_significance;
 
 typedef struct brki_tuning {
