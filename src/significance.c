@@ -276,16 +276,22 @@ void brki_significance_free(brki_analysis *an)
  * chance agreement is at most unique_chance. A limit of 1 turns its test
  * off; NaN (no evidence) fails. */
 static int passes(const brki_tune_significance *ts, double max_conflict,
-                  double max_chance, size_t known, const brki_report_part *p)
+                  double max_chance, size_t known, size_t n,
+                  const brki_report_part *p)
 {
-    int chance_off = max_chance >= 1.0, conflict_off = max_conflict >= 1.0;
+    int small = n < ts->chance_min_cells;
+    int chance_off = max_chance >= 1.0 || small;
+    int conflict_off = max_conflict >= 1.0;
     if (!conflict_off && known < ts->min_known)
         return 0;
+    if (small && !conflict_off && p->conflict > max_conflict)
+        max_conflict = max_conflict > ts->small_conflict ? max_conflict
+                                                          : ts->small_conflict;
     if ((conflict_off || p->conflict <= max_conflict) &&
         (chance_off || p->chance <= max_chance))
         return 1;
-    return !conflict_off && !chance_off && p->conflict <= ts->unique_conflict &&
-           p->chance <= ts->unique_chance;
+    return !conflict_off && max_chance < 1.0 &&
+           p->conflict <= ts->unique_conflict && p->chance <= ts->unique_chance;
 }
 
 /* Partition i's two figures into its report entry; *pass: its outcome. */
@@ -316,7 +322,7 @@ static brk_status test_one(brki_analysis *an, size_t i, int *pass)
     p->chance = chance_agreement(an, i, cells, n, an->sig_rwall, an->sig_nr,
                                  S, S + ts->null_cells);
     *pass = passes(ts, brki_param(an->ctx, BRKI_P_MAX_CONFLICT),
-                   brki_param(an->ctx, BRKI_P_MAX_CHANCE), known, p);
+                   brki_param(an->ctx, BRKI_P_MAX_CHANCE), known, n, p);
     brki_log(an->ctx, BRK_LOG_DEBUG,
              "  partition %zu (%zu cells): %zu known cells around it, %.3f "
              "of them conflicting; %.3f agreeing at chance poses%s",

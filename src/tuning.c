@@ -75,5 +75,7 @@ void brki_tuning_default(brki_tuning *t)
     t->sig.null_turn = 1.0;
     t->sig.unique_chance = 0.12;
     t->sig.unique_conflict = 0.10;
+    t->sig.chance_min_cells = 100;
+    t->sig.small_conflict = 0.10;
     t->sig.stop_after = 2;
 }

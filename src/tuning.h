@@ -158,6 +158,12 @@ typedef struct brki_tune_significance {
     double unique_conflict; /* ... may have up to this share of conflicts
                              (maps of one building made at different times
                              differ in doors and furniture)            0.10 */
+    size_t chance_min_cells; /* smaller partitions are not held to the
+                             chance test (a few dozen cells fit many poses,
+                             real or not) ...                          100 */
+    double small_conflict; /* ... and may have up to this share of
+                             conflicts (their neighbourhood is mostly
+                             other partitions.)                        0.10 */
     size_t stop_after;    /* the rounds end when this many new partitions
                              in a row fail the test (0: never)           2 */
 } brki_tune_significance;
