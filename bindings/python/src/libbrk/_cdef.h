@@ -69,6 +69,7 @@ typedef enum brk_param {
     BRK_PARAM_MAX_CELLS,
     BRK_PARAM_OCCUPIED_THRESH,
     BRK_PARAM_FREE_THRESH,
+    BRK_PARAM_WALLS,
     BRK_PARAM_C_LOCK,
     BRK_PARAM_DIST_MAX,
     BRK_PARAM_ARW_ITERATIONS,
@@ -88,6 +89,9 @@ typedef enum brk_param {
     BRK_PARAM_EXPLAINED_WEIGHT,
     BRK_PARAM_MASK_DIST,
     BRK_PARAM_DIRECTION_TOL,
+    BRK_PARAM_MAX_CONFLICT,
+    BRK_PARAM_MAX_CHANCE,
+    BRK_PARAM_MIN_EXPLAINED,
     BRK_PARAM_PERTURB_BUMPS,
     BRK_PARAM_PERTURB_PB,
     BRK_PARAM_PERTURB_THETA_MAX,
@@ -141,6 +145,8 @@ brk_status brk_grid_wrap(brk_ctx *ctx, const void *data, size_t width,
                          ptrdiff_t col_stride, unsigned flags,
                          brk_grid **out);
 brk_status brk_grid_copy(brk_ctx *ctx, const brk_grid *src, brk_grid **out);
+brk_status brk_grid_walls(brk_ctx *ctx, const brk_grid *grid,
+                          brk_grid **out);
 void brk_grid_free(brk_grid *grid);
 size_t brk_grid_width(const brk_grid *grid);
 size_t brk_grid_height(const brk_grid *grid);
@@ -251,8 +257,19 @@ typedef enum brk_part_value {
     BRK_PART_NORM,
     BRK_PART_SCORE,
     BRK_PART_CONFIDENCE,
+    BRK_PART_CONFLICT,
+    BRK_PART_CHANCE,
     ...
 } brk_part_value;
+
+typedef enum brk_verdict {
+    BRK_VERDICT_OK,
+    BRK_VERDICT_PARTIAL,
+    BRK_VERDICT_NO_MATCH,
+    ...
+} brk_verdict;
+
+#define BRK_N_BN_UNDEFINED ...
 
 typedef enum brk_round_value {
     BRK_ROUND_SCORE,
@@ -268,6 +285,9 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
 void brk_report_free(brk_report *report);
 unsigned brk_report_n_bn(const brk_report *report);
 double brk_report_t_global(const brk_report *report);
+double brk_report_scale(const brk_report *report);
+brk_verdict brk_report_verdict(const brk_report *report);
+const char *brk_verdict_name(brk_verdict verdict);
 size_t brk_report_partition_count(const brk_report *report);
 size_t brk_report_occupied_cells(const brk_report *report);
 double brk_report_unassigned_fraction(const brk_report *report);
