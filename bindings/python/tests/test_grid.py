@@ -164,6 +164,38 @@ def test_grid_new_set_copy_transform():
         wrapped.set(0, 0, libbrk.CELL_OCCUPIED)
 
 
+def test_grid_walls():
+    # a free room in unknown space, one occupied cell in its middle: the
+    # unknown cells with a free 4-neighbour become occupied (the room's
+    # outline, without its corners), nothing else changes
+    a = np.full((6, 7), libbrk.CELL_UNKNOWN, np.uint8)
+    a[1:5, 1:6] = libbrk.CELL_FREE
+    a[2, 3] = libbrk.CELL_OCCUPIED
+    g = libbrk.Grid.from_array(a, nonzero=False, resolution=0.05,
+                               origin=(1.0, 2.0, 0.5))
+    w = g.walls()
+    want = a.copy()
+    free = a == libbrk.CELL_FREE
+    near = np.zeros_like(free)
+    near[1:, :] |= free[:-1, :]
+    near[:-1, :] |= free[1:, :]
+    near[:, 1:] |= free[:, :-1]
+    near[:, :-1] |= free[:, 1:]
+    want[(a == libbrk.CELL_UNKNOWN) & near] = libbrk.CELL_OCCUPIED
+    np.testing.assert_array_equal(w.to_array(), want)
+    assert w.occupied == 1 + 2 * (4 + 5)
+    assert w.counts["unknown"] == 4          # the corners
+    np.testing.assert_array_equal(g.to_array(), a)   # g is unchanged
+    assert w.resolution == 0.05 and w.origin == (1.0, 2.0, 0.5)
+    assert w.writable and not g.writable
+    w.set(0, 0, libbrk.CELL_FREE)
+    assert g.get(0, 0) == libbrk.CELL_UNKNOWN
+    # a map without unknown cells is its own walls
+    plain = libbrk.Grid.from_array(np.eye(4, dtype=np.uint8))
+    np.testing.assert_array_equal(plain.walls().to_array(),
+                                  plain.to_array())
+
+
 def test_read_map_example(example_map):
     g = libbrk.read_map(example_map)
     assert g.resolution == pytest.approx(0.05)

@@ -614,7 +614,7 @@ class Grid:
     """An occupancy grid (``brk_grid``): free, occupied or unknown cells.
 
     Make one with :func:`read_map`, :meth:`Grid.from_array` (zero-copy
-    over a numpy array), :meth:`Grid.new`, :meth:`copy` or
+    over a numpy array), :meth:`Grid.new`, :meth:`copy`, :meth:`walls` or
     :meth:`transform`.  A grid is never modified by the library; grids
     may be shared between threads.
     """
@@ -853,6 +853,19 @@ class Grid:
             st = lib.brk_grid_copy(ctx._ptr, self._ptr, out)
             if st != lib.BRK_OK:
                 raise ctx._failure(st, "Grid.copy")
+            return Grid._adopt(out[0], ctx)
+
+    def walls(self, *, context: Optional[Context] = None) -> "Grid":
+        """An owned, writable copy (cells and metadata) in which every
+        cell that is not free but has a free 4-neighbour is occupied as
+        well (``brk_grid_walls``): the walls of maps that draw them only
+        as the edge between free and unknown space.  :func:`analyze`
+        reads both maps so with the parameter ``walls=1``."""
+        with _Session(context or self._ctx, None, {}) as ctx:
+            out = ffi.new("brk_grid **")
+            st = lib.brk_grid_walls(ctx._ptr, self._ptr, out)
+            if st != lib.BRK_OK:
+                raise ctx._failure(st, "Grid.walls")
             return Grid._adopt(out[0], ctx)
 
     def transform(self, pose: PoseLike, width: Optional[int] = None,
