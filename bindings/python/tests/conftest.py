@@ -98,9 +98,21 @@ def brk_tool() -> str:
     return b
 
 
+def example(*parts: str) -> str:
+    """The path of a file under examples/; skips the test without it."""
+    p = os.path.join(REPO, "examples", *parts)
+    if not os.path.isfile(p):
+        pytest.skip("examples/%s is absent" % "/".join(parts))
+    return p
+
+
 @pytest.fixture(scope="session")
 def example_map() -> str:
-    p = os.path.join(REPO, "examples", "tb3-world", "map.yaml")
-    if not os.path.isfile(p):
-        pytest.skip("examples/tb3-world is absent")
-    return p
+    return example("tb3-world", "map.yaml")
+
+
+@pytest.fixture(scope="session")
+def unrelated_map() -> str:
+    """A map of another building than example_map's: analysed against
+    example_map as reference, nothing of it matches (verdict no_match)."""
+    return example("aws-small-house", "map.yaml")

@@ -1,13 +1,16 @@
-"""analyze and perturb: partitions, labels, JSON, determinism, bad input."""
+"""analyze and perturb: partitions, labels, JSON, determinism, bad input,
+the verdict and the significance test."""
 
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
 
 import libbrk
+from conftest import example
 
 
 @pytest.fixture(scope="module")
@@ -16,6 +19,8 @@ def report(plan, broken):
 
 
 def test_analyze_finds_the_rotated_room(report, broken):
+    assert report.verdict == "ok"
+    assert report.scale == 1.0
     assert report.n_bn >= 1
     assert report.n_bn == len(report.partitions) - 1
     assert 0.0 < report.t_global <= 1.0
@@ -42,10 +47,15 @@ def test_analyze_json(report):
     doc = json.loads(report.to_json())
     assert doc["n_bn"] == report.n_bn
     assert doc["t_global"] == pytest.approx(report.t_global)
+    assert doc["verdict"] == report.verdict
+    assert doc["scale"] == report.scale
     assert len(doc["partitions"]) == len(report.partitions)
     for d, p in zip(doc["partitions"], report.partitions):
+        assert d["index"] == p.index
         assert d["cells"] == p.cells
         assert d["theta_deg"] == pytest.approx(p.rel_theta_deg)
+        assert d["conflict"] == pytest.approx(p.conflict)
+        assert d["chance"] == pytest.approx(p.chance)
     n = libbrk.lib.brk_report_json(report._ptr, 0.0, 0, libbrk.ffi.NULL, 0)
     assert len(report.to_json().encode()) == n
     assert report.to_json(with_times=True) != ""
@@ -86,8 +96,99 @@ def test_analyze_layouts_agree(plan, broken, report):
 
 def test_analyze_reference_against_itself(plan):
     r = libbrk.analyze(plan, plan, seed=1)
+    assert r.verdict == "ok"
     assert r.n_bn == 0 and r.t_global == 0.0
     assert len(r.partitions) == 1
+    p = r.partitions[0]
+    assert 0.0 <= p.conflict <= 0.06     # max_conflict's default
+    assert 0.0 <= p.chance <= 0.3        # max_chance's default
+    assert r.scale == 1.0
+    assert repr(r).startswith("<libbrk.Report verdict=ok n_bn=0 ")
+
+
+def test_analyze_example_against_itself(example_map):
+    r = libbrk.analyze(example_map, example_map, seed=1)
+    assert r.verdict == "ok" and r.n_bn == 0 and r.t_global == 0.0
+    assert r.unassigned_fraction == 0.0
+    assert r.partitions[0].conflict <= 0.06
+    assert r.partitions[0].chance <= 0.3
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_analyze_unrelated_maps_no_match(example_map, unrelated_map, seed):
+    # two different buildings: no partition passes its significance test
+    r = libbrk.analyze(example_map, unrelated_map, seed=seed)
+    assert r.verdict == "no_match"
+    assert r.n_bn is None and r.t_global is None
+    assert r.partitions == []
+    assert r.scale == 1.0
+    assert r.unassigned_fraction == 1.0
+    assert r.occupied_cells > 0 and r.rounds
+    assert set(np.unique(r.labels)) == {libbrk.LABEL_NONE,
+                                        libbrk.LABEL_UNASSIGNED}
+    doc = json.loads(r.to_json())
+    assert doc["verdict"] == "no_match"
+    assert doc["n_bn"] is None and doc["t_global"] is None
+    assert doc["partitions"] == []
+    assert libbrk.lib.brk_report_n_bn(r._ptr) == \
+        libbrk.lib.BRK_N_BN_UNDEFINED
+    assert math.isnan(libbrk.lib.brk_report_t_global(r._ptr))
+    assert repr(r) == ("<libbrk.Report verdict=no_match n_bn=None "
+                       "t_global=None partitions=0>")
+
+
+def test_analyze_partitions_largest_first(plan, report):
+    # the report numbers partitions by size, and the labels follow
+    s = libbrk.perturb(np.pad(plan, 10), seed=3, bumps=3)
+    several = libbrk.analyze(s.reference, s.map, seed=1)
+    assert len(several.partitions) >= 3
+    for r in (report, several):
+        cells = [p.cells for p in r.partitions]
+        assert cells == sorted(cells, reverse=True)
+        assert [p.index for p in r.partitions] == list(range(len(cells)))
+        for p in r.partitions:
+            assert int((r.labels == p.label).sum()) == p.cells
+        assert r.partitions[0].rel_theta == 0.0
+
+
+def test_analyze_significance_parameters(plan, broken, report):
+    # every partition has some conflict around it and agrees by chance
+    # somewhat: with no conflict or no chance agreement allowed nothing
+    # passes, and with all of the map to be explained the result is partial
+    assert all(p.conflict > 0.0 and p.chance > 0.0
+               for p in report.partitions)
+    for params in ({"max_conflict": 0.0}, {"max_chance": 0.0}):
+        r = libbrk.analyze(plan, broken, seed=1, **params)
+        assert r.verdict == "no_match" and r.n_bn is None, params
+    r = libbrk.analyze(plan, broken, seed=1, min_explained=1.0)
+    assert r.verdict == "partial"
+    assert r.n_bn == report.n_bn and r.t_global == report.t_global
+    assert json.loads(r.to_json())["verdict"] == "partial"
+    # the defaults, and a context that keeps them
+    ctx = libbrk.Context(max_conflict=0.0)
+    assert ctx.get("max_conflict") == 0.0
+    assert libbrk.analyze(plan, broken, context=ctx).verdict == "no_match"
+    ctx.update(max_conflict=0.06, max_chance=0.3, min_explained=0.5,
+               walls=0)
+    assert ctx.params() == libbrk.Context().params()
+    assert libbrk.analyze(plan, broken, seed=1, context=ctx).to_json() \
+        == report.to_json()
+    for name, bad in (("max_conflict", 1.5), ("max_chance", -0.1),
+                      ("min_explained", float("nan")), ("walls", 2),
+                      ("walls", 0.5)):
+        with pytest.raises(libbrk.OutOfRange):
+            libbrk.analyze(plan, broken, **{name: bad})
+
+
+def test_analyze_walls_parameter():
+    # walls=1 analyses both maps as Grid.walls() gives them
+    ref = libbrk.read_map(example("tb3-world-broken", "ref.yaml"))
+    m = libbrk.read_map(example("tb3-world-broken", "map.yaml"))
+    with_walls = libbrk.analyze(ref, m, seed=3, walls=1)
+    assert with_walls.to_json() == libbrk.analyze(
+        ref.walls(), m.walls(), seed=3).to_json()
+    assert with_walls.occupied_cells == m.walls().occupied > m.occupied
+    assert libbrk.analyze(ref, m, seed=3).occupied_cells == m.occupied
 
 
 def test_analyze_paths(tmp_path, plan, broken, report):
@@ -129,6 +230,9 @@ def test_perturb_scenario(plan):
     assert s.labels.dtype == np.uint16
     truth = json.loads(s.to_json())
     assert truth["n_bn"] == s.n_bn == len(s.partitions) - 1
+    # the truth has no significance test
+    assert all(math.isnan(p.conflict) and math.isnan(p.chance)
+               for p in s.partitions)
     assert s.truth == s.to_json()
     assert ((s.labels != 0) == s.map.occupied_mask()).all()
     again = libbrk.perturb(env, seed=3, bumps=1)
@@ -170,4 +274,8 @@ def test_analyze_degenerate_maps_do_not_crash(shape, cells):
         assert e.detail
     else:
         assert r.labels.shape == shape
-        assert r.n_bn == len(r.partitions) - 1 or not r.partitions
+        assert r.verdict in ("ok", "partial", "no_match")
+        if r.partitions:
+            assert r.n_bn == len(r.partitions) - 1
+        else:
+            assert r.verdict == "no_match" and r.n_bn is None

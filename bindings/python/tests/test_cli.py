@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import libbrk
-from conftest import brk_has
+from conftest import brk_has, example
 
 SHARED_LOGS = os.environ.get("BRK_SHARED", "/work/shared") + "/logs"
 
@@ -160,3 +160,32 @@ def test_cli_perturb_carmen_truth_bytes(brk_tool, tmp_path):
         "--resolution", 0.1, str(out))
     s = libbrk.perturb_carmen(str(plain), 0.1, seed=2)
     assert (out / "truth.json").read_text() == s.to_json()
+
+
+def test_cli_analyze_no_match_json_bytes(brk_tool, example_map,
+                                         unrelated_map, tmp_path):
+    # nothing matches: brk analyze exits 3 and still writes the report,
+    # with "n_bn": null and "t_global": null, as the binding's to_json()
+    need(brk_tool, "analyze")
+    labels = str(tmp_path / "labels.pgm")
+    r = subprocess.run([brk_tool, "analyze", "-s", "1", "--json", "-", "-l",
+                        labels, example_map, unrelated_map],
+                       capture_output=True)
+    assert r.returncode == 3, r.stderr.decode(errors="replace")
+    report = libbrk.analyze(example_map, unrelated_map, seed=1)
+    assert report.verdict == "no_match" and report.n_bn is None
+    assert r.stdout.decode() == report.to_json()
+    np.testing.assert_array_equal(read_pgm16(labels), report.labels)
+
+
+@pytest.mark.parametrize("params", [{"walls": 1}, {"max_conflict": 0.01},
+                                    {"min_explained": 1.0}])
+def test_cli_analyze_new_parameters_json_bytes(brk_tool, params):
+    need(brk_tool, "analyze")
+    ref = example("tb3-world-broken", "ref.yaml")
+    m = example("tb3-world-broken", "map.yaml")
+    argv = ["analyze", "-s", "3", "--json", "-"]
+    for k, v in params.items():
+        argv += ["-P", "%s=%s" % (k, v)]
+    cli = run(brk_tool, *argv, ref, m)
+    assert cli.decode() == libbrk.analyze(ref, m, seed=3, **params).to_json()

@@ -9,7 +9,10 @@ partition's size and transform, and T_G.
 
     >>> import libbrk
     >>> report = libbrk.analyze("reference.yaml", "map.yaml", seed=1)
-    >>> report.n_bn, report.t_global, report.labels.shape
+    >>> report.verdict, report.n_bn, report.t_global, report.labels.shape
+
+``verdict`` is "ok", "partial" or "no_match"; on "no_match" (no part of the
+map matches the reference) ``n_bn`` and ``t_global`` are None.
 
 Main entry points: :func:`read_map`, :meth:`Grid.from_array` (zero-copy
 over numpy arrays), :func:`dt_manhattan`, :func:`register`,

@@ -1271,15 +1271,22 @@ def _deg(x: float) -> float:
 
 @dataclass(frozen=True)
 class Partition:
-    """One partition L_i of the map (in the order found; 0 is the anchor).
+    """One partition L_i of the map (largest first: #L_0 >= #L_1 >= ...,
+    equal sizes in the order found; 0 is the anchor).
 
     ``cells`` = #L_i, ``fraction`` = #L_i / #L^M, the absolute transform
     onto the reference (``theta``, ``tx``, ``ty``), the transform relative
     to partition 0 (``rel_theta``, ``rel_tx``, ``rel_ty``), ``norm`` =
-    ||T_i|| = |wrap(rel_theta)| / pi, and the registration's ``score`` and
-    ``confidence``.  Angles in radians; ``*_deg`` properties give degrees.
-    Values a source does not know (e.g. scores of a generated scenario's
-    truth) are NaN.
+    ||T_i|| = |wrap(rel_theta)| / pi, the registration's ``score`` and
+    ``confidence``, and the two figures of the significance test every
+    partition of :func:`analyze` passed (brk_analyze(3)): ``conflict``,
+    the share of the known cells around it that contradict the reference
+    under its pose (limit: parameter ``max_conflict``), and ``chance``, the
+    mean share of its cells that agree at poses chosen by chance (limit:
+    ``max_chance``).  Angles in radians; ``*_deg`` properties give
+    degrees.  Values a source does not know are NaN: scores and the test
+    of a generated scenario's truth, and ``conflict``/``chance`` when the
+    test is off (``max_conflict=1`` and ``max_chance=1``).
     """
 
     index: int
@@ -1294,6 +1301,8 @@ class Partition:
     norm: float
     score: float
     confidence: float
+    conflict: float
+    chance: float
 
     @property
     def theta_deg(self) -> float:
@@ -1323,6 +1332,8 @@ _PART_FIELDS = (
     ("norm", "BRK_PART_NORM"),
     ("score", "BRK_PART_SCORE"),
     ("confidence", "BRK_PART_CONFIDENCE"),
+    ("conflict", "BRK_PART_CONFLICT"),
+    ("chance", "BRK_PART_CHANCE"),
 )
 
 
@@ -1360,32 +1371,44 @@ def _labels(fn: Any, obj: Any, shape: Tuple[int, int]) -> np.ndarray:
 class Report:
     """The result of :func:`analyze` (``brk_report``).
 
-    Attributes: ``n_bn`` (degree of brokenness = partitions - 1),
-    ``t_global`` (T_G as a fraction), ``unassigned_fraction``,
+    Attributes: ``verdict`` (``brk_report_verdict`` as its name, a str:
+    ``"ok"`` when the partitions that pass their significance test explain
+    at least ``min_explained`` of the map's occupied cells, ``"partial"``
+    when they explain less, ``"no_match"`` when no partition passes),
+    ``n_bn`` (degree of brokenness = partitions - 1; None when the verdict
+    is ``"no_match"``: n_BN is undefined then, ``null`` in the JSON),
+    ``t_global`` (T_G as a fraction; None exactly when ``n_bn`` is None),
+    ``scale`` (the map's scale onto the reference, map cells to reference
+    cells; 1.0 for the rigid analysis), ``unassigned_fraction``,
     ``occupied_cells`` (#L^M), ``time`` (seconds), ``partitions`` (list of
-    :class:`Partition`), ``rounds`` (list of :class:`Round`), ``labels``
-    (``uint16`` ``(H, W)``: 0 not occupied, k >= 1 partition k-1,
-    ``LABEL_UNASSIGNED`` 65535 occupied but unassigned), ``resolution``
-    (of the reference, else of the map, used by :meth:`to_json`).
+    :class:`Partition`, largest first; empty on ``"no_match"``),
+    ``rounds`` (list of :class:`Round`), ``labels`` (``uint16``
+    ``(H, W)``: 0 not occupied, k >= 1 partition k-1, ``LABEL_UNASSIGNED``
+    65535 occupied but unassigned), ``resolution`` (of the reference, else
+    of the map, used by :meth:`to_json`).
     """
 
     __slots__ = {
         "_ptr": "the brk_report (cffi, freed by the GC)",
         "_ctx": "the Context it was made with (kept alive)",
-        "n_bn": "degree of brokenness: partitions - 1",
-        "t_global": "T_G, sum of the partitions' norms, a fraction",
+        "verdict": "'ok', 'partial' or 'no_match' (brk_report_verdict)",
+        "n_bn": "degree of brokenness: partitions - 1; None on no_match",
+        "t_global": "T_G, sum of the partitions' norms; None on no_match",
+        "scale": "map cells to reference cells; 1.0 when rigid",
         "unassigned_fraction": "share of occupied cells in no partition",
         "occupied_cells": "#L^M, occupied cells of the map",
         "time": "wall-clock seconds of the analysis",
-        "partitions": "list of Partition, in the order found",
+        "partitions": "list of Partition, largest first",
         "rounds": "list of Round, one per registration of the loop",
         "labels": "uint16 (H, W): 0 free, k partition k-1, 65535 unassigned",
         "resolution": "metres per cell of the reference, else of the map",
     }
     _ptr: Any
     _ctx: "Context"
-    n_bn: int
-    t_global: float
+    verdict: str
+    n_bn: Optional[int]
+    t_global: Optional[float]
+    scale: float
     unassigned_fraction: float
     occupied_cells: int
     time: float
@@ -1402,8 +1425,15 @@ class Report:
         r = object.__new__(cls)
         r._ptr = ffi.gc(ptr, lib.brk_report_free)
         r._ctx = ctx
-        r.n_bn = int(lib.brk_report_n_bn(ptr))
-        r.t_global = float(lib.brk_report_t_global(ptr))
+        r.verdict = _cstr(lib.brk_verdict_name(lib.brk_report_verdict(ptr)))
+        n_bn = int(lib.brk_report_n_bn(ptr))
+        # n_BN undefined (no partition passed its test): None, as the
+        # JSON's null; T_G is undefined with it (NaN in C)
+        undefined = n_bn == int(lib.BRK_N_BN_UNDEFINED)
+        r.n_bn = None if undefined else n_bn
+        r.t_global = None if undefined else float(
+            lib.brk_report_t_global(ptr))
+        r.scale = float(lib.brk_report_scale(ptr))
         r.unassigned_fraction = float(lib.brk_report_unassigned_fraction(ptr))
         r.occupied_cells = int(lib.brk_report_occupied_cells(ptr))
         r.time = float(lib.brk_report_time(ptr))
@@ -1454,8 +1484,13 @@ class Report:
         write_image(path, self.labels, context=self._ctx)
 
     def __repr__(self) -> str:
-        return "<libbrk.Report n_bn=%d t_global=%.4f partitions=%d>" % (
-            self.n_bn, self.t_global, len(self.partitions))
+        if self.n_bn is None or self.t_global is None:
+            n_bn, t_global = "None", "None"
+        else:
+            n_bn, t_global = "%d" % self.n_bn, "%.4f" % self.t_global
+        return "<libbrk.Report verdict=%s n_bn=%s t_global=%s " \
+            "partitions=%d>" % (self.verdict, n_bn, t_global,
+                                len(self.partitions))
 
 
 def analyze(
@@ -1468,6 +1503,15 @@ def analyze(
 ) -> Report:
     """The partitions L_0..L_n of `map` against the reference `ref`
     (``brk_analyze``: Birk's Algorithm 1, register, mask, count).
+
+    Every partition found is tested against chance (parameters
+    ``max_conflict``, ``max_chance``); those that fail are dissolved and
+    their cells unassigned.  :attr:`Report.verdict` says what is left:
+    ``"ok"``, ``"partial"`` (less than ``min_explained`` of the map is
+    explained) or ``"no_match"`` (nothing: ``n_bn`` and ``t_global`` are
+    None).  A ``"no_match"`` is a result, not an error (``brk analyze``
+    exits 3 for it).  With ``walls=1`` both maps are read as
+    :meth:`Grid.walls` gives them.
 
     The report is deterministic given inputs, parameters and seed (times
     aside): :meth:`Report.to_json` equals ``brk analyze -s SEED REF MAP``
