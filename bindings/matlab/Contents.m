@@ -6,7 +6,7 @@
 % Algorithms
 %   brk_dt_manhattan  - Manhattan distance to the nearest occupied cell.
 %   brk_register_arw  - Rigid registration of a map onto a reference.
-%   brk_analyze       - Partitions, degree of brokenness n_BN and T_G.
+%   brk_analyze       - Partitions, verdict, degree of brokenness n_BN, T_G.
 %
 % Building and testing
 %   make              - Build the MEX files (MATLAB or Octave).

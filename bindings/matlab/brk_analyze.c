@@ -13,17 +13,18 @@ enum { OUT_RESULT = 0, OUT_END };
 enum { OPT_SEED = 1 };
 static const brk_mx_option options[] = {{"seed", OPT_SEED}, {NULL, 0}};
 
+/* The order of the JSON's keys: the verdict first. */
 static const char *const fields[] = {
-    "n_bn",       "t_global", "unassigned_fraction", "occupied_cells",
-    "unassigned_cells", "seed", "partitions", "labels", "rounds", "time",
-    "json"};
+    "verdict", "n_bn", "t_global", "unassigned_fraction", "occupied_cells",
+    "unassigned_cells", "seed", "scale", "partitions", "labels", "rounds",
+    "time", "json"};
 
 /* As in the JSON: the top-level transform of a partition is relative to
  * partition 1 (the anchor), the absolute one (onto the reference) is in
  * .absolute. */
 static const char *const part_fields[] = {
     "cells", "fraction", "theta", "theta_deg", "tx", "ty", "norm",
-    "score", "confidence", "absolute"};
+    "score", "confidence", "conflict", "chance", "absolute"};
 
 static const char *const abs_fields[] = {"theta", "theta_deg", "tx", "ty",
                                          "matrix"};
@@ -75,8 +76,18 @@ void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
 
     a = mxCreateStructMatrix(1, 1, BRK_MX_NFIELDS(fields),
                              (const char **)fields);
-    mxSetField(a, 0, "n_bn", brk_mx_double((double)brk_report_n_bn(rep)));
+    mxSetField(a, 0, "verdict",
+               mxCreateString(brk_verdict_name(brk_report_verdict(rep))));
+    {
+        /* n_BN undefined (verdict no_match): NaN, as T_G, where the JSON
+         * has null. */
+        unsigned n_bn = brk_report_n_bn(rep);
+        mxSetField(a, 0, "n_bn",
+                   brk_mx_double(n_bn == BRK_N_BN_UNDEFINED ? mxGetNaN()
+                                                            : (double)n_bn));
+    }
     mxSetField(a, 0, "t_global", brk_mx_double(brk_report_t_global(rep)));
+    mxSetField(a, 0, "scale", brk_mx_double(brk_report_scale(rep)));
     mxSetField(a, 0, "unassigned_fraction",
                brk_mx_double(brk_report_unassigned_fraction(rep)));
     mxSetField(a, 0, "occupied_cells",
@@ -116,6 +127,8 @@ void mexFunction(int nout, mxArray *out[], int nin, const mxArray *in[])
                    part(rep, k, BRK_PART_SCORE));
         mxSetField(parts, i, "confidence",
                    part(rep, k, BRK_PART_CONFIDENCE));
+        mxSetField(parts, i, "conflict", part(rep, k, BRK_PART_CONFLICT));
+        mxSetField(parts, i, "chance", part(rep, k, BRK_PART_CHANCE));
         p.theta = brk_report_partition(rep, k, BRK_PART_THETA);
         p.tx = brk_report_partition(rep, k, BRK_PART_TX);
         p.ty = brk_report_partition(rep, k, BRK_PART_TY);

@@ -7,16 +7,31 @@
 %   a file name, or a struct from BRK_READ_MAP. Reference first, as in the
 %   CLI (`brk analyze REFERENCE MAP`).
 %
+%   Every partition found is tested against chance (its conflicts with
+%   REFERENCE under its pose, and how well it fits at poses chosen by
+%   chance); those that fail are dissolved and their cells unassigned.
+%
 %   A is a struct:
+%     verdict              what is left, a char row: 'ok' (the partitions
+%                          explain at least min_explained of MAP's occupied
+%                          cells), 'partial' (they explain less) or
+%                          'no_match' (no partition passed: nothing of MAP
+%                          matches REFERENCE)
 %     n_bn                 degree of brokenness: partitions - 1
-%                          (0 for a map that is not broken)
-%     t_global             T_G, the sum of the partitions' norms, a fraction
+%                          (0 for a map that is not broken); NaN when the
+%                          verdict is 'no_match' (n_BN is undefined; null
+%                          in the JSON)
+%     t_global             T_G, the sum of the partitions' norms, a
+%                          fraction; NaN on 'no_match', as n_bn
 %     unassigned_fraction  share of MAP's occupied cells in no partition
 %     occupied_cells       number of occupied cells of MAP
 %     unassigned_cells     how many: occupied cells labelled 65535
 %     seed                 the seed used (uint64)
-%     partitions           1 x (n_bn+1) struct array, in the order found,
-%                          with the fields of the JSON's partitions:
+%     scale                MAP's scale onto REFERENCE (map cells to
+%                          reference cells); 1 for the rigid analysis
+%     partitions           1 x (n_bn+1) struct array, largest first (1 x 0
+%                          on 'no_match'), with the fields of the JSON's
+%                          partitions:
 %       cells              #L_k, occupied cells in the partition
 %       fraction           #L_k / occupied_cells
 %       theta, theta_deg   rotation relative to partition 1 (radians,
@@ -24,6 +39,13 @@
 %       tx, ty             translation relative to partition 1 (cells)
 %       norm               ||T_k|| = |wrap(theta)| / pi, in [0, 1]
 %       score, confidence  of the partition's registration
+%       conflict           its significance test: the share of the known
+%                          cells around it that contradict REFERENCE under
+%                          its pose (limit: parameter max_conflict)
+%       chance             the mean share of its cells that agree at poses
+%                          chosen by chance (limit: max_chance); conflict
+%                          and chance are NaN when the test is off
+%                          (max_conflict and max_chance 1)
 %       absolute           the transform onto REFERENCE: theta, theta_deg,
 %                          tx, ty (the C convention, see below) and matrix
 %                          (the same on 1-based indices, 3 x 3)
@@ -52,8 +74,13 @@
 %                   deterministic function of inputs, parameters and seed
 %     any library parameter: 'min_partition', 'min_partition_cells',
 %     'max_partitions', 'explained_weight', 'mask_dist', 'direction_tol',
-%     and the registration parameters of BRK_REGISTER_ARW (`brk params`
-%     lists them all)
+%     'max_conflict' (0.06), 'max_chance' (0.3), 'min_explained' (0.5),
+%     'walls' (1: the unknown cells next to free space count as occupied,
+%     for maps that draw walls only as that edge; default 0), and the
+%     registration parameters of BRK_REGISTER_ARW (`brk params` lists them
+%     all)
+%
+%   A 'no_match' is a result, not an error (`brk analyze` exits 3 for it).
 %
 %   Errors: libbrk:empty (no occupied cell), libbrk:resolution (the two
 %   files have different resolutions), libbrk:invalid_argument,
@@ -62,7 +89,11 @@
 %
 %   Example:
 %     A = brk_analyze('reference.yaml', 'map.yaml', 'seed', 1);
-%     fprintf('n_BN = %d, T_G = %.1f%%\n', A.n_bn, 100 * A.t_global);
+%     if strcmp(A.verdict, 'no_match')
+%       disp('nothing of the map matches the reference');
+%     else
+%       fprintf('n_BN = %d, T_G = %.1f%%\n', A.n_bn, 100 * A.t_global);
+%     end
 %     imagesc(A.labels); axis image;
 %
 %   See also BRK_REGISTER_ARW, BRK_READ_MAP, BRK_DT_MANHATTAN.
