@@ -20,7 +20,8 @@ tests = {@t_read_map_yaml, @t_read_map_pgm_thresholds, ...
          @t_register_input_types, @t_register_rejected, ...
          @t_register_matches_cli, ...
          @t_analyze_identical, @t_analyze_broken, @t_analyze_input_types, @t_analyze_struct_input, ...
-         @t_analyze_matches_cli, @t_errors, @t_errors_leave_no_state, ...
+         @t_analyze_matches_cli, @t_analyze_no_match, @t_analyze_significance, ...
+         @t_analyze_walls, @t_errors, @t_errors_leave_no_state, ...
          @t_help};
 npass = 0; nfail = 0; nskip = 0;
 for k = 1:numel(tests)
@@ -524,8 +525,10 @@ function skip = t_analyze_identical(~)
 skip = '';
 R = room(60, 80);
 a = brk_analyze(R, R, 'seed', 1);
+assert(ischar(a.verdict) && strcmp(a.verdict, 'ok'), 'verdict %s', a.verdict);
 assert(a.n_bn == 0, 'n_bn %d', a.n_bn);
 assert(numel(a.partitions) == 1 && a.t_global == 0);
+assert(a.scale == 1, 'scale %g', a.scale);
 assert(a.occupied_cells == nnz(R));
 assert(isa(a.labels, 'uint16') && isequal(size(a.labels), size(R)));
 assert(isequal(a.labels ~= 0, R), 'labels exactly on occupied cells');
@@ -534,12 +537,31 @@ q = p.absolute;
 assert(abs(q.theta) < 0.02 && abs(q.tx) < 0.75 && abs(q.ty) < 0.75);
 assert(p.theta == 0 && p.theta_deg == 0 && p.tx == 0 && p.ty == 0);
 assert(p.norm == 0 && a.unassigned_cells == nnz(a.labels == 65535));
+% It passes its significance test well inside the default limits.
+assert(p.conflict >= 0 && p.conflict <= 0.06, 'conflict %g', p.conflict);
+assert(p.chance >= 0 && p.chance <= 0.3, 'chance %g', p.chance);
+check_report(a, R);
 end
 
 function check_report(a, M)
 % What must hold for any report of map M.
 n = numel(a.partitions);
-assert(a.n_bn == max(n, 1) - 1, 'n_bn is partitions - 1');
+assert(any(strcmp(a.verdict, {'ok', 'partial', 'no_match'})), ...
+       'verdict "%s"', a.verdict);
+assert(~isempty(strfind(a.json, sprintf('"verdict": "%s"', a.verdict))));
+if n == 0
+  assert(strcmp(a.verdict, 'no_match'), 'no partitions but verdict %s', ...
+         a.verdict);
+  assert(isnan(a.n_bn) && isnan(a.t_global), 'n_bn and T_G undefined');
+  assert(~isempty(strfind(a.json, '"n_bn": null')));
+  assert(~isempty(strfind(a.json, '"t_global": null')));
+else
+  assert(~strcmp(a.verdict, 'no_match'), 'partitions but no_match');
+  assert(a.n_bn == n - 1, 'n_bn is partitions - 1');
+end
+assert(a.scale == 1, 'rigid: scale %g', a.scale);
+cells = [a.partitions.cells];
+assert(all(diff(cells) <= 0), 'partitions largest first: %s', mat2str(cells));
 assert(isequal(size(a.labels), size(M)));
 assert(isequal(a.labels ~= 0, logical(M)), 'labels on occupied cells only');
 assert(a.occupied_cells == nnz(M));
@@ -556,8 +578,11 @@ for k = 1:n
   if k > 1
     tg = tg + p.norm;
   end
+  assert(isscalar(p.conflict) && isscalar(p.chance));
+  assert(isnan(p.conflict) || (p.conflict >= 0 && p.conflict <= 1));
+  assert(isnan(p.chance) || (p.chance >= 0 && p.chance <= 1));
 end
-assert(abs(a.t_global - tg) < 1e-12, 't_global is the sum of norms');
+assert(n == 0 || abs(a.t_global - tg) < 1e-12, 't_global is the sum of norms');
 assert(a.unassigned_cells == nnz(a.labels == 65535));
 assert(abs(a.unassigned_fraction - a.unassigned_cells / nnz(M)) < 1e-12);
 end
@@ -672,6 +697,108 @@ if exist(ref, 'file') && exist(map, 'file')
   a = brk_analyze(ref, map, 'seed', 3, 'min_partition', 0.03);
   assert(strcmp(strtrim(read_text(out)), strtrim(a.json)), ...
          'tb3-world-broken: MEX json differs from the CLI');
+end
+end
+
+function skip = t_analyze_no_match(here)
+% Two different buildings: no partition passes its significance test. The
+% verdict is no_match, n_bn and t_global are NaN (null in the JSON), every
+% occupied cell is unassigned, and `brk analyze` writes the same JSON and
+% exits 3.
+skip = '';
+ex = fullfile(here, '..', '..', '..', 'examples');
+ref = fullfile(ex, 'tb3-world', 'map.yaml');
+map = fullfile(ex, 'aws-small-house', 'map.yaml');
+if ~exist(ref, 'file') || ~exist(map, 'file')
+  skip = 'examples/tb3-world or examples/aws-small-house is absent';
+  return;
+end
+for seed = [0 1]
+  a = brk_analyze(ref, map, 'seed', seed);
+  assert(strcmp(a.verdict, 'no_match'), 'seed %d: verdict %s', seed, a.verdict);
+  assert(isnan(a.n_bn) && isnan(a.t_global));
+  assert(isempty(a.partitions) && isstruct(a.partitions));
+  assert(isfield(a.partitions, 'conflict') && isfield(a.partitions, 'chance'));
+  assert(a.unassigned_fraction == 1 && a.unassigned_cells == a.occupied_cells);
+  assert(all(a.labels(:) == 0 | a.labels(:) == 65535));
+  assert(numel(a.rounds) >= 1);
+  check_report(a, brk_read_map(map).occupied);
+end
+brk = brk_tool(here);
+if isempty(brk)
+  return;  % the CLI comparison needs the brk tool
+end
+d = scratch_dir();
+cleanup = onCleanup(@() rmdir(d, 's'));
+out = fullfile(d, 'out.json');
+cmd = sprintf('"%s" analyze -s 1 --json "%s" "%s" "%s" 2>&1', brk, out, ref, map);
+[st, msg] = system(cmd);
+assert(st == 3, '%s: exit status %d, not 3: %s', cmd, st, msg);
+assert(strcmp(strtrim(read_text(out)), strtrim(a.json)), ...
+       'no_match: MEX json differs from the CLI');
+end
+
+function skip = t_analyze_significance(~)
+% The limits of the significance test and min_explained are library
+% parameters given by name: no conflict or no chance agreement allowed
+% leaves nothing, a partition dissolved with more of the map to explain
+% leaves a partial result, and limits of 1 turn the test off.
+skip = '';
+R = room(60, 80);
+M = break_map(R, 12, 45);
+a = brk_analyze(R, M, 'seed', 1);
+assert(strcmp(a.verdict, 'ok') && a.n_bn == 1);
+assert(all([a.partitions.conflict] > 0 & [a.partitions.conflict] <= 0.06));
+assert(all([a.partitions.chance] > 0 & [a.partitions.chance] <= 0.3));
+for name = {'max_conflict', 'MAX_CHANCE'}
+  b = brk_analyze(R, M, 'seed', 1, name{1}, 0);
+  assert(strcmp(b.verdict, 'no_match'), '%s 0: verdict %s', name{1}, b.verdict);
+  check_report(b, M);
+end
+b = brk_analyze(R, M, 'seed', 1, 'min_partition', 0.4, 'min_explained', 0.9);
+assert(strcmp(b.verdict, 'partial'), 'verdict %s', b.verdict);
+assert(b.n_bn == 0 && b.unassigned_fraction > 0.1);
+check_report(b, M);
+b = brk_analyze(R, M, 'seed', 1, 'min_partition', 0.4);
+assert(strcmp(b.verdict, 'ok'), 'min_explained 0.5: verdict %s', b.verdict);
+b = brk_analyze(R, M, 'seed', 1, 'max_conflict', 1, 'max_chance', 1);
+assert(b.n_bn == 1 && all(isnan([b.partitions.conflict])) && ...
+       all(isnan([b.partitions.chance])), 'test off: NaN');
+c = brk_analyze(R, M, 'seed', 1, 'max_conflict', 0.06, 'max_chance', 0.3, ...
+                'min_explained', 0.5, 'walls', 0);
+assert(strcmp(c.json, a.json), 'the defaults given by name');
+expect_error(@() brk_analyze(R, M, 'max_conflict', 2), 'libbrk:out_of_range');
+expect_error(@() brk_analyze(R, M, 'min_explained', NaN), 'libbrk:out_of_range');
+expect_error(@() brk_analyze(R, M, 'walls', 0.5), 'libbrk:out_of_range');
+end
+
+function skip = t_analyze_walls(here)
+% 'walls', 1 also counts the unknown cells next to free space as occupied,
+% in both maps; logical maps have no unknown cells, so nothing changes.
+skip = '';
+R = room(48, 64);
+M = break_map(R, 10, 40);
+a = brk_analyze(R, M, 'seed', 2);
+b = brk_analyze(R, M, 'seed', 2, 'walls', 1);
+assert(strcmp(a.json, b.json), 'walls on maps without unknown cells');
+% A room drawn as free space in unknown: its outline becomes the walls.
+C = 2 * ones(30, 40, 'uint8');
+C(3:28, 3:38) = 0;
+C(10, 10:20) = 1;
+w = brk_analyze(C, C, 'seed', 1, 'walls', 1);
+outline = 2 * (26 + 36);
+assert(w.occupied_cells == 11 + outline, 'occupied %d', w.occupied_cells);
+assert(nnz(w.labels(C == 2)) == outline && nnz(w.labels(C == 0)) == 0);
+check_report(w, w.labels ~= 0);
+ex = fullfile(here, '..', '..', '..', 'examples', 'tb3-world-broken');
+if exist(fullfile(ex, 'map.yaml'), 'file')
+  ref = fullfile(ex, 'ref.yaml');
+  map = fullfile(ex, 'map.yaml');
+  w = brk_analyze(ref, map, 'seed', 3, 'walls', 1);
+  n = brk_analyze(ref, map, 'seed', 3);
+  assert(w.occupied_cells > n.occupied_cells);
+  assert(n.occupied_cells == nnz(brk_read_map(map).occupied));
+  check_report(w, w.labels ~= 0);
 end
 end
 
