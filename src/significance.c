@@ -14,28 +14,34 @@
  *     space of R with no wall of R within the distance tolerance, or a free
  *     map cell away from the map's walls (no occupied 4-neighbour) landing
  *     on a wall of R. `conflict` is the share of such cells among those
- *     that land on known cells of R; the partition passes at max_conflict
- *     or less. A wrong pose that lays walls onto walls lays free space onto
- *     walls as well.
+ *     that land on known cells of R. A wrong pose that lays walls onto
+ *     walls lays free space onto walls as well.
  *  2. Chance agreement. Periodic or generic structure (shelves, the corner
  *     of a room) agrees with R at many poses. The partition's cells (at
  *     most null_cells of them) are placed at null_poses poses chosen by
  *     chance but aligned with R's walls (one of its cells with a wall
  *     direction onto a wall cell of R, the two directions made one), each
  *     improved by a local search; `chance` is the mean of the best shares
- *     of agreeing cells (masking's test) found so. The partition passes at
- *     max_chance or less: a real piece of a building fits R at its own pose
- *     and hardly anywhere else.
+ *     of agreeing cells (masking's test) found so. A real piece of a
+ *     building fits R at its own pose and hardly anywhere else.
  *
- * A partition whose chance agreement is at most unique_chance fits R at its
- * own pose and hardly anywhere else: it may have conflicts up to
- * unique_conflict (maps of one building made at different times differ in
- * doors and furniture). A partition that fails, or has fewer than
- * min_known cells of
- * evidence, is rejected: its cells become unassigned. The poses drawn come
+ * A partition passes when
+ *  - conflict <= max_conflict and chance <= max_chance (the parameters), or
+ *  - conflict <= unique_conflict and chance <= unique_chance: it fits
+ *    nowhere else, and maps of one building made at different times differ
+ *    in doors and furniture;
+ *  - a partition under chance_min_cells cells (a few dozen cells fit many
+ *    poses, real or not), or one without wall directions to place it by,
+ *    is held to the conflict test alone, at small_conflict when small.
+ * With fewer than min_known cells of evidence it fails. A partition that
+ * fails is rejected: its cells become unassigned. The chance poses come
  * from a generator of the partition's own, seeded from the context's seed
  * and the partition's index, so the result is deterministic and does not
  * depend on the other partitions.
+ *
+ * The rounds (analyze.c) test each new partition as it is found, and end
+ * when stop_after of them in a row fail: what is left then matches R by
+ * chance at best, and an unrelated pair ends in a few rounds.
  */
 #include "analysis.h"
 #include "pose.h"
@@ -280,7 +286,8 @@ static int passes(const brki_tune_significance *ts, double max_conflict,
                   const brki_report_part *p)
 {
     int small = n < ts->chance_min_cells;
-    int chance_off = max_chance >= 1.0 || small;
+    /* NaN: neither side has a wall direction to place cells by */
+    int chance_off = max_chance >= 1.0 || small || isnan(p->chance);
     int conflict_off = max_conflict >= 1.0;
     if (!conflict_off && known < ts->min_known)
         return 0;

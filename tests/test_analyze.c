@@ -459,9 +459,23 @@ static void test_analyze_three_bumps_small_partition(void **state)
     assert_true((double)b.cells[3] <
                 0.08 * (double)(b.cells[0] + b.cells[1] + b.cells[2] +
                                 b.cells[3]));
+    /* the small piece is a corner of rectangular rooms, all alike: it
+     * agrees with R at chance poses nearly as well as at its own, and its
+     * significance test rejects it */
     assert_status_ok(ctx, brk_analyze(ctx, r, b.map, &rep));
+    assert_int_equal(brk_report_n_bn(rep), 2);
+    assert_int_equal(brk_report_verdict(rep), BRK_VERDICT_OK);
+    check_labels(rep, b.map);
+    brk_report_free(rep);
+    /* without the test it is found, with its size and turn */
+    assert_status_ok(ctx, brk_param_set(ctx, BRK_PARAM_MAX_CONFLICT, 1.0));
+    assert_status_ok(ctx, brk_param_set(ctx, BRK_PARAM_MAX_CHANCE, 1.0));
+    assert_status_ok(ctx, brk_analyze(ctx, r, b.map, &rep));
+    assert_status_ok(ctx, brk_param_set(ctx, BRK_PARAM_MAX_CONFLICT, 0.06));
+    assert_status_ok(ctx, brk_param_set(ctx, BRK_PARAM_MAX_CHANCE, 0.3));
     check_against(rep, &b);
     check_labels(rep, b.map);
+    assert_true(isnan(brk_report_partition(rep, 3, BRK_PART_CHANCE)));
     brk_report_free(rep);
     broken_free(&b);
     brk_grid_free(r);
@@ -573,7 +587,10 @@ static void test_analyze_null_report(void **state)
     char buf[16];
     (void)state;
     brk_report_free(NULL);
-    assert_int_equal(brk_report_n_bn(NULL), 0);
+    assert_int_equal(brk_report_n_bn(NULL), BRK_N_BN_UNDEFINED);
+    assert_int_equal(brk_report_verdict(NULL), BRK_VERDICT_NO_MATCH);
+    assert_true(isnan(brk_report_scale(NULL)));
+    assert_true(isnan(brk_report_t_global(NULL)));
     assert_int_equal(brk_report_partition_count(NULL), 0);
     assert_true(isnan(brk_report_partition(NULL, 0, BRK_PART_CELLS)));
     assert_status(BRK_E_INVALID_ARGUMENT,
@@ -944,7 +961,10 @@ static void test_analyze_perturbed_window_unexplained(void **state)
  * -41.34 degrees, with different shifts). Registered together, the two
  * pieces give -130.10 degrees, under which 199 of their 211 cells agree,
  * and they are one partition: n_BN 4, as true. With merge.alias_small = 0,
- * which registers no pair of partitions for an alias, n_BN is 5. */
+ * which registers no pair of partitions for an alias, the piece under the
+ * alias pose fails its significance test: n_BN is still 4, but that
+ * partition holds 3 % of the cells instead of 11 % (and without the test,
+ * n_BN would be 5). */
 static void test_analyze_perturbed_alias_pieces(void **state)
 {
     brk_ctx *ctx = *state;
@@ -955,7 +975,7 @@ static void test_analyze_perturbed_alias_pieces(void **state)
     expect_right(ctx, &c);
     ctx->tuning.merge.alias_small = 0;
     outcome_with(ctx, &c, &o, NULL);
-    expect_with(o.true_n_bn == 4 && o.n_bn == 5, &o, &c,
+    expect_with(o.true_n_bn == 4 && o.n_bn == 4 && o.size_off > 0.05, &o, &c,
                 "merge.alias_small = 0");
     case_close(&c);
 }
@@ -1014,8 +1034,8 @@ static void test_analyze_perturbed_tentative_pair(void **state)
  * partition (182 cells, at 43.27 degrees) lays it onto R at 135.71
  * degrees, a turn by 92 degrees; its 132 cells alone fit their own pose
  * (brk_analyze(3): the poses of small partitions checked again). With
- * merge.recheck = 0 the partition keeps the turn by 92 degrees: n_BN and
- * the sizes are right, that partition's turn is 92.4 degrees off. */
+ * merge.recheck = 0 the partition keeps the turn by 92 degrees, and under
+ * that pose it fails its significance test: n_BN is one short. */
 static void test_analyze_perturbed_recheck_pose(void **state)
 {
     brk_ctx *ctx = *state;
@@ -1026,8 +1046,7 @@ static void test_analyze_perturbed_recheck_pose(void **state)
     expect_right(ctx, &c);
     ctx->tuning.merge.recheck = 0;
     outcome_with(ctx, &c, &o, NULL);
-    expect_with(o.n_bn == o.true_n_bn && o.size_off <= 0.03 &&
-                    o.turn_off > 88.0 && o.turn_off < 96.0,
+    expect_with(o.n_bn + 1 == o.true_n_bn,
                 &o, &c, "merge.recheck = 0");
     case_close(&c);
 }

@@ -72,8 +72,11 @@ static void test_report_new(void **state)
     assert_int_equal(BRKI_LABEL_REMAINING, BRK_LABEL_UNASSIGNED);
     assert_int_equal(brki_report_n_parts(r), 0);
     assert_int_equal(brk_report_partition_count(r), 0);
-    assert_int_equal(brk_report_n_bn(r), 0);
-    assert_true(brk_report_t_global(r) == 0.0);
+    /* no partition (yet): n_BN undefined, verdict no_match */
+    assert_int_equal(brk_report_n_bn(r), BRK_N_BN_UNDEFINED);
+    assert_true(isnan(brk_report_t_global(r)));
+    assert_int_equal(brk_report_verdict(r), BRK_VERDICT_NO_MATCH);
+    assert_true(brk_report_scale(r) == 1.0);
     assert_int_equal(brk_report_round_count(r), 0);
     assert_true(isnan(brk_report_partition(r, 0, BRK_PART_CELLS)));
     assert_true(isnan(brk_report_round(r, 0, BRK_ROUND_SCORE)));
@@ -174,8 +177,9 @@ static void test_report_join(void **state)
 
 /* The end of a run: partitions are counted from the labels (not from what
  * they said), those under min_cells dissolve into "unassigned", the rest
- * keep their order under new numbers, and the unassigned cells (dissolved
- * ones and those left in T) are counted. */
+ * are numbered largest first, the unassigned cells (dissolved ones and
+ * those left in T) are counted, and the verdict follows from what the
+ * partitions hold. */
 static void test_report_finish(void **state)
 {
     brk_ctx *ctx = *state;
@@ -190,7 +194,7 @@ static void test_report_finish(void **state)
     for (i = 0; i < 4; i++)
         add_part(ctx, r, 0.1 * (double)i, (double)i, 0.0, 1000);
     set_labels(r, before);
-    assert_status_ok(ctx, brki_report_finish(ctx, r, 3, 1.25));
+    assert_status_ok(ctx, brki_report_finish(ctx, r, 3, 0.5, 1.25));
     assert_memory_equal(brki_report_labels_of(r), after, sizeof after);
     assert_int_equal(brk_report_partition_count(r), 2);
     assert_int_equal(brk_report_n_bn(r), 1);
@@ -201,22 +205,34 @@ static void test_report_finish(void **state)
                      3.0 / NC) < 1e-15);
     assert_true(fabs(brk_report_unassigned_fraction(r) - 5.0 / NC) < 1e-15);
     assert_true(brk_report_time(r) == 1.25);
+    assert_int_equal(brk_report_verdict(r), BRK_VERDICT_OK); /* 7 of 12 */
     brk_report_free(r);
     /* min_cells 0 keeps every partition, also one without cells */
     for (i = 0; i < 5; i++)
         add_part(ctx, all, 0.0, (double)i, 0.0, 1000);
     set_labels(all, before);
-    assert_status_ok(ctx, brki_report_finish(ctx, all, 0, 0.0));
+    assert_status_ok(ctx, brki_report_finish(ctx, all, 0, 0.5, 0.0));
     assert_int_equal(brk_report_partition_count(all), 5);
-    assert_true(brk_report_partition(all, 1, BRK_PART_CELLS) == 2.0);
+    /* largest first: 4, 3, 2, 1 and 0 cells */
+    assert_true(brk_report_partition(all, 1, BRK_PART_CELLS) == 3.0);
+    assert_true(brk_report_partition(all, 1, BRK_PART_TX) == 2.0);
+    assert_true(brk_report_partition(all, 2, BRK_PART_CELLS) == 2.0);
+    assert_true(brk_report_partition(all, 2, BRK_PART_TX) == 1.0);
     assert_true(brk_report_partition(all, 3, BRK_PART_CELLS) == 1.0);
     assert_true(brk_report_partition(all, 4, BRK_PART_CELLS) == 0.0);
-    assert_memory_equal(brki_report_labels_of(all), before, sizeof before);
+    {
+        static const uint16_t sorted[NC] = {1, 3, 2, 1, 4, 2, 65535, 1,
+                                            3, 2, 1, 65535};
+        assert_memory_equal(brki_report_labels_of(all), sorted,
+                            sizeof sorted);
+    }
     assert_true(fabs(brk_report_unassigned_fraction(all) - 2.0 / NC) < 1e-15);
     /* a second finish under a higher minimum dissolves all */
-    assert_status_ok(ctx, brki_report_finish(ctx, all, 5, 0.0));
+    assert_status_ok(ctx, brki_report_finish(ctx, all, 5, 0.5, 0.0));
     assert_int_equal(brk_report_partition_count(all), 0);
-    assert_int_equal(brk_report_n_bn(all), 0);
+    assert_int_equal(brk_report_n_bn(all), BRK_N_BN_UNDEFINED);
+    assert_int_equal(brk_report_verdict(all), BRK_VERDICT_NO_MATCH);
+    assert_true(isnan(brk_report_t_global(all)));
     assert_true(brk_report_unassigned_fraction(all) == 1.0);
     brk_report_free(all);
 }
@@ -293,7 +309,7 @@ static void test_report_labels(void **state)
     add_part(ctx, r, 0.0, 0.0, 0.0, 0);
     add_part(ctx, r, 1.0, 0.0, 0.0, 0);
     set_labels(r, l);
-    assert_status_ok(ctx, brki_report_finish(ctx, r, 1, 0.0));
+    assert_status_ok(ctx, brki_report_finish(ctx, r, 1, 0.5, 0.0));
     memset(want, 0, sizeof want);
     for (k = 0; k < NC; k++)
         want[cells[k]] = l[k];
@@ -388,7 +404,7 @@ static void test_report_json(void **state)
     rd.accepted = 0.0;
     rd.time = 0.25;
     assert_status_ok(ctx, brki_report_add_round(ctx, r, &rd));
-    assert_status_ok(ctx, brki_report_finish(ctx, r, 1, 2.5));
+    assert_status_ok(ctx, brki_report_finish(ctx, r, 1, 0.5, 2.5));
 
     j = json_of(r, 0.5, 0);
     assert_true(json_number(j, "n_bn", 0) == 1.0);
@@ -442,7 +458,7 @@ static void test_report_json(void **state)
     free(j);
 
     /* nothing found */
-    assert_status_ok(ctx, brki_report_finish(ctx, e, 1, 0.0));
+    assert_status_ok(ctx, brki_report_finish(ctx, e, 1, 0.5, 0.0));
     j = json_of(e, 0.05, 0);
     assert_non_null(strstr(j, "\"partitions\": []"));
     assert_non_null(strstr(j, "\"rounds\": []"));

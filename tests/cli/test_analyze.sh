@@ -60,12 +60,39 @@ expect 1 "$BRK" analyze "$env_map" "$t/other.yaml"
 has "$t/err" "0.1"
 has "$t/err" "0.05"
 
-# a reference against itself: n_BN 0
+# a reference against itself: verdict ok, n_BN 0
 expect 0 "$BRK" analyze "$env_map" "$env_map"
+has "$t/out" "verdict: ok"
 has "$t/out" "n_BN"
 has "$t/out" "T_G (%)"
-[ "$(sed -n '3p' "$t/out" | awk '{print $1}')" = "0" ] ||
+[ "$(sed -n '4p' "$t/out" | awk '{print $1}')" = "0" ] ||
     fail "self: n_BN is not 0: $(cat "$t/out")"
+[ -s "$t/err" ] && fail "self: stderr not empty: $(cat "$t/err")"
+
+# two different buildings: no part matches, exit 3, and the JSON and CSV
+# asked for are still written (n_bn null, an empty n_bn field)
+house="$root/examples/aws-small-house/map.yaml"
+tb3="$root/examples/tb3-world/map.yaml"
+expect 3 "$BRK" analyze -j "$t/nm.json" -c "$t/nm.csv" "$tb3" "$house"
+has "$t/err" "brk: $house: no part of it matches $tb3"
+has "$t/out" "verdict: no_match"
+has "$t/out" "n_BN undefined"
+has "$t/nm.json" '"verdict": "no_match"'
+has "$t/nm.json" '"n_bn": null'
+has "$t/nm.json" '"t_global": null'
+[ "$(sed -n '2p' "$t/nm.csv" | cut -d, -f4-6)" = "no_match,," ] ||
+    fail "no_match CSV row: $(sed -n '2p' "$t/nm.csv")"
+expect 3 "$BRK" analyze -j - "$tb3" "$house"
+has "$t/out" '"verdict": "no_match"'
+# the test off (both limits 1): partitions again, and exit 0
+expect 0 "$BRK" analyze -P max_conflict=1 -P max_chance=1 "$tb3" "$house"
+has "$t/out" "verdict: "
+# a map whose partitions hold less than min_explained: partial, a warning
+expect 0 "$BRK" analyze -P min_explained=1 "$env_map" "$env_map"
+expect 0 "$BRK" analyze -P min_explained=1 "$root/examples/house-broken/ref.yaml" \
+    "$root/examples/house-broken/map.yaml"
+has "$t/out" "verdict: partial"
+has "$t/err" "verdict partial"
 
 # a map broken by one bump (brk perturb), with ground truth
 "$BRK" perturb -s 1 --bumps 1 "$env_map" "$t/sc" >/dev/null 2>&1 ||
@@ -107,9 +134,9 @@ if [ -s "$t/sc/truth.json" ]; then
         "$t/sc/map.yaml"
     [ "$(wc -l < "$t/rows.csv")" -eq 3 ] ||
         fail "CSV has $(wc -l < "$t/rows.csv") lines, want 3"
-    [ "$(grep -c '^reference,map,seed,n_bn' "$t/rows.csv")" -eq 1 ] ||
+    [ "$(grep -c '^reference,map,seed,verdict,n_bn' "$t/rows.csv")" -eq 1 ] ||
         fail "CSV header not once"
-    [ "$(sed -n '2p' "$t/rows.csv" | cut -d, -f4)" = "$want" ] ||
+    [ "$(sed -n '2p' "$t/rows.csv" | cut -d, -f5)" = "$want" ] ||
         fail "CSV n_bn: $(sed -n '2p' "$t/rows.csv")"
     # a failing run appends nothing
     expect 1 "$BRK" analyze -c "$t/rows.csv" "$t/missing.yaml" \

@@ -262,7 +262,7 @@ for f in free.pgm unknown.pgm; do
 done
 for pair in "room.pgm occupied.pgm" "occupied.pgm room.pgm" "occupied.pgm occupied.pgm"; do
     # shellcheck disable=SC2086
-    expect_either '0 1' "$BRK" analyze $pair
+    expect_either '0 1 3' "$BRK" analyze $pair
     # shellcheck disable=SC2086
     expect_either '0 1' "$BRK" register $pair
 done
