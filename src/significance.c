@@ -22,7 +22,8 @@
  *     chance but aligned with R's walls (one of its cells with a wall
  *     direction onto a wall cell of R, the two directions made one), each
  *     improved by a local search; `chance` is the mean of the best shares
- *     of agreeing cells (masking's test) found so. A real piece of a
+ *     of agreeing cells (masking's test, on its cells with a wall direction)
+ *     found so. A real piece of a
  *     building fits R at its own pose and hardly anywhere else.
  *
  * A partition passes when
@@ -192,16 +193,22 @@ static double chance_agreement(brki_analysis *an, size_t i,
 {
     const brki_tune_significance *ts = &an->tune->sig;
     size_t w = an->map->width, rw = an->reference->width;
-    size_t step = (n + ts->null_cells - 1) / ts->null_cells, ns = 0, nd = 0;
-    size_t k;
+    size_t step, ns = 0, nd = 0, k, m = 0;
     double cx = 0.0, cy = 0.0, sum = 0.0;
     brki_rng rng;
-    for (k = 0; k < n; k += step) {
+    /* only cells on a wall (with a direction) tell a pose: the inside of a
+     * solid blob agrees anywhere over another */
+    for (k = 0; k < n; k++)
+        nd += brki_mask_direction(an->mk, cells[k]) < 180;
+    step = (nd + ts->null_cells - 1) / (ts->null_cells ? ts->null_cells : 1);
+    for (k = 0; k < n && step > 0; k++) {
+        if (brki_mask_direction(an->mk, cells[k]) >= 180 || m++ % step)
+            continue;
         S[ns++] = cells[k];
         cx += (double)(cells[k] % w);
         cy += (double)(cells[k] / w);
-        nd += brki_mask_direction(an->mk, cells[k]) < 180;
     }
+    nd = ns;
     if (nd == 0 || nr == 0 || nr > UINT32_MAX)
         return NAN;
     cx /= (double)ns;
