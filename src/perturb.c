@@ -604,342 +604,437 @@ static brk_status new_grid(brk_ctx *ctx, size_t w, size_t h, brk_grid **g)
     return BRK_OK;
 }
 
-brk_status brki_perturb_build(brk_ctx *ctx, brki_rng *rng,
-                              const brki_scans *S, size_t ref_w,
-                              size_t ref_h, double resolution,
-                              double origin_x, double origin_y,
-                              double origin_yaw, int from_carmen,
-                              brk_scenario **out)
+/* The state of one build, shared by its steps. */
+typedef struct build {
+    brk_ctx *ctx;
+    const brk_allocator *al;
+    const brki_scans *S;
+    size_t ref_w, ref_h;       /* the reference's size                    */
+    size_t nb;                 /* bumps                                   */
+    brki_bump *bumps;          /* nb, in pose order                       */
+    brk_pose2 *seg_tf;         /* per segment (nb + 1): world -> map      */
+                               /* canvas                                  */
+    long x0, y0, x1, y1;       /* the canvas, in reference cells          */
+    size_t mw, mh;             /* the map's size                          */
+    acc R, M;                  /* reference and map being rendered        */
+    brk_scenario *sc;
+} build;
+
+/* 1. Where the bumps strike: at each pose after the first with
+ * probability pb, or else at exactly `bumps` poses. Sets B->nb and *bpose
+ * (the caller frees it, also on failure). */
+static brk_status bump_poses(build *B, brki_rng *rng, size_t **bpose)
 {
-    const brk_allocator *al = &ctx->alloc;
-    brk_scenario *sc = NULL;
-    size_t n = S->n_poses, i, k, nb = 0, cap_b = 0;
-    size_t *bpose = NULL;
-    brki_bump *bumps = NULL;
-    brk_pose2 *seg_tf = NULL; /* per segment: world -> map canvas        */
-    group *groups = NULL;
-    gkey *keys = NULL;
-    size_t *seg_cells = NULL, *seg_group = NULL;
-    double *seg_cx = NULL, *seg_cy = NULL;
-    size_t n_seg, n_groups = 0, n_parts = 0;
-    acc R, M;
-    brk_pose2 F;
-    double minx, miny, maxx, maxy;
-    long x0, y0, x1, y1;
-    size_t mw, mh;
-    brk_status st = BRK_OK;
+    brk_ctx *ctx = B->ctx;
+    size_t n = B->S->n_poses, i, nb = 0, cap_b = 0;
     double pb = brki_param(ctx, BRKI_P_PERTURB_PB);
     double K = brki_param(ctx, BRKI_P_PERTURB_BUMPS);
-    double theta_max = brki_param(ctx, BRKI_P_PERTURB_THETA_MAX) * BRKI_DEG;
-    double shift_max = brki_param(ctx, BRKI_P_PERTURB_SHIFT_MAX);
-    double min_part;
-    size_t seg, salt_n = 0;
 
-    memset(&R, 0, sizeof R);
-    memset(&M, 0, sizeof M);
-    *out = NULL;
-    if (n == 0)
-        return brki_error(ctx, BRK_E_EMPTY, "perturb: no poses to map from");
-
-    /* 1. Where the bumps strike. */
     if (pb > 0) {
         for (i = 1; i < n; i++)
             if (brki_rng_uniform(rng) < pb) {
                 if (nb == cap_b &&
-                    grow(al, (void **)&bpose, cap_b = cap_b ? 2 * cap_b : 16,
-                         sizeof *bpose)) {
-                    st = brki_error(ctx, BRK_E_NO_MEMORY, "perturb: bumps");
-                    goto done;
-                }
-                bpose[nb++] = i;
+                    grow(B->al, (void **)bpose,
+                         cap_b = cap_b ? 2 * cap_b : 16, sizeof **bpose))
+                    return brki_error(ctx, BRK_E_NO_MEMORY,
+                                      "perturb: bumps");
+                (*bpose)[nb++] = i;
             }
     } else if (K > 0) {
         size_t kk = (size_t)K, g, slack;
-        if (n < kk + 1) {
-            st = brki_error(ctx, BRK_E_OUT_OF_RANGE,
-                            "perturb: %zu bumps need at least %zu poses, the "
-                            "path has %zu (lower step or bumps)",
-                            kk, kk + 1, n);
-            goto done;
-        }
+        if (n < kk + 1)
+            return brki_error(ctx, BRK_E_OUT_OF_RANGE,
+                              "perturb: %zu bumps need at least %zu poses, "
+                              "the path has %zu (lower step or bumps)",
+                              kk, kk + 1, n);
         /* No segment shorter than a quarter of the average: K sorted draws
          * from the slack, spread by the minimum gap g. */
         g = n / (4 * (kk + 1));
         if (g < 1)
             g = 1;
         slack = n - (kk + 1) * g;
-        bpose = brki_alloc_n(al, kk, sizeof *bpose);
-        if (!bpose) {
-            st = brki_error(ctx, BRK_E_NO_MEMORY, "perturb: bumps");
-            goto done;
-        }
+        *bpose = brki_alloc_n(B->al, kk, sizeof **bpose);
+        if (!*bpose)
+            return brki_error(ctx, BRK_E_NO_MEMORY, "perturb: bumps");
         for (i = 0; i < kk; i++)
-            bpose[i] =
+            (*bpose)[i] =
                 slack + 1 > UINT32_MAX
                     ? (size_t)(brki_rng_uniform(rng) * (double)(slack + 1))
                     : brki_rng_below(rng, (uint32_t)(slack + 1));
-        qsort(bpose, kk, sizeof *bpose, cmp_size);
+        qsort(*bpose, kk, sizeof **bpose, cmp_size);
         for (i = 0; i < kk; i++)
-            bpose[i] += (i + 1) * g;
+            (*bpose)[i] += (i + 1) * g;
         nb = kk;
     }
-    bumps = brki_calloc(al, nb ? nb : 1, sizeof *bumps);
-    seg_tf = brki_alloc_n(al, nb + 1, sizeof *seg_tf);
-    if (!bumps || !seg_tf) {
-        st = brki_error(ctx, BRK_E_NO_MEMORY, "perturb: bumps");
-        goto done;
-    }
+    B->nb = nb;
+    return BRK_OK;
+}
+
+/* The bumps at the poses bpose[0 .. nb-1]: a turn from U[-theta_max/2,
+ * theta_max/2], a shift from U[0, shift_max] in a direction from
+ * U[-pi, pi]. Allocates the transforms of the segments too. */
+static brk_status draw_bumps(build *B, brki_rng *rng, const size_t *bpose)
+{
+    double theta_max =
+        brki_param(B->ctx, BRKI_P_PERTURB_THETA_MAX) * BRKI_DEG;
+    double shift_max = brki_param(B->ctx, BRKI_P_PERTURB_SHIFT_MAX);
+    size_t i, nb = B->nb;
+
+    B->bumps = brki_calloc(B->al, nb ? nb : 1, sizeof *B->bumps);
+    B->seg_tf = brki_alloc_n(B->al, nb + 1, sizeof *B->seg_tf);
+    if (!B->bumps || !B->seg_tf)
+        return brki_error(B->ctx, BRK_E_NO_MEMORY, "perturb: bumps");
     for (i = 0; i < nb; i++) {
-        bumps[i].pose = bpose[i];
-        bumps[i].theta = (brki_rng_uniform(rng) - 0.5) * theta_max;
-        bumps[i].shift = brki_rng_uniform(rng) * shift_max;
-        bumps[i].direction = brki_rng_uniform(rng) * 2.0 * BRKI_PI - BRKI_PI;
+        brki_bump *b = &B->bumps[i];
+        b->pose = bpose[i];
+        b->theta = (brki_rng_uniform(rng) - 0.5) * theta_max;
+        b->shift = brki_rng_uniform(rng) * shift_max;
+        b->direction = brki_rng_uniform(rng) * 2.0 * BRKI_PI - BRKI_PI;
     }
+    return BRK_OK;
+}
 
-    /* 2. The error of every segment (accumulated: each bump is applied on
-     * top of the earlier ones), then the frame change. */
-    {
-        double ft = brki_param(ctx, BRKI_P_PERTURB_FRAME_THETA) * BRKI_DEG;
-        double cx = 0.5 * (double)(ref_w - 1), cy = 0.5 * (double)(ref_h - 1);
-        brk_pose2 rc = brki_chain_about(ft, cx, cy);
-        brk_pose2 sh = brki_pose(0, brki_param(ctx, BRKI_P_PERTURB_FRAME_TX),
-                                 brki_param(ctx, BRKI_P_PERTURB_FRAME_TY));
-        brk_pose2 E = brki_pose(0, 0, 0);
-        F = ft == 0 ? sh : brki_chain_compose(&sh, &rc);
-        for (k = 0; k <= nb; k++) {
-            if (k > 0) {
-                size_t p = bumps[k - 1].pose;
-                double qx, qy;
-                brk_pose2 rot, shift, t;
-                brki_chain_apply(&E, S->px[p], S->py[p], &qx, &qy);
-                rot = brki_chain_about(bumps[k - 1].theta, qx, qy);
-                shift = brki_pose(0, bumps[k - 1].shift *
-                                         cos(bumps[k - 1].direction),
-                                  bumps[k - 1].shift *
-                                      sin(bumps[k - 1].direction));
-                t = brki_chain_compose(&rot, &E);
-                E = brki_chain_compose(&shift, &t);
-            }
-            seg_tf[k] = brki_chain_compose(&F, &E);
+/* 2. The error of every segment (accumulated: each bump turns about the
+ * bumped pose where the earlier errors put it, then shifts), then the
+ * frame change of the whole map. */
+static void segment_errors(build *B)
+{
+    const brki_scans *S = B->S;
+    double ft = brki_param(B->ctx, BRKI_P_PERTURB_FRAME_THETA) * BRKI_DEG;
+    double cx = 0.5 * (double)(B->ref_w - 1);
+    double cy = 0.5 * (double)(B->ref_h - 1);
+    brk_pose2 rc = brki_chain_about(ft, cx, cy);
+    brk_pose2 sh = brki_pose(0, brki_param(B->ctx, BRKI_P_PERTURB_FRAME_TX),
+                             brki_param(B->ctx, BRKI_P_PERTURB_FRAME_TY));
+    brk_pose2 E = brki_pose(0, 0, 0);
+    brk_pose2 F = ft == 0 ? sh : brki_chain_compose(&sh, &rc);
+    size_t k;
+
+    for (k = 0; k <= B->nb; k++) {
+        if (k > 0) {
+            const brki_bump *b = &B->bumps[k - 1];
+            double qx, qy;
+            brk_pose2 rot, shift, t;
+            brki_chain_apply(&E, S->px[b->pose], S->py[b->pose], &qx, &qy);
+            rot = brki_chain_about(b->theta, qx, qy);
+            shift = brki_pose(0, b->shift * cos(b->direction),
+                              b->shift * sin(b->direction));
+            t = brki_chain_compose(&rot, &E);
+            E = brki_chain_compose(&shift, &t);
         }
+        B->seg_tf[k] = brki_chain_compose(&F, &E);
     }
+}
 
-    /* 3. The canvas of the map: the reference's, grown so that no end point
-     * falls off. */
-    minx = 0;
-    miny = 0;
-    maxx = (double)ref_w - 1;
-    maxy = (double)ref_h - 1;
-    for (k = 0, seg = 0; k < n; k++) {
+/* The segment of pose k, from seg, the segment of the pose before (0 for
+ * the first): segment s holds the poses from bump s-1 up to bump s. */
+static size_t segment_at(const build *B, size_t seg, size_t k)
+{
+    while (seg < B->nb && B->bumps[seg].pose <= k)
+        seg++;
+    return seg;
+}
+
+typedef struct box {
+    double minx, miny, maxx, maxy;
+} box;
+
+static void box_add(box *b, double x, double y)
+{
+    if (x < b->minx) b->minx = x;
+    if (x > b->maxx) b->maxx = x;
+    if (y < b->miny) b->miny = y;
+    if (y > b->maxy) b->maxy = y;
+}
+
+/* 3. The canvas of the map: the reference's, grown so that no end point
+ * falls off; the segments' transforms then lead onto it. */
+static brk_status place_canvas(build *B)
+{
+    const brki_scans *S = B->S;
+    box bb;
+    size_t k, seg;
+    brk_status st;
+
+    bb.minx = 0;
+    bb.miny = 0;
+    bb.maxx = (double)B->ref_w - 1;
+    bb.maxy = (double)B->ref_h - 1;
+    for (k = 0, seg = 0; k < S->n_poses; k++) {
         size_t b;
         double x, y;
-        while (seg < nb && bumps[seg].pose <= k)
-            seg++;
-        brki_chain_apply(&seg_tf[seg], S->px[k], S->py[k], &x, &y);
-        if (x < minx) minx = x;
-        if (x > maxx) maxx = x;
-        if (y < miny) miny = y;
-        if (y > maxy) maxy = y;
+        seg = segment_at(B, seg, k);
+        brki_chain_apply(&B->seg_tf[seg], S->px[k], S->py[k], &x, &y);
+        box_add(&bb, x, y);
         for (b = S->first[k]; b < S->first[k + 1]; b++) {
-            brki_chain_apply(&seg_tf[seg], S->ex[b], S->ey[b], &x, &y);
-            if (x < minx) minx = x;
-            if (x > maxx) maxx = x;
-            if (y < miny) miny = y;
-            if (y > maxy) maxy = y;
+            brki_chain_apply(&B->seg_tf[seg], S->ex[b], S->ey[b], &x, &y);
+            box_add(&bb, x, y);
         }
     }
-    if (!(minx > -1e8 && miny > -1e8 && maxx < 1e8 && maxy < 1e8)) {
-        st = brki_error(ctx, BRK_E_TOO_LARGE,
-                        "perturb: the broken map would span more than 1e8 "
-                        "cells (shift_max or frame_tx/ty too large)");
-        goto done;
-    }
-    x0 = cell_of(minx);
-    y0 = cell_of(miny);
-    x1 = cell_of(maxx);
-    y1 = cell_of(maxy);
-    mw = (size_t)(x1 - x0 + 1);
-    mh = (size_t)(y1 - y0 + 1);
-    st = brki_check_size(ctx, mw, mh, "perturb: broken map");
+    if (!(bb.minx > -1e8 && bb.miny > -1e8 && bb.maxx < 1e8 &&
+          bb.maxy < 1e8))
+        return brki_error(B->ctx, BRK_E_TOO_LARGE,
+                          "perturb: the broken map would span more than 1e8 "
+                          "cells (shift_max or frame_tx/ty too large)");
+    B->x0 = cell_of(bb.minx);
+    B->y0 = cell_of(bb.miny);
+    B->x1 = cell_of(bb.maxx);
+    B->y1 = cell_of(bb.maxy);
+    B->mw = (size_t)(B->x1 - B->x0 + 1);
+    B->mh = (size_t)(B->y1 - B->y0 + 1);
+    st = brki_check_size(B->ctx, B->mw, B->mh, "perturb: broken map");
     if (st != BRK_OK)
-        goto done;
-    {
-        brk_pose2 C = brki_pose(0, -(double)x0, -(double)y0);
-        for (k = 0; k <= nb; k++)
-            if (x0 || y0)
-                seg_tf[k] = brki_chain_compose(&C, &seg_tf[k]);
+        return st;
+    if (B->x0 || B->y0) {
+        brk_pose2 C = brki_pose(0, -(double)B->x0, -(double)B->y0);
+        for (k = 0; k <= B->nb; k++)
+            B->seg_tf[k] = brki_chain_compose(&C, &B->seg_tf[k]);
     }
+    return BRK_OK;
+}
 
-    /* 4. Render the reference from the true poses and the map from the
-     * bumped ones. */
-    if (acc_init(al, &R, ref_w, ref_h, 0) || acc_init(al, &M, mw, mh, 1)) {
-        st = brki_error(ctx, BRK_E_NO_MEMORY,
-                        "perturb: no memory for a %zu x %zu map", mw, mh);
-        goto done;
-    }
-    for (k = 0, seg = 0; k < n; k++) {
+/* 4. Render the reference from the true poses and the map from the
+ * bumped ones; the map's hits count by segment (1-based) for the labels. */
+static brk_status render(build *B)
+{
+    const brki_scans *S = B->S;
+    size_t k, seg;
+
+    if (acc_init(B->al, &B->R, B->ref_w, B->ref_h, 0) ||
+        acc_init(B->al, &B->M, B->mw, B->mh, 1))
+        return brki_error(B->ctx, BRK_E_NO_MEMORY,
+                          "perturb: no memory for a %zu x %zu map", B->mw,
+                          B->mh);
+    for (k = 0, seg = 0; k < S->n_poses; k++) {
         size_t b;
         double sx, sy;
-        while (seg < nb && bumps[seg].pose <= k)
-            seg++;
-        brki_chain_apply(&seg_tf[seg], S->px[k], S->py[k], &sx, &sy);
+        seg = segment_at(B, seg, k);
+        brki_chain_apply(&B->seg_tf[seg], S->px[k], S->py[k], &sx, &sy);
         for (b = S->first[k]; b < S->first[k + 1]; b++) {
             double ex, ey;
-            trace(&R, S->px[k], S->py[k], S->ex[b], S->ey[b], S->hit[b], 0);
-            brki_chain_apply(&seg_tf[seg], S->ex[b], S->ey[b], &ex, &ey);
-            trace(&M, sx, sy, ex, ey, S->hit[b], (uint32_t)seg + 1);
+            trace(&B->R, S->px[k], S->py[k], S->ex[b], S->ey[b], S->hit[b],
+                  0);
+            brki_chain_apply(&B->seg_tf[seg], S->ex[b], S->ey[b], &ex, &ey);
+            trace(&B->M, sx, sy, ex, ey, S->hit[b], (uint32_t)seg + 1);
         }
     }
+    return BRK_OK;
+}
 
-    sc = brki_calloc(al, 1, sizeof *sc);
-    if (!sc) {
-        st = brki_error(ctx, BRK_E_NO_MEMORY, "perturb: scenario");
-        goto done;
-    }
-    sc->alloc = ctx->alloc;
-    st = new_grid(ctx, ref_w, ref_h, &sc->reference);
+/* The scenario with its two grids drawn from the rendered cells, and room
+ * for the labels. */
+static brk_status draw_grids(build *B)
+{
+    brk_scenario *sc;
+    brk_status st;
+
+    sc = B->sc = brki_calloc(B->al, 1, sizeof *sc);
+    if (!sc)
+        return brki_error(B->ctx, BRK_E_NO_MEMORY, "perturb: scenario");
+    sc->alloc = B->ctx->alloc;
+    st = new_grid(B->ctx, B->ref_w, B->ref_h, &sc->reference);
     if (st == BRK_OK)
-        st = new_grid(ctx, mw, mh, &sc->map);
+        st = new_grid(B->ctx, B->mw, B->mh, &sc->map);
     if (st != BRK_OK)
-        goto done;
-    sc->labels = brki_calloc(al, mw * mh, sizeof *sc->labels);
-    if (!sc->labels) {
-        st = brki_error(ctx, BRK_E_NO_MEMORY, "perturb: labels");
-        goto done;
-    }
-    classify(&R, sc->reference->owned);
-    classify(&M, sc->map->owned);
-    sc->width = mw;
-    sc->height = mh;
-    sc->offset_x = x0;
-    sc->offset_y = y0;
+        return st;
+    sc->labels = brki_calloc(B->al, B->mw * B->mh, sizeof *sc->labels);
+    if (!sc->labels)
+        return brki_error(B->ctx, BRK_E_NO_MEMORY, "perturb: labels");
+    classify(&B->R, sc->reference->owned);
+    classify(&B->M, sc->map->owned);
+    sc->width = B->mw;
+    sc->height = B->mh;
+    sc->offset_x = B->x0;
+    sc->offset_y = B->y0;
+    return BRK_OK;
+}
 
-    /* 5. Salt: a share of the map's free cells turned occupied (partial
-     * Fisher-Yates over the free cells, drawn after everything else). */
-    {
-        double salt = brki_param(ctx, BRKI_P_PERTURB_SALT);
-        size_t nfree = 0, j;
-        uint32_t *idx;
-        if (salt > 0) {
-            for (i = 0; i < mw * mh; i++)
-                nfree += sc->map->owned[i] == BRK_CELL_FREE;
-            salt_n = (size_t)floor(salt * (double)nfree + 0.5);
-            if (salt_n > 0) {
-                idx = brki_alloc_n(al, nfree, sizeof *idx);
-                if (!idx) {
-                    st = brki_error(ctx, BRK_E_NO_MEMORY, "perturb: salt");
-                    goto done;
-                }
-                for (i = 0, j = 0; i < mw * mh; i++)
-                    if (sc->map->owned[i] == BRK_CELL_FREE)
-                        idx[j++] = (uint32_t)i;
-                for (j = 0; j < salt_n; j++) {
-                    size_t r = j + brki_rng_below(rng, (uint32_t)(nfree - j));
-                    uint32_t t = idx[r];
-                    idx[r] = idx[j];
-                    idx[j] = t;
-                    sc->map->owned[t] = BRK_CELL_OCCUPIED;
-                    M.best_seg[t] = 0; /* made by no segment */
-                }
-                brki_free(al, idx);
-            }
-        }
-    }
+/* 5. Salt: a share of the map's free cells turned occupied (partial
+ * Fisher-Yates over the free cells, drawn after everything else); those
+ * cells come from no segment. */
+static brk_status add_salt(build *B, brki_rng *rng)
+{
+    uint8_t *cells = B->sc->map->owned;
+    size_t n = B->mw * B->mh, nfree = 0, salt_n, i, j;
+    double salt = brki_param(B->ctx, BRKI_P_PERTURB_SALT);
+    uint32_t *idx;
 
-    /* 6. The ground truth: segments with (nearly) the same error are one
-     * partition; partitions below the minimum partition size are reported
-     * as small and their cells unassigned. */
-    n_seg = nb + 1;
-    seg_cells = brki_calloc(al, n_seg + 1, sizeof *seg_cells);
-    seg_group = brki_calloc(al, n_seg + 1, sizeof *seg_group);
-    seg_cx = brki_calloc(al, n_seg + 1, sizeof *seg_cx);
-    seg_cy = brki_calloc(al, n_seg + 1, sizeof *seg_cy);
-    groups = brki_calloc(al, n_seg + 1, sizeof *groups);
-    keys = brki_calloc(al, n_seg + 1, sizeof *keys);
-    if (!seg_cells || !seg_group || !seg_cx || !seg_cy || !groups || !keys) {
-        st = brki_error(ctx, BRK_E_NO_MEMORY, "perturb: partitions");
-        goto done;
+    if (!(salt > 0))
+        return BRK_OK;
+    for (i = 0; i < n; i++)
+        nfree += cells[i] == BRK_CELL_FREE;
+    salt_n = (size_t)floor(salt * (double)nfree + 0.5);
+    if (salt_n == 0)
+        return BRK_OK;
+    idx = brki_alloc_n(B->al, nfree, sizeof *idx);
+    if (!idx)
+        return brki_error(B->ctx, BRK_E_NO_MEMORY, "perturb: salt");
+    for (i = 0, j = 0; i < n; i++)
+        if (cells[i] == BRK_CELL_FREE)
+            idx[j++] = (uint32_t)i;
+    for (j = 0; j < salt_n; j++) {
+        size_t r = j + brki_rng_below(rng, (uint32_t)(nfree - j));
+        uint32_t t = idx[r];
+        idx[r] = idx[j];
+        idx[j] = t;
+        cells[t] = BRK_CELL_OCCUPIED;
+        B->M.best_seg[t] = 0; /* made by no segment */
     }
-    for (i = 0; i < mw * mh; i++) {
+    brki_free(B->al, idx);
+    return BRK_OK;
+}
+
+/* The working tables of the ground truth: per segment (1 .. n_seg) its
+ * occupied cells, their centroid sums and its group; the groups of
+ * segments with (nearly) the same error and their sort keys. */
+typedef struct truth {
+    size_t n_seg;
+    size_t *seg_cells, *seg_group;
+    double *seg_cx, *seg_cy;
+    group *groups;
+    gkey *keys;
+    size_t n_groups, n_parts;
+} truth;
+
+static void truth_free(const brk_allocator *al, truth *T)
+{
+    brki_free(al, T->groups);
+    brki_free(al, T->keys);
+    brki_free(al, T->seg_cells);
+    brki_free(al, T->seg_group);
+    brki_free(al, T->seg_cx);
+    brki_free(al, T->seg_cy);
+}
+
+static brk_status truth_init(build *B, truth *T)
+{
+    const brk_allocator *al = B->al;
+    size_t m;
+    memset(T, 0, sizeof *T);
+    T->n_seg = B->nb + 1;
+    m = T->n_seg + 1;
+    T->seg_cells = brki_calloc(al, m, sizeof *T->seg_cells);
+    T->seg_group = brki_calloc(al, m, sizeof *T->seg_group);
+    T->seg_cx = brki_calloc(al, m, sizeof *T->seg_cx);
+    T->seg_cy = brki_calloc(al, m, sizeof *T->seg_cy);
+    T->groups = brki_calloc(al, m, sizeof *T->groups);
+    T->keys = brki_calloc(al, m, sizeof *T->keys);
+    if (!T->seg_cells || !T->seg_group || !T->seg_cx || !T->seg_cy ||
+        !T->groups || !T->keys)
+        return brki_error(B->ctx, BRK_E_NO_MEMORY, "perturb: partitions");
+    return BRK_OK;
+}
+
+/* The occupied cells of the map: the salt's, and every segment's with
+ * their centroid sums. */
+static brk_status count_cells(build *B, truth *T)
+{
+    brk_scenario *sc = B->sc;
+    size_t i;
+    for (i = 0; i < B->mw * B->mh; i++) {
+        size_t seg;
         if (sc->map->owned[i] != BRK_CELL_OCCUPIED)
             continue;
         sc->occupied++;
-        seg = M.best_seg[i];
+        seg = B->M.best_seg[i];
         if (seg == 0) {
             sc->salt_cells++;
             continue;
         }
-        seg_cells[seg]++;
-        seg_cx[seg] += (double)(i % mw);
-        seg_cy[seg] += (double)(i / mw);
+        T->seg_cells[seg]++;
+        T->seg_cx[seg] += (double)(i % B->mw);
+        T->seg_cy[seg] += (double)(i / B->mw);
     }
-    if (sc->occupied == sc->salt_cells) {
-        st = brki_error(ctx, BRK_E_EMPTY,
-                        "perturb: the scans hit no occupied cell of the "
-                        "environment");
-        goto done;
-    }
-    for (seg = 1; seg <= n_seg; seg++) {
+    if (sc->occupied == sc->salt_cells)
+        return brki_error(B->ctx, BRK_E_EMPTY,
+                          "perturb: the scans hit no occupied cell of the "
+                          "environment");
+    return BRK_OK;
+}
+
+/* Segments whose errors turn by at most half a degree from each other and
+ * move their centroid by less than a cell are one group. */
+static void group_segments(build *B, truth *T)
+{
+    size_t seg;
+    for (seg = 1; seg <= T->n_seg; seg++) {
         brk_pose2 a;
         double cx, cy;
         size_t g;
-        if (!seg_cells[seg])
+        if (!T->seg_cells[seg])
             continue;
-        sc->segments++;
-        a = brki_chain_inverse(&seg_tf[seg - 1]);
-        cx = seg_cx[seg] / (double)seg_cells[seg];
-        cy = seg_cy[seg] / (double)seg_cells[seg];
-        for (g = 0; g < n_groups; g++) {
+        B->sc->segments++;
+        a = brki_chain_inverse(&B->seg_tf[seg - 1]);
+        cx = T->seg_cx[seg] / (double)T->seg_cells[seg];
+        cy = T->seg_cy[seg] / (double)T->seg_cells[seg];
+        for (g = 0; g < T->n_groups; g++) {
             double ax, ay, bx, by;
-            if (brki_turn_between(a.theta, groups[g].abs.theta) >
+            if (brki_turn_between(a.theta, T->groups[g].abs.theta) >
                 0.5 * BRKI_DEG)
                 continue;
             brki_chain_apply(&a, cx, cy, &ax, &ay);
-            brki_chain_apply(&groups[g].abs, cx, cy, &bx, &by);
+            brki_chain_apply(&T->groups[g].abs, cx, cy, &bx, &by);
             if (hypot(ax - bx, ay - by) < 1.0)
                 break;
         }
-        if (g == n_groups) {
-            groups[g].abs = a;
-            groups[g].first_segment = seg;
-            n_groups++;
+        if (g == T->n_groups) {
+            T->groups[g].abs = a;
+            T->groups[g].first_segment = seg;
+            T->n_groups++;
         }
-        groups[g].cells += seg_cells[seg];
-        groups[g].segments++;
-        seg_group[seg] = g;
+        T->groups[g].cells += T->seg_cells[seg];
+        T->groups[g].segments++;
+        T->seg_group[seg] = g;
     }
-    min_part = brki_param(ctx, BRKI_P_MIN_PARTITION) * (double)sc->occupied;
-    if (min_part < brki_param(ctx, BRKI_P_MIN_PARTITION_CELLS))
-        min_part = brki_param(ctx, BRKI_P_MIN_PARTITION_CELLS);
-    for (i = 0; i < n_groups; i++) {
-        keys[i].cells = groups[i].cells;
-        keys[i].first = groups[i].first_segment;
-        keys[i].idx = i;
+}
+
+/* The groups by size (ties: the earlier segment) are the partitions, all
+ * but those below the minimum partition size, which count as small; the
+ * largest group is a partition even when everything is small. */
+static void rank_groups(build *B, truth *T)
+{
+    brk_scenario *sc = B->sc;
+    double min_part;
+    size_t i;
+    min_part = brki_param(B->ctx, BRKI_P_MIN_PARTITION) * (double)sc->occupied;
+    if (min_part < brki_param(B->ctx, BRKI_P_MIN_PARTITION_CELLS))
+        min_part = brki_param(B->ctx, BRKI_P_MIN_PARTITION_CELLS);
+    for (i = 0; i < T->n_groups; i++) {
+        T->keys[i].cells = T->groups[i].cells;
+        T->keys[i].first = T->groups[i].first_segment;
+        T->keys[i].idx = i;
     }
-    qsort(keys, n_groups, sizeof *keys, cmp_gkey);
-    for (i = 0; i < n_groups; i++) {
-        group *g = &groups[keys[i].idx];
-        if ((double)g->cells >= min_part && n_parts < 65534) {
-            g->index = (long)n_parts++;
+    qsort(T->keys, T->n_groups, sizeof *T->keys, cmp_gkey);
+    for (i = 0; i < T->n_groups; i++) {
+        group *g = &T->groups[T->keys[i].idx];
+        if ((double)g->cells >= min_part && T->n_parts < 65534) {
+            g->index = (long)T->n_parts++;
         } else {
             g->index = -1;
             sc->small_segments += g->segments;
         }
     }
-    /* The largest group is a partition even when everything is small. */
-    if (n_parts == 0 && n_groups > 0) {
-        groups[keys[0].idx].index = 0;
-        sc->small_segments -= groups[keys[0].idx].segments;
-        n_parts = 1;
+    if (T->n_parts == 0 && T->n_groups > 0) {
+        T->groups[T->keys[0].idx].index = 0;
+        sc->small_segments -= T->groups[T->keys[0].idx].segments;
+        T->n_parts = 1;
     }
-    sc->parts = brki_calloc(al, n_parts ? n_parts : 1, sizeof *sc->parts);
-    if (!sc->parts) {
-        st = brki_error(ctx, BRK_E_NO_MEMORY, "perturb: partitions");
-        goto done;
-    }
+}
+
+/* The partitions of the scenario: each one's error (map -> reference),
+ * and its error relative to partition 0. */
+static brk_status fill_parts(build *B, const truth *T)
+{
+    brk_scenario *sc = B->sc;
+    brk_pose2 a0, inv0;
+    size_t i, n_parts = T->n_parts;
+
+    sc->parts = brki_calloc(B->al, n_parts ? n_parts : 1, sizeof *sc->parts);
+    if (!sc->parts)
+        return brki_error(B->ctx, BRK_E_NO_MEMORY, "perturb: partitions");
     sc->n_parts = n_parts;
-    for (i = 0; i < n_groups; i++) {
-        const group *g = &groups[i];
+    for (i = 0; i < T->n_groups; i++) {
+        const group *g = &T->groups[i];
         brki_part *p;
         if (g->index < 0)
             continue;
@@ -952,26 +1047,33 @@ brk_status brki_perturb_build(brk_ctx *ctx, brki_rng *rng,
         p->first_segment = g->first_segment;
         p->segments = g->segments;
     }
-    {
-        brk_pose2 a0 = brki_pose(sc->parts[0].theta, sc->parts[0].tx,
-                                 sc->parts[0].ty);
-        brk_pose2 inv0 = brki_chain_inverse(&a0);
-        for (i = 0; i < n_parts; i++) {
-            brki_part *p = &sc->parts[i];
-            brk_pose2 ai = brki_pose(p->theta, p->tx, p->ty);
-            brk_pose2 rel = brki_chain_compose(&inv0, &ai);
-            p->rel_theta = i == 0 ? 0.0 : brki_wrap(rel.theta);
-            p->rel_tx = i == 0 ? 0.0 : rel.tx;
-            p->rel_ty = i == 0 ? 0.0 : rel.ty;
-            p->norm = fabs(p->rel_theta) / BRKI_PI;
-        }
+    a0 = brki_pose(sc->parts[0].theta, sc->parts[0].tx, sc->parts[0].ty);
+    inv0 = brki_chain_inverse(&a0);
+    for (i = 0; i < n_parts; i++) {
+        brki_part *p = &sc->parts[i];
+        brk_pose2 ai = brki_pose(p->theta, p->tx, p->ty);
+        brk_pose2 rel = brki_chain_compose(&inv0, &ai);
+        p->rel_theta = i == 0 ? 0.0 : brki_wrap(rel.theta);
+        p->rel_tx = i == 0 ? 0.0 : rel.tx;
+        p->rel_ty = i == 0 ? 0.0 : rel.ty;
+        p->norm = fabs(p->rel_theta) / BRKI_PI;
     }
-    for (i = 0; i < mw * mh; i++) {
+    return BRK_OK;
+}
+
+/* Every occupied cell of the map gets its partition (1-based), or
+ * unassigned when salt or in a small group. */
+static void label_cells(build *B, const truth *T)
+{
+    brk_scenario *sc = B->sc;
+    size_t i;
+    for (i = 0; i < B->mw * B->mh; i++) {
+        size_t seg;
         long gi;
         if (sc->map->owned[i] != BRK_CELL_OCCUPIED)
             continue;
-        seg = M.best_seg[i];
-        gi = seg ? groups[seg_group[seg]].index : -1;
+        seg = B->M.best_seg[i];
+        gi = seg ? T->groups[T->seg_group[seg]].index : -1;
         if (gi < 0) {
             sc->labels[i] = BRK_LABEL_UNASSIGNED;
             sc->unassigned++;
@@ -979,21 +1081,49 @@ brk_status brki_perturb_build(brk_ctx *ctx, brki_rng *rng,
             sc->labels[i] = (uint16_t)(gi + 1);
         }
     }
+}
 
-    /* 7. Metadata. */
-    sc->n_bumps = nb;
-    sc->bumps = bumps;
-    bumps = NULL;
+/* 6. The ground truth: segments with (nearly) the same error are one
+ * partition; partitions below the minimum partition size are reported
+ * as small and their cells unassigned. */
+static brk_status ground_truth(build *B)
+{
+    truth T;
+    brk_status st = truth_init(B, &T);
+    if (st == BRK_OK)
+        st = count_cells(B, &T);
+    if (st == BRK_OK) {
+        group_segments(B, &T);
+        rank_groups(B, &T);
+        st = fill_parts(B, &T);
+    }
+    if (st == BRK_OK)
+        label_cells(B, &T);
+    truth_free(B->al, &T);
+    return st;
+}
+
+/* 7. Metadata: the bumps (their turns wrapped), the run's seed and
+ * parameters, and the grids' resolution and origins (the map's moved by
+ * the canvas offset). */
+static void set_metadata(build *B, double resolution, double origin_x,
+                         double origin_y, double origin_yaw, int from_carmen)
+{
+    brk_scenario *sc = B->sc;
+    size_t i;
+    sc->n_bumps = B->nb;
+    sc->bumps = B->bumps;
+    B->bumps = NULL;
     for (i = 0; i < sc->n_bumps; i++)
         sc->bumps[i].theta = brki_wrap(sc->bumps[i].theta);
-    sc->n_poses = n;
-    sc->seed = ctx->seed;
+    sc->n_poses = B->S->n_poses;
+    sc->seed = B->ctx->seed;
     sc->from_carmen = from_carmen;
     sc->resolution = resolution;
-    memcpy(sc->params, ctx->params, sizeof sc->params);
+    memcpy(sc->params, B->ctx->params, sizeof sc->params);
     if (resolution > 0) {
-        double dx = (double)x0 * resolution;
-        double dy = -(double)(y1 - ((long)ref_h - 1)) * resolution;
+        double dx = (double)B->x0 * resolution;
+        double dy = -(double)(B->y1 - ((long)B->ref_h - 1)) * resolution;
         brk_grid_set_resolution(sc->reference, resolution);
         brk_grid_set_resolution(sc->map, resolution);
         brk_grid_set_origin(sc->reference, origin_x, origin_y, origin_yaw);
@@ -1004,21 +1134,56 @@ brk_status brki_perturb_build(brk_ctx *ctx, brki_rng *rng,
                                 cos(origin_yaw) * dy,
                             origin_yaw);
     }
-    *out = sc;
-    sc = NULL;
-done:
-    acc_free(al, &R);
-    acc_free(al, &M);
-    brki_free(al, bpose);
-    brki_free(al, bumps);
-    brki_free(al, seg_tf);
-    brki_free(al, groups);
-    brki_free(al, keys);
-    brki_free(al, seg_cells);
-    brki_free(al, seg_group);
-    brki_free(al, seg_cx);
-    brki_free(al, seg_cy);
-    brk_scenario_free(sc);
+}
+
+brk_status brki_perturb_build(brk_ctx *ctx, brki_rng *rng,
+                              const brki_scans *S, size_t ref_w,
+                              size_t ref_h, double resolution,
+                              double origin_x, double origin_y,
+                              double origin_yaw, int from_carmen,
+                              brk_scenario **out)
+{
+    build B;
+    size_t *bpose = NULL;
+    brk_status st;
+
+    *out = NULL;
+    if (S->n_poses == 0)
+        return brki_error(ctx, BRK_E_EMPTY, "perturb: no poses to map from");
+    memset(&B, 0, sizeof B);
+    B.ctx = ctx;
+    B.al = &ctx->alloc;
+    B.S = S;
+    B.ref_w = ref_w;
+    B.ref_h = ref_h;
+
+    st = bump_poses(&B, rng, &bpose);
+    if (st == BRK_OK)
+        st = draw_bumps(&B, rng, bpose);
+    if (st == BRK_OK) {
+        segment_errors(&B);
+        st = place_canvas(&B);
+    }
+    if (st == BRK_OK)
+        st = render(&B);
+    if (st == BRK_OK)
+        st = draw_grids(&B);
+    if (st == BRK_OK)
+        st = add_salt(&B, rng);
+    if (st == BRK_OK)
+        st = ground_truth(&B);
+    if (st == BRK_OK) {
+        set_metadata(&B, resolution, origin_x, origin_y, origin_yaw,
+                     from_carmen);
+        *out = B.sc;
+        B.sc = NULL;
+    }
+    acc_free(B.al, &B.R);
+    acc_free(B.al, &B.M);
+    brki_free(B.al, bpose);
+    brki_free(B.al, B.bumps);
+    brki_free(B.al, B.seg_tf);
+    brk_scenario_free(B.sc);
     return st;
 }
 
