@@ -244,6 +244,7 @@ typedef struct walk {
     brk_ctx *ctx;
     const brk_grid *env;
     size_t w, h, n;
+    uint8_t *clr;      /* clearance                                      */
     uint8_t *ok;       /* traversable: free with clearance               */
     uint8_t *seen;     /* touched by a scan                              */
     int32_t *dist;     /* BFS                                            */
@@ -386,60 +387,73 @@ static brk_status drive(walk *W, size_t len, int first)
     return BRK_OK;
 }
 
-static brk_status simulate(brk_ctx *ctx, brki_rng *rng, const brk_grid *env,
-                           brki_scans *scans)
+static void walk_free(const brk_allocator *al, walk *W)
 {
-    walk W;
-    uint8_t *clr = NULL;
-    size_t i, reach, comp = 0, best = 0, waypoints = 0, n_ok = 0;
-    uint32_t cur = 0;
-    int c;
-    brk_status st = BRK_OK;
-    const brk_allocator *al = &ctx->alloc;
+    brki_free(al, W->clr);
+    brki_free(al, W->ok);
+    brki_free(al, W->seen);
+    brki_free(al, W->dist);
+    brki_free(al, W->parent);
+    brki_free(al, W->queue);
+    brki_free(al, W->path);
+}
 
-    memset(&W, 0, sizeof W);
-    W.ctx = ctx;
-    W.env = env;
-    W.w = env->width;
-    W.h = env->height;
-    W.n = W.w * W.h;
-    W.range = brki_param(ctx, BRKI_P_PERTURB_RANGE);
-    W.step = brki_param(ctx, BRKI_P_PERTURB_STEP);
-    W.beams = (int)brki_param(ctx, BRKI_P_PERTURB_BEAMS);
-    W.scans = scans;
-    if (W.n > UINT32_MAX - 1)
+/* The walk's settings from the parameters and its cell tables. */
+static brk_status walk_init(walk *W, brk_ctx *ctx, const brk_grid *env,
+                            brki_scans *scans)
+{
+    const brk_allocator *al = &ctx->alloc;
+    memset(W, 0, sizeof *W);
+    W->ctx = ctx;
+    W->env = env;
+    W->w = env->width;
+    W->h = env->height;
+    W->n = W->w * W->h;
+    W->range = brki_param(ctx, BRKI_P_PERTURB_RANGE);
+    W->step = brki_param(ctx, BRKI_P_PERTURB_STEP);
+    W->beams = (int)brki_param(ctx, BRKI_P_PERTURB_BEAMS);
+    W->scans = scans;
+    if (W->n > UINT32_MAX - 1)
         return brki_error(ctx, BRK_E_TOO_LARGE,
                           "perturb: environment of %zu cells is too large",
-                          W.n);
-    clr = brki_malloc(al, W.n);
-    W.ok = brki_calloc(al, W.n, 1);
-    W.seen = brki_calloc(al, W.n, 1);
-    W.dist = brki_alloc_n(al, W.n, sizeof *W.dist);
-    W.parent = brki_alloc_n(al, W.n, sizeof *W.parent);
-    W.queue = brki_alloc_n(al, W.n, sizeof *W.queue);
-    W.path = brki_alloc_n(al, W.n, sizeof *W.path);
-    if (!clr || !W.ok || !W.seen || !W.dist || !W.parent || !W.queue ||
-        !W.path) {
-        st = brki_error(ctx, BRK_E_NO_MEMORY,
-                        "perturb: no memory for a %zu x %zu environment", W.w,
-                        W.h);
-        goto done;
-    }
-    clearance(env, clr);
+                          W->n);
+    W->clr = brki_malloc(al, W->n);
+    W->ok = brki_calloc(al, W->n, 1);
+    W->seen = brki_calloc(al, W->n, 1);
+    W->dist = brki_alloc_n(al, W->n, sizeof *W->dist);
+    W->parent = brki_alloc_n(al, W->n, sizeof *W->parent);
+    W->queue = brki_alloc_n(al, W->n, sizeof *W->queue);
+    W->path = brki_alloc_n(al, W->n, sizeof *W->path);
+    if (!W->clr || !W->ok || !W->seen || !W->dist || !W->parent ||
+        !W->queue || !W->path)
+        return brki_error(ctx, BRK_E_NO_MEMORY,
+                          "perturb: no memory for a %zu x %zu environment",
+                          W->w, W->h);
+    return BRK_OK;
+}
 
-    /* The largest 8-connected region of cells with clearance >= c, for the
-     * largest c <= 3 that leaves a region of at least 16 cells. */
+/* The region to drive through: the largest 8-connected region of cells
+ * with clearance >= c, for the largest c <= 3 that leaves a region of at
+ * least 16 cells. Its cells become the traversable ones, and W->queue
+ * holds them; returns their number, 0 when there is no such region. */
+static size_t choose_region(walk *W)
+{
+    size_t i, reach, comp, best = 0;
+    uint32_t cur = 0;
+    int c;
+
+    clearance(W->env, W->clr);
     for (c = 3; c >= 1; c--) {
-        for (i = 0; i < W.n; i++)
-            W.ok[i] = clr[i] >= c;
-        memset(W.seen, 0, W.n);
+        for (i = 0; i < W->n; i++)
+            W->ok[i] = W->clr[i] >= c;
+        memset(W->seen, 0, W->n);
         best = 0;
-        for (i = 0; i < W.n; i++) {
-            if (!W.ok[i] || W.seen[i])
+        for (i = 0; i < W->n; i++) {
+            if (!W->ok[i] || W->seen[i])
                 continue;
-            reach = bfs(&W, (uint32_t)i);
+            reach = bfs(W, (uint32_t)i);
             for (comp = 0; comp < reach; comp++)
-                W.seen[W.queue[comp]] = 1;
+                W->seen[W->queue[comp]] = 1;
             if (reach > best) {
                 best = reach;
                 cur = (uint32_t)i;
@@ -448,20 +462,68 @@ static brk_status simulate(brk_ctx *ctx, brki_rng *rng, const brk_grid *env,
         if (best >= 16)
             break;
     }
-    if (best < 16) {
+    if (best < 16)
+        return 0;
+    /* Keep only the chosen region. */
+    reach = bfs(W, cur);
+    for (i = 0; i < W->n; i++)
+        W->ok[i] = W->dist[i] >= 0;
+    return reach;
+}
+
+/* The next leg from cur, into W->path[0 .. *len-1]: to the nearest of a
+ * few random cells no scan has seen yet. 0 when the walk has seen enough
+ * of the n_ok cells of the region. */
+static int plan_leg(walk *W, brki_rng *rng, uint32_t cur, size_t n_ok,
+                    uint32_t *target, size_t *len)
+{
+    size_t unseen = 0, k, reach = bfs(W, cur), j;
+    int32_t tdist = -1;
+    uint32_t q;
+
+    *target = cur;
+    for (k = 0; k < reach; k++)
+        if (!W->seen[W->queue[k]])
+            W->queue[unseen++] = W->queue[k]; /* compacts in place */
+    if (unseen == 0 || (double)unseen < (1.0 - COVERAGE_DONE) * (double)n_ok)
+        return 0;
+    for (k = 0; k < TARGET_SAMPLES; k++) {
+        uint32_t t = W->queue[brki_rng_below(rng, (uint32_t)unseen)];
+        if (tdist < 0 || W->dist[t] < tdist) {
+            tdist = W->dist[t];
+            *target = t;
+        }
+    }
+    *len = (size_t)tdist + 1;
+    for (q = *target, j = *len; j-- > 0;) {
+        W->path[j] = q;
+        q = W->parent[q];
+    }
+    return 1;
+}
+
+/* Stages (1) and (2): the walk through the region from a random start,
+ * leg by leg, scanning as it goes. */
+static brk_status simulate(brk_ctx *ctx, brki_rng *rng, const brk_grid *env,
+                           brki_scans *scans)
+{
+    walk W;
+    size_t waypoints = 0, n_ok;
+    uint32_t cur;
+    brk_status st = walk_init(&W, ctx, env, scans);
+
+    if (st != BRK_OK)
+        goto done;
+    n_ok = choose_region(&W);
+    if (n_ok == 0) {
         st = brki_error(ctx, BRK_E_EMPTY,
                         "perturb: the environment has no free space to "
                         "drive through (no 16 connected free cells)");
         goto done;
     }
-    /* Keep only the chosen region. */
-    reach = bfs(&W, cur);
-    for (i = 0; i < W.n; i++)
-        W.ok[i] = W.dist[i] >= 0;
-    n_ok = reach;
     memset(W.seen, 0, W.n);
     /* Start at a random cell of the region. */
-    cur = W.queue[brki_rng_below(rng, (uint32_t)reach)];
+    cur = W.queue[brki_rng_below(rng, (uint32_t)n_ok)];
     W.path[0] = cur;
     W.last_theta = 2.0 * BRKI_PI * brki_rng_uniform(rng) - BRKI_PI;
     st = drive(&W, 1, 1);
@@ -469,33 +531,10 @@ static brk_status simulate(brk_ctx *ctx, brki_rng *rng, const brk_grid *env,
         goto done;
 
     while (waypoints < MAX_WAYPOINTS && scans->n_poses < MAX_POSES) {
-        size_t unseen = 0, k, len;
-        uint32_t target = cur;
-        int32_t tdist = -1;
-        reach = bfs(&W, cur);
-        for (k = 0; k < reach; k++)
-            if (!W.seen[W.queue[k]])
-                W.queue[unseen++] = W.queue[k]; /* compacts in place */
-        if (unseen == 0 || (double)unseen < (1.0 - COVERAGE_DONE) *
-                                                 (double)n_ok)
+        uint32_t target;
+        size_t len;
+        if (!plan_leg(&W, rng, cur, n_ok, &target, &len))
             break;
-        /* the nearest of a few random unseen cells */
-        for (k = 0; k < TARGET_SAMPLES; k++) {
-            uint32_t t = W.queue[brki_rng_below(rng, (uint32_t)unseen)];
-            if (tdist < 0 || W.dist[t] < tdist) {
-                tdist = W.dist[t];
-                target = t;
-            }
-        }
-        len = (size_t)tdist + 1;
-        {
-            uint32_t q = target;
-            size_t j = len;
-            while (j-- > 0) {
-                W.path[j] = q;
-                q = W.parent[q];
-            }
-        }
         st = drive(&W, len, 0);
         if (st != BRK_OK)
             goto done;
@@ -508,13 +547,7 @@ static brk_status simulate(brk_ctx *ctx, brki_rng *rng, const brk_grid *env,
     brki_log(ctx, BRK_LOG_INFO, "perturb: %zu waypoints, %zu poses",
              waypoints, scans->n_poses);
 done:
-    brki_free(al, clr);
-    brki_free(al, W.ok);
-    brki_free(al, W.seen);
-    brki_free(al, W.dist);
-    brki_free(al, W.parent);
-    brki_free(al, W.queue);
-    brki_free(al, W.path);
+    walk_free(&ctx->alloc, &W);
     return st;
 }
 
