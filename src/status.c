@@ -1,7 +1,7 @@
 /* status.c - status codes as text. */
 #include "brk_internal.h"
 
-static const struct {
+static const struct status_row {
     brk_status status;
     const char *name;
     const char *text;
@@ -22,20 +22,24 @@ static const struct {
     {BRK_E_RESOLUTION, "resolution", "resolutions differ"},
 };
 
-const char *brk_strerror(brk_status status)
+/* The row of the table for status, NULL when there is none. */
+static const struct status_row *row_of(brk_status status)
 {
     size_t i;
     for (i = 0; i < sizeof statuses / sizeof statuses[0]; i++)
         if (statuses[i].status == status)
-            return statuses[i].text;
-    return "unknown status";
+            return &statuses[i];
+    return NULL;
+}
+
+const char *brk_strerror(brk_status status)
+{
+    const struct status_row *r = row_of(status);
+    return r ? r->text : "unknown status";
 }
 
 const char *brk_status_name(brk_status status)
 {
-    size_t i;
-    for (i = 0; i < sizeof statuses / sizeof statuses[0]; i++)
-        if (statuses[i].status == status)
-            return statuses[i].name;
-    return "unknown";
+    const struct status_row *r = row_of(status);
+    return r ? r->name : "unknown";
 }
