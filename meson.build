@@ -130,6 +130,7 @@ foreach l : run_command('sh', 'scripts/man-links.sh', check: true).stdout().stri
 endforeach
 
 cli_sources = files(
+  'src/cli/cli.c',
   'src/cli/cmd_analyze.c',
   'src/cli/cmd_dt.c',
   'src/cli/cmd_info.c',
