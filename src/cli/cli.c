@@ -24,15 +24,22 @@ void cli_error(const char *file, const char *fmt, ...)
     fputc('\n', stderr);
 }
 
+static int vusage(const char *command, const char *fmt, va_list ap)
+{
+    fprintf(stderr, "brk %s: ", command);
+    vfprintf(stderr, fmt, ap);
+    fprintf(stderr, "\nTry 'brk %s -h'.\n", command);
+    return CLI_USAGE;
+}
+
 int cli_usage(const char *command, const char *fmt, ...)
 {
     va_list ap;
-    fprintf(stderr, "brk %s: ", command);
+    int rc;
     va_start(ap, fmt);
-    vfprintf(stderr, fmt, ap);
+    rc = vusage(command, fmt, ap);
     va_end(ap);
-    fprintf(stderr, "\nTry 'brk %s -h'.\n", command);
-    return CLI_USAGE;
+    return rc;
 }
 
 int cli_bad_option(const char *command, int ch, char **argv)
@@ -228,4 +235,86 @@ int cli_write_text(const char *path, const char *text, size_t len)
     }
     free(tmp);
     return CLI_OK;
+}
+
+/* ---- the options every command shares ----------------------------------- */
+
+int cli_opts_init(cli_opts *o, const char *command, void (*usage)(FILE *),
+                  int argc)
+{
+    memset(o, 0, sizeof *o);
+    o->command = command;
+    o->usage = usage;
+    /* Parameters are applied after the context exists; collect them. */
+    o->params = calloc((size_t)argc + 1, sizeof *o->params);
+    if (!o->params) {
+        cli_error(NULL, "out of memory");
+        return CLI_FAIL;
+    }
+    return CLI_OK;
+}
+
+void cli_opts_free(cli_opts *o)
+{
+    free(o->params);
+    o->params = NULL;
+    o->np = 0;
+}
+
+int cli_opts_usage(cli_opts *o, const char *fmt, ...)
+{
+    va_list ap;
+    int rc;
+    cli_opts_free(o);
+    va_start(ap, fmt);
+    rc = vusage(o->command, fmt, ap);
+    va_end(ap);
+    return rc;
+}
+
+int cli_option(cli_opts *o, int ch, char **argv)
+{
+    switch (ch) {
+    case 'h':
+        cli_opts_free(o);
+        o->usage(stdout);
+        return CLI_OK;
+    case 's':
+        if (!o->seed_wants)
+            break;
+        if (cli_parse_u64(optarg, &o->seed) != 0)
+            return cli_opts_usage(o, "%s, not '%s'", o->seed_wants, optarg);
+        return CLI_MORE;
+    case 'P':
+        o->params[o->np++] = optarg;
+        return CLI_MORE;
+    }
+    cli_opts_free(o);
+    return cli_bad_option(o->command, ch, argv);
+}
+
+int cli_operands(cli_opts *o, int argc, int want, const char *wrong,
+                 const char *none)
+{
+    if (argc - optind == want)
+        return CLI_OK;
+    return cli_opts_usage(o, "%s", none && argc == optind ? none : wrong);
+}
+
+int cli_no_stdout(cli_opts *o, const char *const *paths, size_t n,
+                  const char *msg)
+{
+    size_t i;
+    for (i = 0; i < n; i++)
+        if (paths[i] && strcmp(paths[i], "-") == 0)
+            return cli_opts_usage(o, "%s", msg);
+    return CLI_OK;
+}
+
+int cli_opts_open(cli_opts *o, brk_ctx **ctx)
+{
+    int rc = cli_open(o->command, o->seed, o->params, o->np, ctx);
+    o->params = NULL; /* cli_open freed them */
+    o->np = 0;
+    return rc;
 }

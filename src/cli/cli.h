@@ -53,6 +53,72 @@ brk_ctx *cli_context(uint64_t seed);
 int cli_open(const char *command, uint64_t seed, char **params, size_t np,
              brk_ctx **ctx);
 
+/* ---- the options every command shares ----------------------------------
+ * -h, -s N (in the commands with a seed), -P name=value (collected until
+ * the context exists) and getopt's usage errors, the count of operands and
+ * the refusal of "-" for files. A command sets up a cli_opts, handles its
+ * own options in its switch and passes every other one to cli_option in
+ * the default branch:
+ *
+ *     if (cli_opts_init(&o, "dt", dt_usage, argc) != CLI_OK)
+ *         return CLI_FAIL;
+ *     while ((ch = getopt_long(argc, argv, ":ho:P:", longopts, NULL)) != -1)
+ *         switch (ch) {
+ *         case 'o': output = optarg; break;
+ *         default:
+ *             if ((rc = cli_option(&o, ch, argv)) != CLI_MORE)
+ *                 return rc;
+ *         }
+ *     if ((rc = cli_operands(&o, argc, 1, "takes one map file",
+ *                            "needs a map file")) != CLI_OK)
+ *         return rc;
+ *     rc = cli_opts_open(&o, &ctx);
+ *
+ * Every function that returns a usage error (or the CLI_OK of -h) frees
+ * the parameters first, so that the command can just return it. */
+
+/* cli_option took the option and parsing goes on. */
+#define CLI_MORE (-1)
+
+typedef struct cli_opts {
+    const char *command;    /* "brk COMMAND: ..." in the messages          */
+    void (*usage)(FILE *);  /* the help that -h prints on stdout           */
+    const char *seed_wants; /* for a bad -s: "SEED_WANTS, not 'VALUE'";    */
+                            /* NULL: the command has no -s                 */
+    uint64_t seed;          /* -s N; 0 unless the command sets a default   */
+    char **params;          /* the -P assignments, np of them              */
+    size_t np;
+} cli_opts;
+
+/* Sets up o for a command given argc arguments: no seed option, seed 0.
+ * CLI_OK, or CLI_FAIL after "out of memory". */
+int cli_opts_init(cli_opts *o, const char *command, void (*usage)(FILE *),
+                  int argc);
+/* Frees the parameters (safe to repeat). */
+void cli_opts_free(cli_opts *o);
+/* What getopt_long returned, when it is none of the command's own
+ * options: -h prints the help and returns CLI_OK; -s (with seed_wants)
+ * and -P are stored and return CLI_MORE; a bad seed, ':', '?' and anything
+ * else are a usage error (cli_bad_option) and return CLI_USAGE. */
+int cli_option(cli_opts *o, int ch, char **argv);
+/* A usage error of o->command (as cli_usage); returns CLI_USAGE. */
+int cli_opts_usage(cli_opts *o, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+/* Whether exactly `want` operands follow the options: CLI_OK, or the
+ * usage error `wrong` (`none` instead when there is no operand at all and
+ * `none` is not NULL). */
+int cli_operands(cli_opts *o, int argc, int want, const char *wrong,
+                 const char *none);
+/* Whether none of paths[0 .. n-1] (NULL: not given) is "-": CLI_OK, or
+ * the usage error `msg`. */
+int cli_no_stdout(cli_opts *o, const char *const *paths, size_t n,
+                  const char *msg);
+/* cli_open() with o's seed and parameters, which it frees. */
+int cli_opts_open(cli_opts *o, brk_ctx **ctx);
+
 /* Parses "name=value" and sets the parameter; CLI_OK or CLI_USAGE. */
 int cli_param(brk_ctx *ctx, const char *command, const char *assignment);
 /* Number parsing with full checks; 0 on success, -1 otherwise. */

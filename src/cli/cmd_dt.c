@@ -41,58 +41,40 @@ int cmd_dt(int argc, char **argv)
     uint16_t *img = NULL;
     size_t w, h, n, i;
     brk_status st;
-    char **params = calloc((size_t)argc + 1, sizeof *params);
-    size_t np = 0;
+    cli_opts o;
 
-    if (!params) {
-        cli_error(NULL, "out of memory");
+    if (cli_opts_init(&o, "dt", dt_usage, argc) != CLI_OK)
         return CLI_FAIL;
-    }
     while ((ch = getopt_long(argc, argv, ":ho:m:P:", longopts, NULL)) !=
            -1) {
         switch (ch) {
-        case 'h':
-            free(params);
-            dt_usage(stdout);
-            return CLI_OK;
         case 'o':
             output = optarg;
             break;
         case 'm':
             if (cli_parse_u64(optarg, &maxd) != 0 ||
-                maxd > BRK_DT_INFINITY) {
-                free(params);
-                return cli_usage("dt",
-                                 "--max wants a whole number of cells "
-                                 "from 0 to %lu, not '%s'",
-                                 (unsigned long)BRK_DT_INFINITY, optarg);
-            }
+                maxd > BRK_DT_INFINITY)
+                return cli_opts_usage(&o,
+                                      "--max wants a whole number of cells "
+                                      "from 0 to %lu, not '%s'",
+                                      (unsigned long)BRK_DT_INFINITY, optarg);
             break;
-        case 'P':
-            params[np++] = optarg;
-            break;
-        case ':':
         default:
-            free(params);
-            return cli_bad_option("dt", ch, argv);
+            if ((rc = cli_option(&o, ch, argv)) != CLI_MORE)
+                return rc;
         }
     }
-    if (argc - optind != 1) {
-        free(params);
-        return cli_usage("dt", argc == optind ? "needs a map file"
-                                              : "takes one map file");
-    }
-    if (!output) {
-        free(params);
-        return cli_usage("dt", "needs -o out.png");
-    }
-    if (strcmp(output, "-") == 0) {
-        free(params);
-        return cli_usage("dt", "writes an image file; -o - is not "
-                               "supported");
-    }
+    rc = cli_operands(&o, argc, 1, "takes one map file", "needs a map file");
+    if (rc != CLI_OK)
+        return rc;
+    if (!output)
+        return cli_opts_usage(&o, "needs -o out.png");
+    rc = cli_no_stdout(&o, &output, 1,
+                       "writes an image file; -o - is not supported");
+    if (rc != CLI_OK)
+        return rc;
     map = argv[optind];
-    rc = cli_open("dt", 0, params, np, &ctx);
+    rc = cli_opts_open(&o, &ctx);
     if (rc != CLI_OK)
         return rc;
     rc = cli_read_map(ctx, map, &g);

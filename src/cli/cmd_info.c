@@ -133,40 +133,27 @@ int cmd_info(int argc, char **argv)
     brk_ctx *ctx;
     brk_grid *g = NULL;
     cli_text t = CLI_TEXT_INIT;
-    /* Parameters are applied after the context exists; collect them. */
-    char **params = calloc((size_t)argc + 1, sizeof *params);
-    size_t np = 0;
-    if (!params) {
-        cli_error(NULL, "out of memory");
+    cli_opts o;
+
+    if (cli_opts_init(&o, "info", info_usage, argc) != CLI_OK)
         return CLI_FAIL;
-    }
     while ((ch = getopt_long(argc, argv, ":hjo:P:", longopts, NULL)) != -1) {
         switch (ch) {
-        case 'h':
-            free(params);
-            info_usage(stdout);
-            return CLI_OK;
         case 'j':
             json = 1;
             break;
         case 'o':
             output = optarg;
             break;
-        case 'P':
-            params[np++] = optarg;
-            break;
-        case ':':
         default:
-            free(params);
-            return cli_bad_option("info", ch, argv);
+            if ((rc = cli_option(&o, ch, argv)) != CLI_MORE)
+                return rc;
         }
     }
-    if (argc - optind != 1) {
-        free(params);
-        return cli_usage("info", argc == optind ? "needs a map file"
-                                                : "takes one map file");
-    }
-    rc = cli_open("info", 0, params, np, &ctx);
+    rc = cli_operands(&o, argc, 1, "takes one map file", "needs a map file");
+    if (rc != CLI_OK)
+        return rc;
+    rc = cli_opts_open(&o, &ctx);
     if (rc != CLI_OK)
         return rc;
     rc = cli_read_map(ctx, argv[optind], &g);
