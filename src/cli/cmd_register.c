@@ -134,7 +134,18 @@ static int write_overlay(brk_ctx *ctx, const brk_grid *ref,
     return st == BRK_OK ? CLI_OK : cli_fail(ctx, path, st);
 }
 
-int cmd_register(int argc, char **argv)
+/* What brk register was asked to do. */
+typedef struct register_args {
+    cli_opts o;
+    const char *json, *aligned, *overlay;
+    const char *refpath, *mappath;
+    brk_pose2 initial;
+    int have_initial;
+} register_args;
+
+/* The options and operands: CLI_MORE when the registration is to run,
+ * else the exit status. */
+static int parse_args(register_args *a, int argc, char **argv)
 {
     enum { OPT_OVERLAY = 256 };
     static const struct option longopts[] = {
@@ -146,172 +157,184 @@ int cmd_register(int argc, char **argv)
         {"initial", required_argument, NULL, 'i'},
         {NULL, 0, NULL, 0},
     };
-    const char *json = NULL, *aligned = NULL, *overlay = NULL;
-    const char *refpath, *mappath;
-    uint64_t seed = 0;
-    brk_pose2 initial, pose;
-    int have_initial = 0, ch, rc = CLI_OK;
-    brk_ctx *ctx = NULL;
-    brk_grid *ref = NULL, *map = NULL;
-    brk_registration *reg = NULL;
-    brk_status st;
-    double res;
-    size_t np = 0, nwritten = 0;
-    const char *written[2];
-    char **params = calloc((size_t)argc + 1, sizeof *params);
+    const char *images[2];
+    int ch, rc;
 
-    if (!params) {
-        cli_error(NULL, "out of memory");
+    memset(a, 0, sizeof *a);
+    if (cli_opts_init(&a->o, "register", register_usage, argc) != CLI_OK)
         return CLI_FAIL;
-    }
+    a->o.seed_wants = "--seed wants a whole number from 0 to 2^64-1";
     while ((ch = getopt_long(argc, argv, ":hs:j:o:i:P:", longopts, NULL)) !=
            -1) {
         switch (ch) {
-        case 'h':
-            free(params);
-            register_usage(stdout);
-            return CLI_OK;
-        case 's':
-            if (cli_parse_u64(optarg, &seed) != 0) {
-                free(params);
-                return cli_usage("register", "--seed wants a whole number "
-                                             "from 0 to 2^64-1, not '%s'",
-                                 optarg);
-            }
-            break;
         case 'j':
-            json = optarg;
+            a->json = optarg;
             break;
         case 'o':
-            aligned = optarg;
+            a->aligned = optarg;
             break;
         case OPT_OVERLAY:
-            overlay = optarg;
+            a->overlay = optarg;
             break;
         case 'i':
-            if (parse_initial(optarg, &initial) != 0) {
-                free(params);
-                return cli_usage("register", "--initial wants THETA_DEG,TX,"
+            if (parse_initial(optarg, &a->initial) != 0)
+                return cli_opts_usage(&a->o, "--initial wants THETA_DEG,TX,"
                                              "TY, not '%s'", optarg);
-            }
-            have_initial = 1;
+            a->have_initial = 1;
             break;
-        case 'P':
-            params[np++] = optarg;
-            break;
-        case ':':
         default:
-            free(params);
-            return cli_bad_option("register", ch, argv);
+            if ((rc = cli_option(&a->o, ch, argv)) != CLI_MORE)
+                return rc;
         }
     }
-    if (argc - optind != 2) {
-        free(params);
-        return cli_usage("register", "needs REFERENCE and MAP");
-    }
-    if ((aligned && strcmp(aligned, "-") == 0) ||
-        (overlay && strcmp(overlay, "-") == 0)) {
-        free(params);
-        return cli_usage("register", "images go to files; '-' is only for "
-                                     "--json");
-    }
-    refpath = argv[optind];
-    mappath = argv[optind + 1];
-    rc = cli_open("register", seed, params, np, &ctx);
-    if (rc == CLI_OK)
-        rc = cli_read_map(ctx, refpath, &ref);
-    if (rc == CLI_OK)
-        rc = cli_read_map(ctx, mappath, &map);
+    rc = cli_operands(&a->o, argc, 2, "needs REFERENCE and MAP", NULL);
     if (rc != CLI_OK)
-        goto done;
+        return rc;
+    images[0] = a->aligned;
+    images[1] = a->overlay;
+    rc = cli_no_stdout(&a->o, images, 2,
+                       "images go to files; '-' is only for --json");
+    if (rc != CLI_OK)
+        return rc;
+    a->refpath = argv[optind];
+    a->mappath = argv[optind + 1];
+    return CLI_MORE;
+}
 
-    st = brk_register_arw(ctx, ref, map, have_initial ? &initial : NULL,
-                          &reg);
-    if (!reg) {
-        if (st == BRK_E_RESOLUTION) {
-            cli_error(mappath, "resolution %g m per cell differs from %g m "
-                      "per cell of %s; resample one of them first",
-                      brk_grid_resolution(map), brk_grid_resolution(ref),
-                      refpath);
-            rc = CLI_FAIL;
-        } else if (st == BRK_E_EMPTY) {
-            int ref_empty = brk_grid_count(ref, BRK_CELL_OCCUPIED) == 0;
-            cli_error(ref_empty ? refpath : mappath,
-                      "no occupied cell to register (the %s is empty)",
-                      ref_empty ? "reference" : "map");
-            rc = CLI_FAIL;
-        } else {
-            rc = cli_fail(ctx, mappath, st);
-        }
-        goto done;
+/* brk_register_arw; a failure without a result is named by the file it
+ * is about. CLI_OK with *reg set (accepted or not), else CLI_FAIL. */
+static int register_maps(brk_ctx *ctx, const register_args *a,
+                         const brk_grid *ref, const brk_grid *map,
+                         brk_registration **reg)
+{
+    brk_status st = brk_register_arw(ctx, ref, map,
+                                     a->have_initial ? &a->initial : NULL,
+                                     reg);
+    if (*reg)
+        return CLI_OK;
+    if (st == BRK_E_RESOLUTION) {
+        cli_error(a->mappath, "resolution %g m per cell differs from %g m "
+                  "per cell of %s; resample one of them first",
+                  brk_grid_resolution(map), brk_grid_resolution(ref),
+                  a->refpath);
+        return CLI_FAIL;
     }
+    if (st == BRK_E_EMPTY) {
+        int ref_empty = brk_grid_count(ref, BRK_CELL_OCCUPIED) == 0;
+        cli_error(ref_empty ? a->refpath : a->mappath,
+                  "no occupied cell to register (the %s is empty)",
+                  ref_empty ? "reference" : "map");
+        return CLI_FAIL;
+    }
+    return cli_fail(ctx, a->mappath, st);
+}
+
+static int write_json(const brk_registration *reg, double res,
+                      const char *path)
+{
+    size_t n = brk_registration_json(reg, res, NULL, 0);
+    char *text = malloc(n + 1);
+    int rc;
+    if (!text) {
+        cli_error(path, "out of memory");
+        return CLI_FAIL;
+    }
+    brk_registration_json(reg, res, text, n + 1);
+    rc = cli_write_text(path, text, n);
+    free(text);
+    return rc;
+}
+
+/* The result as text on stdout (theta in (-180, 180] degrees). */
+static int print_result(const brk_registration *reg, const brk_pose2 *pose,
+                        double res)
+{
+    double deg = fmod(brki_degrees(pose->theta), 360.0);
+    if (deg > 180.0)
+        deg -= 360.0;
+    if (deg <= -180.0)
+        deg += 360.0;
+    printf("theta      %.4f deg\n", deg);
+    if (res > 0) {
+        printf("tx         %.3f cells (%.4f m)\n", pose->tx, pose->tx * res);
+        printf("ty         %.3f cells (%.4f m)\n", pose->ty, pose->ty * res);
+    } else {
+        printf("tx         %.3f cells\n", pose->tx);
+        printf("ty         %.3f cells\n", pose->ty);
+    }
+    printf("score      %.6g\n", brk_registration_get(reg, BRK_REG_SCORE));
+    printf("confidence %.3f\n", brk_registration_get(reg, BRK_REG_CONFIDENCE));
+    printf("inliers    %.3f of %.0f map cells, overlap %.3f\n",
+           brk_registration_get(reg, BRK_REG_INLIER_FRACTION),
+           brk_registration_get(reg, BRK_REG_MAP_CELLS),
+           brk_registration_get(reg, BRK_REG_OVERLAP));
+    printf("accepted   %s\n", brk_registration_accepted(reg) ? "yes" : "no");
+    if (fflush(stdout) != 0 || ferror(stdout)) {
+        cli_error("stdout", "%s", strerror(errno ? errno : EIO));
+        return CLI_FAIL;
+    }
+    return CLI_OK;
+}
+
+/* The outputs asked for: images first, the JSON last, then the text
+ * (unless the JSON went to stdout). When one output cannot be written the
+ * run fails and the outputs written before it are removed. */
+static int write_results(brk_ctx *ctx, const register_args *a,
+                         const brk_grid *ref, const brk_grid *map,
+                         const brk_registration *reg)
+{
+    const char *written[2];
+    size_t nwritten = 0;
+    brk_pose2 pose;
+    double res;
+    int rc = CLI_OK;
+
     brk_registration_pose(reg, &pose);
     res = brk_grid_pair_resolution(ref, map);
+    if (a->aligned) {
+        rc = write_aligned(ctx, ref, map, &pose, a->aligned);
+        if (rc == CLI_OK)
+            written[nwritten++] = a->aligned;
+    }
+    if (rc == CLI_OK && a->overlay) {
+        rc = write_overlay(ctx, ref, map, &pose, a->overlay);
+        if (rc == CLI_OK)
+            written[nwritten++] = a->overlay;
+    }
+    if (rc == CLI_OK && a->json)
+        rc = write_json(reg, res, a->json);
+    if (rc == CLI_OK && (!a->json || strcmp(a->json, "-") != 0))
+        rc = print_result(reg, &pose, res);
+    if (rc != CLI_OK)
+        while (nwritten > 0)
+            remove(written[--nwritten]);
+    return rc;
+}
 
-    /* Images first, the JSON last: when one output cannot be written the
-     * run fails and the outputs written before it are removed. */
-    if (aligned && (rc = write_aligned(ctx, ref, map, &pose, aligned)) !=
-                       CLI_OK)
-        goto done;
-    if (aligned)
-        written[nwritten++] = aligned;
-    if (overlay && (rc = write_overlay(ctx, ref, map, &pose, overlay)) !=
-                       CLI_OK)
-        goto done;
-    if (overlay)
-        written[nwritten++] = overlay;
-    if (json) {
-        size_t n = brk_registration_json(reg, res, NULL, 0);
-        char *text = malloc(n + 1);
-        if (!text) {
-            cli_error(json, "out of memory");
-            rc = CLI_FAIL;
-            goto done;
-        }
-        brk_registration_json(reg, res, text, n + 1);
-        rc = cli_write_text(json, text, n);
-        free(text);
-        if (rc != CLI_OK)
-            goto done;
-    }
-    if (!json || strcmp(json, "-") != 0) {
-        double deg = fmod(brki_degrees(pose.theta), 360.0);
-        if (deg > 180.0)
-            deg -= 360.0;
-        if (deg <= -180.0)
-            deg += 360.0;
-        printf("theta      %.4f deg\n", deg);
-        if (res > 0) {
-            printf("tx         %.3f cells (%.4f m)\n", pose.tx, pose.tx * res);
-            printf("ty         %.3f cells (%.4f m)\n", pose.ty, pose.ty * res);
-        } else {
-            printf("tx         %.3f cells\n", pose.tx);
-            printf("ty         %.3f cells\n", pose.ty);
-        }
-        printf("score      %.6g\n", brk_registration_get(reg, BRK_REG_SCORE));
-        printf("confidence %.3f\n",
-               brk_registration_get(reg, BRK_REG_CONFIDENCE));
-        printf("inliers    %.3f of %.0f map cells, overlap %.3f\n",
-               brk_registration_get(reg, BRK_REG_INLIER_FRACTION),
-               brk_registration_get(reg, BRK_REG_MAP_CELLS),
-               brk_registration_get(reg, BRK_REG_OVERLAP));
-        printf("accepted   %s\n", brk_registration_accepted(reg) ? "yes"
-                                                                 : "no");
-        if (fflush(stdout) != 0 || ferror(stdout)) {
-            cli_error("stdout", "%s", strerror(errno ? errno : EIO));
-            rc = CLI_FAIL;
-            goto done;
-        }
-    }
-    nwritten = 0; /* all written: they stay */
-    if (!brk_registration_accepted(reg)) {
-        cli_error(mappath, "registration rejected: %s",
+int cmd_register(int argc, char **argv)
+{
+    register_args a;
+    brk_ctx *ctx = NULL;
+    brk_grid *ref = NULL, *map = NULL;
+    brk_registration *reg = NULL;
+    int rc = parse_args(&a, argc, argv);
+
+    if (rc != CLI_MORE)
+        return rc;
+    rc = cli_opts_open(&a.o, &ctx);
+    if (rc == CLI_OK)
+        rc = cli_read_map(ctx, a.refpath, &ref);
+    if (rc == CLI_OK)
+        rc = cli_read_map(ctx, a.mappath, &map);
+    if (rc == CLI_OK)
+        rc = register_maps(ctx, &a, ref, map, &reg);
+    if (rc == CLI_OK)
+        rc = write_results(ctx, &a, ref, map, reg);
+    if (rc == CLI_OK && !brk_registration_accepted(reg)) {
+        cli_error(a.mappath, "registration rejected: %s",
                   brk_registration_reason(reg));
         rc = CLI_FAIL;
     }
-done:
-    while (nwritten > 0)
-        remove(written[--nwritten]);
     brk_registration_free(reg);
     brk_grid_free(ref);
     brk_grid_free(map);
