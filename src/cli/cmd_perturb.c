@@ -171,64 +171,90 @@ static int gunzip_to(const char *log, const char *dst)
     return CLI_OK;
 }
 
-static int write_outputs(brk_ctx *ctx, const brk_scenario *sc,
-                         const char *tmp, const char **labels_name)
+static int out_of_memory(const char *tmp)
 {
-    const brk_grid *ref = brk_scenario_reference(sc);
-    const brk_grid *map = brk_scenario_map(sc);
-    size_t w = brk_grid_width(map), h = brk_grid_height(map), n;
-    uint16_t *labels = NULL;
-    char *text = NULL, *path = NULL;
-    brk_status st;
-    int rc = CLI_FAIL;
+    cli_error(tmp, "out of memory");
+    return CLI_FAIL;
+}
 
-    path = join(tmp, "ref.yaml");
+/* TMP/NAME: the YAML of g, and its image IMAGE beside it. */
+static int write_yaml(brk_ctx *ctx, const char *tmp, const char *name,
+                      const brk_grid *g, const char *image)
+{
+    char *path = join(tmp, name);
+    brk_status st;
+    int rc = CLI_OK;
     if (!path)
-        goto oom;
-    st = brk_grid_write_yaml(ctx, ref, path, "ref.pgm");
-    if (st != BRK_OK) {
+        return out_of_memory(tmp);
+    st = brk_grid_write_yaml(ctx, g, path, image);
+    if (st != BRK_OK)
         rc = cli_fail(ctx, path, st);
-        goto done;
-    }
     free(path);
-    path = join(tmp, "map.yaml");
-    if (!path)
-        goto oom;
-    st = brk_grid_write_yaml(ctx, map, path, "map.pgm");
-    if (st != BRK_OK) {
-        rc = cli_fail(ctx, path, st);
-        goto done;
-    }
-    free(path);
+    return rc;
+}
+
+/* TMP/labels.png (labels.pgm without PNG support, its name in
+ * *labels_name): the label of every map cell, 16 bits. */
+static int write_labels(brk_ctx *ctx, const brk_scenario *sc,
+                        const char *tmp, const char **labels_name)
+{
+    const brk_grid *map = brk_scenario_map(sc);
+    size_t w = brk_grid_width(map), h = brk_grid_height(map);
+    uint16_t *labels;
+    char *path;
+    brk_status st;
+    int rc = CLI_OK;
+
     *labels_name =
         brk_has_feature(BRK_FEATURE_PNG) ? "labels.png" : "labels.pgm";
     path = join(tmp, *labels_name);
     labels = malloc(w * h * sizeof *labels + 1);
-    if (!path || !labels)
-        goto oom;
-    st = brk_scenario_labels(sc, labels, w * h, 0, 0);
-    if (st == BRK_OK)
-        st = brk_image_write(ctx, path, labels, w, h, 1, 16, 0);
-    if (st != BRK_OK) {
-        rc = cli_fail(ctx, path, st);
-        goto done;
+    if (!path || !labels) {
+        rc = out_of_memory(tmp);
+    } else {
+        st = brk_scenario_labels(sc, labels, w * h, 0, 0);
+        if (st == BRK_OK)
+            st = brk_image_write(ctx, path, labels, w, h, 1, 16, 0);
+        if (st != BRK_OK)
+            rc = cli_fail(ctx, path, st);
     }
-    free(path);
-    path = join(tmp, "truth.json");
-    n = brk_scenario_json(sc, NULL, 0);
-    text = malloc(n + 1);
-    if (!path || !text)
-        goto oom;
-    brk_scenario_json(sc, text, n + 1);
-    rc = cli_write_text(path, text, n);
-    goto done;
-oom:
-    cli_error(tmp, "out of memory");
-    rc = CLI_FAIL;
-done:
     free(labels);
+    free(path);
+    return rc;
+}
+
+/* TMP/truth.json. */
+static int write_truth(const brk_scenario *sc, const char *tmp)
+{
+    char *path = join(tmp, "truth.json"), *text;
+    size_t n = brk_scenario_json(sc, NULL, 0);
+    int rc;
+
+    text = malloc(n + 1);
+    if (!path || !text) {
+        rc = out_of_memory(tmp);
+    } else {
+        brk_scenario_json(sc, text, n + 1);
+        rc = cli_write_text(path, text, n);
+    }
     free(text);
     free(path);
+    return rc;
+}
+
+/* Every output into TMP, in the order of `outputs`. */
+static int write_outputs(brk_ctx *ctx, const brk_scenario *sc,
+                         const char *tmp, const char **labels_name)
+{
+    int rc = write_yaml(ctx, tmp, "ref.yaml", brk_scenario_reference(sc),
+                        "ref.pgm");
+    if (rc == CLI_OK)
+        rc = write_yaml(ctx, tmp, "map.yaml", brk_scenario_map(sc),
+                        "map.pgm");
+    if (rc == CLI_OK)
+        rc = write_labels(ctx, sc, tmp, labels_name);
+    if (rc == CLI_OK)
+        rc = write_truth(sc, tmp);
     return rc;
 }
 
@@ -267,196 +293,265 @@ static int publish(const char *tmp, const char *outdir, int outdir_exists,
     return CLI_OK;
 }
 
-int cmd_perturb(int argc, char **argv)
-{
-    brk_ctx *ctx = NULL;
-    brk_grid *env = NULL;
-    brk_scenario *sc = NULL;
-    const char *carmen = NULL, *envpath = NULL, *labels_name = "labels.png";
-    char *outdir = NULL, *tmp = NULL, *logtxt = NULL;
-    double resolution = 0, values[N_OPTION_PARAMS];
-    int have[N_OPTION_PARAMS];
-    char *assign[64];
-    size_t n_assign = 0, i;
-    uint64_t seed = 1;
-    int c, rc = CLI_FAIL, quiet = 0, outdir_exists = 0;
-    struct stat sb;
-    brk_status st;
+/* What brk perturb was asked to do. */
+typedef struct perturb_args {
+    cli_opts o;
+    const char *carmen, *envpath, *outdir;
+    double resolution;                /* --resolution, 0 when not given  */
+    double values[N_OPTION_PARAMS];   /* the options of option_params,   */
+    int have[N_OPTION_PARAMS];        /* where given                     */
+    int quiet;
+} perturb_args;
 
-    memset(have, 0, sizeof have);
+/* The most -P options (the limit of an earlier fixed array, kept). */
+#define MAX_ASSIGNMENTS 64
+
+/* The option of option_params that getopt returned as ch: CLI_MORE after
+ * taking its value, CLI_USAGE for a bad one, CLI_OK when ch is none. */
+static int option_param(perturb_args *a, int ch)
+{
+    size_t i;
+    for (i = 0; i < N_OPTION_PARAMS; i++)
+        if (option_params[i].opt == ch)
+            break;
+    if (i == N_OPTION_PARAMS)
+        return CLI_OK;
+    if (cli_parse_double(optarg, &a->values[i]) != 0)
+        return cli_opts_usage(&a->o, "%s wants a number, not '%s'",
+                              option_params[i].name, optarg);
+    a->have[i] = 1;
+    return CLI_MORE;
+}
+
+/* The options and operands: CLI_MORE when the generator is to run, else
+ * the exit status. */
+static int parse_args(perturb_args *a, int argc, char **argv)
+{
+    int c, rc;
+
+    memset(a, 0, sizeof *a);
+    if (cli_opts_init(&a->o, "perturb", usage, argc) != CLI_OK)
+        return CLI_FAIL;
+    a->o.seed = 1;
+    a->o.seed_wants = "-s wants a seed";
     while ((c = getopt_long(argc, argv, ":hqs:P:", longopts, NULL)) != -1) {
         switch (c) {
-        case 'h':
-            usage(stdout);
-            return CLI_OK;
         case 'q':
-            quiet = 1;
-            break;
-        case 's':
-            if (cli_parse_u64(optarg, &seed) != 0)
-                return cli_usage("perturb", "-s wants a seed, not '%s'",
-                                 optarg);
+            a->quiet = 1;
             break;
         case 'P':
-            if (n_assign == sizeof assign / sizeof assign[0])
-                return cli_usage("perturb", "too many -P options");
-            assign[n_assign++] = optarg;
+            if (a->o.np == MAX_ASSIGNMENTS)
+                return cli_opts_usage(&a->o, "too many -P options");
+            cli_option(&a->o, c, argv); /* takes it */
             break;
         case O_CARMEN:
-            carmen = optarg;
+            a->carmen = optarg;
             break;
         case O_RESOLUTION:
-            if (cli_parse_double(optarg, &resolution) != 0 ||
-                !(resolution > 0))
-                return cli_usage("perturb",
-                                 "--resolution wants metres per cell > 0, "
-                                 "not '%s'",
-                                 optarg);
+            if (cli_parse_double(optarg, &a->resolution) != 0 ||
+                !(a->resolution > 0))
+                return cli_opts_usage(&a->o,
+                                      "--resolution wants metres per cell "
+                                      "> 0, not '%s'",
+                                      optarg);
             break;
-        case ':':
-        case '?':
-            return cli_bad_option("perturb", c, argv);
         default:
-            for (i = 0; i < N_OPTION_PARAMS; i++)
-                if (option_params[i].opt == c)
-                    break;
-            if (i == N_OPTION_PARAMS)
-                return cli_usage("perturb", "unknown option");
-            if (cli_parse_double(optarg, &values[i]) != 0)
-                return cli_usage("perturb", "%s wants a number, not '%s'",
-                                 option_params[i].name, optarg);
-            have[i] = 1;
-            break;
+            rc = option_param(a, c);
+            if (rc == CLI_OK)
+                rc = cli_option(&a->o, c, argv);
+            if (rc != CLI_MORE)
+                return rc;
         }
     }
-    if (carmen) {
-        if (argc - optind != 1)
-            return cli_usage("perturb",
-                             "with --carmen give exactly one OUTDIR");
-        if (!(resolution > 0))
-            return cli_usage("perturb", "--carmen needs --resolution R");
+    if (a->carmen) {
+        rc = cli_operands(&a->o, argc, 1,
+                          "with --carmen give exactly one OUTDIR", NULL);
+        if (rc == CLI_OK && !(a->resolution > 0))
+            rc = cli_opts_usage(&a->o, "--carmen needs --resolution R");
     } else {
-        if (argc - optind != 2)
-            return cli_usage("perturb", "give ENV and OUTDIR");
-        envpath = argv[optind++];
+        rc = cli_operands(&a->o, argc, 2, "give ENV and OUTDIR", NULL);
+        if (rc == CLI_OK)
+            a->envpath = argv[optind++];
     }
+    if (rc != CLI_OK)
+        return rc;
+    a->outdir = argv[optind];
+    return CLI_MORE;
+}
 
-    ctx = cli_context(seed);
-    if (!ctx)
-        return CLI_FAIL;
-    for (i = 0; i < n_assign; i++) {
-        rc = cli_param(ctx, "perturb", assign[i]);
-        if (rc != CLI_OK)
-            goto done;
-    }
+/* The context with the seed, the -P assignments and then the options of
+ * option_params; CLI_OK, or the exit status with *ctx NULL. */
+static int open_context(perturb_args *a, brk_ctx **ctx)
+{
+    size_t i;
+    int rc = cli_opts_open(&a->o, ctx);
+    if (rc != CLI_OK)
+        return rc;
     for (i = 0; i < N_OPTION_PARAMS; i++)
-        if (have[i] && brk_param_set(ctx, option_params[i].param,
-                                     values[i]) != BRK_OK) {
+        if (a->have[i] && brk_param_set(*ctx, option_params[i].param,
+                                        a->values[i]) != BRK_OK) {
             rc = cli_usage("perturb", "%s: %s", option_params[i].name,
-                           brk_ctx_last_error(ctx));
-            goto done;
+                           brk_ctx_last_error(*ctx));
+            brk_ctx_free(*ctx);
+            *ctx = NULL;
+            return rc;
         }
-    rc = CLI_FAIL;
+    return CLI_OK;
+}
 
-    /* OUTDIR without trailing slashes; it may exist only as a directory. */
-    outdir = strdup(argv[optind]);
+/* OUTDIR without trailing slashes; it may exist only as a directory.
+ * NULL after the message when it cannot be used. */
+static char *output_dir(const char *arg, int *exists)
+{
+    struct stat sb;
+    size_t i;
+    char *outdir = strdup(arg);
+
+    *exists = 0;
     if (!outdir) {
         cli_error(NULL, "out of memory");
-        goto done;
+        return NULL;
     }
     for (i = strlen(outdir); i > 1 && outdir[i - 1] == '/'; i--)
         outdir[i - 1] = '\0';
     if (stat(outdir, &sb) == 0) {
         if (!S_ISDIR(sb.st_mode)) {
             cli_error(outdir, "exists and is not a directory");
-            goto done;
+            free(outdir);
+            return NULL;
         }
-        outdir_exists = 1;
+        *exists = 1;
     }
+    return outdir;
+}
 
-    if (!carmen) {
-        rc = cli_read_map(ctx, envpath, &env);
-        if (rc != CLI_OK)
-            goto done;
-        rc = CLI_FAIL;
-        if (resolution > 0 || !(brk_grid_resolution(env) > 0))
-            brk_grid_set_resolution(env, resolution > 0 ? resolution : 0.05);
-    }
+/* A fresh directory beside OUTDIR with the usual mode (mkdtemp makes it
+ * 0700); NULL after the message. */
+static char *make_tmpdir(const char *outdir)
+{
+    char *tmp = malloc(strlen(outdir) + 16);
+    mode_t um;
 
-    tmp = malloc(strlen(outdir) + 16);
     if (!tmp) {
         cli_error(NULL, "out of memory");
-        goto done;
+        return NULL;
     }
     sprintf(tmp, "%s.tmp-XXXXXX", outdir);
     if (!mkdtemp(tmp)) {
         cli_error(outdir, "cannot create a temporary directory beside it: %s",
                   strerror(errno));
         free(tmp);
-        tmp = NULL;
-        goto done;
+        return NULL;
     }
-    {   /* mkdtemp makes it 0700; OUTDIR gets the usual mode */
-        mode_t um = umask(0);
-        umask(um);
-        chmod(tmp, 0777 & ~um);
-    }
+    um = umask(0);
+    umask(um);
+    chmod(tmp, 0777 & ~um);
+    return tmp;
+}
 
-    if (carmen) {
-        const char *log = carmen;
-        if (is_gzip(carmen)) {
-            logtxt = join(tmp, "log.txt");
-            if (!logtxt) {
-                cli_error(NULL, "out of memory");
-                goto done;
-            }
-            if (gunzip_to(carmen, logtxt) != CLI_OK)
-                goto done;
-            log = logtxt;
-        }
-        st = brk_perturb_carmen(ctx, log, resolution, &sc);
-        if (logtxt)
-            remove(logtxt);
-        if (st != BRK_OK) {
-            const char *msg = brk_ctx_last_error(ctx);
-            /* Name the log the user gave, not the temporary copy. */
-            if (logtxt && strncmp(msg, logtxt, strlen(logtxt)) == 0 &&
-                msg[strlen(logtxt)] == ':')
-                fprintf(stderr, "brk: %s%s\n", carmen,
-                        msg + strlen(logtxt));
-            else
-                cli_fail(ctx, carmen, st);
-            goto done;
-        }
-    } else {
-        st = brk_perturb(ctx, env, &sc);
-        if (st != BRK_OK) {
-            cli_fail(ctx, envpath, st);
-            goto done;
-        }
-    }
+/* The scenario of the CARMEN log, decompressed into TMP/log.txt first
+ * when it is gzipped; failures name the log the user gave. */
+static int perturb_log(brk_ctx *ctx, const perturb_args *a, const char *tmp,
+                       brk_scenario **sc)
+{
+    const char *log = a->carmen;
+    char *logtxt = NULL;
+    brk_status st;
 
-    if (write_outputs(ctx, sc, tmp, &labels_name) != CLI_OK)
+    if (is_gzip(a->carmen)) {
+        logtxt = join(tmp, "log.txt");
+        if (!logtxt) {
+            cli_error(NULL, "out of memory");
+            return CLI_FAIL;
+        }
+        if (gunzip_to(a->carmen, logtxt) != CLI_OK) {
+            free(logtxt);
+            return CLI_FAIL;
+        }
+        log = logtxt;
+    }
+    st = brk_perturb_carmen(ctx, log, a->resolution, sc);
+    if (logtxt)
+        remove(logtxt);
+    if (st != BRK_OK) {
+        const char *msg = brk_ctx_last_error(ctx);
+        /* Name the log the user gave, not the temporary copy. */
+        if (logtxt && strncmp(msg, logtxt, strlen(logtxt)) == 0 &&
+            msg[strlen(logtxt)] == ':')
+            fprintf(stderr, "brk: %s%s\n", a->carmen, msg + strlen(logtxt));
+        else
+            cli_fail(ctx, a->carmen, st);
+    }
+    free(logtxt);
+    return st == BRK_OK ? CLI_OK : CLI_FAIL;
+}
+
+/* The scenario of the environment ENV (read before, with the resolution
+ * of the outputs set). */
+static int perturb_env(brk_ctx *ctx, const brk_grid *env,
+                       const char *envpath, brk_scenario **sc)
+{
+    brk_status st = brk_perturb(ctx, env, sc);
+    return st == BRK_OK ? CLI_OK : cli_fail(ctx, envpath, st);
+}
+
+/* "OUTDIR: n_bn N, K partitions (F% ...)" on stdout. */
+static void print_summary(const char *outdir, const brk_scenario *sc)
+{
+    size_t i, n = brk_scenario_partition_count(sc);
+    printf("%s: n_bn %u, %zu partitions", outdir, brk_scenario_n_bn(sc), n);
+    for (i = 0; i < n; i++)
+        printf("%s%.1f%%", i ? " " : " (",
+               100.0 * brk_scenario_partition(sc, i, BRK_PART_FRACTION));
+    printf("%s\n", n ? ")" : "");
+}
+
+int cmd_perturb(int argc, char **argv)
+{
+    perturb_args a;
+    brk_ctx *ctx = NULL;
+    brk_grid *env = NULL;
+    brk_scenario *sc = NULL;
+    const char *labels_name = "labels.png";
+    char *outdir = NULL, *tmp = NULL;
+    int rc = parse_args(&a, argc, argv), outdir_exists;
+
+    if (rc != CLI_MORE)
+        return rc;
+    rc = open_context(&a, &ctx);
+    if (rc != CLI_OK)
+        return rc;
+    rc = CLI_FAIL;
+    outdir = output_dir(a.outdir, &outdir_exists);
+    if (!outdir)
         goto done;
-    if (publish(tmp, outdir, outdir_exists, labels_name) != CLI_OK)
+    if (!a.carmen) {
+        if (cli_read_map(ctx, a.envpath, &env) != CLI_OK)
+            goto done;
+        if (a.resolution > 0 || !(brk_grid_resolution(env) > 0))
+            brk_grid_set_resolution(env,
+                                    a.resolution > 0 ? a.resolution : 0.05);
+    }
+    tmp = make_tmpdir(outdir);
+    if (!tmp)
+        goto done;
+    rc = a.carmen ? perturb_log(ctx, &a, tmp, &sc)
+                  : perturb_env(ctx, env, a.envpath, &sc);
+    if (rc == CLI_OK)
+        rc = write_outputs(ctx, sc, tmp, &labels_name);
+    if (rc == CLI_OK)
+        rc = publish(tmp, outdir, outdir_exists, labels_name);
+    if (rc != CLI_OK)
         goto done;
     free(tmp);
     tmp = NULL;
-    if (!quiet) {
-        printf("%s: n_bn %u, %zu partitions", outdir, brk_scenario_n_bn(sc),
-               brk_scenario_partition_count(sc));
-        for (i = 0; i < brk_scenario_partition_count(sc); i++)
-            printf("%s%.1f%%", i ? " " : " (",
-                   100.0 * brk_scenario_partition(sc, i, BRK_PART_FRACTION));
-        printf("%s\n", brk_scenario_partition_count(sc) ? ")" : "");
-    }
-    rc = CLI_OK;
+    if (!a.quiet)
+        print_summary(outdir, sc);
 done:
     if (tmp) {
         remove_tmpdir(tmp);
         free(tmp);
     }
-    free(logtxt);
     free(outdir);
     brk_scenario_free(sc);
     brk_grid_free(env);
