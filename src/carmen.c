@@ -234,26 +234,113 @@ static brk_status read_log(brk_ctx *ctx, const char *path, raw *w)
     return BRK_OK;
 }
 
+/* How the log lies on the grid. */
+typedef struct layout {
+    double resolution;   /* metres per cell                               */
+    double range_m;      /* the range parameter, in metres                */
+    double max_r;        /* the log's largest reading                     */
+    double xmin, ymax;   /* metres at the centres of the left and top     */
+                         /* cells                                         */
+    size_t gw, gh;       /* the grid's size                               */
+} layout;
+
+/* Whether a reading counts: those <= 0 and those at the log's largest
+ * value, which in these logs is the sensor's "no return" code (81.91,
+ * 81.83, 32.767, ...), do not. */
+static int usable(double r, const layout *L)
+{
+    return r > 0 && !(r >= L->max_r - 1e-6);
+}
+
+/* The grid: the extent of poses and end points (readings cut at the
+ * range), in metres, with MARGIN free cells around. */
+static brk_status place_grid(brk_ctx *ctx, const char *log_path,
+                             const raw *w, layout *L)
+{
+    brki_box bb;
+    size_t i, b;
+    double fw, fh;
+
+    bb.minx = bb.maxx = w->pose[0];
+    bb.miny = bb.maxy = w->pose[1];
+    for (i = 0; i < w->n_scans; i++) {
+        double x = w->pose[3 * i], y = w->pose[3 * i + 1];
+        double t = w->pose[3 * i + 2];
+        size_t n = w->first[i + 1] - w->first[i];
+        for (b = 0; b < n; b++) {
+            double r = w->r[w->first[i] + b];
+            double a = brki_beam_angle(t, b, n);
+            if (!usable(r, L))
+                continue;
+            if (r > L->range_m)
+                r = L->range_m;
+            brki_box_add(&bb, x + r * cos(a), y + r * sin(a));
+        }
+        brki_box_add(&bb, x, y);
+    }
+    fw = (bb.maxx - bb.minx) / L->resolution + 1 + 2 * MARGIN;
+    fh = (bb.maxy - bb.miny) / L->resolution + 1 + 2 * MARGIN;
+    if (!(fw < 1e8 && fh < 1e8))
+        return brki_error(ctx, BRK_E_TOO_LARGE,
+                          "%s: the scans span %.0f x %.0f cells at %g m",
+                          log_path, fw, fh, L->resolution);
+    L->gw = (size_t)ceil(fw);
+    L->gh = (size_t)ceil(fh);
+    L->xmin = bb.minx - MARGIN * L->resolution;
+    L->ymax = bb.maxy + MARGIN * L->resolution;
+    return brki_check_size(ctx, L->gw, L->gh, log_path);
+}
+
+/* The log's scans in grid cells. Cell (0,0) is the top-left:
+ * x = (X - xmin) / res, y = (ymax - Y) / res; y points down, so angles
+ * change sign. A reading is a hit below the range; past it, it marks free
+ * cells up to the range. */
+static brk_status to_scans(brk_ctx *ctx, const raw *w, const layout *L,
+                           brki_scans *scans)
+{
+    double res = L->resolution;
+    size_t i, b, cap_poses = 0;
+    brk_status st;
+
+    for (i = 0; i < w->n_scans; i++) {
+        double x = w->pose[3 * i], y = w->pose[3 * i + 1];
+        double t = w->pose[3 * i + 2];
+        size_t n = w->first[i + 1] - w->first[i];
+        st = brki_scans_pose(ctx, scans, &cap_poses, (x - L->xmin) / res,
+                             (L->ymax - y) / res, brki_wrap(-t));
+        if (st != BRK_OK)
+            return st;
+        for (b = 0; b < n; b++) {
+            double r = w->r[w->first[i] + b];
+            double a = brki_beam_angle(t, b, n);
+            int hit = 1;
+            if (!usable(r, L))
+                continue;
+            if (r >= L->range_m) {
+                hit = 0;
+                r = L->range_m;
+            }
+            st = brki_scans_beam(ctx, scans, (x + r * cos(a) - L->xmin) / res,
+                                 (L->ymax - (y + r * sin(a))) / res, hit);
+            if (st != BRK_OK)
+                return st;
+        }
+    }
+    return BRK_OK;
+}
+
 brk_status brk_perturb_carmen(brk_ctx *ctx, const char *log_path,
                               double resolution, brk_scenario **out)
 {
     raw w;
     brki_scans scans;
     brki_rng rng;
-    brk_status st = BRK_OK;
-    size_t i, b, cap_poses = 0;
-    double range_m, max_r = 0, minx, miny, maxx, maxy, xmin, ymax;
-    size_t gw, gh;
-    if (!out)
-        return ctx ? brki_error(ctx, BRK_E_INVALID_ARGUMENT,
-                                "brk_perturb_carmen: out is NULL")
-                   : BRK_E_INVALID_ARGUMENT;
-    *out = NULL;
-    if (!ctx)
-        return BRK_E_INVALID_ARGUMENT;
-    if (!log_path)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
-                          "brk_perturb_carmen: log_path is NULL");
+    layout L;
+    size_t i;
+    brk_status st = brki_perturb_args(ctx, "brk_perturb_carmen", out,
+                                      log_path, "log_path");
+    if (st != BRK_OK)
+        return st;
     if (!(resolution > 0) || !isfinite(resolution))
         return brki_error(ctx, BRK_E_OUT_OF_RANGE,
                           "%s: resolution %g must be a positive number of "
@@ -264,92 +351,23 @@ brk_status brk_perturb_carmen(brk_ctx *ctx, const char *log_path,
     st = read_log(ctx, log_path, &w);
     if (st != BRK_OK)
         goto done;
-
-    /* A reading is a hit if 0 < r < range (the range parameter in
-     * metres). Readings at the log's largest value, which in these logs is
-     * the sensor's "no return" code (81.91, 81.83, 32.767, ...), and
-     * readings <= 0 are skipped; readings past the range mark free cells
-     * up to the range. */
-    range_m = brki_param(ctx, BRKI_P_PERTURB_RANGE) * resolution;
+    memset(&L, 0, sizeof L);
+    L.resolution = resolution;
+    L.range_m = brki_param(ctx, BRKI_P_PERTURB_RANGE) * resolution;
     for (i = 0; i < w.n_r; i++)
-        if (w.r[i] > max_r)
-            max_r = w.r[i];
-
-    /* Extent of poses and end points, in metres. */
-    minx = maxx = w.pose[0];
-    miny = maxy = w.pose[1];
-    for (i = 0; i < w.n_scans; i++) {
-        double x = w.pose[3 * i], y = w.pose[3 * i + 1], t = w.pose[3 * i + 2];
-        size_t n = w.first[i + 1] - w.first[i];
-        for (b = 0; b < n; b++) {
-            double r = w.r[w.first[i] + b];
-            double a = brki_beam_angle(t, b, n);
-            double ex, ey;
-            if (!(r > 0) || r >= max_r - 1e-6)
-                continue;
-            if (r > range_m)
-                r = range_m;
-            ex = x + r * cos(a);
-            ey = y + r * sin(a);
-            if (ex < minx) minx = ex;
-            if (ex > maxx) maxx = ex;
-            if (ey < miny) miny = ey;
-            if (ey > maxy) maxy = ey;
-        }
-        if (x < minx) minx = x;
-        if (x > maxx) maxx = x;
-        if (y < miny) miny = y;
-        if (y > maxy) maxy = y;
-    }
-    {
-        double fw = (maxx - minx) / resolution + 1 + 2 * MARGIN;
-        double fh = (maxy - miny) / resolution + 1 + 2 * MARGIN;
-        if (!(fw < 1e8 && fh < 1e8)) {
-            st = brki_error(ctx, BRK_E_TOO_LARGE,
-                            "%s: the scans span %.0f x %.0f cells at %g m",
-                            log_path, fw, fh, resolution);
-            goto done;
-        }
-        gw = (size_t)ceil(fw);
-        gh = (size_t)ceil(fh);
-    }
-    st = brki_check_size(ctx, gw, gh, log_path);
+        if (w.r[i] > L.max_r)
+            L.max_r = w.r[i];
+    st = place_grid(ctx, log_path, &w, &L);
+    if (st == BRK_OK)
+        st = to_scans(ctx, &w, &L, &scans);
     if (st != BRK_OK)
         goto done;
-    /* Cell (0,0) is the top-left: x = (X - xmin) / res, y = (ymax - Y) / res;
-     * y points down, so angles change sign. */
-    xmin = minx - MARGIN * resolution;
-    ymax = maxy + MARGIN * resolution;
-    for (i = 0; i < w.n_scans; i++) {
-        double x = w.pose[3 * i], y = w.pose[3 * i + 1], t = w.pose[3 * i + 2];
-        size_t n = w.first[i + 1] - w.first[i];
-        st = brki_scans_pose(ctx, &scans, &cap_poses, (x - xmin) / resolution,
-                             (ymax - y) / resolution, brki_wrap(-t));
-        if (st != BRK_OK)
-            goto done;
-        for (b = 0; b < n; b++) {
-            double r = w.r[w.first[i] + b];
-            double a = brki_beam_angle(t, b, n);
-            int hit = 1;
-            if (!(r > 0) || r >= max_r - 1e-6)
-                continue;
-            if (r >= range_m) {
-                hit = 0;
-                r = range_m;
-            }
-            st = brki_scans_beam(ctx, &scans,
-                                 (x + r * cos(a) - xmin) / resolution,
-                                 (ymax - (y + r * sin(a))) / resolution, hit);
-            if (st != BRK_OK)
-                goto done;
-        }
-    }
     brki_rng_seed(&rng, ctx->seed, BRKI_RNG_STREAM);
     /* ROS origin: the bottom-left corner of the bottom-left cell. */
-    st = brki_perturb_build(ctx, &rng, &scans, gw, gh, resolution,
-                            xmin - 0.5 * resolution,
-                            ymax - ((double)gh - 0.5) * resolution, 0.0, 1,
-                            out);
+    st = brki_perturb_build(ctx, &rng, &scans, L.gw, L.gh, resolution,
+                            L.xmin - 0.5 * resolution,
+                            L.ymax - ((double)L.gh - 0.5) * resolution, 0.0,
+                            1, out);
 done:
     raw_free(&ctx->alloc, &w);
     brki_scans_free(&ctx->alloc, &scans);

@@ -768,24 +768,12 @@ static size_t segment_at(const build *B, size_t seg, size_t k)
     return seg;
 }
 
-typedef struct box {
-    double minx, miny, maxx, maxy;
-} box;
-
-static void box_add(box *b, double x, double y)
-{
-    if (x < b->minx) b->minx = x;
-    if (x > b->maxx) b->maxx = x;
-    if (y < b->miny) b->miny = y;
-    if (y > b->maxy) b->maxy = y;
-}
-
 /* 3. The canvas of the map: the reference's, grown so that no end point
  * falls off; the segments' transforms then lead onto it. */
 static brk_status place_canvas(build *B)
 {
     const brki_scans *S = B->S;
-    box bb;
+    brki_box bb;
     size_t k, seg;
     brk_status st;
 
@@ -798,10 +786,10 @@ static brk_status place_canvas(build *B)
         double x, y;
         seg = segment_at(B, seg, k);
         brki_chain_apply(&B->seg_tf[seg], S->px[k], S->py[k], &x, &y);
-        box_add(&bb, x, y);
+        brki_box_add(&bb, x, y);
         for (b = S->first[k]; b < S->first[k + 1]; b++) {
             brki_chain_apply(&B->seg_tf[seg], S->ex[b], S->ey[b], &x, &y);
-            box_add(&bb, x, y);
+            brki_box_add(&bb, x, y);
         }
     }
     if (!(bb.minx > -1e8 && bb.miny > -1e8 && bb.maxx < 1e8 &&
@@ -1220,23 +1208,33 @@ brk_status brki_perturb_build(brk_ctx *ctx, brki_rng *rng,
     return st;
 }
 
+brk_status brki_perturb_args(brk_ctx *ctx, const char *api,
+                             brk_scenario **out, const void *source,
+                             const char *what)
+{
+    if (!out)
+        return ctx ? brki_error(ctx, BRK_E_INVALID_ARGUMENT,
+                                "%s: out is NULL", api)
+                   : BRK_E_INVALID_ARGUMENT;
+    *out = NULL;
+    if (!ctx)
+        return BRK_E_INVALID_ARGUMENT;
+    if (!source)
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT, "%s: %s is NULL", api,
+                          what);
+    return BRK_OK;
+}
+
 brk_status brk_perturb(brk_ctx *ctx, const brk_grid *environment,
                        brk_scenario **out)
 {
     brki_rng rng;
     brki_scans scans;
-    brk_status st;
     double ox, oy, oyaw;
-    if (!out)
-        return ctx ? brki_error(ctx, BRK_E_INVALID_ARGUMENT,
-                                "brk_perturb: out is NULL")
-                   : BRK_E_INVALID_ARGUMENT;
-    *out = NULL;
-    if (!ctx)
-        return BRK_E_INVALID_ARGUMENT;
-    if (!environment)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
-                          "brk_perturb: environment is NULL");
+    brk_status st = brki_perturb_args(ctx, "brk_perturb", out, environment,
+                                      "environment");
+    if (st != BRK_OK)
+        return st;
     if (environment->width < 2 || environment->height < 2)
         return brki_error(ctx, BRK_E_EMPTY,
                           "perturb: the environment (%zu x %zu) is too small",

@@ -41,6 +41,26 @@ static inline double brki_beam_angle(double heading, size_t j, size_t n)
                         BRKI_PI * (double)j / (double)(n - 1);
 }
 
+/* A bounding box that grows to take in points. */
+typedef struct brki_box {
+    double minx, miny, maxx, maxy;
+} brki_box;
+
+static inline void brki_box_add(brki_box *b, double x, double y)
+{
+    if (x < b->minx) b->minx = x;
+    if (x > b->maxx) b->maxx = x;
+    if (y < b->miny) b->miny = y;
+    if (y > b->maxy) b->maxy = y;
+}
+
+/* The argument checks of brk_perturb and brk_perturb_carmen (`api`): out,
+ * then ctx, then the source (`what` names it); *out is NULL afterwards
+ * when out is not. */
+brk_status brki_perturb_args(brk_ctx *ctx, const char *api,
+                             brk_scenario **out, const void *source,
+                             const char *what);
+
 typedef struct brki_part {
     size_t cells;
     double fraction;
