@@ -1212,10 +1212,9 @@ brk_status brki_perturb_args(brk_ctx *ctx, const char *api,
                              brk_scenario **out, const void *source,
                              const char *what)
 {
-    if (!out)
-        return ctx ? brki_error(ctx, BRK_E_INVALID_ARGUMENT,
-                                "%s: out is NULL", api)
-                   : BRK_E_INVALID_ARGUMENT;
+    if (!out) /* brki_error leaves a NULL ctx alone */
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT, "%s: out is NULL",
+                          api);
     *out = NULL;
     if (!ctx)
         return BRK_E_INVALID_ARGUMENT;

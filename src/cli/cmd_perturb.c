@@ -52,23 +52,34 @@ static void usage(FILE *f)
         "  -h, --help          this help\n");
 }
 
+/* The options that set a parameter: code, long name, parameter. Their
+ * codes run from 256 in this order. */
+#define PARAM_OPTIONS(X)                                                    \
+    X(O_BUMPS, "bumps", BRK_PARAM_PERTURB_BUMPS)                            \
+    X(O_PB, "pb", BRK_PARAM_PERTURB_PB)                                     \
+    X(O_THETA_MAX, "theta-max", BRK_PARAM_PERTURB_THETA_MAX)                \
+    X(O_SHIFT_MAX, "shift-max", BRK_PARAM_PERTURB_SHIFT_MAX)                \
+    X(O_RANGE, "range", BRK_PARAM_PERTURB_RANGE)                            \
+    X(O_BEAMS, "beams", BRK_PARAM_PERTURB_BEAMS)                            \
+    X(O_STEP, "step", BRK_PARAM_PERTURB_STEP)                               \
+    X(O_FRAME_THETA, "frame-theta", BRK_PARAM_PERTURB_FRAME_THETA)          \
+    X(O_FRAME_TX, "frame-tx", BRK_PARAM_PERTURB_FRAME_TX)                   \
+    X(O_FRAME_TY, "frame-ty", BRK_PARAM_PERTURB_FRAME_TY)                   \
+    X(O_SALT, "salt", BRK_PARAM_PERTURB_SALT)
+
 enum {
-    O_BUMPS = 256, O_PB, O_THETA_MAX, O_SHIFT_MAX, O_RANGE, O_BEAMS, O_STEP,
-    O_FRAME_THETA, O_FRAME_TX, O_FRAME_TY, O_SALT, O_CARMEN, O_RESOLUTION
+    O_BEFORE = 255,
+#define OPTION_CODE(code, name, param) code,
+    PARAM_OPTIONS(OPTION_CODE)
+#undef OPTION_CODE
+    O_CARMEN,
+    O_RESOLUTION
 };
 
 static const struct option longopts[] = {
-    {"bumps", required_argument, NULL, O_BUMPS},
-    {"pb", required_argument, NULL, O_PB},
-    {"theta-max", required_argument, NULL, O_THETA_MAX},
-    {"shift-max", required_argument, NULL, O_SHIFT_MAX},
-    {"range", required_argument, NULL, O_RANGE},
-    {"beams", required_argument, NULL, O_BEAMS},
-    {"step", required_argument, NULL, O_STEP},
-    {"frame-theta", required_argument, NULL, O_FRAME_THETA},
-    {"frame-tx", required_argument, NULL, O_FRAME_TX},
-    {"frame-ty", required_argument, NULL, O_FRAME_TY},
-    {"salt", required_argument, NULL, O_SALT},
+#define LONG_OPTION(code, name, param) {name, required_argument, NULL, code},
+    PARAM_OPTIONS(LONG_OPTION)
+#undef LONG_OPTION
     {"carmen", required_argument, NULL, O_CARMEN},
     {"resolution", required_argument, NULL, O_RESOLUTION},
     {"seed", required_argument, NULL, 's'},
@@ -81,17 +92,9 @@ static const struct {
     brk_param param;
     const char *name;
 } option_params[] = {
-    {O_BUMPS, BRK_PARAM_PERTURB_BUMPS, "--bumps"},
-    {O_PB, BRK_PARAM_PERTURB_PB, "--pb"},
-    {O_THETA_MAX, BRK_PARAM_PERTURB_THETA_MAX, "--theta-max"},
-    {O_SHIFT_MAX, BRK_PARAM_PERTURB_SHIFT_MAX, "--shift-max"},
-    {O_RANGE, BRK_PARAM_PERTURB_RANGE, "--range"},
-    {O_BEAMS, BRK_PARAM_PERTURB_BEAMS, "--beams"},
-    {O_STEP, BRK_PARAM_PERTURB_STEP, "--step"},
-    {O_FRAME_THETA, BRK_PARAM_PERTURB_FRAME_THETA, "--frame-theta"},
-    {O_FRAME_TX, BRK_PARAM_PERTURB_FRAME_TX, "--frame-tx"},
-    {O_FRAME_TY, BRK_PARAM_PERTURB_FRAME_TY, "--frame-ty"},
-    {O_SALT, BRK_PARAM_PERTURB_SALT, "--salt"},
+#define OPTION_PARAM(code, name, param) {code, param, "--" name},
+    PARAM_OPTIONS(OPTION_PARAM)
+#undef OPTION_PARAM
 };
 #define N_OPTION_PARAMS (sizeof option_params / sizeof option_params[0])
 
