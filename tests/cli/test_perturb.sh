@@ -14,6 +14,9 @@ expect() { # expect STATUS command...
     "$@" >"$t/out" 2>"$t/err"; got=$?
     [ "$got" -eq "$want" ] || fail "$* -> $got, want $want: $(cat "$t/err")"
 }
+has() { # has FILE TEXT
+    grep -F -q -- "$2" "$1" || fail "$1 lacks '$2': $(cat "$1")"
+}
 
 # A 100 x 80 P2 floor plan: walls 0, free 254, two rooms and a pillar.
 awk 'BEGIN {
@@ -46,6 +49,34 @@ expect 2 "$BRK" perturb -P nosuch=1 "$t/env.pgm" "$t/o"
 expect 2 "$BRK" perturb -s -1 "$t/env.pgm" "$t/o"
 expect 2 "$BRK" perturb --carmen "$data/perturb_room.log" "$t/o"
 expect 2 "$BRK" perturb --carmen "$data/perturb_room.log" --resolution 0 "$t/o"
+# the messages of the usage errors, the shared options' (cli_opts) too
+expect 2 "$BRK" perturb -s x "$t/env.pgm" "$t/o"
+has "$t/err" "brk perturb: -s wants a seed, not 'x'"
+has "$t/err" "Try 'brk perturb -h'."
+expect 2 "$BRK" perturb "$t/env.pgm"
+has "$t/err" "brk perturb: give ENV and OUTDIR"
+expect 2 "$BRK" perturb --carmen "$data/perturb_room.log" "$t/o" "$t/o2"
+has "$t/err" "brk perturb: with --carmen give exactly one OUTDIR"
+expect 2 "$BRK" perturb --carmen "$data/perturb_room.log" "$t/o"
+has "$t/err" "brk perturb: --carmen needs --resolution R"
+expect 2 "$BRK" perturb --resolution x "$t/env.pgm" "$t/o"
+has "$t/err" "brk perturb: --resolution wants metres per cell > 0, not 'x'"
+expect 2 "$BRK" perturb --bumps x "$t/env.pgm" "$t/o"
+has "$t/err" "brk perturb: --bumps wants a number, not 'x'"
+expect 2 "$BRK" perturb --pb 2 "$t/env.pgm" "$t/o"
+has "$t/err" "brk perturb: --pb: "
+expect 2 "$BRK" perturb "$t/env.pgm" "$t/o" -P
+has "$t/err" "brk perturb: option -P needs a value"
+expect 2 "$BRK" perturb -x "$t/env.pgm" "$t/o"
+has "$t/err" "brk perturb: unknown option -x"
+expect 2 "$BRK" perturb --no-such-option "$t/env.pgm" "$t/o"
+has "$t/err" "brk perturb: unknown option '--no-such-option'"
+many=
+i=0
+while [ $i -lt 65 ]; do many="$many -P salt=0"; i=$((i + 1)); done
+# shellcheck disable=SC2086
+expect 2 "$BRK" perturb $many "$t/env.pgm" "$t/o"
+has "$t/err" "brk perturb: too many -P options"
 [ -e "$t/o" ] && fail "a usage error created OUTDIR"
 
 # outputs, and the same seed gives the same bytes
