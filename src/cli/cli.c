@@ -1,6 +1,6 @@
 /* cli.c - the pieces every command of the brk tool shares: messages,
- * the context and its parameters, number parsing, reading maps and
- * writing text. */
+ * the context and its parameters, number parsing, reading maps, writing
+ * text, and the options every command has (cli_opts). */
 #define _POSIX_C_SOURCE 200809L
 #include "cli.h"
 
