@@ -343,16 +343,15 @@ static int write_file(const char *tmp, const char *path, const char *text,
 /* What the command line asks for. */
 typedef struct analyze_opts {
     const char *json, *csv, *labels, *overlay, *refpath, *mappath;
-    uint64_t seed;
     int times;
-    char **params;
-    size_t np;
+    cli_opts common; /* -h, -s, -P */
 } analyze_opts;
 
-/* Parses the command line into o (o->params: the caller frees it); CLI_OK,
- * or the exit status of a usage error or of --help (*done set). */
+/* Parses the command line into o; CLI_OK, or the exit status of a usage
+ * error or of --help (*done set; o->common is freed then). */
 static int parse_options(int argc, char **argv, analyze_opts *o, int *done)
 {
+    const char *files[3];
     static const struct option longopts[] = {
         {"help", no_argument, NULL, 'h'},
         {"json", required_argument, NULL, 'j'},
@@ -363,15 +362,14 @@ static int parse_options(int argc, char **argv, analyze_opts *o, int *done)
         {"seed", required_argument, NULL, 's'},
         {NULL, 0, NULL, 0},
     };
-    int ch;
-    *done = 0;
+    int ch, rc;
+    *done = 1;
+    if (cli_opts_init(&o->common, "analyze", analyze_usage, argc) != CLI_OK)
+        return CLI_FAIL;
+    o->common.seed_wants = "--seed wants a whole number";
     while ((ch = getopt_long(argc, argv, ":hj:tc:l:O:s:P:", longopts,
                              NULL)) != -1) {
         switch (ch) {
-        case 'h':
-            analyze_usage(stdout);
-            *done = 1;
-            return CLI_OK;
         case 'j':
             o->json = optarg;
             break;
@@ -387,29 +385,26 @@ static int parse_options(int argc, char **argv, analyze_opts *o, int *done)
         case 'O':
             o->overlay = optarg;
             break;
-        case 's':
-            if (cli_parse_u64(optarg, &o->seed) != 0)
-                return cli_usage("analyze",
-                                 "--seed wants a whole number, not '%s'",
-                                 optarg);
-            break;
-        case 'P':
-            o->params[o->np++] = optarg;
-            break;
-        case ':':
         default:
-            return cli_bad_option("analyze", ch, argv);
+            if ((rc = cli_option(&o->common, ch, argv)) != CLI_MORE)
+                return rc;
         }
     }
-    if (argc - optind != 2)
-        return cli_usage("analyze", "needs two files: reference map");
-    if ((o->labels && strcmp(o->labels, "-") == 0) ||
-        (o->overlay && strcmp(o->overlay, "-") == 0) ||
-        (o->csv && strcmp(o->csv, "-") == 0))
-        return cli_usage("analyze", "--labels, --overlay and --csv write "
-                                    "files; - is not supported");
+    rc = cli_operands(&o->common, argc, 2, "needs two files: reference map",
+                      NULL);
+    if (rc != CLI_OK)
+        return rc;
+    files[0] = o->labels;
+    files[1] = o->overlay;
+    files[2] = o->csv;
+    rc = cli_no_stdout(&o->common, files, 3,
+                       "--labels, --overlay and --csv write files; - is not "
+                       "supported");
+    if (rc != CLI_OK)
+        return rc;
     o->refpath = argv[optind];
     o->mappath = argv[optind + 1];
+    *done = 0;
     return CLI_OK;
 }
 
@@ -561,17 +556,10 @@ int cmd_analyze(int argc, char **argv)
 
     memset(&o, 0, sizeof o);
     memset(&os, 0, sizeof os);
-    o.params = calloc((size_t)argc + 1, sizeof *o.params);
-    if (!o.params) {
-        cli_error(NULL, "out of memory");
-        return CLI_FAIL;
-    }
     rc = parse_options(argc, argv, &o, &done);
-    if (rc != CLI_OK || done) {
-        free(o.params);
+    if (rc != CLI_OK || done)
         return rc;
-    }
-    rc = cli_open("analyze", o.seed, o.params, o.np, &ctx); /* frees params */
+    rc = cli_opts_open(&o.common, &ctx); /* frees the params */
     if (rc == CLI_OK)
         rc = run(ctx, &o, &ref, &map, &rep);
     /* Every output or none: check where they go, write them beside their
@@ -587,7 +575,7 @@ int cmd_analyze(int argc, char **argv)
     if (rc == CLI_OK)
         rc = commit_outputs(&os);
     if (rc == CLI_OK && o.csv)
-        rc = append_csv(o.csv, o.refpath, o.mappath, o.seed, rep);
+        rc = append_csv(o.csv, o.refpath, o.mappath, o.common.seed, rep);
     if (rc == CLI_OK)
         rc = print_result(&o, &os, rep);
     outputs_free(&os);
