@@ -232,6 +232,11 @@ typedef struct bnb {
     double c, sn;      /* its cosine and sine                           */
     long ilo, ihi, jlo, jhi;
     int stop;
+    /* the rotations tried: nrot of them, th0 + (rot_lo + k) step          */
+    double th0, step;
+    long nrot, rot_lo;
+    const hyp *guess;  /* the shift range is cut about it (bnb_range)      */
+    double shift_range;
 } bnb;
 
 static double bnb_bound(bnb *B, int h, long i, long j)
@@ -580,191 +585,284 @@ static brk_status thin_points(brk_ctx *ctx, const brki_sim_level *lv,
     return BRK_OK;
 }
 
+/* The rotation step of the global stage: angle_step, or (automatic, when
+ * it is 0) the step of which half turns the farthest block by half of
+ * rot_blocks blocks at most, kept within 0.5 to 10 degrees. */
+static double rotation_step(const brki_sim *s, const brki_sim_level *lv,
+                            double step, double rot_blocks)
+{
+    double r = 0.0, f = (double)lv->f;
+    size_t k;
+    if (step > 0.0)
+        return step;
+    for (k = 0; k < lv->n; k++) {
+        double dx = (lv->px[k] - s->cx) / f, dy = (lv->py[k] - s->cy) / f;
+        double d = sqrt(dx * dx + dy * dy);
+        if (d > r)
+            r = d;
+    }
+    step = r > rot_blocks ? rot_blocks / r : 1.0;
+    if (step < 0.5 * BRKI_DEG)
+        step = 0.5 * BRKI_DEG;
+    if (step > 10.0 * BRKI_DEG)
+        step = 10.0 * BRKI_DEG;
+    return step;
+}
+
+/* The rotations tried, B->nrot of them at bnb_angle(B, k): the full circle
+ * in equal steps (the step rounded to divide it), or the steps within
+ * angle_range (degrees) on either side of th0. */
+static void bnb_rotations(bnb *B, double angle_range)
+{
+    if (angle_range >= 180.0) {
+        B->nrot = (long)floor(2.0 * BRKI_PI / B->step + 0.5);
+        if (B->nrot < 1)
+            B->nrot = 1;
+        B->step = 2.0 * BRKI_PI / (double)B->nrot;
+        B->rot_lo = 0;
+    } else {
+        long half = (long)floor(angle_range * BRKI_DEG / B->step + 0.5);
+        B->nrot = 2 * half + 1;
+        B->rot_lo = -half;
+    }
+}
+
+/* Rotation k of those tried. */
+static double bnb_angle(const bnb *B, long k)
+{
+    return B->th0 + (double)(B->rot_lo + k) * B->step;
+}
+
+/* Whether the global stage tries the turn th: every turn, unless the part
+ * names the turns its wall directions allow (whole degrees modulo 180). */
+static int turn_tried(const search *S, double th)
+{
+    double deg;
+    long q;
+    if (!S->turns)
+        return 1;
+    deg = fmod(th / BRKI_DEG, 180.0);
+    if (deg < 0.0)
+        deg += 180.0;
+    q = (long)floor(deg + 0.5) % 180;
+    return S->turns[q] != 0;
+}
+
+/* The pooled images and the rotated offsets. The top height H makes the
+ * widest shift range (the level, plus the span of the rotated points - at
+ * most the bounding-box diagonal - or the shift_range) some 6 top nodes
+ * across; the padding E takes every point of every node inside the
+ * images. */
+static brk_status bnb_alloc(bnb *B, brk_ctx *ctx)
+{
+    const brki_sim *s = B->S->s;
+    const brki_sim_level *lv = B->lv;
+    size_t n = lv->n ? lv->n : 1;
+    double span = sqrt((s->bx1 - s->bx0) * (s->bx1 - s->bx0) +
+                       (s->by1 - s->by0) * (s->by1 - s->by0)) /
+                      (double)lv->f + 3.0;
+    long range_max = (long)(lv->w > lv->h ? lv->w : lv->h) + (long)span;
+    if (B->shift_range > 0 && 2.0 * B->shift_range / lv->f + 2 < range_max)
+        range_max = (long)(2.0 * B->shift_range / lv->f) + 2;
+    B->H = 0;
+    while (B->H < 7 && (range_max >> B->H) > 6)
+        B->H++;
+    B->E = (long)span + (1L << B->H) + 2;
+    B->pw = lv->w + 2 * (size_t)B->E;
+    B->ph = lv->h + 2 * (size_t)B->E;
+    B->pool = brki_alloc_n(&ctx->alloc, B->pw * B->ph * (size_t)(B->H + 1),
+                           sizeof *B->pool);
+    B->ox = brki_alloc_n(&ctx->alloc, n, sizeof *B->ox);
+    B->oy = brki_alloc_n(&ctx->alloc, n, sizeof *B->oy);
+    B->off = brki_alloc_n(&ctx->alloc, n, sizeof *B->off);
+    if (!B->pool || !B->ox || !B->oy || !B->off)
+        return brki_error(ctx, BRK_E_NO_MEMORY,
+                          "brk_register_arw: out of memory (global stage)");
+    return BRK_OK;
+}
+
+/* Frees what bnb_alloc made, and the thinned points when B->lv is thin
+ * (they are not brki_sim_free's). */
+static void bnb_free(bnb *B, brk_ctx *ctx, brki_sim_level *thin)
+{
+    if (B->lv == thin) {
+        brki_free(&ctx->alloc, thin->px);
+        brki_free(&ctx->alloc, thin->py);
+        brki_free(&ctx->alloc, thin->pw);
+    }
+    brki_free(&ctx->alloc, B->pool);
+    brki_free(&ctx->alloc, B->ox);
+    brki_free(&ctx->alloc, B->oy);
+    brki_free(&ctx->alloc, B->off);
+}
+
+/* The score of a pose that puts every point off R (search.none). */
+static double no_overlap(const brki_sim_level *lv)
+{
+    double none = 0.0;
+    size_t k;
+    for (k = 0; k < lv->n; k++)
+        none += (lv->pw ? lv->pw[k] : 1.0) * lv->vout;
+    return none;
+}
+
+/* Appends a top node to *top (capacity *cap, doubled when full). */
+static brk_status push_top(brk_ctx *ctx, topnode **top, size_t *ntop,
+                           size_t *cap, const topnode *node)
+{
+    if (*ntop == *cap) {
+        size_t nc = *cap ? 2 * *cap : 1024;
+        topnode *nt = brki_realloc(&ctx->alloc, *top, nc * sizeof **top);
+        if (!nt)
+            return brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out "
+                              "of memory (global stage)");
+        *top = nt;
+        *cap = nc;
+    }
+    (*top)[(*ntop)++] = *node;
+    return BRK_OK;
+}
+
+/* The top nodes (height H: every 2^H-th shift of the range) of every
+ * rotation tried, with their bounds, into *top (*ntop of them; the caller
+ * frees *top, also on failure). */
+static brk_status top_nodes(bnb *B, brk_ctx *ctx, topnode **top,
+                            size_t *ntop)
+{
+    size_t cap = 0;
+    long k, i, j, d = 1L << B->H;
+    for (k = 0; k < B->nrot; k++) {
+        if (!turn_tried(B->S, bnb_angle(B, k)))
+            continue;
+        bnb_rotate(B, bnb_angle(B, k));
+        if (!bnb_range(B, B->guess, B->shift_range))
+            continue;
+        for (j = B->jlo; j <= B->jhi; j += d)
+            for (i = B->ilo; i <= B->ihi; i += d) {
+                topnode node;
+                brk_status st;
+                node.k = (int)k;
+                node.i = i;
+                node.j = j;
+                node.bound = bnb_bound(B, B->H, i, j);
+                st = push_top(ctx, top, ntop, &cap, &node);
+                if (st != BRK_OK)
+                    return st;
+            }
+    }
+    return BRK_OK;
+}
+
+/* A rotation's state into r, and back into B (offsets apart). */
+static void rot_save(bnb_rot *r, const bnb *B)
+{
+    r->th = B->th;
+    r->c = B->c;
+    r->sn = B->sn;
+    r->ilo = B->ilo;
+    r->ihi = B->ihi;
+    r->jlo = B->jlo;
+    r->jhi = B->jhi;
+    r->made = 1;
+}
+
+static void rot_load(bnb *B, const bnb_rot *r)
+{
+    B->th = r->th;
+    B->c = r->c;
+    B->sn = r->sn;
+    B->ilo = r->ilo;
+    B->ihi = r->ihi;
+    B->jlo = r->jlo;
+    B->jhi = r->jhi;
+}
+
+/* The descents from the top nodes (sorted), best bound first, while a
+ * bound can still enter the list and the budget lasts. They come in the
+ * order of their bounds, so that rotations alternate: each rotation's
+ * offsets are made once, on first use, and kept (when they fit in
+ * BNB_KEEP_OFFSETS entries and their memory is there; else made again). */
+static void descend_all(bnb *B, brk_ctx *ctx, const topnode *top,
+                        size_t ntop)
+{
+    const brki_sim_level *lv = B->lv;
+    ptrdiff_t *kept = NULL, *own_off = B->off;
+    bnb_rot *kept_rng = NULL;
+    size_t t;
+    if ((size_t)B->nrot * lv->n <= BNB_KEEP_OFFSETS) {
+        kept = brki_alloc_n(&ctx->alloc,
+                            (size_t)B->nrot * (lv->n ? lv->n : 1),
+                            sizeof *kept);
+        kept_rng = brki_calloc(&ctx->alloc, (size_t)B->nrot,
+                               sizeof *kept_rng);
+    }
+    for (t = 0; t < ntop && !B->stop; t++) {
+        int tk = top[t].k;
+        if (top[t].bound <= list_threshold(B->S))
+            break;
+        if (kept && kept_rng && kept_rng[tk].made) {
+            rot_load(B, &kept_rng[tk]);
+            B->off = kept + (size_t)tk * lv->n;
+        } else {
+            B->off = own_off;
+            bnb_rotate(B, bnb_angle(B, tk));
+            bnb_range(B, B->guess, B->shift_range);
+            if (kept && kept_rng) {
+                rot_save(&kept_rng[tk], B);
+                memcpy(kept + (size_t)tk * lv->n, B->off,
+                       lv->n * sizeof *kept);
+            }
+        }
+        bnb_descend(B, B->H, top[t].i, top[t].j, top[t].bound);
+    }
+    B->off = own_off;
+    brki_free(&ctx->alloc, kept);
+    brki_free(&ctx->alloc, kept_rng);
+}
+
+/* Stage 1 on level g: the level's points (thinned to GLOBAL_POINTS), the
+ * rotations about the guess, the pooled images; then the bounds of every
+ * rotation's top nodes, and the descents from them. */
 static brk_status global_stage(search *S, int g, const hyp *guess,
                                double angle_range, double shift_range,
                                double rot_blocks)
 {
     brk_ctx *ctx = S->ctx;
-    const brki_sim *s = S->s;
-    const brki_sim_level *lv = &s->lv[g];
-    double step = brki_param(ctx, BRKI_P_ANGLE_STEP) * BRKI_DEG;
-    double th0 = guess ? guess->th : 0.0, span;
-    long nrot = 0, k, rot_lo;
     bnb B;
     topnode *top = NULL;
-    size_t ntop = 0, captop = 0, t;
-    long range_max;
+    size_t ntop = 0;
     brk_status st = BRK_OK;
-    ptrdiff_t *kept = NULL, *own_off = NULL;
-    bnb_rot *kept_rng = NULL;
     brki_sim_level thin;
 
     memset(&B, 0, sizeof B);
     B.S = S;
-    B.lv = lv;
-    if (lv->n > GLOBAL_POINTS) {
-        st = thin_points(ctx, lv, GLOBAL_POINTS, &thin);
+    B.lv = &S->s->lv[g];
+    B.guess = guess;
+    B.shift_range = shift_range;
+    if (B.lv->n > GLOBAL_POINTS) {
+        st = thin_points(ctx, B.lv, GLOBAL_POINTS, &thin);
         if (st != BRK_OK)
-            goto done;
-        lv = &thin;
-        B.lv = lv;
+            return st;
+        B.lv = &thin;
     }
-    if (step <= 0.0) {
-        /* automatic: half a step turns the farthest block by half of
-         * rot_blocks blocks at most */
-        double r = 0.0, f = (double)lv->f;
-        size_t k;
-        for (k = 0; k < lv->n; k++) {
-            double dx = (lv->px[k] - s->cx) / f, dy = (lv->py[k] - s->cy) / f;
-            double d = sqrt(dx * dx + dy * dy);
-            if (d > r)
-                r = d;
-        }
-        step = r > rot_blocks ? rot_blocks / r : 1.0;
-        if (step < 0.5 * BRKI_DEG)
-            step = 0.5 * BRKI_DEG;
-        if (step > 10.0 * BRKI_DEG)
-            step = 10.0 * BRKI_DEG;
+    B.th0 = guess ? guess->th : 0.0;
+    B.step = rotation_step(S->s, B.lv,
+                           brki_param(ctx, BRKI_P_ANGLE_STEP) * BRKI_DEG,
+                           rot_blocks);
+    bnb_rotations(&B, angle_range);
+    st = bnb_alloc(&B, ctx);
+    if (st == BRK_OK) {
+        bnb_pool(&B);
+        S->none = no_overlap(B.lv);
+        st = top_nodes(&B, ctx, &top, &ntop);
     }
-    if (angle_range >= 180.0) {
-        nrot = (long)floor(2.0 * BRKI_PI / step + 0.5);
-        if (nrot < 1)
-            nrot = 1;
-        step = 2.0 * BRKI_PI / (double)nrot;
-        rot_lo = 0;
-    } else {
-        long half = (long)floor(angle_range * BRKI_DEG / step + 0.5);
-        nrot = 2 * half + 1;
-        rot_lo = -half;
+    if (st == BRK_OK) {
+        B.stop = 0; /* the top level always completes */
+        qsort(top, ntop, sizeof *top, topnode_cmp);
+        descend_all(&B, ctx, top, ntop);
     }
-    /* the rotated points span at most the bounding-box diagonal */
-    span = sqrt((s->bx1 - s->bx0) * (s->bx1 - s->bx0) +
-                (s->by1 - s->by0) * (s->by1 - s->by0)) /
-               (double)lv->f + 3.0;
-    range_max = (long)(lv->w > lv->h ? lv->w : lv->h) + (long)span;
-    if (shift_range > 0 && 2.0 * shift_range / lv->f + 2 < range_max)
-        range_max = (long)(2.0 * shift_range / lv->f) + 2;
-    B.H = 0;
-    while (B.H < 7 && (range_max >> B.H) > 6)
-        B.H++;
-    B.E = (long)span + (1L << B.H) + 2;
-    B.pw = lv->w + 2 * (size_t)B.E;
-    B.ph = lv->h + 2 * (size_t)B.E;
-    B.pool = brki_alloc_n(&ctx->alloc, B.pw * B.ph * (size_t)(B.H + 1),
-                          sizeof *B.pool);
-    B.ox = brki_alloc_n(&ctx->alloc, lv->n ? lv->n : 1, sizeof *B.ox);
-    B.oy = brki_alloc_n(&ctx->alloc, lv->n ? lv->n : 1, sizeof *B.oy);
-    B.off = brki_alloc_n(&ctx->alloc, lv->n ? lv->n : 1, sizeof *B.off);
-    if (!B.pool || !B.ox || !B.oy || !B.off) {
-        st = brki_error(ctx, BRK_E_NO_MEMORY,
-                        "brk_register_arw: out of memory (global stage)");
-        goto done;
-    }
-    bnb_pool(&B);
-    {
-        size_t k;
-        S->none = 0.0;
-        for (k = 0; k < lv->n; k++)
-            S->none += (lv->pw ? lv->pw[k] : 1.0) * lv->vout;
-    }
-
-    /* top nodes of every rotation, best first */
-    for (k = 0; k < nrot; k++) {
-        long i, j, d = 1L << B.H;
-        if (S->turns) {
-            double deg = fmod((th0 + (double)(rot_lo + k) * step) / BRKI_DEG,
-                              180.0);
-            long q;
-            if (deg < 0.0)
-                deg += 180.0;
-            q = (long)floor(deg + 0.5) % 180;
-            if (!S->turns[q])
-                continue;
-        }
-        bnb_rotate(&B, th0 + (double)(rot_lo + k) * step);
-        if (!bnb_range(&B, guess, shift_range))
-            continue;
-        for (j = B.jlo; j <= B.jhi; j += d)
-            for (i = B.ilo; i <= B.ihi; i += d) {
-                if (ntop == captop) {
-                    size_t nc = captop ? 2 * captop : 1024;
-                    topnode *nt = brki_realloc(&ctx->alloc, top,
-                                               nc * sizeof *top);
-                    if (!nt) {
-                        st = brki_error(ctx, BRK_E_NO_MEMORY,
-                                        "brk_register_arw: out of memory "
-                                        "(global stage)");
-                        goto done;
-                    }
-                    top = nt;
-                    captop = nc;
-                }
-                top[ntop].k = (int)k;
-                top[ntop].i = i;
-                top[ntop].j = j;
-                top[ntop].bound = bnb_bound(&B, B.H, i, j);
-                ntop++;
-            }
-    }
-    B.stop = 0; /* the top level always completes */
-    qsort(top, ntop, sizeof *top, topnode_cmp);
-    /* The descents come in the order of their bounds, so that rotations
-     * alternate: each rotation's offsets are made once, on first use, and
-     * kept (when they fit in BNB_KEEP_OFFSETS entries). */
-    if ((size_t)nrot * lv->n <= BNB_KEEP_OFFSETS) {
-        kept = brki_alloc_n(&ctx->alloc, (size_t)nrot * (lv->n ? lv->n : 1),
-                            sizeof *kept);
-        kept_rng = brki_calloc(&ctx->alloc, (size_t)nrot, sizeof *kept_rng);
-    }
-    own_off = B.off;
-    for (t = 0; t < ntop && !B.stop; t++) {
-        int tk = top[t].k;
-        if (top[t].bound <= list_threshold(S))
-            break;
-        if (kept && kept_rng && kept_rng[tk].made) {
-            const bnb_rot *r = &kept_rng[tk];
-            B.th = r->th;
-            B.c = r->c;
-            B.sn = r->sn;
-            B.ilo = r->ilo;
-            B.ihi = r->ihi;
-            B.jlo = r->jlo;
-            B.jhi = r->jhi;
-            B.off = kept + (size_t)tk * lv->n;
-        } else {
-            B.off = own_off;
-            bnb_rotate(&B, th0 + (double)(rot_lo + tk) * step);
-            bnb_range(&B, guess, shift_range);
-            if (kept && kept_rng) {
-                bnb_rot *r = &kept_rng[tk];
-                r->th = B.th;
-                r->c = B.c;
-                r->sn = B.sn;
-                r->ilo = B.ilo;
-                r->ihi = B.ihi;
-                r->jlo = B.jlo;
-                r->jhi = B.jhi;
-                r->made = 1;
-                memcpy(kept + (size_t)tk * lv->n, B.off,
-                       lv->n * sizeof *kept);
-            }
-        }
-        bnb_descend(&B, B.H, top[t].i, top[t].j, top[t].bound);
-    }
-    B.off = own_off;
-done:
-    if (lv == &thin) { /* freed here, not by brki_sim_free */
-        brki_free(&ctx->alloc, thin.px);
-        brki_free(&ctx->alloc, thin.py);
-        brki_free(&ctx->alloc, thin.pw);
-    }
-    brki_free(&ctx->alloc, kept);
-    brki_free(&ctx->alloc, kept_rng);
     brki_free(&ctx->alloc, top);
-    brki_free(&ctx->alloc, B.pool);
-    brki_free(&ctx->alloc, B.ox);
-    brki_free(&ctx->alloc, B.oy);
-    brki_free(&ctx->alloc, B.off);
+    bnb_free(&B, ctx, &thin);
     return st;
 }
 
