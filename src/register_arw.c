@@ -1140,34 +1140,12 @@ brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
                                     initial, NULL, out);
 }
 
-brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
-                                    const uint8_t *ref_weight,
-                                    const brk_grid *map,
-                                    const brki_map_part *part,
-                                    const brk_pose2 *initial,
-                                    brki_sim_cache *cache,
-                                    brk_registration **out)
+/* The checks of brk_register_arw's arguments before any work: the grids
+ * and out given, a finite initial pose, the same resolution. */
+static brk_status check_args(brk_ctx *ctx, const brk_grid *reference,
+                             const brk_grid *map, const brk_pose2 *initial,
+                             brk_registration **out)
 {
-    const uint8_t *map_mask = part->mask;
-    brki_sim sim;
-    search S;
-    brk_status st;
-    brk_registration *reg = NULL;
-    double diag = 0.0, ar, sr, s_none, s2, margin, q, conf;
-    double min_conf, min_ov;
-    int levels, g, l, nwalks, w, lowered = 0;
-    size_t K, i, j, nres;
-    hyp guess, *res = NULL;
-    walk W, *walks = NULL;
-    hyp *drop = NULL;
-    double *drop_f = NULL;
-    size_t ndrop = 0, nhyp_max = (size_t)brki_param(ctx, BRKI_P_HYPOTHESES);
-    brki_sim_terms best_t;
-
-    if (out)
-        *out = NULL;
-    if (!ctx)
-        return BRK_E_INVALID_ARGUMENT;
     if (!reference || !map || !out)
         return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
                           "brk_register_arw: %s is NULL",
@@ -1176,174 +1154,254 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
                     !isfinite(initial->ty)))
         return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
                           "brk_register_arw: initial pose is not finite");
-    st = brki_check_resolutions(ctx, "brk_register_arw", reference, map);
-    if (st != BRK_OK)
-        return st;
-    if (!occupied_bbox(map, part, &diag))
-        return brki_error(ctx, BRK_E_EMPTY,
-                          "brk_register_arw: the map has no occupied cell%s",
-                          map_mask || part->cells ? " inside map_mask" : "");
-    levels = (int)brki_param(ctx, BRKI_P_LEVELS);
+    return brki_check_resolutions(ctx, "brk_register_arw", reference, map);
+}
+
+/* Levels to prepare: the levels parameter, or (automatic) enough that the
+ * map, diag cells across, spans fewer than GLOBAL_SPAN blocks on the
+ * coarsest. */
+static int pyramid_levels(brk_ctx *ctx, double diag)
+{
+    int levels = (int)brki_param(ctx, BRKI_P_LEVELS);
     if (levels <= 0) {
         levels = 1;
         while (levels < BRKI_SIM_MAX_LEVELS &&
                diag / (double)(1 << levels) >= GLOBAL_SPAN)
             levels++;
     }
-    st = brki_sim_init_cached(ctx, &sim, cache, reference, ref_weight, map,
-                              part, levels);
-    if (st != BRK_OK)
-        return st;
+    return levels;
+}
 
-    memset(&S, 0, sizeof S);
-    memset(&W, 0, sizeof W);
-    S.ctx = ctx;
-    S.s = &sim;
-    S.turns = part->turns;
-    S.max_evals = brki_param(ctx, BRKI_P_MAX_EVALUATIONS);
-    brki_rng_seed(&S.rng, ctx->seed, BRKI_RNG_STREAM);
-    g = choose_level(&sim, (int)brki_param(ctx, BRKI_P_LEVELS),
-                     sim.nlevels, part->piece, &lowered);
+/* The search on sim: context, budget and generator, and the level of the
+ * global stage (choose_level), which it returns. */
+static int search_start(search *S, brk_ctx *ctx, brki_sim *sim,
+                        const brki_map_part *part, int *lowered)
+{
+    int g;
+    memset(S, 0, sizeof *S);
+    S->ctx = ctx;
+    S->s = sim;
+    S->turns = part->turns;
+    S->max_evals = brki_param(ctx, BRKI_P_MAX_EVALUATIONS);
+    brki_rng_seed(&S->rng, ctx->seed, BRKI_RNG_STREAM);
+    g = choose_level(sim, (int)brki_param(ctx, BRKI_P_LEVELS), sim->nlevels,
+                     part->piece, lowered);
     brki_log(ctx, BRK_LOG_DEBUG,
              "register: %zu cells, global level %d (blocks of %d cells)%s",
-             sim.n0, g, 1 << g,
-             lowered ? ", taken finer for a dense reference" : "");
-    K = (size_t)brki_param(ctx, BRKI_P_HYPOTHESES);
-    nwalks = (int)brki_param(ctx, BRKI_P_ARW_RESTARTS);
-    /* small maps (a part of a map, through map_mask) are cheap and
-     * ambiguous: up to four times the walks, as many as a map of
-     * SMALL_CELLS cells would cost */
-    if (sim.n0 < SMALL_CELLS) {
-        double more = (double)SMALL_CELLS / (double)sim.n0;
-        nwalks = (int)((double)nwalks * (more < 4.0 ? more : 4.0));
-    }
-    if ((size_t)nwalks > K)
-        K = (size_t)nwalks;
-    if (K < 2)
-        K = 2;
-    S.cap = K;
-    S.list = brki_alloc_n(&ctx->alloc, K, sizeof *S.list);
-    W.hist = (size_t)brki_param(ctx, BRKI_P_ARW_HISTORY);
-    W.steps = brki_alloc_n(&ctx->alloc, W.hist, 3 * sizeof *W.steps);
-    res = brki_alloc_n(&ctx->alloc, K, sizeof *res);
-    drop = brki_alloc_n(&ctx->alloc, K, sizeof *drop);
-    drop_f = brki_alloc_n(&ctx->alloc, K, sizeof *drop_f);
-    if (!S.list || !W.steps || !res || !drop || !drop_f) {
-        st = brki_error(ctx, BRK_E_NO_MEMORY,
-                        "brk_register_arw: out of memory");
-        goto done;
-    }
+             sim->n0, g, 1 << g,
+             *lowered ? ", taken finer for a dense reference" : "");
+    return g;
+}
 
-    /* stage 1 */
-    ar = part->angle_range > 0.0 ? part->angle_range
-                                 : brki_param(ctx, BRKI_P_ANGLE_RANGE);
-    sr = part->shift_range > 0.0 ? part->shift_range
-                                 : brki_param(ctx, BRKI_P_SHIFT_RANGE);
-    {
-        brk_pose2 p0 = {0.0, 0.0, 0.0};
-        if (initial)
-            p0 = *initial;
-        from_pose(&sim, &p0, &guess);
+/* The walks of stages 2 and 3 and what they leave: the hypotheses they
+ * carry (then the results), the alternatives the beam lets go, with the
+ * block side of the level each reached. */
+typedef struct beam {
+    int nwalks;      /* walks started (walks[] holds that many)           */
+    size_t hist;     /* arw_history                                       */
+    size_t K;        /* room in res and drop, and the global stage's list */
+    walk *walks;
+    hyp *res;
+    size_t nres;
+    hyp *drop;
+    double *drop_f;
+    size_t ndrop;
+} beam;
+
+/* The walks to start - arw_restarts; small maps (a part of a map, through
+ * map_mask) are cheap and ambiguous: up to four times as many, as many as
+ * a map of SMALL_CELLS cells would cost - and K, the distinct hypotheses
+ * kept: the hypotheses parameter, at least the walks and 2. Makes the
+ * search's list and the beam's arrays. */
+static brk_status beam_alloc(search *S, beam *bm)
+{
+    brk_ctx *ctx = S->ctx;
+    size_t n0 = S->s->n0;
+    memset(bm, 0, sizeof *bm);
+    bm->K = (size_t)brki_param(ctx, BRKI_P_HYPOTHESES);
+    bm->nwalks = (int)brki_param(ctx, BRKI_P_ARW_RESTARTS);
+    if (n0 < SMALL_CELLS) {
+        double more = (double)SMALL_CELLS / (double)n0;
+        bm->nwalks = (int)((double)bm->nwalks * (more < 4.0 ? more : 4.0));
     }
-    S.ar = ar >= 180.0 ? BRKI_PI : ar * BRKI_DEG;
-    S.sr = sr;
-    S.guess = guess;
-    S.same_th = 6.0 * BRKI_DEG;
-    S.same_u = 2.0 * sim.lv[g].f + 2.0;
-    st = global_stage(&S, g, &guess, ar, sr,
+    if ((size_t)bm->nwalks > bm->K)
+        bm->K = (size_t)bm->nwalks;
+    if (bm->K < 2)
+        bm->K = 2;
+    bm->hist = (size_t)brki_param(ctx, BRKI_P_ARW_HISTORY);
+    S->cap = bm->K;
+    S->list = brki_alloc_n(&ctx->alloc, bm->K, sizeof *S->list);
+    bm->res = brki_alloc_n(&ctx->alloc, bm->K, sizeof *bm->res);
+    bm->drop = brki_alloc_n(&ctx->alloc, bm->K, sizeof *bm->drop);
+    bm->drop_f = brki_alloc_n(&ctx->alloc, bm->K, sizeof *bm->drop_f);
+    if (!S->list || !bm->res || !bm->drop || !bm->drop_f)
+        return brki_error(ctx, BRK_E_NO_MEMORY,
+                          "brk_register_arw: out of memory");
+    return BRK_OK;
+}
+
+static void beam_free(brk_ctx *ctx, beam *bm)
+{
+    int w;
+    if (bm->walks)
+        for (w = 0; w < bm->nwalks; w++)
+            brki_free(&ctx->alloc, bm->walks[w].steps);
+    brki_free(&ctx->alloc, bm->walks);
+    brki_free(&ctx->alloc, bm->res);
+    brki_free(&ctx->alloc, bm->drop);
+    brki_free(&ctx->alloc, bm->drop_f);
+}
+
+/* Stage 1 about the guess (initial, or the identity), in the part's
+ * angle_range and shift_range, or the parameters': global_stage, then the
+ * guess itself as a hypothesis when there is one. */
+static brk_status stage_global(search *S, int g, const brki_map_part *part,
+                               const brk_pose2 *initial, int lowered)
+{
+    brk_ctx *ctx = S->ctx;
+    double ar = part->angle_range > 0.0 ? part->angle_range
+                                        : brki_param(ctx, BRKI_P_ANGLE_RANGE);
+    double sr = part->shift_range > 0.0 ? part->shift_range
+                                        : brki_param(ctx, BRKI_P_SHIFT_RANGE);
+    brk_pose2 p0 = {0.0, 0.0, 0.0};
+    hyp guess;
+    brk_status st;
+    if (initial)
+        p0 = *initial;
+    from_pose(S->s, &p0, &guess);
+    S->ar = ar >= 180.0 ? BRKI_PI : ar * BRKI_DEG;
+    S->sr = sr;
+    S->guess = guess;
+    S->same_th = 6.0 * BRKI_DEG;
+    S->same_u = 2.0 * S->s->lv[g].f + 2.0;
+    st = global_stage(S, g, &guess, ar, sr,
                       lowered ? ctx->tuning.reg.dense_rot : 1.0);
-    if (st != BRK_OK)
-        goto done;
-    if (initial) {
-        guess.score = eval_level(&S, g, &guess);
-        list_insert(&S, &guess);
-    }
+    if (st != BRK_OK || !initial)
+        return st;
+    guess.score = eval_level(S, g, &guess);
+    list_insert(S, &guess);
+    return BRK_OK;
+}
 
-    /* stages 2 and 3: a beam of walks through the levels, halved after
-     * each level down to KEEP_WALKS (the runner-up is kept for the margin
-     * of the confidence) */
-    if ((size_t)nwalks > S.nlist)
-        nwalks = (int)S.nlist;
-    walks = brki_calloc(&ctx->alloc, (size_t)(nwalks ? nwalks : 1),
-                        sizeof *walks);
-    if (!walks) {
-        st = brki_error(ctx, BRK_E_NO_MEMORY,
-                        "brk_register_arw: out of memory");
-        goto done;
+/* A walk from each of the best hypotheses of the list, as many as were
+ * asked for and the list holds. */
+static brk_status beam_start(search *S, beam *bm)
+{
+    brk_ctx *ctx = S->ctx;
+    int w;
+    if ((size_t)bm->nwalks > S->nlist)
+        bm->nwalks = (int)S->nlist;
+    bm->walks = brki_calloc(&ctx->alloc,
+                            (size_t)(bm->nwalks ? bm->nwalks : 1),
+                            sizeof *bm->walks);
+    if (!bm->walks)
+        return brki_error(ctx, BRK_E_NO_MEMORY,
+                          "brk_register_arw: out of memory");
+    for (w = 0; w < bm->nwalks; w++) {
+        bm->walks[w].hist = bm->hist;
+        bm->walks[w].steps = brki_alloc_n(&ctx->alloc, bm->hist,
+                                          3 * sizeof *bm->walks[w].steps);
+        if (!bm->walks[w].steps)
+            return brki_error(ctx, BRK_E_NO_MEMORY,
+                              "brk_register_arw: out of memory");
+        bm->res[w] = S->list[w];
     }
-    for (w = 0; w < nwalks; w++) {
-        walks[w].hist = W.hist;
-        walks[w].steps = brki_alloc_n(&ctx->alloc, W.hist,
-                                      3 * sizeof *W.steps);
-        if (!walks[w].steps) {
-            st = brki_error(ctx, BRK_E_NO_MEMORY,
-                            "brk_register_arw: out of memory");
-            goto done;
-        }
-        res[w] = S.list[w];
-    }
-    nres = (size_t)nwalks;
-    {
-        long iters = (long)brki_param(ctx, BRKI_P_ARW_ITERATIONS);
-        int first = g - 1 >= 1 ? g - 1 : 0;
-        for (l = first; l >= 0; l--) {
-            if (l == 0 && first != 0)
-                break;
-            for (i = 0; i < nres; i++) {
-                size_t k;
-                arw_level(&S, &walks[i], l, &res[i], iters);
-                for (k = 0; k < 3 * walks[i].nsteps; k++)
-                    walks[i].steps[k] *= 0.5;
-            }
-            iters = iters / 2 > 40 ? iters / 2 : 40;
-            /* best first (stable); near duplicates of a better walk go;
-             * then the better half goes on (at least KEEP_WALKS) */
-            for (i = 1; i < nres; i++)
-                for (j = i; j > 0 && res[j].score > res[j - 1].score; j--) {
-                    hyp th = res[j];
-                    walk tw = walks[j];
-                    res[j] = res[j - 1];
-                    walks[j] = walks[j - 1];
-                    res[j - 1] = th;
-                    walks[j - 1] = tw;
-                }
-            S.same_th = 3.0 * BRKI_DEG;
-            S.same_u = 2.0 * sim.lv[l].f + 2.0;
-            for (i = 0, j = 0; i < nres; i++) {
-                size_t k;
-                int dup = 0;
-                for (k = 0; k < j && !dup; k++)
-                    dup = same_hyp(&S, &res[k], &res[i]);
-                if (!dup) {
-                    walk tw = walks[j];
-                    res[j] = res[i];
-                    walks[j] = walks[i];
-                    walks[i] = tw;
-                    j++;
-                }
-            }
-            nres = j;
-            if (nres > KEEP_WALKS) {
-                size_t keep = (nres + 1) / 2 > KEEP_WALKS ? (nres + 1) / 2
-                                                          : KEEP_WALKS;
-                /* the walks that stop here stay alternatives */
-                for (i = keep; i < nres; i++)
-                    if (ndrop < K) {
-                        drop[ndrop] = res[i];
-                        drop_f[ndrop] = (double)sim.lv[l].f;
-                        ndrop++;
-                    }
-                nres = keep;
+    bm->nres = (size_t)bm->nwalks;
+    return BRK_OK;
+}
+
+/* Sorts the n hypotheses best first (stable), and the walks, when not
+ * NULL, along with them. */
+static void rank_by_score(hyp *res, walk *walks, size_t n)
+{
+    size_t i, j;
+    for (i = 1; i < n; i++)
+        for (j = i; j > 0 && res[j].score > res[j - 1].score; j--) {
+            hyp th = res[j];
+            res[j] = res[j - 1];
+            res[j - 1] = th;
+            if (walks) {
+                walk tw = walks[j];
+                walks[j] = walks[j - 1];
+                walks[j - 1] = tw;
             }
         }
+}
+
+/* Drops the hypotheses that are near duplicates (same_hyp) of one before
+ * them, keeping the order; returns how many remain. The walks, when not
+ * NULL, follow, and those dropped move behind (still to be freed). */
+static size_t drop_duplicates(const search *S, hyp *res, walk *walks,
+                              size_t n)
+{
+    size_t i, j, k;
+    for (i = 0, j = 0; i < n; i++) {
+        int dup = 0;
+        for (k = 0; k < j && !dup; k++)
+            dup = same_hyp(S, &res[k], &res[i]);
+        if (dup)
+            continue;
+        res[j] = res[i];
+        if (walks) {
+            walk tw = walks[j];
+            walks[j] = walks[i];
+            walks[i] = tw;
+        }
+        j++;
     }
-    for (i = 0; i < nres; i++) {
-        polish(&S, &res[i], 1.0);
-        res[i].polished = 1;
+    return j;
+}
+
+/* After a level of block side f the better half of the (ranked) walks
+ * goes on, at least KEEP_WALKS; those that stop stay alternatives. */
+static void beam_halve(beam *bm, int f)
+{
+    size_t i, keep;
+    if (bm->nres <= KEEP_WALKS)
+        return;
+    keep = (bm->nres + 1) / 2 > KEEP_WALKS ? (bm->nres + 1) / 2 : KEEP_WALKS;
+    for (i = keep; i < bm->nres; i++)
+        if (bm->ndrop < bm->K) {
+            bm->drop[bm->ndrop] = bm->res[i];
+            bm->drop_f[bm->ndrop] = (double)f;
+            bm->ndrop++;
+        }
+    bm->nres = keep;
+}
+
+/* Stage 2: the beam through levels g-1 .. 1 (level 0 when g is 1). On each
+ * level every walk runs (its steps then halved, for a level of half the
+ * block side), with fewer iterations level by level; then the walks are
+ * ranked, near duplicates of a better one go, and the beam is halved. */
+static void beam_descend(search *S, beam *bm, int g)
+{
+    long iters = (long)brki_param(S->ctx, BRKI_P_ARW_ITERATIONS);
+    int l, first = g - 1 >= 1 ? g - 1 : 0;
+    size_t i, k;
+    for (l = first; l >= 0; l--) {
+        if (l == 0 && first != 0)
+            break;
+        for (i = 0; i < bm->nres; i++) {
+            walk *W = &bm->walks[i];
+            arw_level(S, W, l, &bm->res[i], iters);
+            for (k = 0; k < 3 * W->nsteps; k++)
+                W->steps[k] *= 0.5;
+        }
+        iters = iters / 2 > 40 ? iters / 2 : 40;
+        rank_by_score(bm->res, bm->walks, bm->nres);
+        S->same_th = 3.0 * BRKI_DEG;
+        S->same_u = 2.0 * S->s->lv[l].f + 2.0;
+        bm->nres = drop_duplicates(S, bm->res, bm->walks, bm->nres);
+        beam_halve(bm, S->s->lv[l].f);
     }
-    /* alternatives - those that went furthest first, then by score - get
-     * the map-side polish only; they fill the list of hypotheses */
-    for (i = 1; i < ndrop; i++)
+}
+
+/* Sorts the alternatives: those that went furthest (smallest block)
+ * first, then by score (stable). */
+static void rank_alternatives(hyp *drop, double *drop_f, size_t n)
+{
+    size_t i, j;
+    for (i = 1; i < n; i++)
         for (j = i; j > 0 && (drop_f[j] < drop_f[j - 1] ||
                               (drop_f[j] == drop_f[j - 1] &&
                                drop[j].score > drop[j - 1].score));
@@ -1355,84 +1413,68 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
             drop[j - 1] = th;
             drop_f[j - 1] = tf;
         }
-    for (i = 0; i < ndrop && nres < K && nres < nhyp_max; i++) {
-        hyp x = drop[i];
-        compass(&S, &x, drop_f[i], 1.0, eval_level1);
-        x.th = brki_wrap(x.th);
-        x.score = eval_full(&S, &x, NULL);
-        res[nres++] = x;
-    }
-    /* rank by Psi_1, merge near duplicates */
-    for (i = 1; i < nres; i++)
-        for (j = i; j > 0 && res[j].score > res[j - 1].score; j--) {
-            hyp t = res[j];
-            res[j] = res[j - 1];
-            res[j - 1] = t;
-        }
-    S.same_th = 2.0 * BRKI_DEG;
-    S.same_u = 3.0;
-    for (i = 0, j = 0; i < nres; i++) {
-        size_t k;
-        int dup = 0;
-        for (k = 0; k < j; k++)
-            if (same_hyp(&S, &res[k], &res[i]))
-                dup = 1;
-        if (!dup)
-            res[j++] = res[i];
-    }
-    nres = j;
-    if (nres == 0) {
-        st = brki_error(ctx, BRK_E_INTERNAL,
-                        "brk_register_arw: the search found no hypothesis");
-        goto done;
-    }
+}
 
-    st = brki_registration_new(ctx, nres, &reg);
-    if (st != BRK_OK)
-        goto done;
-    eval_full(&S, &res[0], &best_t);
-    to_pose(&sim, &res[0], &reg->pose);
-    for (i = 0; i < nres && i < (size_t)brki_param(ctx, BRKI_P_HYPOTHESES);
+/* Stage 3: the full polish of the walks that went to the end; the
+ * alternatives, best first, get the map-side polish only and fill the list
+ * up to K and nhyp_max. Then everything is ranked by Psi_1 and near
+ * duplicates merge. */
+static void beam_finish(search *S, beam *bm, size_t nhyp_max)
+{
+    size_t i;
+    for (i = 0; i < bm->nres; i++) {
+        polish(S, &bm->res[i], 1.0);
+        bm->res[i].polished = 1;
+    }
+    rank_alternatives(bm->drop, bm->drop_f, bm->ndrop);
+    for (i = 0; i < bm->ndrop && bm->nres < bm->K && bm->nres < nhyp_max;
          i++) {
-        to_pose(&sim, &res[i], &reg->hyp[i].pose);
-        reg->hyp[i].score = res[i].score;
-        reg->hyp[i].polished = res[i].polished;
+        hyp x = bm->drop[i];
+        compass(S, &x, bm->drop_f[i], 1.0, eval_level1);
+        x.th = brki_wrap(x.th);
+        x.score = eval_full(S, &x, NULL);
+        bm->res[bm->nres++] = x;
     }
-    reg->nhyp = i;
+    rank_by_score(bm->res, NULL, bm->nres);
+    S->same_th = 2.0 * BRKI_DEG;
+    S->same_u = 3.0;
+    bm->nres = drop_duplicates(S, bm->res, NULL, bm->nres);
+}
 
-    /* confidence: inliers above chance, times the margin over the next
-     * distinct hypothesis (see brk_register_arw(3)) */
-    s_none = -(double)sim.n0 * sim.dist_max;
-    s2 = nres > 1 ? res[1].score : s_none;
-    margin = best_t.score > s_none
-                 ? (best_t.score - s2) / (best_t.score - s_none)
-                 : 0.0;
-    if (margin < 0) margin = 0;
-    if (margin > 1) margin = 1;
-    q = sim.chance_inlier < 1.0
-            ? (best_t.inlier - sim.chance_inlier) / (1.0 - sim.chance_inlier)
+/* The confidence of the best hypothesis (terms best; res[1], when there
+ * is one, the next distinct): inliers above chance, times the margin over
+ * the next hypothesis (see brk_register_arw(3)), *margin that margin. */
+static double confidence(const brki_sim *sim, const brki_sim_terms *best,
+                         const hyp *res, size_t nres, double *margin)
+{
+    double s_none = -(double)sim->n0 * sim->dist_max;
+    double s2 = nres > 1 ? res[1].score : s_none, m, q;
+    m = best->score > s_none ? (best->score - s2) / (best->score - s_none)
+                             : 0.0;
+    if (m < 0) m = 0;
+    if (m > 1) m = 1;
+    q = sim->chance_inlier < 1.0
+            ? (best->inlier - sim->chance_inlier) / (1.0 - sim->chance_inlier)
             : 0.0;
     if (q < 0) q = 0;
     if (q > 1) q = 1;
-    conf = q * (margin >= 0.25 ? 1.0 : margin / 0.25);
+    *margin = m;
+    return q * (m >= 0.25 ? 1.0 : m / 0.25);
+}
 
-    reg->values[BRK_REG_SCORE] = best_t.score;
-    reg->values[BRK_REG_D_PSI] = best_t.d_psi;
-    reg->values[BRK_REG_AGREE] = best_t.agr;
-    reg->values[BRK_REG_DISAGREE] = best_t.dis;
-    reg->values[BRK_REG_OVERLAP] = best_t.overlap;
-    reg->values[BRK_REG_CONFIDENCE] = conf;
-    reg->values[BRK_REG_EVALUATIONS] = S.evals;
-    reg->values[BRK_REG_MAP_CELLS] = (double)sim.n0;
-    reg->values[BRK_REG_INLIER_FRACTION] = best_t.inlier;
-
-    min_conf = brki_param(ctx, BRKI_P_MIN_CONFIDENCE);
-    min_ov = brki_param(ctx, BRKI_P_MIN_OVERLAP);
+/* Accepted, or why not: the overlap below min_overlap, or the confidence
+ * below min_confidence. BRK_E_REJECTED when not. */
+static brk_status verdict(brk_ctx *ctx, brk_registration *reg,
+                          const brki_sim_terms *best, double conf,
+                          double margin, double chance_inlier)
+{
+    double min_conf = brki_param(ctx, BRKI_P_MIN_CONFIDENCE);
+    double min_ov = brki_param(ctx, BRKI_P_MIN_OVERLAP);
     reg->accepted = 1;
-    if (best_t.overlap < min_ov) {
+    if (best->overlap < min_ov) {
         reg->accepted = 0;
         snprintf(reg->reason, sizeof reg->reason,
-                 "overlap %.3f is below min_overlap %.3f", best_t.overlap,
+                 "overlap %.3f is below min_overlap %.3f", best->overlap,
                  min_ov);
     } else if (conf < min_conf) {
         reg->accepted = 0;
@@ -1440,25 +1482,97 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
                  "confidence %.3f is below min_confidence %.3f (inlier "
                  "fraction %.3f against %.3f by chance, margin %.3f over "
                  "the next hypothesis)",
-                 conf, min_conf, best_t.inlier, sim.chance_inlier, margin);
+                 conf, min_conf, best->inlier, chance_inlier, margin);
     }
-    if (!reg->accepted) {
-        st = brki_error(ctx, BRK_E_REJECTED, "brk_register_arw: rejected: %s",
-                        reg->reason);
+    if (!reg->accepted)
+        return brki_error(ctx, BRK_E_REJECTED,
+                          "brk_register_arw: rejected: %s", reg->reason);
+    return BRK_OK;
+}
+
+/* The result of the nres ranked hypotheses: the best's pose and Psi_1
+ * parts, the hypotheses (at most the hypotheses parameter), confidence
+ * and verdict. *out is set also when the registration is rejected. */
+static brk_status make_result(search *S, const hyp *res, size_t nres,
+                              brk_registration **out)
+{
+    brk_ctx *ctx = S->ctx;
+    const brki_sim *sim = S->s;
+    brk_registration *reg;
+    brki_sim_terms best;
+    double margin, conf;
+    size_t i, nmax = (size_t)brki_param(ctx, BRKI_P_HYPOTHESES);
+    brk_status st = brki_registration_new(ctx, nres, &reg);
+    if (st != BRK_OK)
+        return st;
+    eval_full(S, &res[0], &best);
+    to_pose(sim, &res[0], &reg->pose);
+    for (i = 0; i < nres && i < nmax; i++) {
+        to_pose(sim, &res[i], &reg->hyp[i].pose);
+        reg->hyp[i].score = res[i].score;
+        reg->hyp[i].polished = res[i].polished;
     }
+    reg->nhyp = i;
+    conf = confidence(sim, &best, res, nres, &margin);
+    reg->values[BRK_REG_SCORE] = best.score;
+    reg->values[BRK_REG_D_PSI] = best.d_psi;
+    reg->values[BRK_REG_AGREE] = best.agr;
+    reg->values[BRK_REG_DISAGREE] = best.dis;
+    reg->values[BRK_REG_OVERLAP] = best.overlap;
+    reg->values[BRK_REG_CONFIDENCE] = conf;
+    reg->values[BRK_REG_EVALUATIONS] = S->evals;
+    reg->values[BRK_REG_MAP_CELLS] = (double)sim->n0;
+    reg->values[BRK_REG_INLIER_FRACTION] = best.inlier;
+    st = verdict(ctx, reg, &best, conf, margin, sim->chance_inlier);
     *out = reg;
-    reg = NULL;
-done:
-    if (walks)
-        for (w = 0; w < nwalks; w++)
-            brki_free(&ctx->alloc, walks[w].steps);
-    brki_free(&ctx->alloc, walks);
-    brk_registration_free(reg);
+    return st;
+}
+
+brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
+                                    const uint8_t *ref_weight,
+                                    const brk_grid *map,
+                                    const brki_map_part *part,
+                                    const brk_pose2 *initial,
+                                    brki_sim_cache *cache,
+                                    brk_registration **out)
+{
+    brki_sim sim;
+    search S;
+    beam bm;
+    brk_status st;
+    double diag = 0.0;
+    int g, lowered = 0;
+
+    if (out)
+        *out = NULL;
+    if (!ctx)
+        return BRK_E_INVALID_ARGUMENT;
+    st = check_args(ctx, reference, map, initial, out);
+    if (st != BRK_OK)
+        return st;
+    if (!occupied_bbox(map, part, &diag))
+        return brki_error(ctx, BRK_E_EMPTY,
+                          "brk_register_arw: the map has no occupied cell%s",
+                          part->mask || part->cells ? " inside map_mask" : "");
+    st = brki_sim_init_cached(ctx, &sim, cache, reference, ref_weight, map,
+                              part, pyramid_levels(ctx, diag));
+    if (st != BRK_OK)
+        return st;
+    g = search_start(&S, ctx, &sim, part, &lowered);
+    st = beam_alloc(&S, &bm);
+    if (st == BRK_OK)
+        st = stage_global(&S, g, part, initial, lowered);
+    if (st == BRK_OK)
+        st = beam_start(&S, &bm);
+    if (st == BRK_OK) {
+        beam_descend(&S, &bm, g);
+        beam_finish(&S, &bm, (size_t)brki_param(ctx, BRKI_P_HYPOTHESES));
+        st = bm.nres ? make_result(&S, bm.res, bm.nres, out)
+                     : brki_error(ctx, BRK_E_INTERNAL, "brk_register_arw: "
+                                  "the search found no hypothesis");
+    }
+    beam_free(ctx, &bm);
     brki_free(&ctx->alloc, S.list);
-    brki_free(&ctx->alloc, W.steps);
-    brki_free(&ctx->alloc, res);
-    brki_free(&ctx->alloc, drop);
-    brki_free(&ctx->alloc, drop_f);
     brki_sim_free(&sim);
     return st;
 }
