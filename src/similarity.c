@@ -422,46 +422,52 @@ BRKI_HOT static void count_known(const uint8_t *bf, size_t n, size_t *known,
     *kin = ki;
 }
 
-/* The reference side (level 0 and coarse levels 1..levels-1 as far as the
- * grid halves): s->rw .. s->bstart, s->lv[l].f, w, h, v, vout, s->nlevels.
- * Depends on the reference, ref_weight, dist_max and c_lock only. When s
- * already holds the images of a reference of this size (a cache being
- * rebuilt), they are filled anew instead of allocated. sc, when not
- * NULL, lends its scratch (sc->scratch_n == the reference's cells). */
-static brk_status ref_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
-                           const uint8_t *ref_weight, int levels,
-                           brki_sim_cache *sc)
-{
-    const brk_allocator *a = &ctx->alloc;
-    size_t x, y, i, n, known = 0, kin = 0, cw, ch, nw = 0;
-    uint8_t *wv = NULL, *bf = NULL, *rowbuf = NULL;
-    uint32_t *dt = NULL;
-    float *cost;
-    unsigned char seen[256];
-    double share[256];
-    brk_status st = BRK_OK;
-    int l, full, w, ints;
-    float pen = 0.0f, dm = (float)s->dist_max;
-    size_t *fill = NULL;
-    int reuse = s->rc && s->rw == ref->width && s->rh == ref->height;
+/* What ref_init works in: the reference's weights and flags, a byte a
+ * cell (halved in place for the coarse levels), a row of codes and the
+ * distance scratch - the cache's when it lends them (sc). */
+typedef struct ref_work {
+    const brk_allocator *a;
+    brki_sim_cache *sc;
+    uint8_t *wv, *bf, *rowbuf;
+    uint32_t *dt;
+    unsigned char seen[256]; /* the weights that occur                 */
+    size_t nw;               /* how many distinct nonzero ones          */
+    int full;                /* every weight 255, or no ref_weight      */
+} ref_work;
 
-    if (!reuse && s->rc) /* another size: start afresh */
-        return brki_error(ctx, BRK_E_INTERNAL,
-                          "brk_register_arw: reference side of another size");
+static void ref_work_free(ref_work *rw)
+{
+    if (!rw->sc) {
+        brki_free(rw->a, rw->wv);
+        brki_free(rw->a, rw->bf);
+        brki_free(rw->a, rw->dt);
+    }
+    brki_free(rw->a, rw->rowbuf);
+}
+
+/* The reference's size and agreement table, its level-0 images (filled
+ * anew when reuse: a cache rebuilt for a reference of this size) and the
+ * buffers of rw. */
+static brk_status ref_alloc(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
+                            int reuse, ref_work *rw)
+{
+    const brk_allocator *a = rw->a;
+    double share[256];
+    size_t n;
+    int w;
     s->rw = ref->width;
     s->rh = ref->height;
     n = s->rw * s->rh;
     weight_shares(share);
     for (w = 0; w < 256; w++)
         s->agr[w] = (float)share[w];
-    rowbuf = brki_malloc(a, s->rw + 1);
-    /* ---- reference, level 0 ---- */
-    if (sc) {
-        wv = sc->wv;
-        bf = sc->bf;
+    rw->rowbuf = brki_malloc(a, s->rw + 1);
+    if (rw->sc) {
+        rw->wv = rw->sc->wv;
+        rw->bf = rw->sc->bf;
     } else {
-        wv = brki_malloc(a, n ? n : 1);
-        bf = brki_malloc(a, n ? n : 1);
+        rw->wv = brki_malloc(a, n ? n : 1);
+        rw->bf = brki_malloc(a, n ? n : 1);
     }
     s->bw = (s->rw + BRKI_SIM_BUCKET - 1) / BRKI_SIM_BUCKET;
     s->bh = (s->rh + BRKI_SIM_BUCKET - 1) / BRKI_SIM_BUCKET;
@@ -473,68 +479,89 @@ static brk_status ref_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
         s->bstart = brki_calloc(a, s->bw * s->bh + 1, sizeof *s->bstart);
     }
     s->nlevels = 1;
-    if (!rowbuf || !wv || !bf || !s->rc || !s->lv[0].v || !s->bstart) {
-        st = brki_error(ctx, BRK_E_NO_MEMORY,
-                        "brk_register_arw: out of memory (%zu x %zu "
-                        "reference)", s->rw, s->rh);
-        goto done;
-    }
-    memset(seen, 0, sizeof seen);
+    if (!rw->rowbuf || !rw->wv || !rw->bf || !s->rc || !s->lv[0].v ||
+        !s->bstart)
+        return brki_error(ctx, BRK_E_NO_MEMORY,
+                          "brk_register_arw: out of memory (%zu x %zu "
+                          "reference)", s->rw, s->rh);
+    return BRK_OK;
+}
+
+/* The weights and flags of the reference row by row (ref_row); the cells
+ * of nonzero weight counted by bucket, the counts then made offsets
+ * (bstart, nref the total), and the weights that occur. */
+static void ref_scan(brki_sim *s, const brk_grid *ref,
+                     const uint8_t *ref_weight, ref_work *rw)
+{
+    size_t x, y, i;
+    int w;
+    memset(rw->seen, 0, sizeof rw->seen);
     for (y = 0; y < s->rh; y++) {
-        const uint8_t *row = brki_row_codes(ref, y, rowbuf);
+        const uint8_t *row = brki_row_codes(ref, y, rw->rowbuf);
         const uint8_t *wrow = ref_weight ? ref_weight + y * s->rw : NULL;
-        uint8_t *wo = wv + y * s->rw, *fo = bf + y * s->rw;
+        uint8_t *wo = rw->wv + y * s->rw, *fo = rw->bf + y * s->rw;
         size_t *bcount = s->bstart + (y / BRKI_SIM_BUCKET) * s->bw + 1;
         ref_row(row, wrow, s->rw, wo, fo);
         for (x = brki_next_set(wo, 0, s->rw); x < s->rw;
              x = brki_next_set(wo, x + 1, s->rw)) {
             bcount[x / BRKI_SIM_BUCKET]++;
-            seen[wo[x]] = 1;
+            rw->seen[wo[x]] = 1;
         }
     }
+    rw->nw = 0;
     for (w = 1; w < 256; w++)
-        nw += seen[w];
+        rw->nw += rw->seen[w];
     for (i = 0; i < s->bw * s->bh; i++)
         s->bstart[i + 1] += s->bstart[i];
     s->nref = s->bstart[s->bw * s->bh];
-    if (s->nref == 0) {
-        st = brki_error(ctx, BRK_E_EMPTY,
-                        "brk_register_arw: the reference has no occupied "
-                        "cell%s", ref_weight ? " of nonzero weight" : "");
-        goto done;
-    }
-    /* Every weight 255 is the same as no ref_weight (brk_analyze then
-     * passes none): cost <= 1 tells the inliers, and the coarse levels
-     * take the plain transform. */
-    full = !ref_weight || (nw == 1 && seen[255]);
+}
+
+/* Every weight 255 is the same as no ref_weight (brk_analyze then passes
+ * none): cost <= 1 tells the inliers, and the coarse levels take the
+ * plain transform. Other weights need the distance scratch, for the
+ * inliers and for ref_cost of 2 or 3 weights. */
+static brk_status ref_weights(brk_ctx *ctx, const brki_sim *s,
+                              const uint8_t *ref_weight, ref_work *rw)
+{
+    size_t n = s->rw * s->rh;
+    rw->full = !ref_weight || (rw->nw == 1 && rw->seen[255]);
     if (s->dist_max < 2.0)
-        full = !ref_weight;
-    if (!full) { /* for the inliers, and for ref_cost of 2 or 3 weights */
-        if (sc) {
-            if (!sc->dt)
-                sc->dt = brki_alloc_n(a, n ? n : 1, sizeof *sc->dt);
-            dt = sc->dt;
-        } else {
-            dt = brki_alloc_n(a, n ? n : 1, sizeof *dt);
-        }
-        if (!dt) {
-            st = brki_error(ctx, BRK_E_NO_MEMORY,
-                            "brk_register_arw: out of memory");
-            goto done;
-        }
+        rw->full = !ref_weight;
+    if (rw->full)
+        return BRK_OK;
+    if (rw->sc) {
+        if (!rw->sc->dt)
+            rw->sc->dt = brki_alloc_n(rw->a, n ? n : 1, sizeof *rw->sc->dt);
+        rw->dt = rw->sc->dt;
+    } else {
+        rw->dt = brki_alloc_n(rw->a, n ? n : 1, sizeof *rw->dt);
     }
-    /* the cost image is made in the level-0 value image's memory, which
-     * each cell then takes over in place (below) */
-    cost = s->lv[0].v;
-    {
-        /* the cells' flags are in bf; the transforms' scratch is the
-         * packed cells' memory, filled only afterwards */
-        uint8_t *scratch = (uint8_t *)(void *)s->rc;
-        ints = ref_cost(s, wv, nw, seen, cost, scratch, dt, &pen);
-    }
-    if (!full) /* inliers: within 1 cell of any cell of nonzero weight */
-        brki_dt_l1(wv, s->rw, s->rh, 2u, dt);
-    /* reference cells bucketed for the reference-to-map half */
+    if (!rw->dt)
+        return brki_error(ctx, BRK_E_NO_MEMORY,
+                          "brk_register_arw: out of memory");
+    return BRK_OK;
+}
+
+/* The level-0 cost image, made in the level-0 value image's memory (each
+ * cell then takes it over in place, level0_cells), with the packed cells'
+ * memory, filled only afterwards, as the transforms' scratch; and, with
+ * weights other than 255, the distance to a cell of any nonzero weight
+ * (the inliers: within 1 cell) in dt. Returns ref_cost's value, *pen its
+ * penalty. */
+static int ref_level0_cost(brki_sim *s, ref_work *rw, float *pen)
+{
+    int ints = ref_cost(s, rw->wv, rw->nw, rw->seen, s->lv[0].v,
+                        (uint8_t *)(void *)s->rc, rw->dt, pen);
+    if (!rw->full)
+        brki_dt_l1(rw->wv, s->rw, s->rh, 2u, rw->dt);
+    return ints;
+}
+
+/* Room for the nref cells of nonzero weight in refx, refy, refw (a
+ * rebuild's are kept when large enough). */
+static brk_status ref_lists(brk_ctx *ctx, brki_sim *s, int reuse)
+{
+    const brk_allocator *a = &ctx->alloc;
     if (!reuse || s->nref_cap < s->nref) {
         brki_free(a, s->refx);
         brki_free(a, s->refy);
@@ -544,23 +571,45 @@ static brk_status ref_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
         s->refw = brki_alloc_n(a, s->nref, sizeof *s->refw);
         s->nref_cap = s->nref;
     }
-    fill = brki_alloc_n(a, s->bw * s->bh + 1, sizeof *fill);
-    if (!s->refx || !s->refy || !s->refw || !fill) {
-        s->nref_cap = s->refx && s->refy && s->refw ? s->nref_cap : 0;
-        brki_free(a, fill);
-        st = brki_error(ctx, BRK_E_NO_MEMORY,
-                        "brk_register_arw: out of memory (reference cells)");
-        goto done;
+    if (!s->refx || !s->refy || !s->refw) {
+        s->nref_cap = 0;
+        return brki_error(ctx, BRK_E_NO_MEMORY,
+                          "brk_register_arw: out of memory (reference "
+                          "cells)");
     }
-    memcpy(fill, s->bstart, (s->bw * s->bh + 1) * sizeof *fill);
-    /* each cell's cost, flags and value in passes simple enough to
-     * vectorize, then the bucket of each cell of nonzero weight */
+    return BRK_OK;
+}
+
+/* Each level-0 cell's cost (ref_cost's integer distances taken as
+ * min(dist_max, d + pen) when ints), inlier flag, packed cell and value,
+ * in passes simple enough to vectorize; and the share of known cells that
+ * are inliers (the chance of a map cell landing on one). */
+static void level0_cells(brki_sim *s, ref_work *rw, float pen, int ints)
+{
+    size_t n = s->rw * s->rh, known = 0, kin = 0;
+    float *cost = s->lv[0].v;
+    double share[256];
+    weight_shares(share);
     if (ints)
-        int_cost(cost, n, pen, dm);
-    inlier_flags(cost, full ? NULL : dt, n, bf);
-    pack_cells(cost, wv, bf, n, s->rc);
-    level0_values(wv, bf, share, s->c_lock, n, s->lv[0].v);
-    count_known(bf, n, &known, &kin);
+        int_cost(cost, n, pen, (float)s->dist_max);
+    inlier_flags(cost, rw->full ? NULL : rw->dt, n, rw->bf);
+    pack_cells(cost, rw->wv, rw->bf, n, s->rc);
+    level0_values(rw->wv, rw->bf, share, s->c_lock, n, s->lv[0].v);
+    count_known(rw->bf, n, &known, &kin);
+    s->chance_inlier = known ? (double)kin / (double)known : 0.0;
+}
+
+/* The cells of nonzero weight by bucket (raster order inside each), for
+ * the reference-to-map half: coordinates and agreement. */
+static brk_status bucket_cells(brk_ctx *ctx, brki_sim *s, const uint8_t *wv)
+{
+    size_t x, y, *fill;
+    fill = brki_alloc_n(&ctx->alloc, s->bw * s->bh + 1, sizeof *fill);
+    if (!fill)
+        return brki_error(ctx, BRK_E_NO_MEMORY,
+                          "brk_register_arw: out of memory (reference "
+                          "cells)");
+    memcpy(fill, s->bstart, (s->bw * s->bh + 1) * sizeof *fill);
     for (y = 0; y < s->rh; y++) {
         size_t *frow = fill + (y / BRKI_SIM_BUCKET) * s->bw;
         const uint8_t *wrow = wv + y * s->rw;
@@ -572,34 +621,81 @@ static brk_status ref_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
             s->refw[k] = s->agr[wrow[x]];
         }
     }
-    brki_free(a, fill);
-    s->chance_inlier = known ? (double)kin / (double)known : 0.0;
+    brki_free(&ctx->alloc, fill);
+    return BRK_OK;
+}
 
-    /* ---- coarse levels: weights and flags halved level by level ---- */
+/* Level 0 as blocks of one cell, then the coarse levels 1..levels-1 as
+ * far as the grid halves: the weights and flags halved level by level (in
+ * place), each level's images built from them. */
+static brk_status ref_coarse(brk_ctx *ctx, brki_sim *s, ref_work *rw,
+                             int levels)
+{
+    size_t cw = s->rw, ch = s->rh;
+    int l;
     s->lv[0].f = 1;
     s->lv[0].w = s->rw;
     s->lv[0].h = s->rh;
     s->lv[0].vout = (float)-s->dist_max;
-    cw = s->rw;
-    ch = s->rh;
     if (levels > BRKI_SIM_MAX_LEVELS)
         levels = BRKI_SIM_MAX_LEVELS;
     for (l = 1; l < levels; l++) {
+        brk_status st;
         if (cw == 1 && ch == 1)
             break;
-        halve(wv, bf, cw, ch, &cw, &ch);
+        halve(rw->wv, rw->bf, cw, ch, &cw, &ch);
         s->nlevels = l + 1;
-        st = build_ref_level(ctx, s, l, wv, bf, cw, ch, full);
+        st = build_ref_level(ctx, s, l, rw->wv, rw->bf, cw, ch, rw->full);
         if (st != BRK_OK)
-            goto done;
+            return st;
     }
-done:
-    if (!sc) {
-        brki_free(a, wv);
-        brki_free(a, bf);
-        brki_free(a, dt);
+    return BRK_OK;
+}
+
+/* The reference side (level 0 and coarse levels 1..levels-1 as far as the
+ * grid halves): s->rw .. s->bstart, s->lv[l].f, w, h, v, vout, s->nlevels.
+ * Depends on the reference, ref_weight, dist_max and c_lock only. When s
+ * already holds the images of a reference of this size (a cache being
+ * rebuilt), they are filled anew instead of allocated. sc, when not
+ * NULL, lends its scratch (sc->scratch_n == the reference's cells). */
+static brk_status ref_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
+                           const uint8_t *ref_weight, int levels,
+                           brki_sim_cache *sc)
+{
+    ref_work rw;
+    brk_status st;
+    float pen = 0.0f;
+    int ints = 0;
+    int reuse = s->rc && s->rw == ref->width && s->rh == ref->height;
+
+    if (!reuse && s->rc) /* another size: start afresh */
+        return brki_error(ctx, BRK_E_INTERNAL,
+                          "brk_register_arw: reference side of another size");
+    memset(&rw, 0, sizeof rw);
+    rw.a = &ctx->alloc;
+    rw.sc = sc;
+    st = ref_alloc(ctx, s, ref, reuse, &rw);
+    if (st == BRK_OK) {
+        ref_scan(s, ref, ref_weight, &rw);
+        if (s->nref == 0)
+            st = brki_error(ctx, BRK_E_EMPTY,
+                            "brk_register_arw: the reference has no "
+                            "occupied cell%s",
+                            ref_weight ? " of nonzero weight" : "");
     }
-    brki_free(a, rowbuf);
+    if (st == BRK_OK)
+        st = ref_weights(ctx, s, ref_weight, &rw);
+    if (st == BRK_OK) {
+        ints = ref_level0_cost(s, &rw, &pen);
+        st = ref_lists(ctx, s, reuse);
+    }
+    if (st == BRK_OK) {
+        level0_cells(s, &rw, pen, ints);
+        st = bucket_cells(ctx, s, rw.wv);
+    }
+    if (st == BRK_OK)
+        st = ref_coarse(ctx, s, &rw, levels);
+    ref_work_free(&rw);
     return st;
 }
 
