@@ -1090,42 +1090,26 @@ static int choose_level(const brki_sim *s, int levels_param, int have,
     return g;
 }
 
-static int occupied_bbox(const brk_grid *map, const brki_map_part *part,
-                         double *diag)
+/* The bounding-box diagonal of the part's cells (plus one), which sets
+ * the levels; BRK_E_EMPTY when no cell takes part. */
+static brk_status part_diagonal(brk_ctx *ctx, const brk_grid *map,
+                                const brki_map_part *part, double *diag)
 {
-    size_t x, y, x0 = (size_t)-1, y0 = (size_t)-1, x1 = 0, y1 = 0, k;
-    const uint8_t *mask = part->mask;
-    int any = 0;
-    for (k = 0; part->cells && k < part->ncells; k++) {
-        x = part->cells[k] % map->width;
-        y = part->cells[k] / map->width;
-        if (y < map->height) { /* occupied (brki_map_part) */
-            any = 1;
-            if (x < x0) x0 = x;
-            if (x > x1) x1 = x;
-            if (y < y0) y0 = y;
-            if (y > y1) y1 = y;
-        }
-    }
-    for (y = 0; !part->cells && y < map->height; y++) {
-        const uint8_t *mrow = mask ? mask + y * map->width : NULL;
-        for (x = 0; x < map->width; x++) {
-            if (mrow && !mrow[x] &&
-                (x = brki_next_set(mrow, x, map->width)) == map->width)
-                break;
-            if (brki_occupied(map, x, y)) {
-                any = 1;
-                if (x < x0) x0 = x;
-                if (x > x1) x1 = x;
-                if (y < y0) y0 = y;
-                if (y > y1) y1 = y;
-            }
-        }
-    }
-    if (any)
-        *diag = sqrt((double)(x1 - x0) * (double)(x1 - x0) +
-                     (double)(y1 - y0) * (double)(y1 - y0)) + 1.0;
-    return any;
+    brki_cell_box b = {(size_t)-1, (size_t)-1, 0, 0};
+    uint8_t *rowbuf = brki_malloc(&ctx->alloc, map->width + 1);
+    size_t n;
+    if (!rowbuf)
+        return brki_error(ctx, BRK_E_NO_MEMORY,
+                          "brk_register_arw: out of memory");
+    n = brki_map_part_box(map, part, rowbuf, &b);
+    brki_free(&ctx->alloc, rowbuf);
+    if (n == 0)
+        return brki_error(ctx, BRK_E_EMPTY,
+                          "brk_register_arw: the map has no occupied cell%s",
+                          part->mask || part->cells ? " inside map_mask" : "");
+    *diag = sqrt((double)(b.x1 - b.x0) * (double)(b.x1 - b.x0) +
+                 (double)(b.y1 - b.y0) * (double)(b.y1 - b.y0)) + 1.0;
+    return BRK_OK;
 }
 
 brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
@@ -1550,10 +1534,9 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
     st = check_args(ctx, reference, map, initial, out);
     if (st != BRK_OK)
         return st;
-    if (!occupied_bbox(map, part, &diag))
-        return brki_error(ctx, BRK_E_EMPTY,
-                          "brk_register_arw: the map has no occupied cell%s",
-                          part->mask || part->cells ? " inside map_mask" : "");
+    st = part_diagonal(ctx, map, part, &diag);
+    if (st != BRK_OK)
+        return st;
     st = brki_sim_init_cached(ctx, &sim, cache, reference, ref_weight, map,
                               part, pyramid_levels(ctx, diag));
     if (st != BRK_OK)

@@ -66,6 +66,17 @@ static inline brki_map_part brki_map_part_cells(const uint32_t *cells,
     return part;
 }
 
+/* A box of cells, columns x0..x1 by rows y0..y1. */
+typedef struct brki_cell_box {
+    size_t x0, y0, x1, y1;
+} brki_cell_box;
+
+/* How many cells of map take part (part NULL: every occupied cell), b
+ * grown to hold each of them (similarity.c). rowbuf: room for a row of
+ * the map (width + 1 bytes), for grids whose rows are not codes. */
+size_t brki_map_part_box(const brk_grid *map, const brki_map_part *part,
+                         uint8_t *rowbuf, brki_cell_box *b);
+
 /* brk_register_arw_masked() with the reference side of Psi_1 kept in
  * cache between calls (register_arw.c); cache NULL: none. */
 brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,

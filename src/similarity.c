@@ -925,157 +925,153 @@ brk_status brki_sim_init(brk_ctx *ctx, brki_sim *s, const brk_grid *ref,
                                 levels);
 }
 
-brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
-                                brki_sim_cache *cache, const brk_grid *ref,
-                                const uint8_t *ref_weight,
-                                const brk_grid *map,
-                                const brki_map_part *part, int levels)
+/* Grows b by the cell (x, y). */
+static void box_add(brki_cell_box *b, size_t x, size_t y)
 {
-    const brk_allocator *a = &ctx->alloc;
-    const uint8_t *map_mask = part ? part->mask : NULL;
+    if (x < b->x0) b->x0 = x;
+    if (x > b->x1) b->x1 = x;
+    if (y < b->y0) b->y0 = y;
+    if (y > b->y1) b->y1 = y;
+}
+
+size_t brki_map_part_box(const brk_grid *map, const brki_map_part *part,
+                         uint8_t *rowbuf, brki_cell_box *b)
+{
+    const uint8_t *mask = part ? part->mask : NULL;
     const uint32_t *cells = part ? part->cells : NULL;
-    size_t ncells = cells ? part->ncells : 0, k;
-    int wv_borrowed = 0;
-    size_t x, y, i;
-    uint64_t *wv = NULL; /* participation, a bit a cell of mdt's window */
-    size_t ws = 0;       /* its words a row */
-    size_t esz;          /* bytes of an mdt cell */
-    uint8_t *rowbuf = NULL, *iso = NULL;
-    double *cpx = NULL, *cpy = NULL;
-    brki_sim_level coarse0;
-    brk_status st = BRK_OK;
-    double sx = 0, sy = 0, r2 = 0;
-    size_t x0 = (size_t)-1, y0 = (size_t)-1, x1 = 0, y1 = 0, D;
-    int l;
-
-    memset(s, 0, sizeof *s);
-    s->alloc = a;
-    s->dist_max = brki_param(ctx, BRKI_P_DIST_MAX);
-    s->c_lock = brki_param(ctx, BRKI_P_C_LOCK);
-    s->mw = map->width;
-    s->mh = map->height;
-
-    /* ---- map, level 0: the participating cells in raster order ---- */
-    rowbuf = brki_malloc(a, s->mw + 1);
-    if (!rowbuf) {
-        st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out of "
-                        "memory");
-        goto done;
-    }
-    if (cells) {
-        /* listed cells are occupied ones (brki_map_part): taken as they
-         * come, their coordinates at once */
-        s->mx = brki_alloc_n(a, ncells ? ncells : 1, sizeof *s->mx);
-        s->my = brki_alloc_n(a, ncells ? ncells : 1, sizeof *s->my);
-        if (!s->mx || !s->my) {
-            st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out "
-                            "of memory");
-            goto done;
+    size_t w = map->width, h = map->height, n = 0, k, x, y;
+    /* listed cells are occupied ones (brki_map_part): taken as they come */
+    for (k = 0; cells && k < part->ncells; k++) {
+        x = cells[k] % w;
+        y = cells[k] / w;
+        if (y < h) {
+            n++;
+            box_add(b, x, y);
         }
     }
-    for (k = 0; k < ncells; k++) {
-        x = cells[k] % s->mw;
-        y = cells[k] / s->mw;
-        if (y < s->mh) {
-            s->mx[s->n0] = (double)x;
-            s->my[s->n0] = (double)y;
-            s->n0++;
-            if (x < x0) x0 = x;
-            if (x > x1) x1 = x;
-            if (y < y0) y0 = y;
-            if (y > y1) y1 = y;
-        }
-    }
-    for (y = 0; !cells && y < s->mh; y++) {
-        const uint8_t *mrow = map_mask ? map_mask + y * s->mw : NULL;
+    for (y = 0; !cells && y < h; y++) {
+        const uint8_t *mrow = mask ? mask + y * w : NULL;
         const uint8_t *row;
-        size_t xs = mrow ? brki_next_set(mrow, 0, s->mw) : 0;
-        if (xs == s->mw)
+        size_t xs = mrow ? brki_next_set(mrow, 0, w) : 0;
+        if (xs == w)
             continue;
         row = brki_row_codes(map, y, rowbuf);
-        for (x = xs; x < s->mw; x++) {
-            if (mrow && !mrow[x] &&
-                (x = brki_next_set(mrow, x, s->mw)) == s->mw)
+        for (x = xs; x < w; x++) {
+            if (mrow && !mrow[x] && (x = brki_next_set(mrow, x, w)) == w)
                 break;
             if (row[x] == BRK_CELL_OCCUPIED) {
-                s->n0++;
-                if (x < x0) x0 = x;
-                if (x > x1) x1 = x;
-                if (y < y0) y0 = y;
-                if (y > y1) y1 = y;
+                n++;
+                box_add(b, x, y);
             }
         }
     }
-    if (s->n0 == 0) {
-        st = brki_error(ctx, BRK_E_EMPTY,
-                        "brk_register_arw: the map has no occupied cell%s",
-                        map_mask || cells ? " inside map_mask" : "");
-        goto done;
-    }
-    D = (size_t)s->dist_max + 1;
-    s->mdx0 = x0 > D ? x0 - D : 0;
-    s->mdy0 = y0 > D ? y0 - D : 0;
-    s->mdw = (x1 + D < s->mw ? x1 + D + 1 : s->mw) - s->mdx0;
-    s->mdh = (y1 + D < s->mh ? y1 + D + 1 : s->mh) - s->mdy0;
-    ws = (s->mdw + 63) / 64;
-    esz = s->dist_max <= 255.0 ? 1 : sizeof *s->mdt;
-    if (!cells) {
-        s->mx = brki_alloc_n(a, s->n0, sizeof *s->mx);
-        s->my = brki_alloc_n(a, s->n0, sizeof *s->my);
-    }
+    return n;
+}
+
+/* The participation image: a bit a cell of mdt's window, rows of ws
+ * words; the cache's scratch (zero between uses) when borrowed. */
+typedef struct part_bits {
+    uint64_t *b;
+    size_t ws;
+    int borrowed;
+} part_bits;
+
+/* mdt's window: the box of the cells grown by dist_max + 1, cut to the
+ * map. */
+static void mdt_window(brki_sim *s, const brki_cell_box *b)
+{
+    size_t D = (size_t)s->dist_max + 1;
+    s->mdx0 = b->x0 > D ? b->x0 - D : 0;
+    s->mdy0 = b->y0 > D ? b->y0 - D : 0;
+    s->mdw = (b->x1 + D < s->mw ? b->x1 + D + 1 : s->mw) - s->mdx0;
+    s->mdh = (b->y1 + D < s->mh ? b->y1 + D + 1 : s->mh) - s->mdy0;
+}
+
+/* The cells' coordinates, mdt (8 bits when dist_max allows) and the
+ * participation image: the last two the cache's scratch when there is
+ * one, which keeps the large windows of T from being allocated (and
+ * faulted in) anew for every registration. */
+static brk_status map_alloc(brk_ctx *ctx, brki_sim *s, brki_sim_cache *cache,
+                            part_bits *pb)
+{
+    const brk_allocator *a = &ctx->alloc;
+    size_t esz = s->dist_max <= 255.0 ? 1 : sizeof *s->mdt; /* an mdt cell */
+    pb->ws = (s->mdw + 63) / 64;
+    s->mx = brki_alloc_n(a, s->n0, sizeof *s->mx);
+    s->my = brki_alloc_n(a, s->n0, sizeof *s->my);
     if (cache) {
+        void *d;
         if (cache->alloc && cache->alloc != a)
             brki_sim_cache_free(cache); /* another context's */
         cache->alloc = a;
-        void *d = cache_scratch(a, &cache->mdt, &cache->mdt_cap,
-                                s->mdw * s->mdh, esz, 0);
+        d = cache_scratch(a, &cache->mdt, &cache->mdt_cap, s->mdw * s->mdh,
+                          esz, 0);
         if (esz == 1)
             s->mdt8 = d;
         else
             s->mdt = d;
         s->mdt_borrowed = d != NULL;
-        wv = cache_scratch(a, (void **)&cache->part, &cache->part_cap,
-                           ws * s->mdh, sizeof *wv, 1);
-        wv_borrowed = wv != NULL;
+        pb->b = cache_scratch(a, (void **)&cache->part, &cache->part_cap,
+                              pb->ws * s->mdh, sizeof *pb->b, 1);
+        pb->borrowed = pb->b != NULL;
     } else {
         if (esz == 1)
             s->mdt8 = brki_malloc(a, s->mdw * s->mdh);
         else
             s->mdt = brki_alloc_n(a, s->mdw * s->mdh, sizeof *s->mdt);
-        wv = brki_calloc(a, ws * s->mdh, sizeof *wv);
+        pb->b = brki_calloc(a, pb->ws * s->mdh, sizeof *pb->b);
     }
-    if (!s->mx || !s->my || (!s->mdt && !s->mdt8) || !wv) {
-        st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out of "
-                        "memory (%zu x %zu map)", s->mw, s->mh);
-        goto done;
+    if (!s->mx || !s->my || (!s->mdt && !s->mdt8) || !pb->b)
+        return brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out of "
+                          "memory (%zu x %zu map)", s->mw, s->mh);
+    return BRK_OK;
+}
+
+/* The participating cells (listed ones in their order, else in raster
+ * order inside the box b) into s->mx, s->my and the participation image;
+ * *sx, *sy the sums of their coordinates. */
+static void map_cells(brki_sim *s, const brk_grid *map,
+                      const brki_map_part *part, const brki_cell_box *b,
+                      uint8_t *rowbuf, const part_bits *pb, double *sx,
+                      double *sy)
+{
+    const uint8_t *mask = part ? part->mask : NULL;
+    const uint32_t *cells = part ? part->cells : NULL;
+    size_t i = 0, k, x, y;
+    for (k = 0; cells && k < part->ncells; k++) {
+        x = cells[k] % s->mw;
+        y = cells[k] / s->mw;
+        if (y < s->mh)
+            add_cell(s, pb->b, pb->ws, x, y, &i, sx, sy);
     }
-    i = 0;
-    for (; cells && i < s->n0; i++) {
-        sx += s->mx[i];
-        sy += s->my[i];
-        set_bit(wv, ws, (size_t)s->mx[i] - s->mdx0,
-                (size_t)s->my[i] - s->mdy0);
-    }
-    for (y = y0; !cells && y <= y1; y++) {
-        const uint8_t *mrow = map_mask ? map_mask + y * s->mw : NULL;
+    for (y = b->y0; !cells && y <= b->y1; y++) {
+        const uint8_t *mrow = mask ? mask + y * s->mw : NULL;
         const uint8_t *row;
-        size_t xs = mrow ? brki_next_set(mrow, x0, x1 + 1) : x0;
-        if (xs > x1)
+        size_t xs = mrow ? brki_next_set(mrow, b->x0, b->x1 + 1) : b->x0;
+        if (xs > b->x1)
             continue;
         row = brki_row_codes(map, y, rowbuf);
-        for (x = xs; x <= x1; x++) {
+        for (x = xs; x <= b->x1; x++) {
             if (mrow && !mrow[x] &&
-                (x = brki_next_set(mrow, x, x1 + 1)) > x1)
+                (x = brki_next_set(mrow, x, b->x1 + 1)) > b->x1)
                 break;
-            if (row[x] == BRK_CELL_OCCUPIED) {
-                add_cell(s, wv, ws, x, y, &i, &sx, &sy);
-            }
+            if (row[x] == BRK_CELL_OCCUPIED)
+                add_cell(s, pb->b, pb->ws, x, y, &i, sx, sy);
         }
     }
-    s->bx0 = (double)x0;
-    s->by0 = (double)y0;
-    s->bx1 = (double)x1;
-    s->by1 = (double)y1;
+}
+
+/* The box, centroid (from the sums sx, sy) and RMS radius (at least 1)
+ * of the cells. */
+static void map_shape(brki_sim *s, const brki_cell_box *b, double sx,
+                      double sy)
+{
+    double r2 = 0;
+    size_t i;
+    s->bx0 = (double)b->x0;
+    s->by0 = (double)b->y0;
+    s->bx1 = (double)b->x1;
+    s->by1 = (double)b->y1;
     s->cx = sx / (double)s->n0;
     s->cy = sy / (double)s->n0;
     for (i = 0; i < s->n0; i++)
@@ -1084,101 +1080,165 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
     s->radius = sqrt(r2 / (double)s->n0);
     if (s->radius < 1.0)
         s->radius = 1.0;
-    st = tile_cells(s, x0, y0, x1, y1);
-    if (st != BRK_OK) {
-        st = brki_error(ctx, st, "brk_register_arw: out of memory");
-        goto done;
-    }
-    if (s->mdt8)
-        brki_dt_l1_u8(wv, ws, s->mdw, s->mdh, (uint8_t)s->dist_max, s->mdt8);
-    else
-        brki_dt_l1_u16(wv, ws, s->mdw, s->mdh, (uint16_t)s->dist_max,
-                       s->mdt);
-    /* The coarse levels leave out isolated cells (no other participating
-     * cell in the 5 x 5 square about them: salt noise; the dots of a sparse
-     * map's walls lie closer together), unless most cells are isolated. */
-    iso = brki_alloc_n(a, s->n0, sizeof *iso);
-    if (!iso) {
-        st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out of "
-                        "memory");
-        goto done;
-    }
-    {
-        /* the 24 neighbours, nearest first: a wall cell mostly has one
-         * right beside it */
-        static const signed char nb[24][2] = {
-            {-1, 0}, {1, 0}, {0, -1}, {0, 1}, {-1, -1}, {1, -1}, {-1, 1},
-            {1, 1}, {-2, 0}, {2, 0}, {0, -2}, {0, 2}, {-2, -1}, {2, -1},
-            {-2, 1}, {2, 1}, {-1, -2}, {1, -2}, {-1, 2}, {1, 2}, {-2, -2},
-            {2, -2}, {-2, 2}, {2, 2}};
-        size_t niso = 0;
-        for (i = 0; i < s->n0; i++) {
-            long cx = (long)s->mx[i] - (long)s->mdx0;
-            long cy = (long)s->my[i] - (long)s->mdy0;
-            int alone = 1, q;
-            for (q = 0; q < 24 && alone; q++) {
-                long xx = cx + nb[q][0], yy = cy + nb[q][1];
-                if (xx >= 0 && yy >= 0 && xx < (long)s->mdw &&
-                    yy < (long)s->mdh &&
-                    get_bit(wv, ws, (size_t)xx, (size_t)yy))
-                    alone = 0;
-            }
-            iso[i] = (uint8_t)alone;
-            niso += (size_t)alone;
+}
+
+/* iso[i]: whether cell i is isolated - no other participating cell in the
+ * 5 x 5 square about it: salt noise; the dots of a sparse map's walls lie
+ * closer together - all 0 when most cells are. The coarse levels leave
+ * isolated cells out. */
+static void isolated_cells(const brki_sim *s, const part_bits *pb,
+                           uint8_t *iso)
+{
+    /* the 24 neighbours, nearest first: a wall cell mostly has one right
+     * beside it */
+    static const signed char nb[24][2] = {
+        {-1, 0}, {1, 0}, {0, -1}, {0, 1}, {-1, -1}, {1, -1}, {-1, 1},
+        {1, 1}, {-2, 0}, {2, 0}, {0, -2}, {0, 2}, {-2, -1}, {2, -1},
+        {-2, 1}, {2, 1}, {-1, -2}, {1, -2}, {-1, 2}, {1, 2}, {-2, -2},
+        {2, -2}, {-2, 2}, {2, 2}};
+    size_t niso = 0, i;
+    for (i = 0; i < s->n0; i++) {
+        long cx = (long)s->mx[i] - (long)s->mdx0;
+        long cy = (long)s->my[i] - (long)s->mdy0;
+        int alone = 1, q;
+        for (q = 0; q < 24 && alone; q++) {
+            long xx = cx + nb[q][0], yy = cy + nb[q][1];
+            if (xx >= 0 && yy >= 0 && xx < (long)s->mdw &&
+                yy < (long)s->mdh &&
+                get_bit(pb->b, pb->ws, (size_t)xx, (size_t)yy))
+                alone = 0;
         }
-        if (2 * niso > s->n0)
-            memset(iso, 0, s->n0);
+        iso[i] = (uint8_t)alone;
+        niso += (size_t)alone;
     }
-    if (wv_borrowed) { /* the scratch goes back zeroed */
+    if (2 * niso > s->n0)
+        memset(iso, 0, s->n0);
+}
+
+/* Gives the participation image back: the cache's zeroed (word by word
+ * under the cells, or whole after an error on the way), else freed. */
+static void part_bits_release(const brk_allocator *a, const brki_sim *s,
+                              part_bits *pb, int complete)
+{
+    size_t i;
+    if (pb->borrowed && complete) {
         for (i = 0; i < s->n0; i++)
-            wv[((size_t)s->my[i] - s->mdy0) * ws +
-               (((size_t)s->mx[i] - s->mdx0) >> 6)] = 0;
+            pb->b[((size_t)s->my[i] - s->mdy0) * pb->ws +
+                  (((size_t)s->mx[i] - s->mdx0) >> 6)] = 0;
+    } else if (pb->borrowed) {
+        memset(pb->b, 0, pb->ws * s->mdh * sizeof *pb->b);
     } else {
-        brki_free(a, wv);
+        brki_free(a, pb->b);
     }
-    wv = NULL;
+    pb->b = NULL;
+}
 
-    /* ---- reference: prepared here, or the cache's ---- */
-    if (cache) {
-        if (!cache_fits(cache, ctx, ref, ref_weight)) {
-            st = cache_build(ctx, cache, ref, ref_weight);
-            if (st != BRK_OK)
-                goto done;
-        }
-        borrow_ref(s, cache, levels);
-    } else {
-        st = ref_init(ctx, s, ref, ref_weight, levels, NULL);
+/* The map side, level 0: the participating cells, their shape, the
+ * tiled copy, the truncated distance transform of them in the map's
+ * frame (mdt) and, in *iso, the cells the coarse levels leave out. */
+static brk_status map_side(brk_ctx *ctx, brki_sim *s, brki_sim_cache *cache,
+                           const brk_grid *map, const brki_map_part *part,
+                           uint8_t **iso)
+{
+    const brk_allocator *a = &ctx->alloc;
+    brki_cell_box b = {(size_t)-1, (size_t)-1, 0, 0};
+    part_bits pb = {NULL, 0, 0};
+    double sx = 0, sy = 0;
+    brk_status st = BRK_OK;
+    uint8_t *rowbuf = brki_malloc(a, s->mw + 1);
+    if (!rowbuf)
+        return brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out of "
+                          "memory");
+    s->n0 = brki_map_part_box(map, part, rowbuf, &b);
+    if (s->n0 == 0) {
+        brki_free(a, rowbuf);
+        return brki_error(ctx, BRK_E_EMPTY,
+                          "brk_register_arw: the map has no occupied cell%s",
+                          part && (part->mask || part->cells)
+                              ? " inside map_mask" : "");
+    }
+    mdt_window(s, &b);
+    st = map_alloc(ctx, s, cache, &pb);
+    if (st == BRK_OK) {
+        map_cells(s, map, part, &b, rowbuf, &pb, &sx, &sy);
+        map_shape(s, &b, sx, sy);
+        st = tile_cells(s, b.x0, b.y0, b.x1, b.y1);
         if (st != BRK_OK)
-            goto done;
+            st = brki_error(ctx, st, "brk_register_arw: out of memory");
     }
-
-    /* ---- level 0 as the first level ---- */
-    s->lv[0].n = s->n0;
-    s->lv[0].px = s->mx;
-    s->lv[0].py = s->my;
-    s->lv[0].pw = NULL;
-    if (s->n0 > BRKI_SIM_SEARCH_CAP) {
-        s->lv[0].px = brki_alloc_n(a, s->n0, sizeof *s->lv[0].px);
-        s->lv[0].py = brki_alloc_n(a, s->n0, sizeof *s->lv[0].py);
-        if (!s->lv[0].px || !s->lv[0].py) {
+    if (st == BRK_OK) {
+        if (s->mdt8)
+            brki_dt_l1_u8(pb.b, pb.ws, s->mdw, s->mdh, (uint8_t)s->dist_max,
+                          s->mdt8);
+        else
+            brki_dt_l1_u16(pb.b, pb.ws, s->mdw, s->mdh,
+                           (uint16_t)s->dist_max, s->mdt);
+        *iso = brki_alloc_n(a, s->n0, sizeof **iso);
+        if (*iso)
+            isolated_cells(s, &pb, *iso);
+        else
             st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out "
                             "of memory");
-            goto done;
-        }
-        memcpy(s->lv[0].px, s->mx, s->n0 * sizeof *s->mx);
-        memcpy(s->lv[0].py, s->my, s->n0 * sizeof *s->my);
     }
+    part_bits_release(a, s, &pb, st == BRK_OK);
+    brki_free(a, rowbuf);
+    return st;
+}
 
-    /* ---- coarse map levels, as many as the reference has ---- */
+/* The reference side: the cache's (built first when it holds another),
+ * or prepared here. */
+static brk_status sim_reference(brk_ctx *ctx, brki_sim *s,
+                                brki_sim_cache *cache, const brk_grid *ref,
+                                const uint8_t *ref_weight, int levels)
+{
+    if (!cache)
+        return ref_init(ctx, s, ref, ref_weight, levels, NULL);
+    if (!cache_fits(cache, ctx, ref, ref_weight)) {
+        brk_status st = cache_build(ctx, cache, ref, ref_weight);
+        if (st != BRK_OK)
+            return st;
+    }
+    borrow_ref(s, cache, levels);
+    return BRK_OK;
+}
+
+/* Level 0's points: the cells themselves, or a copy of them when there
+ * are more than the search takes (thin_level then thins the copy). */
+static brk_status level0_points(brk_ctx *ctx, brki_sim *s)
+{
+    brki_sim_level *lv = &s->lv[0];
+    lv->n = s->n0;
+    lv->px = s->mx;
+    lv->py = s->my;
+    lv->pw = NULL;
+    if (s->n0 <= BRKI_SIM_SEARCH_CAP)
+        return BRK_OK;
+    lv->px = brki_alloc_n(&ctx->alloc, s->n0, sizeof *lv->px);
+    lv->py = brki_alloc_n(&ctx->alloc, s->n0, sizeof *lv->py);
+    if (!lv->px || !lv->py)
+        return brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out "
+                          "of memory");
+    memcpy(lv->px, s->mx, s->n0 * sizeof *s->mx);
+    memcpy(lv->py, s->my, s->n0 * sizeof *s->my);
+    return BRK_OK;
+}
+
+/* The coarse map levels, as many as the reference has: level 1 from the
+ * cells that are not isolated, each further level from the one below. */
+static brk_status map_levels(brk_ctx *ctx, brki_sim *s, const uint8_t *iso)
+{
+    const brk_allocator *a = &ctx->alloc;
+    brki_sim_level coarse0;
+    brk_status st = BRK_OK;
+    double *cpx = brki_alloc_n(a, s->n0, sizeof *cpx);
+    double *cpy = brki_alloc_n(a, s->n0, sizeof *cpy);
+    size_t i;
+    int l;
     memset(&coarse0, 0, sizeof coarse0);
-    cpx = brki_alloc_n(a, s->n0, sizeof *cpx);
-    cpy = brki_alloc_n(a, s->n0, sizeof *cpy);
-    if (!cpx || !cpy) {
+    if (!cpx || !cpy)
         st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out of "
                         "memory");
-        goto done;
-    }
-    for (i = 0; i < s->n0; i++)
+    for (i = 0; st == BRK_OK && i < s->n0; i++)
         if (!iso[i]) {
             cpx[coarse0.n] = s->mx[i];
             cpy[coarse0.n] = s->my[i];
@@ -1186,36 +1246,60 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
         }
     coarse0.px = cpx;
     coarse0.py = cpy;
-    for (l = 1; l < s->nlevels; l++) {
+    for (l = 1; st == BRK_OK && l < s->nlevels; l++)
         st = build_map_level(ctx, s, l, l == 1 ? &coarse0 : &s->lv[l - 1]);
-        if (st != BRK_OK)
-            goto done;
-    }
-    /* thinned only now: each level is built from the full one below */
+    brki_free(a, cpx);
+    brki_free(a, cpy);
+    return st;
+}
+
+/* Every level's points thinned for the search (only now: each level is
+ * built from the full one below) and as float, for its evaluations. */
+static brk_status search_points(brk_ctx *ctx, brki_sim *s)
+{
+    size_t i;
+    int l;
     for (l = 0; l < s->nlevels; l++) {
         brki_sim_level *lv = &s->lv[l];
         thin_level(lv);
-        lv->fx = brki_alloc_n(a, lv->n ? lv->n : 1, sizeof *lv->fx);
-        lv->fy = brki_alloc_n(a, lv->n ? lv->n : 1, sizeof *lv->fy);
-        if (!lv->fx || !lv->fy) {
-            st = brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out "
-                            "of memory");
-            goto done;
-        }
+        lv->fx = brki_alloc_n(&ctx->alloc, lv->n ? lv->n : 1, sizeof *lv->fx);
+        lv->fy = brki_alloc_n(&ctx->alloc, lv->n ? lv->n : 1, sizeof *lv->fy);
+        if (!lv->fx || !lv->fy)
+            return brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out "
+                              "of memory");
         for (i = 0; i < lv->n; i++) {
             lv->fx[i] = (float)lv->px[i];
             lv->fy[i] = (float)lv->py[i];
         }
     }
-done:
-    if (wv_borrowed && wv)
-        memset(wv, 0, ws * s->mdh * sizeof *wv); /* an error on the way */
-    else
-        brki_free(a, wv);
-    brki_free(a, rowbuf);
-    brki_free(a, iso);
-    brki_free(a, cpx);
-    brki_free(a, cpy);
+    return BRK_OK;
+}
+
+brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
+                                brki_sim_cache *cache, const brk_grid *ref,
+                                const uint8_t *ref_weight,
+                                const brk_grid *map,
+                                const brki_map_part *part, int levels)
+{
+    uint8_t *iso = NULL;
+    brk_status st;
+
+    memset(s, 0, sizeof *s);
+    s->alloc = &ctx->alloc;
+    s->dist_max = brki_param(ctx, BRKI_P_DIST_MAX);
+    s->c_lock = brki_param(ctx, BRKI_P_C_LOCK);
+    s->mw = map->width;
+    s->mh = map->height;
+    st = map_side(ctx, s, cache, map, part, &iso);
+    if (st == BRK_OK)
+        st = sim_reference(ctx, s, cache, ref, ref_weight, levels);
+    if (st == BRK_OK)
+        st = level0_points(ctx, s);
+    if (st == BRK_OK)
+        st = map_levels(ctx, s, iso);
+    if (st == BRK_OK)
+        st = search_points(ctx, s);
+    brki_free(&ctx->alloc, iso);
     if (st != BRK_OK)
         brki_sim_free(s);
     return st;
