@@ -219,6 +219,14 @@ static double list_threshold(const search *S)
 
 /* ---- stage 1: branch and bound over shifts, every rotation ---------- */
 
+/* A rotation's state: the angle, its cosine and sine, the range of
+ * shifts (bnb_range); kept for the descents (descend_all). */
+typedef struct bnb_rot {
+    double th, c, sn;
+    long ilo, ihi, jlo, jhi;
+    int made;
+} bnb_rot;
+
 typedef struct bnb {
     search *S;
     const brki_sim_level *lv;
@@ -228,9 +236,7 @@ typedef struct bnb {
     float *pool;       /* H+1 images of pw*ph                           */
     int *ox, *oy;      /* offsets of the rotated points (current θ)     */
     ptrdiff_t *off;    /* the same in the padded images: (oy+E) pw + ox+E */
-    double th;         /* current rotation                              */
-    double c, sn;      /* its cosine and sine                           */
-    long ilo, ihi, jlo, jhi;
+    bnb_rot r;         /* the current rotation                          */
     int stop;
     /* the rotations tried: nrot of them, th0 + (rot_lo + k) step          */
     double th0, step;
@@ -392,10 +398,10 @@ static void bnb_leaf(bnb *B, long i, long j, double score)
 {
     search *S = B->S;
     const brki_sim *s = S->s;
-    double f = (double)B->lv->f, c = B->c, sn = B->sn;
+    double f = (double)B->lv->f, c = B->r.c, sn = B->r.sn;
     hyp h;
     h.polished = 0;
-    h.th = B->th;
+    h.th = B->r.th;
     h.ux = c * s->cx - sn * s->cy + f * (double)i;
     h.uy = sn * s->cx + c * s->cy + f * (double)j;
     h.score = score;
@@ -414,7 +420,7 @@ static void bnb_descend(bnb *B, int h, long i, long j, double bound)
         return;
     }
     d = 1L << (h - 1);
-    if (i + d <= B->ihi && j + d <= B->jhi) {
+    if (i + d <= B->r.ihi && j + d <= B->r.jhi) {
         /* all four children, in the order of the loop below */
         double q[4];
         bnb_bound4(B, h - 1, i, j, d, q);
@@ -427,7 +433,7 @@ static void bnb_descend(bnb *B, int h, long i, long j, double bound)
         for (a = 0; a < 2; a++)
             for (b = 0; b < 2; b++) {
                 long ii = i + a * d, jj = j + b * d;
-                if (ii > B->ihi || jj > B->jhi)
+                if (ii > B->r.ihi || jj > B->r.jhi)
                     continue;
                 ci[n] = ii;
                 cj[n] = jj;
@@ -446,12 +452,6 @@ static void bnb_descend(bnb *B, int h, long i, long j, double bound)
         bnb_descend(B, h - 1, ci[a], cj[a], cb[a]);
 }
 
-/* A rotation's state, kept for the descents (see global_stage). */
-typedef struct bnb_rot {
-    double th, c, sn;
-    long ilo, ihi, jlo, jhi;
-    int made;
-} bnb_rot;
 #define BNB_KEEP_OFFSETS ((size_t)1 << 20)
 
 typedef struct topnode {
@@ -478,9 +478,9 @@ static void bnb_rotate(bnb *B, double th)
     const brki_sim_level *lv = B->lv;
     double c = cos(th), sn = sin(th), inv = 1.0 / (double)lv->f;
     size_t k;
-    B->th = th;
-    B->c = c;
-    B->sn = sn;
+    B->r.th = th;
+    B->r.c = c;
+    B->r.sn = sn;
     for (k = 0; k < lv->n; k++) {
         double x = (c * lv->px[k] - sn * lv->py[k] + 0.5) * inv;
         double y = (sn * lv->px[k] + c * lv->py[k] + 0.5) * inv;
@@ -505,24 +505,24 @@ static int bnb_range(bnb *B, const hyp *guess, double shift_range)
         if (B->oy[k] < miny) miny = B->oy[k];
         if (B->oy[k] > maxy) maxy = B->oy[k];
     }
-    B->ilo = -maxx;
-    B->ihi = (long)lv->w - 1 - minx;
-    B->jlo = -maxy;
-    B->jhi = (long)lv->h - 1 - miny;
+    B->r.ilo = -maxx;
+    B->r.ihi = (long)lv->w - 1 - minx;
+    B->r.jlo = -maxy;
+    B->r.jhi = (long)lv->h - 1 - miny;
     if (shift_range > 0 && guess) {
-        double c = B->c, sn = B->sn, f = (double)lv->f;
+        double c = B->r.c, sn = B->r.sn, f = (double)lv->f;
         double tx = guess->ux - (c * s->cx - sn * s->cy);
         double ty = guess->uy - (sn * s->cx + c * s->cy);
         long a = (long)floor((tx - shift_range) / f);
         long b = (long)ceil((tx + shift_range) / f);
-        if (a > B->ilo) B->ilo = a;
-        if (b < B->ihi) B->ihi = b;
+        if (a > B->r.ilo) B->r.ilo = a;
+        if (b < B->r.ihi) B->r.ihi = b;
         a = (long)floor((ty - shift_range) / f);
         b = (long)ceil((ty + shift_range) / f);
-        if (a > B->jlo) B->jlo = a;
-        if (b < B->jhi) B->jhi = b;
+        if (a > B->r.jlo) B->r.jlo = a;
+        if (b < B->r.jhi) B->r.jhi = b;
     }
-    return B->ilo <= B->ihi && B->jlo <= B->jhi;
+    return B->r.ilo <= B->r.ihi && B->r.jlo <= B->r.jhi;
 }
 
 /* Max-pooled images: pool_h(X) = max of level values over
@@ -737,8 +737,8 @@ static brk_status top_nodes(bnb *B, brk_ctx *ctx, topnode **top,
         bnb_rotate(B, bnb_angle(B, k));
         if (!bnb_range(B, B->guess, B->shift_range))
             continue;
-        for (j = B->jlo; j <= B->jhi; j += d)
-            for (i = B->ilo; i <= B->ihi; i += d) {
+        for (j = B->r.jlo; j <= B->r.jhi; j += d)
+            for (i = B->r.ilo; i <= B->r.ihi; i += d) {
                 topnode node;
                 brk_status st;
                 node.k = (int)k;
@@ -751,30 +751,6 @@ static brk_status top_nodes(bnb *B, brk_ctx *ctx, topnode **top,
             }
     }
     return BRK_OK;
-}
-
-/* A rotation's state into r, and back into B (offsets apart). */
-static void rot_save(bnb_rot *r, const bnb *B)
-{
-    r->th = B->th;
-    r->c = B->c;
-    r->sn = B->sn;
-    r->ilo = B->ilo;
-    r->ihi = B->ihi;
-    r->jlo = B->jlo;
-    r->jhi = B->jhi;
-    r->made = 1;
-}
-
-static void rot_load(bnb *B, const bnb_rot *r)
-{
-    B->th = r->th;
-    B->c = r->c;
-    B->sn = r->sn;
-    B->ilo = r->ilo;
-    B->ihi = r->ihi;
-    B->jlo = r->jlo;
-    B->jhi = r->jhi;
 }
 
 /* The descents from the top nodes (sorted), best bound first, while a
@@ -801,14 +777,15 @@ static void descend_all(bnb *B, brk_ctx *ctx, const topnode *top,
         if (top[t].bound <= list_threshold(B->S))
             break;
         if (kept && kept_rng && kept_rng[tk].made) {
-            rot_load(B, &kept_rng[tk]);
+            B->r = kept_rng[tk];
             B->off = kept + (size_t)tk * lv->n;
         } else {
             B->off = own_off;
             bnb_rotate(B, bnb_angle(B, tk));
             bnb_range(B, B->guess, B->shift_range);
             if (kept && kept_rng) {
-                rot_save(&kept_rng[tk], B);
+                kept_rng[tk] = B->r;
+                kept_rng[tk].made = 1;
                 memcpy(kept + (size_t)tk * lv->n, B->off,
                        lv->n * sizeof *kept);
             }
