@@ -1305,6 +1305,18 @@ brk_status brki_sim_init_cached(brk_ctx *ctx, brki_sim *s,
     return st;
 }
 
+/* Point (x, y) of type T under the transform a, b, tx, ty (in scope):
+ * into cx[i], cy[i] the cell of the W x H image it lands in, or -1 (and 0)
+ * off it; computed in T, the precision of the caller. */
+#define LEVEL_CELL(T, x, y, i)                                             \
+    do {                                                                   \
+        T gx_ = a * (x) - b * (y) + tx;                                    \
+        T gy_ = b * (x) + a * (y) + ty;                                    \
+        int in_ = (gx_ >= (T)0) & (gy_ >= (T)0) & (gx_ < W) & (gy_ < H);   \
+        cx[i] = in_ ? (int32_t)gx_ : -1;                                   \
+        cy[i] = in_ ? (int32_t)gy_ : 0;                                    \
+    } while (0)
+
 /* The cell of the value image under each of n points (-1 off the image):
  * the arithmetic of the evaluation, apart from its sum, so that it can run
  * in vector registers. */
@@ -1316,13 +1328,8 @@ BRKI_HOT static void level_cells(const double *restrict px,
                                 int32_t *restrict cy)
 {
     size_t i;
-    for (i = 0; i < n; i++) {
-        double gx = a * px[i * stride] - b * py[i * stride] + tx;
-        double gy = b * px[i * stride] + a * py[i * stride] + ty;
-        int in = (gx >= 0.0) & (gy >= 0.0) & (gx < W) & (gy < H);
-        cx[i] = in ? (int32_t)gx : -1;
-        cy[i] = in ? (int32_t)gy : 0;
-    }
+    for (i = 0; i < n; i++)
+        LEVEL_CELL(double, px[i * stride], py[i * stride], i);
 }
 
 /* The same in single precision, for the search's evaluations of a level
@@ -1335,14 +1342,10 @@ BRKI_HOT static void level_cells_f(const float *restrict px,
                                   int32_t *restrict cy)
 {
     size_t i;
-    for (i = 0; i < n; i++) {
-        float gx = a * px[i] - b * py[i] + tx;
-        float gy = b * px[i] + a * py[i] + ty;
-        int in = (gx >= 0.0f) & (gy >= 0.0f) & (gx < W) & (gy < H);
-        cx[i] = in ? (int32_t)gx : -1;
-        cy[i] = in ? (int32_t)gy : 0;
-    }
+    for (i = 0; i < n; i++)
+        LEVEL_CELL(float, px[i], py[i], i);
 }
+#undef LEVEL_CELL
 
 /* The same for reference cells into the map's distance window: the
  * inverse transform (c, sn, tx, ty of the pose), offset by (ox, oy). */
