@@ -110,6 +110,37 @@ static brk_status job_fail(png_job *j, brk_status st_default)
                       j->msg[0] ? j->msg : "PNG error");
 }
 
+/* Destroys j's libpng structs (reading or writing), those it has. */
+static void job_end(png_job *j, int writing)
+{
+    if (writing)
+        png_destroy_write_struct(&j->png, &j->info);
+    else
+        png_destroy_read_struct(&j->png, &j->info, NULL);
+}
+
+/* j's libpng read or write struct and its info struct, with j's error,
+ * warning and memory functions; BRK_E_NO_MEMORY, nothing left to
+ * destroy, when libpng cannot start. */
+static brk_status job_start(png_job *j, int writing)
+{
+    j->png = writing
+                 ? png_create_write_struct_2(PNG_LIBPNG_VER_STRING, j,
+                                             job_error, job_warning, j,
+                                             job_malloc, job_free)
+                 : png_create_read_struct_2(PNG_LIBPNG_VER_STRING, j,
+                                            job_error, job_warning, j,
+                                            job_malloc, job_free);
+    if (j->png)
+        j->info = png_create_info_struct(j->png);
+    if (!j->info) {
+        job_end(j, writing);
+        return brki_error(j->ctx, BRK_E_NO_MEMORY,
+                          "%s: cannot start libpng", j->name);
+    }
+    return BRK_OK;
+}
+
 /* Everything that may longjmp; resources go into *j only. */
 static brk_status decode_run(png_job *j, const brki_classify *c,
                              brki_classify_stats *stats)
@@ -279,20 +310,12 @@ brk_status brki_png_decode(brk_ctx *ctx, const void *data, size_t size,
     st = check_chunks(ctx, c->name, data, size);
     if (st != BRK_OK)
         return st;
-    j.png = png_create_read_struct_2(PNG_LIBPNG_VER_STRING, &j, job_error,
-                                     job_warning, &j, job_malloc, job_free);
-    if (!j.png)
-        return brki_error(ctx, BRK_E_NO_MEMORY, "%s: cannot start libpng",
-                          c->name);
-    j.info = png_create_info_struct(j.png);
-    if (!j.info) {
-        png_destroy_read_struct(&j.png, NULL, NULL);
-        return brki_error(ctx, BRK_E_NO_MEMORY, "%s: cannot start libpng",
-                          c->name);
-    }
+    st = job_start(&j, 0);
+    if (st != BRK_OK)
+        return st;
     brki_classify_begin(stats);
     st = decode_run(&j, c, stats);
-    png_destroy_read_struct(&j.png, &j.info, NULL);
+    job_end(&j, 0);
     brki_free(&ctx->alloc, j.rowptr);
     brki_free(&ctx->alloc, j.pixels);
     if (st != BRK_OK) {
@@ -343,20 +366,12 @@ brk_status brki_png_encode(brk_ctx *ctx, brki_out *o, const void *pixels,
         return brki_error(ctx, BRK_E_TOO_LARGE,
                           "%s: %zu x %zu is too large for PNG", o->path,
                           width, height);
-    j.png = png_create_write_struct_2(PNG_LIBPNG_VER_STRING, &j, job_error,
-                                      job_warning, &j, job_malloc, job_free);
-    if (!j.png)
-        return brki_error(ctx, BRK_E_NO_MEMORY, "%s: cannot start libpng",
-                          o->path);
-    j.info = png_create_info_struct(j.png);
-    if (!j.info) {
-        png_destroy_write_struct(&j.png, NULL);
-        return brki_error(ctx, BRK_E_NO_MEMORY, "%s: cannot start libpng",
-                          o->path);
-    }
+    st = job_start(&j, 1);
+    if (st != BRK_OK)
+        return st;
     st = encode_run(&j, pixels, width, height, channels, bit_depth,
                     row_stride, flat);
-    png_destroy_write_struct(&j.png, &j.info);
+    job_end(&j, 1);
     return st;
 }
 
