@@ -337,22 +337,11 @@ void brki_mask_free(brki_masker *m)
     brki_free(&a, m);
 }
 
-brk_status brki_mask_new(brk_ctx *ctx, const brk_grid *reference,
-                           const brk_grid *map, double mask_dist,
-                           double direction_tol_deg, brki_masker **out)
+/* The masker's sizes and the direction tolerance. */
+static void masker_sizes(brki_masker *m, brk_ctx *ctx,
+                         const brk_grid *reference, const brk_grid *map,
+                         double direction_tol_deg)
 {
-    const brk_allocator *a = &ctx->alloc;
-    brki_masker *m;
-    uint8_t *rocc = NULL, *mocc = NULL, *rdist = NULL;
-    int64_t *cols = NULL;
-    size_t n_ref = 0, x, y, k;
-    int wr_m, wr_r;
-    double s;
-
-    *out = NULL;
-    m = brki_calloc(a, 1, sizeof *m);
-    if (!m)
-        goto nomem;
     m->alloc = ctx->alloc;
     m->rw = reference->width;
     m->rh = reference->height;
@@ -362,24 +351,21 @@ brk_status brki_mask_new(brk_ctx *ctx, const brk_grid *reference,
     m->inv_mw = 1.0 / (double)(m->mw ? m->mw : 1);
     m->drw = (double)m->rw;
     m->drh = (double)m->rh;
-    rocc = occupancy(a, reference, &n_ref);
-    mocc = occupancy(a, map, &m->n_occ);
-    if (!rocc || !mocc)
-        goto nomem;
-    if (m->n_occ > UINT32_MAX || m->mw * m->mh > UINT32_MAX) {
-        brki_free(a, rocc);
-        brki_free(a, mocc);
-        brki_mask_free(m);
-        return brki_error(ctx, BRK_E_TOO_LARGE,
-                          "brk_analyze: map of %zu x %zu cells is too "
-                          "large to analyse",
-                          map->width, map->height);
-    }
+}
+
+/* The tolerances from both maps' spacing (occupancy mocc, rocc; n_ref
+ * occupied reference cells): bridge gaps of up to 1.5 times the map's
+ * spacing (at least one missing cell); accept up to the coarser spacing,
+ * plus one cell for resampling and registration error (or mask_dist when
+ * it is > 0). The tuning's island size, rate and labelling, and the
+ * blocks agreement rates are taken in. */
+static void masker_tolerances(brki_masker *m, brk_ctx *ctx,
+                              const uint8_t *mocc, const uint8_t *rocc,
+                              size_t n_ref, double mask_dist)
+{
+    double s;
     m->spacing_m = median_spacing(mocc, m->mw, m->mh, m->n_occ);
     m->spacing_r = median_spacing(rocc, m->rw, m->rh, n_ref);
-    /* Bridge gaps of up to 1.5 times the map's spacing (at least one
-     * missing cell); accept up to the coarser spacing, plus one cell for
-     * resampling and registration error. */
     m->gap = clampi((int)ceil(1.5 * m->spacing_m), 2, 16);
     s = m->spacing_m > m->spacing_r ? m->spacing_m : m->spacing_r;
     if (mask_dist > 0.0)
@@ -392,45 +378,71 @@ brk_status brki_mask_new(brk_ctx *ctx, const brk_grid *reference,
     m->block = clampi(4 * m->gap, 8, 64);
     m->bw = (m->mw + (size_t)m->block - 1) / (size_t)m->block;
     m->bh = (m->mh + (size_t)m->block - 1) / (size_t)m->block;
-    wr_m = clampi((int)ceil(2.0 * m->spacing_m), 3, 24);
-    wr_r = clampi((int)ceil(2.0 * m->spacing_r), 3, 24);
+}
 
-    rdist = brki_malloc(a, m->rw * m->rh);
+/* The masker's images and lists (brki_mask_free frees what there is). */
+static brk_status masker_alloc(brki_masker *m)
+{
+    const brk_allocator *a = &m->alloc;
+    size_t n = m->n_occ ? m->n_occ : 1, nb = m->bw * m->bh;
     m->rdir = brki_malloc(a, m->rw * m->rh);
-    m->odir = brki_malloc(a, m->n_occ ? m->n_occ : 1);
-    m->in_t = brki_malloc(a, m->n_occ ? m->n_occ : 1);
+    m->odir = brki_malloc(a, n);
+    m->in_t = brki_malloc(a, n);
     m->rnear = brki_calloc(a, (m->rw * m->rh + 63) / 64, sizeof *m->rnear);
-    m->occ = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->occ);
-    m->occx = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->occx);
-    m->occy = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->occy);
-    m->occb = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->occb);
+    m->occ = brki_alloc_n(a, n, sizeof *m->occ);
+    m->occx = brki_alloc_n(a, n, sizeof *m->occx);
+    m->occy = brki_alloc_n(a, n, sizeof *m->occy);
+    m->occb = brki_alloc_n(a, n, sizeof *m->occb);
     m->row0 = brki_alloc_n(a, m->mh + 1, sizeof *m->row0);
-    m->queue = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->queue);
-    m->cand = brki_alloc_n(a, m->n_occ ? m->n_occ : 1, sizeof *m->cand);
-    m->bt = brki_calloc(a, m->bw * m->bh, sizeof *m->bt);
-    m->ba = brki_calloc(a, m->bw * m->bh, sizeof *m->ba);
-    m->bdec = brki_calloc(a, m->bw * m->bh, 1);
-    if (!rdist || !m->rdir || !m->odir || !m->rnear || !m->in_t ||
-        !m->occ ||
-        !m->occx || !m->occy || !m->occb || !m->row0 ||
-        !m->queue || !m->cand || !m->bt || !m->ba ||
-        !m->bdec)
-        goto nomem;
-    cols = brki_alloc_n(a, 3 * (m->rw > m->mw ? m->rw : m->mw), sizeof *cols);
-    if (!cols)
-        goto nomem;
+    m->queue = brki_alloc_n(a, n, sizeof *m->queue);
+    m->cand = brki_alloc_n(a, n, sizeof *m->cand);
+    m->bt = brki_calloc(a, nb, sizeof *m->bt);
+    m->ba = brki_calloc(a, nb, sizeof *m->ba);
+    m->bdec = brki_calloc(a, nb, 1);
+    if (!m->rdir || !m->odir || !m->rnear || !m->in_t || !m->occ ||
+        !m->occx || !m->occy || !m->occb || !m->row0 || !m->queue ||
+        !m->cand || !m->bt || !m->ba || !m->bdec)
+        return BRK_E_NO_MEMORY;
+    return BRK_OK;
+}
+
+/* The wall directions: of the nearest occupied reference cell (with the
+ * distance test's bits, rnear, and the count of each direction), and of
+ * every occupied map cell; each measured in a window of twice its map's
+ * spacing. */
+static brk_status masker_directions(brki_masker *m, const uint8_t *rocc,
+                                    const uint8_t *mocc)
+{
+    const brk_allocator *a = &m->alloc;
+    int wr_m = clampi((int)ceil(2.0 * m->spacing_m), 3, 24);
+    int wr_r = clampi((int)ceil(2.0 * m->spacing_r), 3, 24);
+    uint8_t *rdist = brki_malloc(a, m->rw * m->rh);
+    int64_t *cols = brki_alloc_n(a, 3 * (m->rw > m->mw ? m->rw : m->mw),
+                                 sizeof *cols);
+    size_t k;
+    if (!rdist || !cols) {
+        brki_free(a, rdist);
+        brki_free(a, cols);
+        return BRK_E_NO_MEMORY;
+    }
     distance_direction(rocc, m->rw, m->rh, wr_r, cols, rdist, m->rdir);
     near_bits(rdist, m->rw * m->rh, (unsigned)m->dist_tol, m->rnear);
     for (k = 0; k < m->rw * m->rh; k++)
         if (rocc[k] && m->rdir[k] < 180)
             m->rhist[m->rdir[k]]++;
     brki_free(a, rdist);
-    rdist = NULL;
     directions(mocc, m->mw, m->mh, wr_m, cols, m->odir, 1);
     brki_free(a, cols);
-    cols = NULL;
+    return BRK_OK;
+}
+
+/* The occupied map cells in raster order - index, column, row, block -
+ * each row's first, and T as all of them; mocc is left zero (it becomes
+ * the flag image). */
+static void masker_cells(brki_masker *m, uint8_t *mocc)
+{
+    size_t x, y, k = 0;
     memset(m->in_t, 1, m->n_occ);
-    k = 0;
     for (y = 0; y < m->mh; y++) {
         m->row0[y] = (uint32_t)k;
         for (x = brki_next_set(mocc + y * m->mw, 0, m->mw); x < m->mw;
@@ -445,17 +457,52 @@ brk_status brki_mask_new(brk_ctx *ctx, const brk_grid *reference,
         }
     }
     m->row0[m->mh] = (uint32_t)k;
-    /* zero again: the map-sized flag image, already in memory */
-    m->flag = mocc;
-    brki_free(a, rocc);
-    *out = m;
-    return BRK_OK;
-nomem:
+}
+
+brk_status brki_mask_new(brk_ctx *ctx, const brk_grid *reference,
+                           const brk_grid *map, double mask_dist,
+                           double direction_tol_deg, brki_masker **out)
+{
+    const brk_allocator *a = &ctx->alloc;
+    brki_masker *m;
+    uint8_t *rocc = NULL, *mocc = NULL;
+    size_t n_ref = 0;
+    brk_status st = BRK_E_NO_MEMORY;
+
+    *out = NULL;
+    m = brki_calloc(a, 1, sizeof *m);
+    if (m) {
+        masker_sizes(m, ctx, reference, map, direction_tol_deg);
+        rocc = occupancy(a, reference, &n_ref);
+        mocc = occupancy(a, map, &m->n_occ);
+    }
+    if (rocc && mocc)
+        st = m->n_occ > UINT32_MAX || m->mw * m->mh > UINT32_MAX
+                 ? BRK_E_TOO_LARGE
+                 : BRK_OK;
+    if (st == BRK_OK) {
+        masker_tolerances(m, ctx, mocc, rocc, n_ref, mask_dist);
+        st = masker_alloc(m);
+    }
+    if (st == BRK_OK)
+        st = masker_directions(m, rocc, mocc);
+    if (st == BRK_OK) {
+        masker_cells(m, mocc);
+        m->flag = mocc; /* zero again: the map-sized flag image, in memory */
+        mocc = NULL;
+    }
     brki_free(a, rocc);
     brki_free(a, mocc);
-    brki_free(a, rdist);
-    brki_free(a, cols);
+    if (st == BRK_OK) {
+        *out = m;
+        return BRK_OK;
+    }
     brki_mask_free(m);
+    if (st == BRK_E_TOO_LARGE)
+        return brki_error(ctx, BRK_E_TOO_LARGE,
+                          "brk_analyze: map of %zu x %zu cells is too "
+                          "large to analyse",
+                          map->width, map->height);
     return brki_error(ctx, BRK_E_NO_MEMORY,
                       "brk_analyze: out of memory for the masks of a %zu x "
                       "%zu map",
@@ -751,41 +798,32 @@ size_t brki_mask_estimate(const brki_masker *m, const brk_pose2 *pose,
     return n * stride;
 }
 
-brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
-                             const brk_pose2 *poses,
-                             const uint64_t *const *near, size_t n_poses,
-                             uint16_t *labels)
+/* Whether the k-th occupied cell agrees under pose j in the final
+ * labelling: by pp[j], or by the distance test alone, near[j], unless the
+ * tuning's resolve_directions is set. */
+static int resolve_agrees(const brki_masker *m, size_t k,
+                          const prepared *pp, const uint64_t *const *near,
+                          size_t j)
 {
-    prepared *pp;
-    size_t k, j, head = 0, tail = 0;
-    if (n_poses == 0)
-        return BRK_OK;
-    pp = brki_alloc_n(&ctx->alloc, n_poses, sizeof *pp);
-    if (!pp)
-        return brki_error(ctx, BRK_E_NO_MEMORY,
-                          "brk_analyze: out of memory");
-    /* The final labelling tests distance alone (unless the tuning's
-     * resolve_directions is set; it is not by default): wall directions
-     * keep the growing of one partition's region from running along the
-     * crossing walls of another, but cells are only passed on here next to
-     * settled cells, and the local direction of a map cell where
-     * partitions overlap is the mixture of both, which would leave a third
-     * of them out. */
-    for (j = 0; j < n_poses; j++) {
-        prepare(&pp[j], &poses[j]);
-        pp[j].directions = m->resolve_directions;
-    }
-    /* flag 2: seed (uncontested member of its partition), 1: candidate
-     * (contested, or leftover that agrees under some partition). The
-     * queue holds cells by their index in occ. */
+    return m->resolve_directions ? agrees_k(m, k, &pp[j])
+                                 : brki_bit(near[j], k);
+}
+
+/* The flags of the final labelling - 2: seed (an uncontested member of its
+ * partition), 1: candidate (contested, or leftover that agrees under some
+ * partition) - and the seeds queued by their index in occ; returns the
+ * queue's tail. */
+static size_t resolve_seeds(brki_masker *m, const prepared *pp,
+                            const uint64_t *const *near, size_t n_poses,
+                            const uint16_t *labels)
+{
+    size_t k, j, tail = 0;
     for (k = 0; k < m->n_occ; k++) {
         uint32_t i = m->occ[k];
         uint16_t l = labels[k];
         int other = 0;
         for (j = 0; j < n_poses && !other; j++)
-            if (j + 1 != l && (m->resolve_directions
-                                   ? agrees_k(m, k, &pp[j])
-                                   : brki_bit(near[j], k)))
+            if (j + 1 != l && resolve_agrees(m, k, pp, near, j))
                 other = 1;
         if (l != BRKI_LABEL_REMAINING && l >= 1 && l <= n_poses) {
             if (other) {
@@ -798,8 +836,16 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
             m->flag[i] = 1;
         }
     }
-    /* Breadth first from every seed at once: a candidate goes to the
-     * partition that reaches it first through cells agreeing with it. */
+    return tail;
+}
+
+/* Breadth first from every seed at once: a candidate goes to the
+ * partition that reaches it first (within the gap) through cells agreeing
+ * with it, and is settled (flag 2) and passed on in turn. */
+static void resolve_spread(brki_masker *m, const prepared *pp, size_t tail,
+                           uint16_t *labels)
+{
+    size_t head = 0;
     while (head < tail) {
         uint32_t kk = m->queue[head++];
         uint16_t l = labels[kk];
@@ -825,44 +871,87 @@ brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
             }
         }
     }
-    /* Specks: leftover cells too small to be a region of their own (far
-     * beams are dots) that agree under a partition whose settled cells lie
-     * within SPECK_REACH gaps go to the nearest such partition. They do not
-     * pass their label on. */
+}
+
+/* The label of the nearest settled cell, ring by ring out to SPECK_REACH
+ * gaps, under whose partition the k-th occupied cell agrees; 0 if none. */
+static uint16_t nearest_settled(const brki_masker *m, size_t k,
+                                const prepared *pp,
+                                const uint64_t *const *near,
+                                const uint16_t *labels)
+{
+    long reach = SPECK_REACH * (long)m->gap, r, dx, dy;
+    long x = (long)m->occx[k], y = (long)m->occy[k];
+    for (r = 1; r <= reach; r++)
+        for (dy = -r; dy <= r; dy++) {
+            long yy = y + dy, step = (dy == -r || dy == r) ? 1 : 2 * r;
+            if (yy < 0 || yy >= (long)m->mh)
+                continue;
+            for (dx = -r; dx <= r; dx += step) {
+                long xx = x + dx;
+                size_t q;
+                uint16_t lq;
+                if (xx < 0 || xx >= (long)m->mw)
+                    continue;
+                q = (size_t)yy * m->mw + (size_t)xx;
+                if (m->flag[q] != 2)
+                    continue;
+                lq = labels[brki_mask_index(m, q)];
+                if (resolve_agrees(m, k, pp, near, lq - 1))
+                    return lq;
+            }
+        }
+    return 0;
+}
+
+/* Specks: leftover cells too small to be a region of their own (far beams
+ * are dots) that agree under a partition whose settled cells lie within
+ * SPECK_REACH gaps go to the nearest such partition. They do not pass
+ * their label on. */
+static void resolve_specks(brki_masker *m, const prepared *pp,
+                           const uint64_t *const *near, uint16_t *labels)
+{
+    size_t k;
     for (k = 0; k < m->n_occ; k++) {
         uint32_t i = m->occ[k];
-        long reach = SPECK_REACH * (long)m->gap, r, x, y, dx, dy;
-        int done = 0;
+        uint16_t l;
         if (m->flag[i] != 1 || labels[k] != BRKI_LABEL_REMAINING)
             continue;
-        x = (long)m->occx[k];
-        y = (long)m->occy[k];
-        for (r = 1; r <= reach && !done; r++)
-            for (dy = -r; dy <= r && !done; dy++) {
-                long yy = y + dy, step = (dy == -r || dy == r) ? 1 : 2 * r;
-                if (yy < 0 || yy >= (long)m->mh)
-                    continue;
-                for (dx = -r; dx <= r; dx += step) {
-                    long xx = x + dx;
-                    size_t q;
-                    uint16_t lq;
-                    if (xx < 0 || xx >= (long)m->mw)
-                        continue;
-                    q = (size_t)yy * m->mw + (size_t)xx;
-                    if (m->flag[q] != 2)
-                        continue;
-                    lq = labels[brki_mask_index(m, q)];
-                    if (!(m->resolve_directions
-                              ? agrees_k(m, k, &pp[lq - 1])
-                              : brki_bit(near[lq - 1], k)))
-                        continue;
-                    labels[k] = lq;
-                    m->flag[i] = 3;
-                    done = 1;
-                    break;
-                }
-            }
+        l = nearest_settled(m, k, pp, near, labels);
+        if (l) {
+            labels[k] = l;
+            m->flag[i] = 3;
+        }
     }
+}
+
+brk_status brki_mask_resolve(brk_ctx *ctx, brki_masker *m,
+                             const brk_pose2 *poses,
+                             const uint64_t *const *near, size_t n_poses,
+                             uint16_t *labels)
+{
+    prepared *pp;
+    size_t k, j;
+    if (n_poses == 0)
+        return BRK_OK;
+    pp = brki_alloc_n(&ctx->alloc, n_poses, sizeof *pp);
+    if (!pp)
+        return brki_error(ctx, BRK_E_NO_MEMORY,
+                          "brk_analyze: out of memory");
+    /* The final labelling tests distance alone (unless the tuning's
+     * resolve_directions is set; it is not by default): wall directions
+     * keep the growing of one partition's region from running along the
+     * crossing walls of another, but cells are only passed on here next to
+     * settled cells, and the local direction of a map cell where
+     * partitions overlap is the mixture of both, which would leave a third
+     * of them out. */
+    for (j = 0; j < n_poses; j++) {
+        prepare(&pp[j], &poses[j]);
+        pp[j].directions = m->resolve_directions;
+    }
+    resolve_spread(m, pp, resolve_seeds(m, pp, near, n_poses, labels),
+                   labels);
+    resolve_specks(m, pp, near, labels);
     for (k = 0; k < m->n_occ; k++)
         m->flag[m->occ[k]] = 0;
     brki_free(&ctx->alloc, pp);
