@@ -629,20 +629,142 @@ void brki_dt_l1(const uint8_t *mask, size_t w, size_t h, uint32_t max_dist,
     dt_l1_tuned(mask, w, h, max_dist, out, 0, 0);
 }
 
+/* The strides of out: (0, 0) is row-major, and a stride along a dimension
+ * of one cell never matters. Negative strides are not supported. */
+static brk_status dt_strides(brk_ctx *ctx, size_t w, size_t h,
+                             ptrdiff_t *row_stride, ptrdiff_t *col_stride)
+{
+    if (*row_stride == 0 && *col_stride == 0) {
+        *row_stride = (ptrdiff_t)w;
+        *col_stride = 1;
+    }
+    if (w == 1)
+        *col_stride = 1;
+    if (h == 1)
+        *row_stride = (ptrdiff_t)w * *col_stride;
+    if (*row_stride < 0 || *col_stride < 0)
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
+                          "brk_dt_manhattan: negative strides (%td, %td) "
+                          "are not supported",
+                          *row_stride, *col_stride);
+    return BRK_OK;
+}
+
+/* The strides must give every cell its own element - the smaller one must
+ * step over the whole of its dimension within the larger - and out of
+ * out_count elements must hold them (brki_strided_out). */
+static brk_status dt_check_out(brk_ctx *ctx, size_t w, size_t h,
+                               size_t out_count, ptrdiff_t *row_stride,
+                               ptrdiff_t *col_stride)
+{
+    size_t inner, outer, n_in, n_out;
+    if (*col_stride <= *row_stride) {
+        inner = (size_t)*col_stride;
+        n_in = w;
+        outer = (size_t)*row_stride;
+        n_out = h;
+    } else {
+        inner = (size_t)*row_stride;
+        n_in = h;
+        outer = (size_t)*col_stride;
+        n_out = w;
+    }
+    if (inner == 0 || (n_out > 1 && (outer / inner < n_in)))
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
+                          "brk_dt_manhattan: strides (%td, %td) make cells "
+                          "of a %zu x %zu grid share elements",
+                          *row_stride, *col_stride, w, h);
+    return brki_strided_out(ctx, "brk_dt_manhattan", w, h, out_count,
+                            row_stride, col_stride);
+}
+
+/* How brk_dt_manhattan lays the problem out: its rows (vw cells, vh of
+ * them) contiguous in out when possible - row-major, or transposed for
+ * column-major buffers - else following the grid's layout, into a
+ * temporary scattered afterwards (direct 0). */
+typedef struct dt_plan {
+    int transposed, direct;
+    size_t vw, vh;
+    ptrdiff_t src_rs, src_cs; /* the grid's strides along the problem */
+} dt_plan;
+
+static dt_plan dt_layout(const brk_grid *grid, ptrdiff_t row_stride,
+                         ptrdiff_t col_stride)
+{
+    dt_plan p;
+    if (col_stride == 1) {
+        p.transposed = 0;
+        p.direct = 1;
+    } else if (row_stride == 1) {
+        p.transposed = 1;
+        p.direct = 1;
+    } else {
+        p.transposed = grid->row_stride == 1 && grid->col_stride != 1;
+        p.direct = 0;
+    }
+    p.vw = p.transposed ? grid->height : grid->width;
+    p.vh = p.transposed ? grid->width : grid->height;
+    p.src_rs = p.transposed ? grid->col_stride : grid->row_stride;
+    p.src_cs = p.transposed ? grid->row_stride : grid->col_stride;
+    return p;
+}
+
+/* The rows of the problem as dt_run reads them: the grid's own, or, when
+ * the grid runs across them (a row-major grid into a column-major
+ * buffer, or the reverse), a copy made once into *gathered, one byte a
+ * cell, rather than striding through the grid row by row. */
+static brk_status dt_source(brk_ctx *ctx, const brk_grid *grid,
+                            const dt_plan *p, dt_src *src,
+                            uint8_t **gathered)
+{
+    src->base = grid->data;
+    src->rs = p->src_rs;
+    src->codes = !(grid->flags & BRK_WRAP_NONZERO);
+    if (p->src_cs == 1)
+        return BRK_OK;
+    *gathered = brki_alloc_n(&ctx->alloc, p->vw, p->vh);
+    if (!*gathered)
+        return brki_error(ctx, BRK_E_NO_MEMORY,
+                          "brk_dt_manhattan: out of memory for a %zu x "
+                          "%zu copy of the grid",
+                          grid->width, grid->height);
+    dt_gather(*gathered, grid->data, p->src_rs, p->src_cs, p->vw, p->vh);
+    src->base = *gathered;
+    src->rs = (ptrdiff_t)p->vw;
+    return BRK_OK;
+}
+
+/* The temporary's distances into out, in the temporary's order. */
+static void dt_scatter(const dt_plan *p, const uint32_t *tmp, size_t w,
+                       size_t h, ptrdiff_t row_stride, ptrdiff_t col_stride,
+                       uint32_t *out)
+{
+    size_t x, y;
+    if (p->transposed) {
+        for (x = 0; x < w; x++)
+            for (y = 0; y < h; y++)
+                out[y * (size_t)row_stride + x * (size_t)col_stride] =
+                    tmp[x * p->vw + y];
+    } else {
+        for (y = 0; y < h; y++)
+            for (x = 0; x < w; x++)
+                out[y * (size_t)row_stride + x * (size_t)col_stride] =
+                    tmp[y * p->vw + x];
+    }
+}
+
 brk_status brk_dt_manhattan(brk_ctx *ctx, const brk_grid *grid,
                             uint32_t max_dist, uint32_t *out,
                             size_t out_count, ptrdiff_t row_stride,
                             ptrdiff_t col_stride)
 {
-    size_t w, h, vw, vh;
-    size_t inner, outer, n_in, n_out;
+    size_t w, h;
     ptrdiff_t pitch;
-    uint32_t *tmp = NULL, *dst;
+    uint32_t *tmp = NULL, *dst = out;
     uint8_t *gathered = NULL;
-    ptrdiff_t src_rs, src_cs;
     dt_src src;
+    dt_plan p;
     brk_status st;
-    int transposed, direct, any;
 
     if (!ctx)
         return BRK_E_INVALID_ARGUMENT;
@@ -654,20 +776,9 @@ brk_status brk_dt_manhattan(brk_ctx *ctx, const brk_grid *grid,
                           "brk_dt_manhattan: out is NULL");
     w = grid->width;
     h = grid->height;
-    if (row_stride == 0 && col_stride == 0) {
-        row_stride = (ptrdiff_t)w;
-        col_stride = 1;
-    }
-    /* A stride along a dimension of one cell never matters. */
-    if (w == 1)
-        col_stride = 1;
-    if (h == 1)
-        row_stride = (ptrdiff_t)w * col_stride;
-    if (row_stride < 0 || col_stride < 0)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
-                          "brk_dt_manhattan: negative strides (%td, %td) "
-                          "are not supported",
-                          row_stride, col_stride);
+    st = dt_strides(ctx, w, h, &row_stride, &col_stride);
+    if (st != BRK_OK)
+        return st;
     if (w == 0 || h == 0)
         return BRK_OK;
     if (w + h > DT_MAX_EXTENT)
@@ -675,75 +786,16 @@ brk_status brk_dt_manhattan(brk_ctx *ctx, const brk_grid *grid,
                           "brk_dt_manhattan: %zu x %zu cells: width + "
                           "height over 2^29",
                           w, h);
-    /* The strides must give every cell its own element: the smaller one
-     * must step over the whole of its dimension within the larger. */
-    if (col_stride <= row_stride) {
-        inner = (size_t)col_stride;
-        n_in = w;
-        outer = (size_t)row_stride;
-        n_out = h;
-    } else {
-        inner = (size_t)row_stride;
-        n_in = h;
-        outer = (size_t)col_stride;
-        n_out = w;
-    }
-    if (inner == 0 || (n_out > 1 && (outer / inner < n_in)))
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
-                          "brk_dt_manhattan: strides (%td, %td) make cells "
-                          "of a %zu x %zu grid share elements",
-                          row_stride, col_stride, w, h);
-    st = brki_strided_out(ctx, "brk_dt_manhattan", w, h, out_count,
-                          &row_stride, &col_stride);
+    st = dt_check_out(ctx, w, h, out_count, &row_stride, &col_stride);
     if (st != BRK_OK)
         return st;
-
-    /* Orientation: rows of the virtual problem are contiguous in out when
-     * possible (row-major, or transposed for column-major buffers); else
-     * follow the grid's layout and scatter from a temporary. */
-    if (col_stride == 1) {
-        transposed = 0;
-        direct = 1;
-    } else if (row_stride == 1) {
-        transposed = 1;
-        direct = 1;
-    } else {
-        transposed = grid->row_stride == 1 && grid->col_stride != 1;
-        direct = 0;
-    }
-    if (transposed) {
-        vw = h;
-        vh = w;
-        src_rs = grid->col_stride;
-        src_cs = grid->row_stride;
-    } else {
-        vw = w;
-        vh = h;
-        src_rs = grid->row_stride;
-        src_cs = grid->col_stride;
-    }
-    src.base = grid->data;
-    src.rs = src_rs;
-    src.codes = !(grid->flags & BRK_WRAP_NONZERO);
-    if (src_cs != 1) {
-        /* The grid runs across the rows of the problem (a row-major grid
-         * into a column-major buffer, or the reverse): copy it over once,
-         * one byte a cell, rather than striding through it row by row. */
-        gathered = brki_alloc_n(&ctx->alloc, vw, vh);
-        if (!gathered)
-            return brki_error(ctx, BRK_E_NO_MEMORY,
-                              "brk_dt_manhattan: out of memory for a %zu x "
-                              "%zu copy of the grid",
-                              w, h);
-        dt_gather(gathered, grid->data, src_rs, src_cs, vw, vh);
-        src.base = gathered;
-        src.rs = (ptrdiff_t)vw;
-    }
-    if (direct) {
-        dst = out;
-        pitch = transposed ? col_stride : row_stride;
-    } else {
-        tmp = brki_alloc_n(&ctx->alloc, vw * vh, sizeof *tmp);
+    p = dt_layout(grid, row_stride, col_stride);
+    st = dt_source(ctx, grid, &p, &src, &gathered);
+    if (st != BRK_OK)
+        return st;
+    pitch = p.transposed ? col_stride : row_stride;
+    if (!p.direct) {
+        tmp = brki_alloc_n(&ctx->alloc, p.vw * p.vh, sizeof *tmp);
         if (!tmp) {
             brki_free(&ctx->alloc, gathered);
             return brki_error(ctx, BRK_E_NO_MEMORY,
@@ -752,27 +804,13 @@ brk_status brk_dt_manhattan(brk_ctx *ctx, const brk_grid *grid,
                               w, h);
         }
         dst = tmp;
-        pitch = (ptrdiff_t)vw;
+        pitch = (ptrdiff_t)p.vw;
     }
-    any = dt_run(&src, vw, vh, dt_params(w, h, max_dist), (int32_t *)dst,
-                 pitch, 0, 0);
-    if (!any)
-        dt_fill(dst, pitch, vw, vh, max_dist);
-    if (!direct) {
-        /* Scatter in the order of the temporary. */
-        size_t x, y;
-        if (transposed) {
-            for (x = 0; x < w; x++)
-                for (y = 0; y < h; y++)
-                    out[y * (size_t)row_stride + x * (size_t)col_stride] =
-                        tmp[x * vw + y];
-        } else {
-            for (y = 0; y < h; y++)
-                for (x = 0; x < w; x++)
-                    out[y * (size_t)row_stride + x * (size_t)col_stride] =
-                        tmp[y * vw + x];
-        }
-    }
+    if (!dt_run(&src, p.vw, p.vh, dt_params(w, h, max_dist), (int32_t *)dst,
+                pitch, 0, 0))
+        dt_fill(dst, pitch, p.vw, p.vh, max_dist);
+    if (!p.direct)
+        dt_scatter(&p, tmp, w, h, row_stride, col_stride, out);
     brki_free(&ctx->alloc, tmp);
     brki_free(&ctx->alloc, gathered);
     brki_clear_error(ctx);
