@@ -586,14 +586,14 @@ static brk_status thin_points(brk_ctx *ctx, const brki_sim_level *lv,
 }
 
 /* The rotation step of the global stage: angle_step, or (automatic, when
- * it is 0) the step of which half turns the farthest block by half of
- * rot_blocks blocks at most, kept within 0.5 to 10 degrees. */
+ * it is 0 or less) the step of which half turns the farthest block by
+ * half of rot_blocks blocks at most, kept within 0.5 to 10 degrees. */
 static double rotation_step(const brki_sim *s, const brki_sim_level *lv,
                             double step, double rot_blocks)
 {
     double r = 0.0, f = (double)lv->f;
     size_t k;
-    if (step > 0.0)
+    if (!(step <= 0.0))
         return step;
     for (k = 0; k < lv->n; k++) {
         double dx = (lv->px[k] - s->cx) / f, dy = (lv->py[k] - s->cy) / f;
