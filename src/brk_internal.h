@@ -124,6 +124,11 @@ brk_status brki_error(brk_ctx *ctx, brk_status status, const char *fmt, ...)
 #endif
     ;
 void brki_clear_error(brk_ctx *ctx);
+/* The argument checks of a constructor API: out (have_out: not NULL),
+ * then ctx, then its source (`what`: "data", "path", "environment" ...),
+ * with messages naming api; ctx.c. The caller sets *out to NULL first. */
+brk_status brki_check_args(brk_ctx *ctx, const char *api, int have_out,
+                           const void *source, const char *what);
 /* Sends a message to the context's log callback, if any. */
 void brki_log(brk_ctx *ctx, brk_log_level level, const char *fmt, ...)
 #if defined(__GNUC__)

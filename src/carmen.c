@@ -337,8 +337,11 @@ brk_status brk_perturb_carmen(brk_ctx *ctx, const char *log_path,
     brki_rng rng;
     layout L;
     size_t i;
-    brk_status st = brki_perturb_args(ctx, "brk_perturb_carmen", out,
-                                      log_path, "log_path");
+    brk_status st;
+    if (out)
+        *out = NULL;
+    st = brki_check_args(ctx, "brk_perturb_carmen", out != NULL, log_path,
+                         "log_path");
     if (st != BRK_OK)
         return st;
     if (!(resolution > 0) || !isfinite(resolution))

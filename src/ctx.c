@@ -192,3 +192,17 @@ double brki_now(void)
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
+
+brk_status brki_check_args(brk_ctx *ctx, const char *api, int have_out,
+                           const void *source, const char *what)
+{
+    if (!have_out) /* brki_error leaves a NULL ctx alone */
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT, "%s: out is NULL",
+                          api);
+    if (!ctx)
+        return BRK_E_INVALID_ARGUMENT;
+    if (!source)
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT, "%s: %s is NULL", api,
+                          what);
+    return BRK_OK;
+}

@@ -505,28 +505,14 @@ static brk_status decode(brk_ctx *ctx, brki_decode_fn fn, const void *data,
     return st;
 }
 
-/* The argument checks of a front end: out, then ctx, then the source
- * (`what`: "data" or "path"); *out is NULL afterwards. */
-static brk_status front_args(brk_ctx *ctx, const char *api, brk_grid **out,
-                             const void *source, const char *what)
-{
-    if (!out)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT, "%s: out is NULL",
-                          api);
-    *out = NULL;
-    if (!ctx)
-        return BRK_E_INVALID_ARGUMENT;
-    if (!source)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT, "%s: %s is NULL", api,
-                          what);
-    return BRK_OK;
-}
-
 brk_status brki_decode_mem(brk_ctx *ctx, const char *api,
                            brki_decode_fn fn, const void *data, size_t size,
                            brk_grid **out)
 {
-    brk_status st = front_args(ctx, api, out, data, "data");
+    brk_status st;
+    if (out)
+        *out = NULL;
+    st = brki_check_args(ctx, api, out != NULL, data, "data");
     if (st != BRK_OK)
         return st;
     return decode(ctx, fn, data, size, "<memory>", out);
@@ -538,7 +524,10 @@ brk_status brki_decode_file(brk_ctx *ctx, const char *api,
 {
     uint8_t *data = NULL;
     size_t size = 0;
-    brk_status st = front_args(ctx, api, out, path, "path");
+    brk_status st;
+    if (out)
+        *out = NULL;
+    st = brki_check_args(ctx, api, out != NULL, path, "path");
     if (st != BRK_OK)
         return st;
     st = brki_read_file_max(ctx, path, brki_image_file_max(ctx), &data,

@@ -1208,30 +1208,17 @@ brk_status brki_perturb_build(brk_ctx *ctx, brki_rng *rng,
     return st;
 }
 
-brk_status brki_perturb_args(brk_ctx *ctx, const char *api,
-                             brk_scenario **out, const void *source,
-                             const char *what)
-{
-    if (!out) /* brki_error leaves a NULL ctx alone */
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT, "%s: out is NULL",
-                          api);
-    *out = NULL;
-    if (!ctx)
-        return BRK_E_INVALID_ARGUMENT;
-    if (!source)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT, "%s: %s is NULL", api,
-                          what);
-    return BRK_OK;
-}
-
 brk_status brk_perturb(brk_ctx *ctx, const brk_grid *environment,
                        brk_scenario **out)
 {
     brki_rng rng;
     brki_scans scans;
     double ox, oy, oyaw;
-    brk_status st = brki_perturb_args(ctx, "brk_perturb", out, environment,
-                                      "environment");
+    brk_status st;
+    if (out)
+        *out = NULL;
+    st = brki_check_args(ctx, "brk_perturb", out != NULL, environment,
+                         "environment");
     if (st != BRK_OK)
         return st;
     if (environment->width < 2 || environment->height < 2)

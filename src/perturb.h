@@ -54,13 +54,6 @@ static inline void brki_box_add(brki_box *b, double x, double y)
     if (y > b->maxy) b->maxy = y;
 }
 
-/* The argument checks of brk_perturb and brk_perturb_carmen (`api`): out,
- * then ctx, then the source (`what` names it); *out is NULL afterwards
- * when out is not. */
-brk_status brki_perturb_args(brk_ctx *ctx, const char *api,
-                             brk_scenario **out, const void *source,
-                             const char *what);
-
 typedef struct brki_part {
     size_t cells;
     double fraction;
