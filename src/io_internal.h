@@ -64,7 +64,7 @@ uint8_t *brki_grid_cells(brk_grid *grid);
 /* map_server "mode". */
 enum { BRKI_MODE_TRINARY = 0, BRKI_MODE_SCALE = 1, BRKI_MODE_RAW = 2 };
 
-/* How image values become cells (DESIGN.md decision 1). */
+/* How image values become cells (docs/design.md, decision 1). */
 typedef struct brki_classify {
     double occupied_thresh;
     double free_thresh;

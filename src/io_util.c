@@ -1,7 +1,7 @@
 /* io_util.c - what the map-file sources share, below all of them:
  * locale-independent number text, whole-file reading within a bound,
  * atomic output files, the owned grid a decoder fills, the map_server
- * classification of pixel values into cells (DESIGN.md decision 1), and
+ * classification of pixel values into cells (docs/design.md, decision 1), and
  * the front ends that read, decode and classify an image with the default
  * classification. Calls no other io_*.c (io_internal.h: the order). */
 #define _POSIX_C_SOURCE 200809L

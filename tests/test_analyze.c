@@ -922,7 +922,7 @@ static void test_analyze_perturbed_five_bumps(void **state)
  * regions of the rounds before (from round 1 on they come out slightly
  * different; round 2 takes its partition at -8.21 degrees instead of
  * -8.40), after which the last round's windows grow the last partition to
- * 260 cells instead of 134 (bench/README.md). */
+ * 260 cells instead of 134. */
 static void test_analyze_perturbed_window_unexplained(void **state)
 {
     brk_ctx *ctx = *state;

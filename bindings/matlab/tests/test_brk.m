@@ -520,7 +520,7 @@ end
 % ---- brk_analyze ----------------------------------------------------------
 
 function skip = t_analyze_identical(~)
-% A map against itself is not broken (DESIGN decision 3).
+% A map against itself is not broken (docs/design.md, decision 3).
 skip = '';
 R = room(60, 80);
 a = brk_analyze(R, R, 'seed', 1);
