@@ -41,6 +41,19 @@ static inline double brki_beam_angle(double heading, size_t j, size_t n)
                         BRKI_PI * (double)j / (double)(n - 1);
 }
 
+/* A bounding box that grows to take in points. */
+typedef struct brki_box {
+    double minx, miny, maxx, maxy;
+} brki_box;
+
+static inline void brki_box_add(brki_box *b, double x, double y)
+{
+    if (x < b->minx) b->minx = x;
+    if (x > b->maxx) b->maxx = x;
+    if (y < b->miny) b->miny = y;
+    if (y > b->maxy) b->maxy = y;
+}
+
 typedef struct brki_part {
     size_t cells;
     double fraction;

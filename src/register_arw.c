@@ -219,6 +219,14 @@ static double list_threshold(const search *S)
 
 /* ---- stage 1: branch and bound over shifts, every rotation ---------- */
 
+/* A rotation's state: the angle, its cosine and sine, the range of
+ * shifts (bnb_range); kept for the descents (descend_all). */
+typedef struct bnb_rot {
+    double th, c, sn;
+    long ilo, ihi, jlo, jhi;
+    int made;
+} bnb_rot;
+
 typedef struct bnb {
     search *S;
     const brki_sim_level *lv;
@@ -228,10 +236,13 @@ typedef struct bnb {
     float *pool;       /* H+1 images of pw*ph                           */
     int *ox, *oy;      /* offsets of the rotated points (current θ)     */
     ptrdiff_t *off;    /* the same in the padded images: (oy+E) pw + ox+E */
-    double th;         /* current rotation                              */
-    double c, sn;      /* its cosine and sine                           */
-    long ilo, ihi, jlo, jhi;
+    bnb_rot r;         /* the current rotation                          */
     int stop;
+    /* the rotations tried: nrot of them, th0 + (rot_lo + k) step          */
+    double th0, step;
+    long nrot, rot_lo;
+    const hyp *guess;  /* the shift range is cut about it (bnb_range)      */
+    double shift_range;
 } bnb;
 
 static double bnb_bound(bnb *B, int h, long i, long j)
@@ -387,10 +398,10 @@ static void bnb_leaf(bnb *B, long i, long j, double score)
 {
     search *S = B->S;
     const brki_sim *s = S->s;
-    double f = (double)B->lv->f, c = B->c, sn = B->sn;
+    double f = (double)B->lv->f, c = B->r.c, sn = B->r.sn;
     hyp h;
     h.polished = 0;
-    h.th = B->th;
+    h.th = B->r.th;
     h.ux = c * s->cx - sn * s->cy + f * (double)i;
     h.uy = sn * s->cx + c * s->cy + f * (double)j;
     h.score = score;
@@ -409,7 +420,7 @@ static void bnb_descend(bnb *B, int h, long i, long j, double bound)
         return;
     }
     d = 1L << (h - 1);
-    if (i + d <= B->ihi && j + d <= B->jhi) {
+    if (i + d <= B->r.ihi && j + d <= B->r.jhi) {
         /* all four children, in the order of the loop below */
         double q[4];
         bnb_bound4(B, h - 1, i, j, d, q);
@@ -422,7 +433,7 @@ static void bnb_descend(bnb *B, int h, long i, long j, double bound)
         for (a = 0; a < 2; a++)
             for (b = 0; b < 2; b++) {
                 long ii = i + a * d, jj = j + b * d;
-                if (ii > B->ihi || jj > B->jhi)
+                if (ii > B->r.ihi || jj > B->r.jhi)
                     continue;
                 ci[n] = ii;
                 cj[n] = jj;
@@ -441,12 +452,6 @@ static void bnb_descend(bnb *B, int h, long i, long j, double bound)
         bnb_descend(B, h - 1, ci[a], cj[a], cb[a]);
 }
 
-/* A rotation's state, kept for the descents (see global_stage). */
-typedef struct bnb_rot {
-    double th, c, sn;
-    long ilo, ihi, jlo, jhi;
-    int made;
-} bnb_rot;
 #define BNB_KEEP_OFFSETS ((size_t)1 << 20)
 
 typedef struct topnode {
@@ -473,9 +478,9 @@ static void bnb_rotate(bnb *B, double th)
     const brki_sim_level *lv = B->lv;
     double c = cos(th), sn = sin(th), inv = 1.0 / (double)lv->f;
     size_t k;
-    B->th = th;
-    B->c = c;
-    B->sn = sn;
+    B->r.th = th;
+    B->r.c = c;
+    B->r.sn = sn;
     for (k = 0; k < lv->n; k++) {
         double x = (c * lv->px[k] - sn * lv->py[k] + 0.5) * inv;
         double y = (sn * lv->px[k] + c * lv->py[k] + 0.5) * inv;
@@ -500,24 +505,24 @@ static int bnb_range(bnb *B, const hyp *guess, double shift_range)
         if (B->oy[k] < miny) miny = B->oy[k];
         if (B->oy[k] > maxy) maxy = B->oy[k];
     }
-    B->ilo = -maxx;
-    B->ihi = (long)lv->w - 1 - minx;
-    B->jlo = -maxy;
-    B->jhi = (long)lv->h - 1 - miny;
+    B->r.ilo = -maxx;
+    B->r.ihi = (long)lv->w - 1 - minx;
+    B->r.jlo = -maxy;
+    B->r.jhi = (long)lv->h - 1 - miny;
     if (shift_range > 0 && guess) {
-        double c = B->c, sn = B->sn, f = (double)lv->f;
+        double c = B->r.c, sn = B->r.sn, f = (double)lv->f;
         double tx = guess->ux - (c * s->cx - sn * s->cy);
         double ty = guess->uy - (sn * s->cx + c * s->cy);
         long a = (long)floor((tx - shift_range) / f);
         long b = (long)ceil((tx + shift_range) / f);
-        if (a > B->ilo) B->ilo = a;
-        if (b < B->ihi) B->ihi = b;
+        if (a > B->r.ilo) B->r.ilo = a;
+        if (b < B->r.ihi) B->r.ihi = b;
         a = (long)floor((ty - shift_range) / f);
         b = (long)ceil((ty + shift_range) / f);
-        if (a > B->jlo) B->jlo = a;
-        if (b < B->jhi) B->jhi = b;
+        if (a > B->r.jlo) B->r.jlo = a;
+        if (b < B->r.jhi) B->r.jhi = b;
     }
-    return B->ilo <= B->ihi && B->jlo <= B->jhi;
+    return B->r.ilo <= B->r.ihi && B->r.jlo <= B->r.jhi;
 }
 
 /* Max-pooled images: pool_h(X) = max of level values over
@@ -580,191 +585,261 @@ static brk_status thin_points(brk_ctx *ctx, const brki_sim_level *lv,
     return BRK_OK;
 }
 
+/* The rotation step of the global stage: angle_step, or (automatic, when
+ * it is 0 or less) the step of which half turns the farthest block by
+ * half of rot_blocks blocks at most, kept within 0.5 to 10 degrees. */
+static double rotation_step(const brki_sim *s, const brki_sim_level *lv,
+                            double step, double rot_blocks)
+{
+    double r = 0.0, f = (double)lv->f;
+    size_t k;
+    if (!(step <= 0.0))
+        return step;
+    for (k = 0; k < lv->n; k++) {
+        double dx = (lv->px[k] - s->cx) / f, dy = (lv->py[k] - s->cy) / f;
+        double d = sqrt(dx * dx + dy * dy);
+        if (d > r)
+            r = d;
+    }
+    step = r > rot_blocks ? rot_blocks / r : 1.0;
+    if (step < 0.5 * BRKI_DEG)
+        step = 0.5 * BRKI_DEG;
+    if (step > 10.0 * BRKI_DEG)
+        step = 10.0 * BRKI_DEG;
+    return step;
+}
+
+/* The rotations tried, B->nrot of them at bnb_angle(B, k): the full circle
+ * in equal steps (the step rounded to divide it), or the steps within
+ * angle_range (degrees) on either side of th0. */
+static void bnb_rotations(bnb *B, double angle_range)
+{
+    if (angle_range >= 180.0) {
+        B->nrot = (long)floor(2.0 * BRKI_PI / B->step + 0.5);
+        if (B->nrot < 1)
+            B->nrot = 1;
+        B->step = 2.0 * BRKI_PI / (double)B->nrot;
+        B->rot_lo = 0;
+    } else {
+        long half = (long)floor(angle_range * BRKI_DEG / B->step + 0.5);
+        B->nrot = 2 * half + 1;
+        B->rot_lo = -half;
+    }
+}
+
+/* Rotation k of those tried. */
+static double bnb_angle(const bnb *B, long k)
+{
+    return B->th0 + (double)(B->rot_lo + k) * B->step;
+}
+
+/* Whether the global stage tries the turn th: every turn, unless the part
+ * names the turns its wall directions allow (whole degrees modulo 180). */
+static int turn_tried(const search *S, double th)
+{
+    double deg;
+    long q;
+    if (!S->turns)
+        return 1;
+    deg = fmod(th / BRKI_DEG, 180.0);
+    if (deg < 0.0)
+        deg += 180.0;
+    q = (long)floor(deg + 0.5) % 180;
+    return S->turns[q] != 0;
+}
+
+/* The pooled images and the rotated offsets. The top height H makes the
+ * widest shift range (the level, plus the span of the rotated points - at
+ * most the bounding-box diagonal - or the shift_range) some 6 top nodes
+ * across; the padding E takes every point of every node inside the
+ * images. */
+static brk_status bnb_alloc(bnb *B, brk_ctx *ctx)
+{
+    const brki_sim *s = B->S->s;
+    const brki_sim_level *lv = B->lv;
+    size_t n = lv->n ? lv->n : 1;
+    double span = sqrt((s->bx1 - s->bx0) * (s->bx1 - s->bx0) +
+                       (s->by1 - s->by0) * (s->by1 - s->by0)) /
+                      (double)lv->f + 3.0;
+    long range_max = (long)(lv->w > lv->h ? lv->w : lv->h) + (long)span;
+    if (B->shift_range > 0 && 2.0 * B->shift_range / lv->f + 2 < range_max)
+        range_max = (long)(2.0 * B->shift_range / lv->f) + 2;
+    B->H = 0;
+    while (B->H < 7 && (range_max >> B->H) > 6)
+        B->H++;
+    B->E = (long)span + (1L << B->H) + 2;
+    B->pw = lv->w + 2 * (size_t)B->E;
+    B->ph = lv->h + 2 * (size_t)B->E;
+    B->pool = brki_alloc_n(&ctx->alloc, B->pw * B->ph * (size_t)(B->H + 1),
+                           sizeof *B->pool);
+    B->ox = brki_alloc_n(&ctx->alloc, n, sizeof *B->ox);
+    B->oy = brki_alloc_n(&ctx->alloc, n, sizeof *B->oy);
+    B->off = brki_alloc_n(&ctx->alloc, n, sizeof *B->off);
+    if (!B->pool || !B->ox || !B->oy || !B->off)
+        return brki_error(ctx, BRK_E_NO_MEMORY,
+                          "brk_register_arw: out of memory (global stage)");
+    return BRK_OK;
+}
+
+/* Frees what bnb_alloc made, and the thinned points when B->lv is thin
+ * (they are not brki_sim_free's). */
+static void bnb_free(bnb *B, brk_ctx *ctx, brki_sim_level *thin)
+{
+    if (B->lv == thin) {
+        brki_free(&ctx->alloc, thin->px);
+        brki_free(&ctx->alloc, thin->py);
+        brki_free(&ctx->alloc, thin->pw);
+    }
+    brki_free(&ctx->alloc, B->pool);
+    brki_free(&ctx->alloc, B->ox);
+    brki_free(&ctx->alloc, B->oy);
+    brki_free(&ctx->alloc, B->off);
+}
+
+/* The score of a pose that puts every point off R (search.none). */
+static double no_overlap(const brki_sim_level *lv)
+{
+    double none = 0.0;
+    size_t k;
+    for (k = 0; k < lv->n; k++)
+        none += (lv->pw ? lv->pw[k] : 1.0) * lv->vout;
+    return none;
+}
+
+/* Appends a top node to *top (capacity *cap, doubled when full). */
+static brk_status push_top(brk_ctx *ctx, topnode **top, size_t *ntop,
+                           size_t *cap, const topnode *node)
+{
+    if (*ntop == *cap) {
+        size_t nc = *cap ? 2 * *cap : 1024;
+        topnode *nt = brki_realloc(&ctx->alloc, *top, nc * sizeof **top);
+        if (!nt)
+            return brki_error(ctx, BRK_E_NO_MEMORY, "brk_register_arw: out "
+                              "of memory (global stage)");
+        *top = nt;
+        *cap = nc;
+    }
+    (*top)[(*ntop)++] = *node;
+    return BRK_OK;
+}
+
+/* The top nodes (height H: every 2^H-th shift of the range) of every
+ * rotation tried, with their bounds, into *top (*ntop of them; the caller
+ * frees *top, also on failure). */
+static brk_status top_nodes(bnb *B, brk_ctx *ctx, topnode **top,
+                            size_t *ntop)
+{
+    size_t cap = 0;
+    long k, i, j, d = 1L << B->H;
+    for (k = 0; k < B->nrot; k++) {
+        if (!turn_tried(B->S, bnb_angle(B, k)))
+            continue;
+        bnb_rotate(B, bnb_angle(B, k));
+        if (!bnb_range(B, B->guess, B->shift_range))
+            continue;
+        for (j = B->r.jlo; j <= B->r.jhi; j += d)
+            for (i = B->r.ilo; i <= B->r.ihi; i += d) {
+                topnode node;
+                brk_status st;
+                node.k = (int)k;
+                node.i = i;
+                node.j = j;
+                node.bound = bnb_bound(B, B->H, i, j);
+                st = push_top(ctx, top, ntop, &cap, &node);
+                if (st != BRK_OK)
+                    return st;
+            }
+    }
+    return BRK_OK;
+}
+
+/* The descents from the top nodes (sorted), best bound first, while a
+ * bound can still enter the list and the budget lasts. They come in the
+ * order of their bounds, so that rotations alternate: each rotation's
+ * offsets are made once, on first use, and kept (when they fit in
+ * BNB_KEEP_OFFSETS entries and their memory is there; else made again). */
+static void descend_all(bnb *B, brk_ctx *ctx, const topnode *top,
+                        size_t ntop)
+{
+    const brki_sim_level *lv = B->lv;
+    ptrdiff_t *kept = NULL, *own_off = B->off;
+    bnb_rot *kept_rng = NULL;
+    size_t t;
+    if ((size_t)B->nrot * lv->n <= BNB_KEEP_OFFSETS) {
+        kept = brki_alloc_n(&ctx->alloc,
+                            (size_t)B->nrot * (lv->n ? lv->n : 1),
+                            sizeof *kept);
+        kept_rng = brki_calloc(&ctx->alloc, (size_t)B->nrot,
+                               sizeof *kept_rng);
+    }
+    for (t = 0; t < ntop && !B->stop; t++) {
+        int tk = top[t].k;
+        if (top[t].bound <= list_threshold(B->S))
+            break;
+        if (kept && kept_rng && kept_rng[tk].made) {
+            B->r = kept_rng[tk];
+            B->off = kept + (size_t)tk * lv->n;
+        } else {
+            B->off = own_off;
+            bnb_rotate(B, bnb_angle(B, tk));
+            bnb_range(B, B->guess, B->shift_range);
+            if (kept && kept_rng) {
+                kept_rng[tk] = B->r;
+                kept_rng[tk].made = 1;
+                memcpy(kept + (size_t)tk * lv->n, B->off,
+                       lv->n * sizeof *kept);
+            }
+        }
+        bnb_descend(B, B->H, top[t].i, top[t].j, top[t].bound);
+    }
+    B->off = own_off;
+    brki_free(&ctx->alloc, kept);
+    brki_free(&ctx->alloc, kept_rng);
+}
+
+/* Stage 1 on level g: the level's points (thinned to GLOBAL_POINTS), the
+ * rotations about the guess, the pooled images; then the bounds of every
+ * rotation's top nodes, and the descents from them. */
 static brk_status global_stage(search *S, int g, const hyp *guess,
                                double angle_range, double shift_range,
                                double rot_blocks)
 {
     brk_ctx *ctx = S->ctx;
-    const brki_sim *s = S->s;
-    const brki_sim_level *lv = &s->lv[g];
-    double step = brki_param(ctx, BRKI_P_ANGLE_STEP) * BRKI_DEG;
-    double th0 = guess ? guess->th : 0.0, span;
-    long nrot = 0, k, rot_lo;
     bnb B;
     topnode *top = NULL;
-    size_t ntop = 0, captop = 0, t;
-    long range_max;
+    size_t ntop = 0;
     brk_status st = BRK_OK;
-    ptrdiff_t *kept = NULL, *own_off = NULL;
-    bnb_rot *kept_rng = NULL;
     brki_sim_level thin;
 
     memset(&B, 0, sizeof B);
     B.S = S;
-    B.lv = lv;
-    if (lv->n > GLOBAL_POINTS) {
-        st = thin_points(ctx, lv, GLOBAL_POINTS, &thin);
+    B.lv = &S->s->lv[g];
+    B.guess = guess;
+    B.shift_range = shift_range;
+    if (B.lv->n > GLOBAL_POINTS) {
+        st = thin_points(ctx, B.lv, GLOBAL_POINTS, &thin);
         if (st != BRK_OK)
-            goto done;
-        lv = &thin;
-        B.lv = lv;
+            return st;
+        B.lv = &thin;
     }
-    if (step <= 0.0) {
-        /* automatic: half a step turns the farthest block by half of
-         * rot_blocks blocks at most */
-        double r = 0.0, f = (double)lv->f;
-        size_t k;
-        for (k = 0; k < lv->n; k++) {
-            double dx = (lv->px[k] - s->cx) / f, dy = (lv->py[k] - s->cy) / f;
-            double d = sqrt(dx * dx + dy * dy);
-            if (d > r)
-                r = d;
-        }
-        step = r > rot_blocks ? rot_blocks / r : 1.0;
-        if (step < 0.5 * BRKI_DEG)
-            step = 0.5 * BRKI_DEG;
-        if (step > 10.0 * BRKI_DEG)
-            step = 10.0 * BRKI_DEG;
+    B.th0 = guess ? guess->th : 0.0;
+    B.step = rotation_step(S->s, B.lv,
+                           brki_param(ctx, BRKI_P_ANGLE_STEP) * BRKI_DEG,
+                           rot_blocks);
+    bnb_rotations(&B, angle_range);
+    st = bnb_alloc(&B, ctx);
+    if (st == BRK_OK) {
+        bnb_pool(&B);
+        S->none = no_overlap(B.lv);
+        st = top_nodes(&B, ctx, &top, &ntop);
     }
-    if (angle_range >= 180.0) {
-        nrot = (long)floor(2.0 * BRKI_PI / step + 0.5);
-        if (nrot < 1)
-            nrot = 1;
-        step = 2.0 * BRKI_PI / (double)nrot;
-        rot_lo = 0;
-    } else {
-        long half = (long)floor(angle_range * BRKI_DEG / step + 0.5);
-        nrot = 2 * half + 1;
-        rot_lo = -half;
+    if (st == BRK_OK) {
+        B.stop = 0; /* the top level always completes */
+        qsort(top, ntop, sizeof *top, topnode_cmp);
+        descend_all(&B, ctx, top, ntop);
     }
-    /* the rotated points span at most the bounding-box diagonal */
-    span = sqrt((s->bx1 - s->bx0) * (s->bx1 - s->bx0) +
-                (s->by1 - s->by0) * (s->by1 - s->by0)) /
-               (double)lv->f + 3.0;
-    range_max = (long)(lv->w > lv->h ? lv->w : lv->h) + (long)span;
-    if (shift_range > 0 && 2.0 * shift_range / lv->f + 2 < range_max)
-        range_max = (long)(2.0 * shift_range / lv->f) + 2;
-    B.H = 0;
-    while (B.H < 7 && (range_max >> B.H) > 6)
-        B.H++;
-    B.E = (long)span + (1L << B.H) + 2;
-    B.pw = lv->w + 2 * (size_t)B.E;
-    B.ph = lv->h + 2 * (size_t)B.E;
-    B.pool = brki_alloc_n(&ctx->alloc, B.pw * B.ph * (size_t)(B.H + 1),
-                          sizeof *B.pool);
-    B.ox = brki_alloc_n(&ctx->alloc, lv->n ? lv->n : 1, sizeof *B.ox);
-    B.oy = brki_alloc_n(&ctx->alloc, lv->n ? lv->n : 1, sizeof *B.oy);
-    B.off = brki_alloc_n(&ctx->alloc, lv->n ? lv->n : 1, sizeof *B.off);
-    if (!B.pool || !B.ox || !B.oy || !B.off) {
-        st = brki_error(ctx, BRK_E_NO_MEMORY,
-                        "brk_register_arw: out of memory (global stage)");
-        goto done;
-    }
-    bnb_pool(&B);
-    {
-        size_t k;
-        S->none = 0.0;
-        for (k = 0; k < lv->n; k++)
-            S->none += (lv->pw ? lv->pw[k] : 1.0) * lv->vout;
-    }
-
-    /* top nodes of every rotation, best first */
-    for (k = 0; k < nrot; k++) {
-        long i, j, d = 1L << B.H;
-        if (S->turns) {
-            double deg = fmod((th0 + (double)(rot_lo + k) * step) / BRKI_DEG,
-                              180.0);
-            long q;
-            if (deg < 0.0)
-                deg += 180.0;
-            q = (long)floor(deg + 0.5) % 180;
-            if (!S->turns[q])
-                continue;
-        }
-        bnb_rotate(&B, th0 + (double)(rot_lo + k) * step);
-        if (!bnb_range(&B, guess, shift_range))
-            continue;
-        for (j = B.jlo; j <= B.jhi; j += d)
-            for (i = B.ilo; i <= B.ihi; i += d) {
-                if (ntop == captop) {
-                    size_t nc = captop ? 2 * captop : 1024;
-                    topnode *nt = brki_realloc(&ctx->alloc, top,
-                                               nc * sizeof *top);
-                    if (!nt) {
-                        st = brki_error(ctx, BRK_E_NO_MEMORY,
-                                        "brk_register_arw: out of memory "
-                                        "(global stage)");
-                        goto done;
-                    }
-                    top = nt;
-                    captop = nc;
-                }
-                top[ntop].k = (int)k;
-                top[ntop].i = i;
-                top[ntop].j = j;
-                top[ntop].bound = bnb_bound(&B, B.H, i, j);
-                ntop++;
-            }
-    }
-    B.stop = 0; /* the top level always completes */
-    qsort(top, ntop, sizeof *top, topnode_cmp);
-    /* The descents come in the order of their bounds, so that rotations
-     * alternate: each rotation's offsets are made once, on first use, and
-     * kept (when they fit in BNB_KEEP_OFFSETS entries). */
-    if ((size_t)nrot * lv->n <= BNB_KEEP_OFFSETS) {
-        kept = brki_alloc_n(&ctx->alloc, (size_t)nrot * (lv->n ? lv->n : 1),
-                            sizeof *kept);
-        kept_rng = brki_calloc(&ctx->alloc, (size_t)nrot, sizeof *kept_rng);
-    }
-    own_off = B.off;
-    for (t = 0; t < ntop && !B.stop; t++) {
-        int tk = top[t].k;
-        if (top[t].bound <= list_threshold(S))
-            break;
-        if (kept && kept_rng && kept_rng[tk].made) {
-            const bnb_rot *r = &kept_rng[tk];
-            B.th = r->th;
-            B.c = r->c;
-            B.sn = r->sn;
-            B.ilo = r->ilo;
-            B.ihi = r->ihi;
-            B.jlo = r->jlo;
-            B.jhi = r->jhi;
-            B.off = kept + (size_t)tk * lv->n;
-        } else {
-            B.off = own_off;
-            bnb_rotate(&B, th0 + (double)(rot_lo + tk) * step);
-            bnb_range(&B, guess, shift_range);
-            if (kept && kept_rng) {
-                bnb_rot *r = &kept_rng[tk];
-                r->th = B.th;
-                r->c = B.c;
-                r->sn = B.sn;
-                r->ilo = B.ilo;
-                r->ihi = B.ihi;
-                r->jlo = B.jlo;
-                r->jhi = B.jhi;
-                r->made = 1;
-                memcpy(kept + (size_t)tk * lv->n, B.off,
-                       lv->n * sizeof *kept);
-            }
-        }
-        bnb_descend(&B, B.H, top[t].i, top[t].j, top[t].bound);
-    }
-    B.off = own_off;
-done:
-    if (lv == &thin) { /* freed here, not by brki_sim_free */
-        brki_free(&ctx->alloc, thin.px);
-        brki_free(&ctx->alloc, thin.py);
-        brki_free(&ctx->alloc, thin.pw);
-    }
-    brki_free(&ctx->alloc, kept);
-    brki_free(&ctx->alloc, kept_rng);
     brki_free(&ctx->alloc, top);
-    brki_free(&ctx->alloc, B.pool);
-    brki_free(&ctx->alloc, B.ox);
-    brki_free(&ctx->alloc, B.oy);
-    brki_free(&ctx->alloc, B.off);
+    bnb_free(&B, ctx, &thin);
     return st;
 }
 
@@ -992,42 +1067,26 @@ static int choose_level(const brki_sim *s, int levels_param, int have,
     return g;
 }
 
-static int occupied_bbox(const brk_grid *map, const brki_map_part *part,
-                         double *diag)
+/* The bounding-box diagonal of the part's cells (plus one), which sets
+ * the levels; BRK_E_EMPTY when no cell takes part. */
+static brk_status part_diagonal(brk_ctx *ctx, const brk_grid *map,
+                                const brki_map_part *part, double *diag)
 {
-    size_t x, y, x0 = (size_t)-1, y0 = (size_t)-1, x1 = 0, y1 = 0, k;
-    const uint8_t *mask = part->mask;
-    int any = 0;
-    for (k = 0; part->cells && k < part->ncells; k++) {
-        x = part->cells[k] % map->width;
-        y = part->cells[k] / map->width;
-        if (y < map->height) { /* occupied (brki_map_part) */
-            any = 1;
-            if (x < x0) x0 = x;
-            if (x > x1) x1 = x;
-            if (y < y0) y0 = y;
-            if (y > y1) y1 = y;
-        }
-    }
-    for (y = 0; !part->cells && y < map->height; y++) {
-        const uint8_t *mrow = mask ? mask + y * map->width : NULL;
-        for (x = 0; x < map->width; x++) {
-            if (mrow && !mrow[x] &&
-                (x = brki_next_set(mrow, x, map->width)) == map->width)
-                break;
-            if (brki_occupied(map, x, y)) {
-                any = 1;
-                if (x < x0) x0 = x;
-                if (x > x1) x1 = x;
-                if (y < y0) y0 = y;
-                if (y > y1) y1 = y;
-            }
-        }
-    }
-    if (any)
-        *diag = sqrt((double)(x1 - x0) * (double)(x1 - x0) +
-                     (double)(y1 - y0) * (double)(y1 - y0)) + 1.0;
-    return any;
+    brki_cell_box b = {(size_t)-1, (size_t)-1, 0, 0};
+    uint8_t *rowbuf = brki_malloc(&ctx->alloc, map->width + 1);
+    size_t n;
+    if (!rowbuf)
+        return brki_error(ctx, BRK_E_NO_MEMORY,
+                          "brk_register_arw: out of memory");
+    n = brki_map_part_box(map, part, rowbuf, &b);
+    brki_free(&ctx->alloc, rowbuf);
+    if (n == 0)
+        return brki_error(ctx, BRK_E_EMPTY,
+                          "brk_register_arw: the map has no occupied cell%s",
+                          part->mask || part->cells ? " inside map_mask" : "");
+    *diag = sqrt((double)(b.x1 - b.x0) * (double)(b.x1 - b.x0) +
+                 (double)(b.y1 - b.y0) * (double)(b.y1 - b.y0)) + 1.0;
+    return BRK_OK;
 }
 
 brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
@@ -1042,34 +1101,12 @@ brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
                                     initial, NULL, out);
 }
 
-brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
-                                    const uint8_t *ref_weight,
-                                    const brk_grid *map,
-                                    const brki_map_part *part,
-                                    const brk_pose2 *initial,
-                                    brki_sim_cache *cache,
-                                    brk_registration **out)
+/* The checks of brk_register_arw's arguments before any work: the grids
+ * and out given, a finite initial pose, the same resolution. */
+static brk_status check_args(brk_ctx *ctx, const brk_grid *reference,
+                             const brk_grid *map, const brk_pose2 *initial,
+                             brk_registration **out)
 {
-    const uint8_t *map_mask = part->mask;
-    brki_sim sim;
-    search S;
-    brk_status st;
-    brk_registration *reg = NULL;
-    double diag = 0.0, ar, sr, s_none, s2, margin, q, conf;
-    double min_conf, min_ov;
-    int levels, g, l, nwalks, w, lowered = 0;
-    size_t K, i, j, nres;
-    hyp guess, *res = NULL;
-    walk W, *walks = NULL;
-    hyp *drop = NULL;
-    double *drop_f = NULL;
-    size_t ndrop = 0, nhyp_max = (size_t)brki_param(ctx, BRKI_P_HYPOTHESES);
-    brki_sim_terms best_t;
-
-    if (out)
-        *out = NULL;
-    if (!ctx)
-        return BRK_E_INVALID_ARGUMENT;
     if (!reference || !map || !out)
         return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
                           "brk_register_arw: %s is NULL",
@@ -1078,174 +1115,254 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
                     !isfinite(initial->ty)))
         return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
                           "brk_register_arw: initial pose is not finite");
-    st = brki_check_resolutions(ctx, "brk_register_arw", reference, map);
-    if (st != BRK_OK)
-        return st;
-    if (!occupied_bbox(map, part, &diag))
-        return brki_error(ctx, BRK_E_EMPTY,
-                          "brk_register_arw: the map has no occupied cell%s",
-                          map_mask || part->cells ? " inside map_mask" : "");
-    levels = (int)brki_param(ctx, BRKI_P_LEVELS);
+    return brki_check_resolutions(ctx, "brk_register_arw", reference, map);
+}
+
+/* Levels to prepare: the levels parameter, or (automatic) enough that the
+ * map, diag cells across, spans fewer than GLOBAL_SPAN blocks on the
+ * coarsest. */
+static int pyramid_levels(brk_ctx *ctx, double diag)
+{
+    int levels = (int)brki_param(ctx, BRKI_P_LEVELS);
     if (levels <= 0) {
         levels = 1;
         while (levels < BRKI_SIM_MAX_LEVELS &&
                diag / (double)(1 << levels) >= GLOBAL_SPAN)
             levels++;
     }
-    st = brki_sim_init_cached(ctx, &sim, cache, reference, ref_weight, map,
-                              part, levels);
-    if (st != BRK_OK)
-        return st;
+    return levels;
+}
 
-    memset(&S, 0, sizeof S);
-    memset(&W, 0, sizeof W);
-    S.ctx = ctx;
-    S.s = &sim;
-    S.turns = part->turns;
-    S.max_evals = brki_param(ctx, BRKI_P_MAX_EVALUATIONS);
-    brki_rng_seed(&S.rng, ctx->seed, BRKI_RNG_STREAM);
-    g = choose_level(&sim, (int)brki_param(ctx, BRKI_P_LEVELS),
-                     sim.nlevels, part->piece, &lowered);
+/* The search on sim: context, budget and generator, and the level of the
+ * global stage (choose_level), which it returns. */
+static int search_start(search *S, brk_ctx *ctx, brki_sim *sim,
+                        const brki_map_part *part, int *lowered)
+{
+    int g;
+    memset(S, 0, sizeof *S);
+    S->ctx = ctx;
+    S->s = sim;
+    S->turns = part->turns;
+    S->max_evals = brki_param(ctx, BRKI_P_MAX_EVALUATIONS);
+    brki_rng_seed(&S->rng, ctx->seed, BRKI_RNG_STREAM);
+    g = choose_level(sim, (int)brki_param(ctx, BRKI_P_LEVELS), sim->nlevels,
+                     part->piece, lowered);
     brki_log(ctx, BRK_LOG_DEBUG,
              "register: %zu cells, global level %d (blocks of %d cells)%s",
-             sim.n0, g, 1 << g,
-             lowered ? ", taken finer for a dense reference" : "");
-    K = (size_t)brki_param(ctx, BRKI_P_HYPOTHESES);
-    nwalks = (int)brki_param(ctx, BRKI_P_ARW_RESTARTS);
-    /* small maps (a part of a map, through map_mask) are cheap and
-     * ambiguous: up to four times the walks, as many as a map of
-     * SMALL_CELLS cells would cost */
-    if (sim.n0 < SMALL_CELLS) {
-        double more = (double)SMALL_CELLS / (double)sim.n0;
-        nwalks = (int)((double)nwalks * (more < 4.0 ? more : 4.0));
-    }
-    if ((size_t)nwalks > K)
-        K = (size_t)nwalks;
-    if (K < 2)
-        K = 2;
-    S.cap = K;
-    S.list = brki_alloc_n(&ctx->alloc, K, sizeof *S.list);
-    W.hist = (size_t)brki_param(ctx, BRKI_P_ARW_HISTORY);
-    W.steps = brki_alloc_n(&ctx->alloc, W.hist, 3 * sizeof *W.steps);
-    res = brki_alloc_n(&ctx->alloc, K, sizeof *res);
-    drop = brki_alloc_n(&ctx->alloc, K, sizeof *drop);
-    drop_f = brki_alloc_n(&ctx->alloc, K, sizeof *drop_f);
-    if (!S.list || !W.steps || !res || !drop || !drop_f) {
-        st = brki_error(ctx, BRK_E_NO_MEMORY,
-                        "brk_register_arw: out of memory");
-        goto done;
-    }
+             sim->n0, g, 1 << g,
+             *lowered ? ", taken finer for a dense reference" : "");
+    return g;
+}
 
-    /* stage 1 */
-    ar = part->angle_range > 0.0 ? part->angle_range
-                                 : brki_param(ctx, BRKI_P_ANGLE_RANGE);
-    sr = part->shift_range > 0.0 ? part->shift_range
-                                 : brki_param(ctx, BRKI_P_SHIFT_RANGE);
-    {
-        brk_pose2 p0 = {0.0, 0.0, 0.0};
-        if (initial)
-            p0 = *initial;
-        from_pose(&sim, &p0, &guess);
+/* The walks of stages 2 and 3 and what they leave: the hypotheses they
+ * carry (then the results), the alternatives the beam lets go, with the
+ * block side of the level each reached. */
+typedef struct beam {
+    int nwalks;      /* walks started (walks[] holds that many)           */
+    size_t hist;     /* arw_history                                       */
+    size_t K;        /* room in res and drop, and the global stage's list */
+    walk *walks;
+    hyp *res;
+    size_t nres;
+    hyp *drop;
+    double *drop_f;
+    size_t ndrop;
+} beam;
+
+/* The walks to start - arw_restarts; small maps (a part of a map, through
+ * map_mask) are cheap and ambiguous: up to four times as many, as many as
+ * a map of SMALL_CELLS cells would cost - and K, the distinct hypotheses
+ * kept: the hypotheses parameter, at least the walks and 2. Makes the
+ * search's list and the beam's arrays. */
+static brk_status beam_alloc(search *S, beam *bm)
+{
+    brk_ctx *ctx = S->ctx;
+    size_t n0 = S->s->n0;
+    memset(bm, 0, sizeof *bm);
+    bm->K = (size_t)brki_param(ctx, BRKI_P_HYPOTHESES);
+    bm->nwalks = (int)brki_param(ctx, BRKI_P_ARW_RESTARTS);
+    if (n0 < SMALL_CELLS) {
+        double more = (double)SMALL_CELLS / (double)n0;
+        bm->nwalks = (int)((double)bm->nwalks * (more < 4.0 ? more : 4.0));
     }
-    S.ar = ar >= 180.0 ? BRKI_PI : ar * BRKI_DEG;
-    S.sr = sr;
-    S.guess = guess;
-    S.same_th = 6.0 * BRKI_DEG;
-    S.same_u = 2.0 * sim.lv[g].f + 2.0;
-    st = global_stage(&S, g, &guess, ar, sr,
+    if ((size_t)bm->nwalks > bm->K)
+        bm->K = (size_t)bm->nwalks;
+    if (bm->K < 2)
+        bm->K = 2;
+    bm->hist = (size_t)brki_param(ctx, BRKI_P_ARW_HISTORY);
+    S->cap = bm->K;
+    S->list = brki_alloc_n(&ctx->alloc, bm->K, sizeof *S->list);
+    bm->res = brki_alloc_n(&ctx->alloc, bm->K, sizeof *bm->res);
+    bm->drop = brki_alloc_n(&ctx->alloc, bm->K, sizeof *bm->drop);
+    bm->drop_f = brki_alloc_n(&ctx->alloc, bm->K, sizeof *bm->drop_f);
+    if (!S->list || !bm->res || !bm->drop || !bm->drop_f)
+        return brki_error(ctx, BRK_E_NO_MEMORY,
+                          "brk_register_arw: out of memory");
+    return BRK_OK;
+}
+
+static void beam_free(brk_ctx *ctx, beam *bm)
+{
+    int w;
+    if (bm->walks)
+        for (w = 0; w < bm->nwalks; w++)
+            brki_free(&ctx->alloc, bm->walks[w].steps);
+    brki_free(&ctx->alloc, bm->walks);
+    brki_free(&ctx->alloc, bm->res);
+    brki_free(&ctx->alloc, bm->drop);
+    brki_free(&ctx->alloc, bm->drop_f);
+}
+
+/* Stage 1 about the guess (initial, or the identity), in the part's
+ * angle_range and shift_range, or the parameters': global_stage, then the
+ * guess itself as a hypothesis when there is one. */
+static brk_status stage_global(search *S, int g, const brki_map_part *part,
+                               const brk_pose2 *initial, int lowered)
+{
+    brk_ctx *ctx = S->ctx;
+    double ar = part->angle_range > 0.0 ? part->angle_range
+                                        : brki_param(ctx, BRKI_P_ANGLE_RANGE);
+    double sr = part->shift_range > 0.0 ? part->shift_range
+                                        : brki_param(ctx, BRKI_P_SHIFT_RANGE);
+    brk_pose2 p0 = {0.0, 0.0, 0.0};
+    hyp guess;
+    brk_status st;
+    if (initial)
+        p0 = *initial;
+    from_pose(S->s, &p0, &guess);
+    S->ar = ar >= 180.0 ? BRKI_PI : ar * BRKI_DEG;
+    S->sr = sr;
+    S->guess = guess;
+    S->same_th = 6.0 * BRKI_DEG;
+    S->same_u = 2.0 * S->s->lv[g].f + 2.0;
+    st = global_stage(S, g, &guess, ar, sr,
                       lowered ? ctx->tuning.reg.dense_rot : 1.0);
-    if (st != BRK_OK)
-        goto done;
-    if (initial) {
-        guess.score = eval_level(&S, g, &guess);
-        list_insert(&S, &guess);
-    }
+    if (st != BRK_OK || !initial)
+        return st;
+    guess.score = eval_level(S, g, &guess);
+    list_insert(S, &guess);
+    return BRK_OK;
+}
 
-    /* stages 2 and 3: a beam of walks through the levels, halved after
-     * each level down to KEEP_WALKS (the runner-up is kept for the margin
-     * of the confidence) */
-    if ((size_t)nwalks > S.nlist)
-        nwalks = (int)S.nlist;
-    walks = brki_calloc(&ctx->alloc, (size_t)(nwalks ? nwalks : 1),
-                        sizeof *walks);
-    if (!walks) {
-        st = brki_error(ctx, BRK_E_NO_MEMORY,
-                        "brk_register_arw: out of memory");
-        goto done;
+/* A walk from each of the best hypotheses of the list, as many as were
+ * asked for and the list holds. */
+static brk_status beam_start(search *S, beam *bm)
+{
+    brk_ctx *ctx = S->ctx;
+    int w;
+    if ((size_t)bm->nwalks > S->nlist)
+        bm->nwalks = (int)S->nlist;
+    bm->walks = brki_calloc(&ctx->alloc,
+                            (size_t)(bm->nwalks ? bm->nwalks : 1),
+                            sizeof *bm->walks);
+    if (!bm->walks)
+        return brki_error(ctx, BRK_E_NO_MEMORY,
+                          "brk_register_arw: out of memory");
+    for (w = 0; w < bm->nwalks; w++) {
+        bm->walks[w].hist = bm->hist;
+        bm->walks[w].steps = brki_alloc_n(&ctx->alloc, bm->hist,
+                                          3 * sizeof *bm->walks[w].steps);
+        if (!bm->walks[w].steps)
+            return brki_error(ctx, BRK_E_NO_MEMORY,
+                              "brk_register_arw: out of memory");
+        bm->res[w] = S->list[w];
     }
-    for (w = 0; w < nwalks; w++) {
-        walks[w].hist = W.hist;
-        walks[w].steps = brki_alloc_n(&ctx->alloc, W.hist,
-                                      3 * sizeof *W.steps);
-        if (!walks[w].steps) {
-            st = brki_error(ctx, BRK_E_NO_MEMORY,
-                            "brk_register_arw: out of memory");
-            goto done;
-        }
-        res[w] = S.list[w];
-    }
-    nres = (size_t)nwalks;
-    {
-        long iters = (long)brki_param(ctx, BRKI_P_ARW_ITERATIONS);
-        int first = g - 1 >= 1 ? g - 1 : 0;
-        for (l = first; l >= 0; l--) {
-            if (l == 0 && first != 0)
-                break;
-            for (i = 0; i < nres; i++) {
-                size_t k;
-                arw_level(&S, &walks[i], l, &res[i], iters);
-                for (k = 0; k < 3 * walks[i].nsteps; k++)
-                    walks[i].steps[k] *= 0.5;
-            }
-            iters = iters / 2 > 40 ? iters / 2 : 40;
-            /* best first (stable); near duplicates of a better walk go;
-             * then the better half goes on (at least KEEP_WALKS) */
-            for (i = 1; i < nres; i++)
-                for (j = i; j > 0 && res[j].score > res[j - 1].score; j--) {
-                    hyp th = res[j];
-                    walk tw = walks[j];
-                    res[j] = res[j - 1];
-                    walks[j] = walks[j - 1];
-                    res[j - 1] = th;
-                    walks[j - 1] = tw;
-                }
-            S.same_th = 3.0 * BRKI_DEG;
-            S.same_u = 2.0 * sim.lv[l].f + 2.0;
-            for (i = 0, j = 0; i < nres; i++) {
-                size_t k;
-                int dup = 0;
-                for (k = 0; k < j && !dup; k++)
-                    dup = same_hyp(&S, &res[k], &res[i]);
-                if (!dup) {
-                    walk tw = walks[j];
-                    res[j] = res[i];
-                    walks[j] = walks[i];
-                    walks[i] = tw;
-                    j++;
-                }
-            }
-            nres = j;
-            if (nres > KEEP_WALKS) {
-                size_t keep = (nres + 1) / 2 > KEEP_WALKS ? (nres + 1) / 2
-                                                          : KEEP_WALKS;
-                /* the walks that stop here stay alternatives */
-                for (i = keep; i < nres; i++)
-                    if (ndrop < K) {
-                        drop[ndrop] = res[i];
-                        drop_f[ndrop] = (double)sim.lv[l].f;
-                        ndrop++;
-                    }
-                nres = keep;
+    bm->nres = (size_t)bm->nwalks;
+    return BRK_OK;
+}
+
+/* Sorts the n hypotheses best first (stable), and the walks, when not
+ * NULL, along with them. */
+static void rank_by_score(hyp *res, walk *walks, size_t n)
+{
+    size_t i, j;
+    for (i = 1; i < n; i++)
+        for (j = i; j > 0 && res[j].score > res[j - 1].score; j--) {
+            hyp th = res[j];
+            res[j] = res[j - 1];
+            res[j - 1] = th;
+            if (walks) {
+                walk tw = walks[j];
+                walks[j] = walks[j - 1];
+                walks[j - 1] = tw;
             }
         }
+}
+
+/* Drops the hypotheses that are near duplicates (same_hyp) of one before
+ * them, keeping the order; returns how many remain. The walks, when not
+ * NULL, follow, and those dropped move behind (still to be freed). */
+static size_t drop_duplicates(const search *S, hyp *res, walk *walks,
+                              size_t n)
+{
+    size_t i, j, k;
+    for (i = 0, j = 0; i < n; i++) {
+        int dup = 0;
+        for (k = 0; k < j && !dup; k++)
+            dup = same_hyp(S, &res[k], &res[i]);
+        if (dup)
+            continue;
+        res[j] = res[i];
+        if (walks) {
+            walk tw = walks[j];
+            walks[j] = walks[i];
+            walks[i] = tw;
+        }
+        j++;
     }
-    for (i = 0; i < nres; i++) {
-        polish(&S, &res[i], 1.0);
-        res[i].polished = 1;
+    return j;
+}
+
+/* After a level of block side f the better half of the (ranked) walks
+ * goes on, at least KEEP_WALKS; those that stop stay alternatives. */
+static void beam_halve(beam *bm, int f)
+{
+    size_t i, keep;
+    if (bm->nres <= KEEP_WALKS)
+        return;
+    keep = (bm->nres + 1) / 2 > KEEP_WALKS ? (bm->nres + 1) / 2 : KEEP_WALKS;
+    for (i = keep; i < bm->nres; i++)
+        if (bm->ndrop < bm->K) {
+            bm->drop[bm->ndrop] = bm->res[i];
+            bm->drop_f[bm->ndrop] = (double)f;
+            bm->ndrop++;
+        }
+    bm->nres = keep;
+}
+
+/* Stage 2: the beam through levels g-1 .. 1 (level 0 when g is 1). On each
+ * level every walk runs (its steps then halved, for a level of half the
+ * block side), with fewer iterations level by level; then the walks are
+ * ranked, near duplicates of a better one go, and the beam is halved. */
+static void beam_descend(search *S, beam *bm, int g)
+{
+    long iters = (long)brki_param(S->ctx, BRKI_P_ARW_ITERATIONS);
+    int l, first = g - 1 >= 1 ? g - 1 : 0;
+    size_t i, k;
+    for (l = first; l >= 0; l--) {
+        if (l == 0 && first != 0)
+            break;
+        for (i = 0; i < bm->nres; i++) {
+            walk *W = &bm->walks[i];
+            arw_level(S, W, l, &bm->res[i], iters);
+            for (k = 0; k < 3 * W->nsteps; k++)
+                W->steps[k] *= 0.5;
+        }
+        iters = iters / 2 > 40 ? iters / 2 : 40;
+        rank_by_score(bm->res, bm->walks, bm->nres);
+        S->same_th = 3.0 * BRKI_DEG;
+        S->same_u = 2.0 * S->s->lv[l].f + 2.0;
+        bm->nres = drop_duplicates(S, bm->res, bm->walks, bm->nres);
+        beam_halve(bm, S->s->lv[l].f);
     }
-    /* alternatives - those that went furthest first, then by score - get
-     * the map-side polish only; they fill the list of hypotheses */
-    for (i = 1; i < ndrop; i++)
+}
+
+/* Sorts the alternatives: those that went furthest (smallest block)
+ * first, then by score (stable). */
+static void rank_alternatives(hyp *drop, double *drop_f, size_t n)
+{
+    size_t i, j;
+    for (i = 1; i < n; i++)
         for (j = i; j > 0 && (drop_f[j] < drop_f[j - 1] ||
                               (drop_f[j] == drop_f[j - 1] &&
                                drop[j].score > drop[j - 1].score));
@@ -1257,84 +1374,68 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
             drop[j - 1] = th;
             drop_f[j - 1] = tf;
         }
-    for (i = 0; i < ndrop && nres < K && nres < nhyp_max; i++) {
-        hyp x = drop[i];
-        compass(&S, &x, drop_f[i], 1.0, eval_level1);
-        x.th = brki_wrap(x.th);
-        x.score = eval_full(&S, &x, NULL);
-        res[nres++] = x;
-    }
-    /* rank by Psi_1, merge near duplicates */
-    for (i = 1; i < nres; i++)
-        for (j = i; j > 0 && res[j].score > res[j - 1].score; j--) {
-            hyp t = res[j];
-            res[j] = res[j - 1];
-            res[j - 1] = t;
-        }
-    S.same_th = 2.0 * BRKI_DEG;
-    S.same_u = 3.0;
-    for (i = 0, j = 0; i < nres; i++) {
-        size_t k;
-        int dup = 0;
-        for (k = 0; k < j; k++)
-            if (same_hyp(&S, &res[k], &res[i]))
-                dup = 1;
-        if (!dup)
-            res[j++] = res[i];
-    }
-    nres = j;
-    if (nres == 0) {
-        st = brki_error(ctx, BRK_E_INTERNAL,
-                        "brk_register_arw: the search found no hypothesis");
-        goto done;
-    }
+}
 
-    st = brki_registration_new(ctx, nres, &reg);
-    if (st != BRK_OK)
-        goto done;
-    eval_full(&S, &res[0], &best_t);
-    to_pose(&sim, &res[0], &reg->pose);
-    for (i = 0; i < nres && i < (size_t)brki_param(ctx, BRKI_P_HYPOTHESES);
+/* Stage 3: the full polish of the walks that went to the end; the
+ * alternatives, best first, get the map-side polish only and fill the list
+ * up to K and nhyp_max. Then everything is ranked by Psi_1 and near
+ * duplicates merge. */
+static void beam_finish(search *S, beam *bm, size_t nhyp_max)
+{
+    size_t i;
+    for (i = 0; i < bm->nres; i++) {
+        polish(S, &bm->res[i], 1.0);
+        bm->res[i].polished = 1;
+    }
+    rank_alternatives(bm->drop, bm->drop_f, bm->ndrop);
+    for (i = 0; i < bm->ndrop && bm->nres < bm->K && bm->nres < nhyp_max;
          i++) {
-        to_pose(&sim, &res[i], &reg->hyp[i].pose);
-        reg->hyp[i].score = res[i].score;
-        reg->hyp[i].polished = res[i].polished;
+        hyp x = bm->drop[i];
+        compass(S, &x, bm->drop_f[i], 1.0, eval_level1);
+        x.th = brki_wrap(x.th);
+        x.score = eval_full(S, &x, NULL);
+        bm->res[bm->nres++] = x;
     }
-    reg->nhyp = i;
+    rank_by_score(bm->res, NULL, bm->nres);
+    S->same_th = 2.0 * BRKI_DEG;
+    S->same_u = 3.0;
+    bm->nres = drop_duplicates(S, bm->res, NULL, bm->nres);
+}
 
-    /* confidence: inliers above chance, times the margin over the next
-     * distinct hypothesis (see brk_register_arw(3)) */
-    s_none = -(double)sim.n0 * sim.dist_max;
-    s2 = nres > 1 ? res[1].score : s_none;
-    margin = best_t.score > s_none
-                 ? (best_t.score - s2) / (best_t.score - s_none)
-                 : 0.0;
-    if (margin < 0) margin = 0;
-    if (margin > 1) margin = 1;
-    q = sim.chance_inlier < 1.0
-            ? (best_t.inlier - sim.chance_inlier) / (1.0 - sim.chance_inlier)
+/* The confidence of the best hypothesis (terms best; res[1], when there
+ * is one, the next distinct): inliers above chance, times the margin over
+ * the next hypothesis (see brk_register_arw(3)), *margin that margin. */
+static double confidence(const brki_sim *sim, const brki_sim_terms *best,
+                         const hyp *res, size_t nres, double *margin)
+{
+    double s_none = -(double)sim->n0 * sim->dist_max;
+    double s2 = nres > 1 ? res[1].score : s_none, m, q;
+    m = best->score > s_none ? (best->score - s2) / (best->score - s_none)
+                             : 0.0;
+    if (m < 0) m = 0;
+    if (m > 1) m = 1;
+    q = sim->chance_inlier < 1.0
+            ? (best->inlier - sim->chance_inlier) / (1.0 - sim->chance_inlier)
             : 0.0;
     if (q < 0) q = 0;
     if (q > 1) q = 1;
-    conf = q * (margin >= 0.25 ? 1.0 : margin / 0.25);
+    *margin = m;
+    return q * (m >= 0.25 ? 1.0 : m / 0.25);
+}
 
-    reg->values[BRK_REG_SCORE] = best_t.score;
-    reg->values[BRK_REG_D_PSI] = best_t.d_psi;
-    reg->values[BRK_REG_AGREE] = best_t.agr;
-    reg->values[BRK_REG_DISAGREE] = best_t.dis;
-    reg->values[BRK_REG_OVERLAP] = best_t.overlap;
-    reg->values[BRK_REG_CONFIDENCE] = conf;
-    reg->values[BRK_REG_EVALUATIONS] = S.evals;
-    reg->values[BRK_REG_MAP_CELLS] = (double)sim.n0;
-    reg->values[BRK_REG_INLIER_FRACTION] = best_t.inlier;
-
-    min_conf = brki_param(ctx, BRKI_P_MIN_CONFIDENCE);
-    min_ov = brki_param(ctx, BRKI_P_MIN_OVERLAP);
+/* Accepted, or why not: the overlap below min_overlap, or the confidence
+ * below min_confidence. BRK_E_REJECTED when not. */
+static brk_status verdict(brk_ctx *ctx, brk_registration *reg,
+                          const brki_sim_terms *best, double conf,
+                          double margin, double chance_inlier)
+{
+    double min_conf = brki_param(ctx, BRKI_P_MIN_CONFIDENCE);
+    double min_ov = brki_param(ctx, BRKI_P_MIN_OVERLAP);
     reg->accepted = 1;
-    if (best_t.overlap < min_ov) {
+    if (best->overlap < min_ov) {
         reg->accepted = 0;
         snprintf(reg->reason, sizeof reg->reason,
-                 "overlap %.3f is below min_overlap %.3f", best_t.overlap,
+                 "overlap %.3f is below min_overlap %.3f", best->overlap,
                  min_ov);
     } else if (conf < min_conf) {
         reg->accepted = 0;
@@ -1342,25 +1443,96 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
                  "confidence %.3f is below min_confidence %.3f (inlier "
                  "fraction %.3f against %.3f by chance, margin %.3f over "
                  "the next hypothesis)",
-                 conf, min_conf, best_t.inlier, sim.chance_inlier, margin);
+                 conf, min_conf, best->inlier, chance_inlier, margin);
     }
-    if (!reg->accepted) {
-        st = brki_error(ctx, BRK_E_REJECTED, "brk_register_arw: rejected: %s",
-                        reg->reason);
+    if (!reg->accepted)
+        return brki_error(ctx, BRK_E_REJECTED,
+                          "brk_register_arw: rejected: %s", reg->reason);
+    return BRK_OK;
+}
+
+/* The result of the nres ranked hypotheses: the best's pose and Psi_1
+ * parts, the hypotheses (at most the hypotheses parameter), confidence
+ * and verdict. *out is set also when the registration is rejected. */
+static brk_status make_result(search *S, const hyp *res, size_t nres,
+                              brk_registration **out)
+{
+    brk_ctx *ctx = S->ctx;
+    const brki_sim *sim = S->s;
+    brk_registration *reg;
+    brki_sim_terms best;
+    double margin, conf;
+    size_t i, nmax = (size_t)brki_param(ctx, BRKI_P_HYPOTHESES);
+    brk_status st = brki_registration_new(ctx, nres, &reg);
+    if (st != BRK_OK)
+        return st;
+    eval_full(S, &res[0], &best);
+    to_pose(sim, &res[0], &reg->pose);
+    for (i = 0; i < nres && i < nmax; i++) {
+        to_pose(sim, &res[i], &reg->hyp[i].pose);
+        reg->hyp[i].score = res[i].score;
+        reg->hyp[i].polished = res[i].polished;
     }
+    reg->nhyp = i;
+    conf = confidence(sim, &best, res, nres, &margin);
+    reg->values[BRK_REG_SCORE] = best.score;
+    reg->values[BRK_REG_D_PSI] = best.d_psi;
+    reg->values[BRK_REG_AGREE] = best.agr;
+    reg->values[BRK_REG_DISAGREE] = best.dis;
+    reg->values[BRK_REG_OVERLAP] = best.overlap;
+    reg->values[BRK_REG_CONFIDENCE] = conf;
+    reg->values[BRK_REG_EVALUATIONS] = S->evals;
+    reg->values[BRK_REG_MAP_CELLS] = (double)sim->n0;
+    reg->values[BRK_REG_INLIER_FRACTION] = best.inlier;
+    st = verdict(ctx, reg, &best, conf, margin, sim->chance_inlier);
     *out = reg;
-    reg = NULL;
-done:
-    if (walks)
-        for (w = 0; w < nwalks; w++)
-            brki_free(&ctx->alloc, walks[w].steps);
-    brki_free(&ctx->alloc, walks);
-    brk_registration_free(reg);
+    return st;
+}
+
+brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
+                                    const uint8_t *ref_weight,
+                                    const brk_grid *map,
+                                    const brki_map_part *part,
+                                    const brk_pose2 *initial,
+                                    brki_sim_cache *cache,
+                                    brk_registration **out)
+{
+    brki_sim sim;
+    search S;
+    beam bm;
+    brk_status st;
+    double diag = 0.0;
+    int g, lowered = 0;
+
+    if (out)
+        *out = NULL;
+    if (!ctx)
+        return BRK_E_INVALID_ARGUMENT;
+    st = check_args(ctx, reference, map, initial, out);
+    if (st != BRK_OK)
+        return st;
+    st = part_diagonal(ctx, map, part, &diag);
+    if (st != BRK_OK)
+        return st;
+    st = brki_sim_init_cached(ctx, &sim, cache, reference, ref_weight, map,
+                              part, pyramid_levels(ctx, diag));
+    if (st != BRK_OK)
+        return st;
+    g = search_start(&S, ctx, &sim, part, &lowered);
+    st = beam_alloc(&S, &bm);
+    if (st == BRK_OK)
+        st = stage_global(&S, g, part, initial, lowered);
+    if (st == BRK_OK)
+        st = beam_start(&S, &bm);
+    if (st == BRK_OK) {
+        beam_descend(&S, &bm, g);
+        beam_finish(&S, &bm, (size_t)brki_param(ctx, BRKI_P_HYPOTHESES));
+        st = bm.nres ? make_result(&S, bm.res, bm.nres, out)
+                     : brki_error(ctx, BRK_E_INTERNAL, "brk_register_arw: "
+                                  "the search found no hypothesis");
+    }
+    beam_free(ctx, &bm);
     brki_free(&ctx->alloc, S.list);
-    brki_free(&ctx->alloc, W.steps);
-    brki_free(&ctx->alloc, res);
-    brki_free(&ctx->alloc, drop);
-    brki_free(&ctx->alloc, drop_f);
     brki_sim_free(&sim);
     return st;
 }
