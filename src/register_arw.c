@@ -1097,8 +1097,16 @@ brk_status brk_register_arw_masked(brk_ctx *ctx, const brk_grid *reference,
                                    brk_registration **out)
 {
     brki_map_part part = brki_map_part_mask(map_mask);
-    return brki_register_arw_cached(ctx, reference, ref_weight, map, &part,
-                                    initial, NULL, out);
+    brk_grid *ref_walls = NULL, *map_walls = NULL;
+    brk_status st = BRK_OK;
+    if (ctx) /* walls = 1: the grids as brk_grid_walls() reads them */
+        st = brki_walls_of(ctx, &reference, &map, &ref_walls, &map_walls);
+    if (st == BRK_OK)
+        st = brki_register_arw_cached(ctx, reference, ref_weight, map, &part,
+                                      initial, NULL, out);
+    brk_grid_free(ref_walls);
+    brk_grid_free(map_walls);
+    return st;
 }
 
 /* The checks of brk_register_arw's arguments before any work: the grids

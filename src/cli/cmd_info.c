@@ -61,7 +61,9 @@ static double pct(size_t n, size_t total)
     return total ? 100.0 * (double)n / (double)total : 0.0;
 }
 
-static void describe(cli_text *t, const char *path, const brk_grid *g, int json)
+/* walls: the occupied cells of brk_grid_walls(g), the walls of walls=1. */
+static void describe(cli_text *t, const char *path, const brk_grid *g,
+                     size_t walls, int json)
 {
     size_t w = brk_grid_width(g), h = brk_grid_height(g), total = w * h;
     size_t occ = brk_grid_count(g, BRK_CELL_OCCUPIED);
@@ -90,6 +92,7 @@ static void describe(cli_text *t, const char *path, const brk_grid *g, int json)
         cli_text_add(t, ", \"origin\": {\"x\": %s, \"y\": %s, \"yaw\": %s}", a, b, c);
         cli_text_add(t, ", \"occupied\": %zu, \"free\": %zu, \"unknown\": %zu", occ,
             fre, unk);
+        cli_text_add(t, ", \"walls\": {\"0\": %zu, \"1\": %zu}", occ, walls);
         num(a, sizeof a, total ? (double)occ / (double)total : 0.0);
         num(b, sizeof b, total ? (double)fre / (double)total : 0.0);
         num(c, sizeof c, total ? (double)unk / (double)total : 0.0);
@@ -118,6 +121,13 @@ static void describe(cli_text *t, const char *path, const brk_grid *g, int json)
     cli_text_add(t, "  occupied    %zu (%.2f%%)\n", occ, pct(occ, total));
     cli_text_add(t, "  free        %zu (%.2f%%)\n", fre, pct(fre, total));
     cli_text_add(t, "  unknown     %zu (%.2f%%)\n", unk, pct(unk, total));
+    cli_text_add(t, "  walls       %zu with walls=0 (occupied cells), %zu with "
+                    "walls=1 (and the edges of free space)\n", occ, walls);
+    /* walls drawn as the edge of free space: few occupied cells against
+     * that edge */
+    if (walls > occ && 4 * occ < walls - occ)
+        cli_text_add(t, "  hint        few occupied cells against the edge "
+                        "of free space: try -P walls=1\n");
 }
 
 int cmd_info(int argc, char **argv)
@@ -158,7 +168,17 @@ int cmd_info(int argc, char **argv)
         return rc;
     rc = cli_read_map(ctx, argv[optind], &g);
     if (rc == CLI_OK) {
-        describe(&t, argv[optind], g, json);
+        brk_grid *wg = NULL;
+        brk_status st = brk_grid_walls(ctx, g, &wg);
+        if (st != BRK_OK) {
+            rc = cli_fail(ctx, argv[optind], st);
+            brk_grid_free(g);
+            brk_ctx_free(ctx);
+            return rc;
+        }
+        describe(&t, argv[optind], g, brk_grid_count(wg, BRK_CELL_OCCUPIED),
+                 json);
+        brk_grid_free(wg);
         if (t.failed) {
             cli_error(NULL, "out of memory");
             rc = CLI_FAIL;

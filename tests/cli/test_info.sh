@@ -87,4 +87,16 @@ fi
 expect 0 "$BRK" info -j "$data/room.pgm"
 has "$t/out" '"resolution": null'
 
+# the walls of walls=1, and the hint where the occupied cells are few
+# against the edge of free space (a SLAM map saved with graded values)
+willow="$data/../../examples/willow-2010-turtlebot/willow-2010-02-18-0.10.yaml"
+expect 0 "$BRK" info "$willow"
+has "$t/out" "walls       544 with walls=0"
+has "$t/out" "15313 with walls=1"
+has "$t/out" "try -P walls=1"
+expect 0 "$BRK" info -j "$willow"
+has "$t/out" '"walls": {"0": 544, "1": 15313}'
+expect 0 "$BRK" info "$data/room.yaml"
+grep -q 'try -P walls' "$t/out" && fail "room.yaml: a hint at walls=1"
+
 [ "$fails" -eq 0 ]
