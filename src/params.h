@@ -73,8 +73,8 @@
       "a partition is kept only when at most this share of the known cells "\
       "around it contradict R under its pose (1 = no test)")                \
     X(MAX_CHANCE, "max_chance", 0, 1, 0.3, 0,                               \
-      "... and its cells agree with R at poses chosen by chance in at most "\
-      "this share, on the mean (1 = no test)")                              \
+      "a partition is kept only when its cells agree with R at poses "      \
+      "chosen by chance in at most this share, on the mean (1 = no test)")  \
     X(MIN_EXPLAINED, "min_explained", 0, 1, 0.5, 0,                         \
       "verdict partial when the partitions hold less than this share of "   \
       "the map's occupied cells")                                           \
