@@ -186,6 +186,13 @@ static void test_abi_grid_functions(void **state)
     /* t has no resolution (brk_grid_transform copies no metadata) */
     assert_true(brk_grid_pair_resolution(t, g) == 0.05);
     assert_true(brk_grid_pair_resolution(t, t) == 0.0);
+    {
+        brk_grid *wl = NULL;
+        assert_int_equal(brk_grid_walls(ctx, g, &wl), BRK_OK);
+        assert_true(brk_grid_count(wl, BRK_CELL_OCCUPIED) >=
+                    brk_grid_count(g, BRK_CELL_OCCUPIED));
+        brk_grid_free(wl);
+    }
     assert_int_equal(brk_grid_wrap(ctx, raw, 3, 2, 3, 1, BRK_WRAP_NONZERO,
                                    &w), BRK_OK);
     assert_int_equal(brk_grid_get(w, 1, 0), BRK_CELL_OCCUPIED);
@@ -259,6 +266,9 @@ static void test_abi_registration_and_analysis(void **state)
     (void)brk_report_n_bn(rep);
     (void)brk_report_t_global(rep);
     assert_true(brk_report_partition_count(rep) >= 1);
+    assert_int_equal(brk_report_verdict(rep), BRK_VERDICT_OK);
+    assert_string_equal(brk_verdict_name(brk_report_verdict(rep)), "ok");
+    assert_true(brk_report_scale(rep) == 1.0);
     assert_true(brk_report_occupied_cells(rep) > 0);
     (void)brk_report_unassigned_fraction(rep);
     (void)brk_report_time(rep);
