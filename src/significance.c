@@ -28,12 +28,13 @@
  *
  * A partition passes when
  *  - conflict <= max_conflict and chance <= max_chance (the parameters), or
- *  - conflict <= unique_conflict and chance <= unique_chance: it fits
- *    nowhere else, and maps of one building made at different times differ
- *    in doors and furniture;
+ *  - conflict <= unique_conflict * max_conflict and chance <= unique_chance
+ *    * max_chance: it fits nowhere else, and maps of one building made at
+ *    different times differ in doors and furniture;
  *  - a partition under chance_min_cells cells (a few dozen cells fit many
  *    poses, real or not), or one without wall directions to place it by,
- *    is held to the conflict test alone, at small_conflict when small.
+ *    is held to the conflict test alone, at small_conflict * max_conflict
+ *    when small.
  * With fewer than min_known cells of evidence it fails. A partition that
  * fails is rejected: its cells become unassigned. The chance poses come
  * from a generator of the partition's own, seeded from the context's seed
@@ -285,9 +286,10 @@ void brki_significance_free(brki_analysis *an)
 }
 
 /* The test of the header: conflicts up to max_conflict with chance
- * agreement up to max_chance, or conflicts up to unique_conflict when the
- * chance agreement is at most unique_chance. A limit of 1 turns its test
- * off; NaN (no evidence) fails. */
+ * agreement up to max_chance, or conflicts up to unique_conflict times
+ * max_conflict when the chance agreement is at most unique_chance times
+ * max_chance; small partitions: conflicts up to small_conflict times
+ * max_conflict. A limit of 1 turns its test off; NaN (no evidence) fails. */
 static int passes(const brki_tune_significance *ts, double max_conflict,
                   double max_chance, size_t known, size_t n,
                   const brki_report_part *p)
@@ -298,14 +300,13 @@ static int passes(const brki_tune_significance *ts, double max_conflict,
     int conflict_off = max_conflict >= 1.0;
     if (!conflict_off && known < ts->min_known)
         return 0;
-    if (small && !conflict_off && p->conflict > max_conflict)
-        max_conflict = max_conflict > ts->small_conflict ? max_conflict
-                                                          : ts->small_conflict;
-    if ((conflict_off || p->conflict <= max_conflict) &&
+    if ((conflict_off ||
+         p->conflict <= (small ? ts->small_conflict : 1.0) * max_conflict) &&
         (chance_off || p->chance <= max_chance))
         return 1;
     return !conflict_off && max_chance < 1.0 &&
-           p->conflict <= ts->unique_conflict && p->chance <= ts->unique_chance;
+           p->conflict <= ts->unique_conflict * max_conflict &&
+           p->chance <= ts->unique_chance * max_chance;
 }
 
 /* Partition i's two figures into its report entry; *pass: its outcome. */

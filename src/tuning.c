@@ -73,9 +73,9 @@ void brki_tuning_default(brki_tuning *t)
     t->sig.null_poses = 16;
     t->sig.null_shift = 2;
     t->sig.null_turn = 1.0;
-    t->sig.unique_chance = 0.12;
-    t->sig.unique_conflict = 0.10;
+    t->sig.unique_chance = 0.4;        /* 0.12 at the default max_chance   */
+    t->sig.unique_conflict = 5.0 / 3;  /* 0.10 at the default max_conflict */
     t->sig.chance_min_cells = 100;
-    t->sig.small_conflict = 0.10;
+    t->sig.small_conflict = 5.0 / 3;   /* 0.10 at the default max_conflict */
     t->sig.stop_after = 2;
 }

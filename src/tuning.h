@@ -154,16 +154,17 @@ typedef struct brki_tune_significance {
     int null_shift;       /* cells: the local search, +- this             2 */
     double null_turn;     /* degrees: and +- this, about the centroid  1.0 */
     double unique_chance; /* a partition that agrees at chance poses in at
-                             most this share ...                       0.12 */
-    double unique_conflict; /* ... may have up to this share of conflicts
-                             (maps of one building made at different times
-                             differ in doors and furniture)            0.10 */
+                             most this times max_chance ...             0.4 */
+    double unique_conflict; /* ... may have up to this times max_conflict
+                             of conflicts (maps of one building made at
+                             different times differ in doors and
+                             furniture)                                5/3 */
     size_t chance_min_cells; /* smaller partitions are not held to the
                              chance test (a few dozen cells fit many poses,
                              real or not) ...                          100 */
-    double small_conflict; /* ... and may have up to this share of
-                             conflicts (their neighbourhood is mostly
-                             other partitions.)                        0.10 */
+    double small_conflict; /* ... and may have up to this times
+                             max_conflict of conflicts (their
+                             neighbourhood is mostly other partitions') 5/3 */
     size_t stop_after;    /* the rounds end when this many new partitions
                              in a row fail the test (0: never)           2 */
 } brki_tune_significance;
