@@ -174,6 +174,7 @@ typedef enum brk_param {
     BRK_PARAM_MAX_EVALUATIONS = 210, /* "max_evaluations"                  */
     BRK_PARAM_ANGLE_RANGE = 211,     /* "angle_range" (degrees, 180 = all) */
     BRK_PARAM_SHIFT_RANGE = 212,     /* "shift_range" (cells, 0 = all)     */
+    BRK_PARAM_SCALE_RANGE = 213,     /* "scale_range" (0 = rigid)          */
     /* analysis (brk_analyze) */
     BRK_PARAM_MIN_PARTITION = 300,       /* "min_partition" (fraction)     */
     BRK_PARAM_MIN_PARTITION_CELLS = 301, /* "min_partition_cells"          */
@@ -386,7 +387,8 @@ typedef enum brk_reg_value {
     BRK_REG_CONFIDENCE = 5,  /* in [0, 1], see brk_register_arw(3)          */
     BRK_REG_EVALUATIONS = 6, /* objective evaluations spent                 */
     BRK_REG_MAP_CELLS = 7,   /* occupied map cells taken into account       */
-    BRK_REG_INLIER_FRACTION = 8 /* share of map cells within 1 cell of R    */
+    BRK_REG_INLIER_FRACTION = 8, /* share of map cells within 1 cell of R   */
+    BRK_REG_SCALE = 9        /* the map's scale s (1 unless scale_range > 0) */
 } brk_reg_value;
 
 /*! brk_register_arw() : the rigid transform that best lays `map` onto

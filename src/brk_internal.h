@@ -23,6 +23,7 @@
 #include "params.h"
 #include "tuning.h"
 
+#include <math.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -155,6 +156,25 @@ brk_status brki_check_resolutions(brk_ctx *ctx, const char *fn,
 brk_status brki_walls_of(brk_ctx *ctx, const brk_grid **reference,
                          const brk_grid **map, brk_grid **ref_walls,
                          brk_grid **map_walls);
+
+/* g resampled by s > 0 into a new owned grid of ceil(w s) x ceil(h s)
+ * cells (grid.c): cell (u, v) takes g's class at (floor(u / s + 0.5),
+ * floor(v / s + 0.5)), clamped, and every occupied cell (x, y) of g is
+ * also set occupied at (floor(s x + 0.5), floor(s y + 0.5)), its image,
+ * so that none is lost where s < 1. Resolution g's / s (0 stays 0),
+ * origin g's. */
+brk_status brki_grid_scaled(brk_ctx *ctx, const brk_grid *g, double s,
+                            brk_grid **out);
+
+/* The image of map cell coordinate c under the scale s, clamped below n
+ * (brki_grid_scaled's). */
+static inline size_t brki_scaled_coord(size_t c, double s, size_t n)
+{
+    double v = floor(s * (double)c + 0.5);
+    if (v < 0.0)
+        return 0;
+    return v >= (double)n ? n - 1 : (size_t)v;
+}
 
 /* Checks width * height against max_cells and overflow. */
 brk_status brki_check_size(brk_ctx *ctx, size_t width, size_t height,

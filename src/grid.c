@@ -459,3 +459,44 @@ brk_status brk_grid_transform(brk_ctx *ctx, const brk_grid *src,
     *out = g;
     return BRK_OK;
 }
+
+brk_status brki_grid_scaled(brk_ctx *ctx, const brk_grid *g, double s,
+                            brk_grid **out)
+{
+    size_t w, h, u, v, x, y;
+    brk_grid *o;
+    brk_status st;
+    *out = NULL;
+    if (!(s > 0.0) || !isfinite(s))
+        return brki_error(ctx, BRK_E_OUT_OF_RANGE,
+                          "scale %g is not positive", s);
+    w = (size_t)ceil((double)g->width * s - 1e-9);
+    h = (size_t)ceil((double)g->height * s - 1e-9);
+    if (w == 0)
+        w = 1;
+    if (h == 0)
+        h = 1;
+    st = brk_grid_new(ctx, w, h, &o);
+    if (st != BRK_OK)
+        return st;
+    for (v = 0; v < h; v++) {
+        size_t sy = brki_scaled_coord(v, 1.0 / s, g->height);
+        for (u = 0; u < w; u++) {
+            size_t sx = brki_scaled_coord(u, 1.0 / s, g->width);
+            o->owned[v * w + u] = (uint8_t)brki_cell(g, sx, sy);
+        }
+    }
+    for (y = 0; y < g->height; y++) {
+        size_t iy = brki_scaled_coord(y, s, h);
+        for (x = 0; x < g->width; x++)
+            if (brki_occupied(g, x, y))
+                o->owned[iy * w + brki_scaled_coord(x, s, w)] =
+                    BRK_CELL_OCCUPIED;
+    }
+    o->resolution = g->resolution > 0.0 ? g->resolution / s : 0.0;
+    o->origin_x = g->origin_x;
+    o->origin_y = g->origin_y;
+    o->origin_yaw = g->origin_yaw;
+    *out = o;
+    return BRK_OK;
+}

@@ -55,6 +55,8 @@
       "search rotations within this many degrees of the initial guess")     \
     X(SHIFT_RANGE, "shift_range", 0, 1e6, 0, 0,                             \
       "search shifts within this many cells of the guess (0 = all)")        \
+    X(SCALE_RANGE, "scale_range", 0, 0.5, 0, 0,                             \
+      "also search the map's scale in [1 - S, 1 + S] (0 = rigid)")          \
     /* analysis (brk_analyze) */                                            \
     X(MIN_PARTITION, "min_partition", 0, 1, 0.02, 0,                        \
       "smallest partition, as a share of the map's occupied cells")         \

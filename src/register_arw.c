@@ -1492,6 +1492,7 @@ static brk_status make_result(search *S, const hyp *res, size_t nres,
     reg->values[BRK_REG_EVALUATIONS] = S->evals;
     reg->values[BRK_REG_MAP_CELLS] = (double)sim->n0;
     reg->values[BRK_REG_INLIER_FRACTION] = best.inlier;
+    reg->values[BRK_REG_SCALE] = 1.0; /* brk_register_arw sets its own */
     st = verdict(ctx, reg, &best, conf, margin, sim->chance_inlier);
     *out = reg;
     return st;

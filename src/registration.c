@@ -128,7 +128,7 @@ size_t brk_registration_json(const brk_registration *reg, double resolution,
 {
     static const char *const names[BRKI_REG_NVALUES] = {
         "score", "d_psi", "agr", "dis", "overlap", "confidence",
-        "evaluations", "map_cells", "inlier_fraction"};
+        "evaluations", "map_cells", "inlier_fraction", "scale"};
     brki_buf b;
     size_t i;
     b.out = buffer;

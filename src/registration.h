@@ -89,7 +89,7 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
 
 /* The result object (registration.c). values[] is indexed by
  * brk_reg_value. */
-#define BRKI_REG_NVALUES 9
+#define BRKI_REG_NVALUES 10
 typedef struct brki_hyp {
     brk_pose2 pose;
     double score;

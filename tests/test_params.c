@@ -25,6 +25,7 @@ static const struct {
     {BRK_PARAM_MAX_EVALUATIONS, "max_evaluations"},
     {BRK_PARAM_ANGLE_RANGE, "angle_range"},
     {BRK_PARAM_SHIFT_RANGE, "shift_range"},
+    {BRK_PARAM_SCALE_RANGE, "scale_range"},
     {BRK_PARAM_MIN_PARTITION, "min_partition"},
     {BRK_PARAM_MIN_PARTITION_CELLS, "min_partition_cells"},
     {BRK_PARAM_MAX_PARTITIONS, "max_partitions"},

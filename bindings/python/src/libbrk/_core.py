@@ -1077,6 +1077,7 @@ _REG_PARTS = (
     ("evaluations", "BRK_REG_EVALUATIONS"),
     ("map_cells", "BRK_REG_MAP_CELLS"),
     ("inlier_fraction", "BRK_REG_INLIER_FRACTION"),
+    ("scale", "BRK_REG_SCALE"),
 )
 
 
@@ -1088,7 +1089,8 @@ class Registration:
     ``accepted``, ``reason`` ("" when accepted), ``hypotheses`` (ranked
     :class:`Hypothesis` list, the first is the result), ``parts`` (every
     value of the result by name: score, d_psi, agree, disagree, overlap,
-    confidence, evaluations, map_cells, inlier_fraction) and
+    confidence, evaluations, map_cells, inlier_fraction, scale: the map's
+    scale, 1 unless ``scale_range`` > 0) and
     ``resolution`` (of the reference, else of the map, used by
     :meth:`to_json`).
     """
