@@ -231,27 +231,13 @@ static brk_status rounds(brki_analysis *an)
     return st;
 }
 
-brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
-                       const brk_grid *map, brk_report **out)
+/* The analysis of map against reference, both checked, into a finished
+ * report. */
+static brk_status analyze_rigid(brk_ctx *ctx, const brk_grid *reference,
+                                const brk_grid *map, brk_report **out)
 {
     brki_analysis an;
-    brk_grid *ref_walls = NULL, *map_walls = NULL;
-    brk_status st;
-    if (!out)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
-                          "brk_analyze: out is NULL");
-    *out = NULL;
-    if (!ctx)
-        return BRK_E_INVALID_ARGUMENT;
-    st = brki_walls_of(ctx, &reference, &map, &ref_walls, &map_walls);
-    if (st == BRK_OK)
-        st = check_inputs(ctx, reference, map);
-    if (st != BRK_OK) {
-        brk_grid_free(ref_walls);
-        brk_grid_free(map_walls);
-        return st;
-    }
-    st = analysis_init(&an, ctx, reference, map);
+    brk_status st = analysis_init(&an, ctx, reference, map);
     if (st == BRK_OK)
         st = rounds(&an);
     if (st == BRK_OK)
@@ -272,11 +258,119 @@ brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
                  brk_report_n_bn(an.rep), brki_report_n_parts(an.rep),
                  100.0 * brk_report_unassigned_fraction(an.rep),
                  brk_report_time(an.rep));
-        brki_clear_error(ctx);
         *out = an.rep;
         an.rep = NULL;
     }
     analysis_free(&an);
+    return st;
+}
+
+/* The index of cell c among the n ascending cells, or n. */
+static size_t find_cell(const uint32_t *cells, size_t n, uint32_t c)
+{
+    size_t lo = 0, hi = n;
+    while (lo < hi) {
+        size_t mid = lo + (hi - lo) / 2;
+        if (cells[mid] < c)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return lo < n && cells[lo] == c ? lo : n;
+}
+
+/* scale_range > 0: the map's scale s (scale.c), the analysis of the map
+ * resampled by s (M_s, brki_grid_scaled), and its report carried back to
+ * the map: each occupied cell takes the label of its image in M_s, the
+ * partitions keep the poses found on M_s (x' = s R x + t on the map's
+ * cells). */
+static brk_status analyze_scaled(brk_ctx *ctx, const brk_grid *reference,
+                                 const brk_grid *map, double range,
+                                 brk_report **out)
+{
+    double t0 = brki_now(), s = 1.0;
+    brk_grid *ms = NULL;
+    brk_report *rs = NULL, *r = NULL;
+    uint32_t *cells = NULL;
+    size_t *image = NULL, n = brk_grid_count(map, BRK_CELL_OCCUPIED), k = 0;
+    size_t x, y;
+    brk_status st = brki_scale_estimate(ctx, reference, map, range, &s);
+    if (st == BRK_OK)
+        st = brki_grid_scaled(ctx, map, s, &ms);
+    if (st == BRK_OK) {
+        ms->resolution = 0.0; /* taken to be at R's resolution */
+        st = check_inputs(ctx, reference, ms);
+    }
+    if (st == BRK_OK)
+        st = analyze_rigid(ctx, reference, ms, &rs);
+    if (st == BRK_OK) {
+        cells = brki_alloc_n(&ctx->alloc, n, sizeof *cells);
+        image = brki_alloc_n(&ctx->alloc, n, sizeof *image);
+        if (!cells || !image)
+            st = brki_error(ctx, BRK_E_NO_MEMORY,
+                            "brk_analyze: out of memory for a %zu x %zu map",
+                            map->width, map->height);
+    }
+    for (y = 0; st == BRK_OK && y < map->height; y++) {
+        size_t v = brki_scaled_coord(y, s, ms->height);
+        for (x = 0; x < map->width; x++) {
+            size_t u = brki_scaled_coord(x, s, ms->width);
+            if (!brki_occupied(map, x, y) || k >= n)
+                continue;
+            cells[k] = (uint32_t)(y * map->width + x);
+            image[k++] = find_cell(brki_report_cells(rs),
+                                   brki_report_n_cells(rs),
+                                   (uint32_t)(v * ms->width + u));
+        }
+    }
+    if (st == BRK_OK)
+        st = brki_report_remap(ctx, rs, map->width, map->height, cells,
+                               image, k, brk_grid_pair_resolution(reference,
+                                                                  map),
+                               s, &r);
+    if (st == BRK_OK)
+        st = brki_report_finish(ctx, r, min_partition(ctx, k),
+                                brki_param(ctx, BRKI_P_MIN_EXPLAINED),
+                                brki_now() - t0);
+    if (st == BRK_OK) {
+        brki_log(ctx, BRK_LOG_INFO,
+                 "analyze: scale %.4f, n_BN = %u, %zu partitions, %.1f%% "
+                 "unassigned, %.2f s",
+                 s, brk_report_n_bn(r), brki_report_n_parts(r),
+                 100.0 * brk_report_unassigned_fraction(r),
+                 brk_report_time(r));
+        *out = r;
+        r = NULL;
+    }
+    brk_report_free(r);
+    brk_report_free(rs);
+    brki_free(&ctx->alloc, cells);
+    brki_free(&ctx->alloc, image);
+    brk_grid_free(ms);
+    return st;
+}
+
+brk_status brk_analyze(brk_ctx *ctx, const brk_grid *reference,
+                       const brk_grid *map, brk_report **out)
+{
+    brk_grid *ref_walls = NULL, *map_walls = NULL;
+    double range;
+    brk_status st;
+    if (!out)
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
+                          "brk_analyze: out is NULL");
+    *out = NULL;
+    if (!ctx)
+        return BRK_E_INVALID_ARGUMENT;
+    st = brki_walls_of(ctx, &reference, &map, &ref_walls, &map_walls);
+    if (st == BRK_OK)
+        st = check_inputs(ctx, reference, map);
+    range = brki_param(ctx, BRKI_P_SCALE_RANGE);
+    if (st == BRK_OK)
+        st = range > 0.0 ? analyze_scaled(ctx, reference, map, range, out)
+                         : analyze_rigid(ctx, reference, map, out);
+    if (st == BRK_OK)
+        brki_clear_error(ctx);
     brk_grid_free(ref_walls);
     brk_grid_free(map_walls);
     return st;

@@ -1492,7 +1492,7 @@ static brk_status make_result(search *S, const hyp *res, size_t nres,
     reg->values[BRK_REG_EVALUATIONS] = S->evals;
     reg->values[BRK_REG_MAP_CELLS] = (double)sim->n0;
     reg->values[BRK_REG_INLIER_FRACTION] = best.inlier;
-    reg->values[BRK_REG_SCALE] = 1.0; /* brk_register_arw sets its own */
+    reg->values[BRK_REG_SCALE] = 1.0; /* register_scaled sets its own */
     st = verdict(ctx, reg, &best, conf, margin, sim->chance_inlier);
     *out = reg;
     return st;
@@ -1546,10 +1546,49 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
     return st;
 }
 
+/* scale_range > 0: the map's scale s (scale.c), then the registration of
+ * the map resampled by s; the pose is under the scale (x' = s R x + t on
+ * the map's cells) and BRK_REG_SCALE holds s. */
+static brk_status register_scaled(brk_ctx *ctx, const brk_grid *reference,
+                                  const brk_grid *map,
+                                  const brk_pose2 *initial, double range,
+                                  brk_registration **out)
+{
+    brki_map_part part = brki_map_part_mask(NULL);
+    brk_grid *ref_walls = NULL, *map_walls = NULL, *ms = NULL;
+    double s = 1.0;
+    brk_status st = check_args(ctx, reference, map, initial, out);
+    if (st == BRK_OK)
+        st = brki_walls_of(ctx, &reference, &map, &ref_walls, &map_walls);
+    if (st == BRK_OK && brk_grid_count(map, BRK_CELL_OCCUPIED) == 0)
+        st = brki_error(ctx, BRK_E_EMPTY,
+                        "brk_register_arw: the map has no occupied cell");
+    if (st == BRK_OK)
+        st = brki_scale_estimate(ctx, reference, map, range, &s);
+    if (st == BRK_OK)
+        st = brki_grid_scaled(ctx, map, s, &ms);
+    if (st == BRK_OK) {
+        ms->resolution = 0.0; /* taken to be at R's resolution */
+        st = brki_register_arw_cached(ctx, reference, NULL, ms, &part,
+                                      initial, NULL, out);
+    }
+    if (*out)
+        (*out)->values[BRK_REG_SCALE] = s;
+    brk_grid_free(ms);
+    brk_grid_free(ref_walls);
+    brk_grid_free(map_walls);
+    return st;
+}
+
 brk_status brk_register_arw(brk_ctx *ctx, const brk_grid *reference,
                             const brk_grid *map, const brk_pose2 *initial,
                             brk_registration **out)
 {
+    if (ctx && out && brki_param(ctx, BRKI_P_SCALE_RANGE) > 0.0) {
+        *out = NULL;
+        return register_scaled(ctx, reference, map, initial,
+                               brki_param(ctx, BRKI_P_SCALE_RANGE), out);
+    }
     return brk_register_arw_masked(ctx, reference, NULL, map, NULL, initial,
                                    out);
 }

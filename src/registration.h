@@ -87,6 +87,14 @@ brk_status brki_register_arw_cached(brk_ctx *ctx, const brk_grid *reference,
                                     brki_sim_cache *cache,
                                     brk_registration **out);
 
+/* The map's scale s in [1 - range, 1 + range] (scale.c): the one at which
+ * map resampled by s (brki_grid_scaled) lays the most of its occupied
+ * cells onto the reference's, under a whole-map registration. range <= 0:
+ * 1, without work. */
+brk_status brki_scale_estimate(brk_ctx *ctx, const brk_grid *reference,
+                               const brk_grid *map, double range,
+                               double *scale);
+
 /* The result object (registration.c). values[] is indexed by
  * brk_reg_value. */
 #define BRKI_REG_NVALUES 10

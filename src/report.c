@@ -76,6 +76,38 @@ brk_status brki_report_new(brk_ctx *ctx, size_t width, size_t height,
 
 void brki_report_set_scale(brk_report *r, double scale) { r->scale = scale; }
 
+brk_status brki_report_remap(brk_ctx *ctx, const brk_report *src,
+                             size_t width, size_t height,
+                             const uint32_t *cells, const size_t *image,
+                             size_t n, double resolution, double scale,
+                             brk_report **out)
+{
+    brk_report *r;
+    size_t k;
+    brk_status st = brki_report_new(ctx, width, height, cells, n, resolution,
+                                    &r);
+    *out = NULL;
+    if (st != BRK_OK)
+        return st;
+    for (k = 0; k < n; k++)
+        r->labels[k] = image[k] < src->n_cells
+                           ? src->labels[image[k]]
+                           : (uint16_t)BRK_LABEL_UNASSIGNED;
+    for (k = 0; st == BRK_OK && k < src->n_parts; k++)
+        st = brki_report_add_part(ctx, r, &src->parts[k]);
+    for (k = 0; st == BRK_OK && k < src->n_rounds; k++)
+        st = brki_report_add_round(ctx, r, &src->rounds[k]);
+    if (st != BRK_OK) {
+        brk_report_free(r);
+        return st;
+    }
+    r->seed = src->seed;
+    r->time = src->time;
+    r->scale = scale;
+    *out = r;
+    return BRK_OK;
+}
+
 size_t brki_report_n_parts(const brk_report *r) { return r->n_parts; }
 
 brki_report_part *brki_report_part_at(brk_report *r, size_t i)
@@ -248,12 +280,14 @@ void brk_report_free(brk_report *report)
     brki_free(&a, report);
 }
 
-/* T_0^-1 o T_i. */
+/* T_0^-1 o T_i; under a scale s (x' = s R x + t) the shift of T_0^-1 is
+ * divided by s, the scales cancel. */
 static void relative(const brk_report *r, size_t i, brk_pose2 *rel)
 {
     const brk_pose2 *p0 = &r->parts[0].pose, *pi = &r->parts[i].pose;
     double c = cos(p0->theta), s = sin(p0->theta);
-    double dx = pi->tx - p0->tx, dy = pi->ty - p0->ty;
+    double dx = (pi->tx - p0->tx) / r->scale;
+    double dy = (pi->ty - p0->ty) / r->scale;
     if (i == 0) {
         rel->theta = rel->tx = rel->ty = 0.0;
         return;

@@ -39,6 +39,20 @@ brk_status brki_report_new(brk_ctx *ctx, size_t width, size_t height,
 /* The map's scale (1 unless the analysis searched it). */
 void brki_report_set_scale(brk_report *r, double scale);
 
+/* The report over a width x height map M whose n occupied cells are
+ * `cells` (ascending; copied), from src, the report of the analysis of M
+ * resampled by `scale` (brki_grid_scaled): cell k takes the label of
+ * src's cell image[k] (an index into brki_report_cells(src); one past
+ * them: unassigned), the
+ * partitions keep their poses (x' = scale R x + t on M's cells), and the
+ * rounds, seed and time are src's. brki_report_finish() counts and orders
+ * the partitions afterwards. */
+brk_status brki_report_remap(brk_ctx *ctx, const brk_report *src,
+                             size_t width, size_t height,
+                             const uint32_t *cells, const size_t *image,
+                             size_t n, double resolution, double scale,
+                             brk_report **out);
+
 /* Appends a partition / a round; BRK_E_NO_MEMORY on failure. */
 brk_status brki_report_add_part(brk_ctx *ctx, brk_report *r,
                                 const brki_report_part *part);
