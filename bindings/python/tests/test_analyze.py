@@ -279,3 +279,36 @@ def test_analyze_degenerate_maps_do_not_crash(shape, cells):
             assert r.n_bn == len(r.partitions) - 1
         else:
             assert r.verdict == "no_match" and r.n_bn is None
+
+
+def _resampled(codes: np.ndarray, s: float) -> np.ndarray:
+    """codes resampled by s as brki_grid_scaled does: nearest cells, and an
+    occupied image of every occupied cell."""
+    h, w = codes.shape
+    W, H = int(math.ceil(w * s - 1e-9)), int(math.ceil(h * s - 1e-9))
+    ix = np.clip(np.floor(np.arange(W) / s + 0.5).astype(int), 0, w - 1)
+    iy = np.clip(np.floor(np.arange(H) / s + 0.5).astype(int), 0, h - 1)
+    out = codes[np.ix_(iy, ix)].copy()
+    ys, xs = np.nonzero(codes == libbrk.CELL_OCCUPIED)
+    u = np.clip(np.floor(xs * s + 0.5).astype(int), 0, W - 1)
+    v = np.clip(np.floor(ys * s + 0.5).astype(int), 0, H - 1)
+    out[v, u] = libbrk.CELL_OCCUPIED
+    return out
+
+
+def test_analyze_scale_range(example_map):
+    # a map drawn at 1.03 times the reference's cells per metre, declared
+    # at the reference's resolution: the scale comes out as about 1 / 1.03
+    ref = libbrk.read_map(example_map)
+    codes = _resampled(ref.to_array(), 1.03)
+    m = libbrk.Grid.from_array(codes, nonzero=False,
+                               resolution=ref.resolution)
+    rigid = libbrk.analyze(ref, m, seed=1)
+    assert rigid.scale == 1.0
+    r = libbrk.analyze(ref, m, seed=1, scale_range=0.05)
+    assert r.n_bn == 0
+    assert abs(r.scale * 1.03 - 1.0) < 0.005
+    assert r.occupied_cells == m.occupied
+    assert json.loads(r.to_json())["scale"] == pytest.approx(r.scale)
+    reg = libbrk.register(ref, m, seed=1, scale_range=0.05)
+    assert abs(reg.parts["scale"] * 1.03 - 1.0) < 0.005
