@@ -148,6 +148,23 @@ if [ -s "$t/sc/truth.json" ]; then
         "$t/sc/m,1.yaml"
     has "$t/rows.csv" "\"$t/sc/m,1.yaml\""
 fi
+# scale_range: tb3-world drawn at 1.03 times its cells per metre and
+# declared at 0.05 m a cell; the scale (map cells -> reference cells) is
+# about 1 / 1.03, and rigid it is 1
+tb3="$root/examples/tb3-world/map.yaml"
+scaled="$root/tests/data/tb3_scaled_103.yaml"
+if [ -f "$tb3" ]; then
+    expect 0 "$BRK" analyze -s 1 -j "$t/rigid.json" "$tb3" "$scaled"
+    has "$t/rigid.json" '"scale": 1,'
+    expect 0 "$BRK" analyze -s 1 -P scale_range=0.05 -j "$t/scaled.json" \
+        "$tb3" "$scaled"
+    [ "$(json_int "$t/scaled.json" n_bn)" = 0 ] ||
+        fail "scale_range=0.05: n_bn $(json_int "$t/scaled.json" n_bn)"
+    s=$(sed -n 's/.*"scale": \([0-9.e+-]*\).*/\1/p' "$t/scaled.json" |
+        head -n 1)
+    awk -v s="$s" 'BEGIN { d = s * 1.03 - 1; exit !(d < 0.005 && d > -0.005) }' ||
+        fail "scale_range=0.05: scale $s, want 1/1.03"
+fi
 for f in "$t"/*.tmp*; do
     [ -e "$f" ] && fail "temporary file left: $f"
 done

@@ -1,0 +1,7 @@
+image: tb3_scaled_103.png
+mode: trinary
+resolution: 0.05
+origin: [-10, -10, 0]
+negate: 0
+occupied_thresh: 0.65
+free_thresh: 0.196
