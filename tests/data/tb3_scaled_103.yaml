@@ -1,4 +1,4 @@
-image: tb3_scaled_103.png
+image: tb3_scaled_103.pgm
 mode: trinary
 resolution: 0.05
 origin: [-10, -10, 0]

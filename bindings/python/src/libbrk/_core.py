@@ -1225,7 +1225,10 @@ def register(
     ``angle_range``/``shift_range`` limiting it); None searches the full
     circle and every shift.  `ref_weight` (``uint8`` per reference cell:
     255 full weight, 0 ignored; ``bool`` is 0/255) and `map_mask` (per map
-    cell, nonzero takes part) select ``brk_register_arw_masked``.
+    cell, nonzero takes part) select ``brk_register_arw_masked``.  With
+    ``scale_range=S`` > 0 (and neither of them) the map's scale is
+    searched in [1 - S, 1 + S] too: ``parts["scale"]`` holds it and the
+    pose is under it (x' = scale R(theta) x + t).
 
     A registration judged unreliable raises :class:`RegistrationRejected`
     whose ``registration`` attribute holds the result; with
@@ -1513,7 +1516,11 @@ def analyze(
     explained) or ``"no_match"`` (nothing: ``n_bn`` and ``t_global`` are
     None).  A ``"no_match"`` is a result, not an error (``brk analyze``
     exits 3 for it).  With ``walls=1`` both maps are read as
-    :meth:`Grid.walls` gives them.
+    :meth:`Grid.walls` gives them.  With ``scale_range=S`` > 0 the map's
+    scale is searched in [1 - S, 1 + S] as well (maps of a wrong or unknown
+    resolution; about the cost of a few whole-map registrations more):
+    :attr:`Report.scale` takes map cells to reference cells, and each
+    partition's transform is x' = scale R(theta) x + t.
 
     The report is deterministic given inputs, parameters and seed (times
     aside): :meth:`Report.to_json` equals ``brk analyze -s SEED REF MAP``
