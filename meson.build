@@ -57,6 +57,7 @@ lib_sources = files(
   'src/report.c',
   'src/rng.c',
   'src/round.c',
+  'src/scale.c',
   'src/scenario.c',
   'src/significance.c',
   'src/similarity.c',

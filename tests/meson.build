@@ -21,6 +21,7 @@ unit_tests = [
   'perturb',
   'report',
   'rng',
+  'scale',
   'similarity',
   'split',
   'status',
