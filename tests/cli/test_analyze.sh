@@ -31,6 +31,7 @@ json_int() { # json_int FILE KEY: the first integer value of "KEY"
 # help and usage errors (status 2, message on stderr, nothing on stdout)
 expect 0 "$BRK" analyze -h
 has "$t/out" "usage: brk analyze"
+has "$t/out" "exit status 3"
 [ -s "$t/err" ] && fail "-h wrote to stderr"
 expect 0 "$BRK" analyze --help
 expect 2 "$BRK" analyze
