@@ -201,7 +201,8 @@ brk_status brki_report_finish(brk_ctx *ctx, brk_report *r,
         parts[k].cells = count[order[k]];
         explained += parts[k].cells;
     }
-    memcpy(r->parts, parts, n_kept * sizeof *parts);
+    if (n_kept > 0) /* r->parts is NULL when none was ever added */
+        memcpy(r->parts, parts, n_kept * sizeof *parts);
     r->n_parts = n_kept;
     r->unassigned = 0;
     for (k = 0; k < r->n_cells; k++) {
