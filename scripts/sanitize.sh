@@ -5,7 +5,9 @@
 #   scripts/sanitize.sh [asan|valgrind|tsan|fuzz-regress|all]...   (default: all)
 #
 #   asan          library + unit tests + brk built with
-#                 -fsanitize=address,undefined -fno-sanitize-recover=all
+#                 -fsanitize=address,undefined,float-cast-overflow
+#                 -fno-sanitize-recover=all (gcc leaves float-cast-overflow
+#                 out of "undefined")
 #                 (gcc, or CC=clang); runs every tests/test_* (leaks are
 #                 reported by LeakSanitizer) and tests/test_cli.sh with that
 #                 brk. A sanitizer report exits 99, so the CLI tests tell it
@@ -79,9 +81,9 @@ run_units() {
 part_asan() {
     start=$(now)
     B=$W/asan
-    flags="-O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
+    flags="-O1 -g -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all -fno-omit-frame-pointer"
     if ! make -s -j"$JOBS" B="$B" CC="$CC" CFLAGS="$flags" \
-        LDFLAGS="-fsanitize=address,undefined" tests cli; then
+        LDFLAGS="-fsanitize=address,undefined,float-cast-overflow" tests cli; then
         report asan "$start" "failed (build)"
         return
     fi
@@ -143,7 +145,7 @@ part_fuzz_regress() {
     ASAN_OPTIONS="detect_leaks=1:exitcode=99" \
     UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:exitcode=99" \
         make -s -C tests/fuzz B="$W/fuzz" CC="$CC" \
-        REPLAY_FLAGS="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer" \
+        REPLAY_FLAGS="-fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all -fno-omit-frame-pointer" \
         regress alloc-fail || st=failed
     report fuzz-regress "$start" "$st"
 }

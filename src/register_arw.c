@@ -585,21 +585,28 @@ static brk_status thin_points(brk_ctx *ctx, const brki_sim_level *lv,
     return BRK_OK;
 }
 
-/* The rotation step of the global stage: angle_step, or (automatic, when
- * it is 0 or less) the step of which half turns the farthest block by
+/* The rotation step of the global stage: angle_step (no finer than a
+ * tenth of a block at the farthest block), or (automatic, when it is 0 or
+ * less) the step of which half turns the farthest block by
  * half of rot_blocks blocks at most, kept within 0.5 to 10 degrees. */
 static double rotation_step(const brki_sim *s, const brki_sim_level *lv,
                             double step, double rot_blocks)
 {
     double r = 0.0, f = (double)lv->f;
     size_t k;
-    if (!(step <= 0.0))
-        return step;
     for (k = 0; k < lv->n; k++) {
         double dx = (lv->px[k] - s->cx) / f, dy = (lv->py[k] - s->cy) / f;
         double d = sqrt(dx * dx + dy * dy);
         if (d > r)
             r = d;
+    }
+    if (!(step <= 0.0)) {
+        /* A step that moves the farthest block by less than a tenth of a
+         * block tries no pose a coarser one misses: the finest step the
+         * level resolves bounds the rotation count (and keeps it within
+         * a long). */
+        double finest = r > 0.1 / BRKI_PI ? 0.1 / r : 2.0 * BRKI_PI;
+        return step < finest ? finest : step;
     }
     step = r > rot_blocks ? rot_blocks / r : 1.0;
     if (step < 0.5 * BRKI_DEG)
@@ -835,7 +842,8 @@ static brk_status global_stage(search *S, int g, const hyp *guess,
     }
     if (st == BRK_OK) {
         B.stop = 0; /* the top level always completes */
-        qsort(top, ntop, sizeof *top, topnode_cmp);
+        if (ntop > 0) /* none when no rotation puts a point on R */
+            qsort(top, ntop, sizeof *top, topnode_cmp);
         descend_all(&B, ctx, top, ntop);
     }
     brki_free(&ctx->alloc, top);
@@ -1123,6 +1131,20 @@ static brk_status check_args(brk_ctx *ctx, const brk_grid *reference,
                     !isfinite(initial->ty)))
         return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
                           "brk_register_arw: initial pose is not finite");
+    if (initial) {
+        /* A shift beyond a few reference extents plus the map's diagonal
+         * puts no cell of the map near the reference: refused before any
+         * conversion of it to a cell index can overflow. */
+        double rw = (double)reference->width, rh = (double)reference->height;
+        double mw = (double)map->width, mh = (double)map->height;
+        double lim = 4.0 * (rw > rh ? rw : rh) + sqrt(mw * mw + mh * mh);
+        if (fabs(initial->tx) > lim || fabs(initial->ty) > lim)
+            return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
+                              "brk_register_arw: initial shift (%g, %g) "
+                              "is farther than %g cells, where no cell of "
+                              "the map can meet the reference",
+                              initial->tx, initial->ty, lim);
+    }
     return brki_check_resolutions(ctx, "brk_register_arw", reference, map);
 }
 

@@ -166,4 +166,33 @@ if [ -w /dev/full ]; then
     [ $? -eq 1 ] || fail "register --json - > /dev/full did not fail"
 fi
 
+# issue 29, class 6: parameters and guesses that overflowed a float-to-integer
+# conversion (seen by -fsanitize=float-cast-overflow, exit 99 under
+# scripts/sanitize.sh): a rotation step finer than the map resolves is
+# taken at the finest one that moves a cell (no 2^63 rotations, no 2.6 GB
+# for 0.0001), and a guess far off the reference is refused.
+expect 0 "$BRK" register -P angle_step=1e-300 "$t/ref.yaml" "$t/ref.yaml"
+if [ -z "${ASAN_OPTIONS:-}" ]; then
+    # 0.0001 degrees took 2.6 GB and 27 s on a 400 x 400 map: 300 MB now
+    # hold it (ASan's shadow memory does not live under ulimit -v)
+    ( ulimit -v 300000 && exec "$BRK" register -P angle_step=0.0001 \
+        "$t/ref.yaml" "$t/ref.yaml" ) > "$t/out" 2> "$t/err" ||
+        fail "register -P angle_step=0.0001 under 300 MB: $(cat "$t/err")"
+fi
+for i in 0,1e308,-1e308 0,1e12,0 0,0,-1e9; do
+    expect 1 "$BRK" register -i "$i" -P shift_range=1000000 \
+        -P angle_range=0 "$t/ref.yaml" "$t/map.yaml"
+    has "$t/err" "initial shift"
+    expect 1 "$BRK" register -i "$i" -P shift_range=5 "$t/ref.yaml" \
+        "$t/map.yaml"
+    has "$t/err" "where no cell of the map can meet the reference"
+done
+# a guess off the reference, but not absurdly, is tried (and rejected by
+# the overlap); the true one registers
+expect 1 "$BRK" register -i 0,300,-200 -P shift_range=5 "$t/ref.yaml" \
+    "$t/map.yaml"
+has "$t/err" "overlap 0.000 is below min_overlap"
+expect 0 "$BRK" register -i "$TH,$TX,$TY" -P shift_range=5 "$t/ref.yaml" \
+    "$t/map.yaml"
+
 [ "$fails" -eq 0 ]

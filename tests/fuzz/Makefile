@@ -21,10 +21,11 @@ all: $(HARNESSES:%=$(B)/fuzz_%)
 
 $(B)/fuzz_%: fuzz_%.c $(LIB_SRC) $(LIB_HDR) fuzz_file.h
 	@mkdir -p $(B)
-	$(CLANG) $(FLAGS) -fsanitize=fuzzer,address,undefined \
-	  -fno-sanitize-recover=undefined -o $@ $< $(LIB_SRC) $(PNG_LIBS) -lm
+	$(CLANG) $(FLAGS) -fsanitize=fuzzer,address,undefined,float-cast-overflow \
+	  -fno-sanitize-recover=all -o $@ $< $(LIB_SRC) $(PNG_LIBS) -lm
 
-# REPLAY_FLAGS: e.g. -fsanitize=address,undefined (scripts/sanitize.sh).
+# REPLAY_FLAGS: e.g. -fsanitize=address,undefined,float-cast-overflow
+# -fno-sanitize-recover=all (scripts/sanitize.sh).
 REPLAY_FLAGS ?=
 $(B)/replay_%: fuzz_%.c standalone.c $(LIB_SRC) $(LIB_HDR) fuzz_file.h
 	@mkdir -p $(B)
