@@ -39,6 +39,12 @@ int brki_parse_double(const char *s, size_t len, double *out);
 brk_status brki_read_file_max(brk_ctx *ctx, const char *path, size_t max,
                               uint8_t **data, size_t *size);
 size_t brki_image_file_max(const brk_ctx *ctx);
+/* brki_read_file_max() of a PNG or PGM image, within
+ * brki_image_file_max(); a file that is no regular file (a device, a pipe:
+ * its size is not known before the read) is refused (BRK_E_FORMAT) after
+ * its first block unless that starts with a PNG or PGM magic. */
+brk_status brki_read_image_file(brk_ctx *ctx, const char *path,
+                                uint8_t **data, size_t *size);
 #define BRKI_YAML_MAX ((size_t)16 << 20)
 
 /* Atomic output: opens a temporary file beside `path`; brki_out_commit()

@@ -129,22 +129,54 @@ size_t brki_image_file_max(const brk_ctx *ctx)
     return m < (double)((size_t)-1 / 2) ? (size_t)m : (size_t)-1 / 2;
 }
 
-brk_status brki_read_file_max(brk_ctx *ctx, const char *path, size_t max,
-                              uint8_t **data, size_t *size)
+/* A file of more than max bytes. */
+static brk_status too_large(brk_ctx *ctx, const char *path, size_t max)
+{
+    return brki_error(ctx, BRK_E_TOO_LARGE,
+                      "%s: larger than %zu bytes, which no map file of this "
+                      "kind needs", path, max);
+}
+
+/* image: the file must be a PNG or PGM image; when it is no regular file
+ * (a device, a pipe), whose size cannot be known before reading it, the
+ * read stops after the first block unless that starts like one. */
+static brk_status read_file(brk_ctx *ctx, const char *path, size_t max,
+                            int image, uint8_t **data, size_t *size)
 {
     FILE *f;
     uint8_t *buf = NULL;
-    size_t cap = 0, len = 0;
+    size_t cap = 0, len = 0, first = 65536;
+    struct stat sb;
+    int regular = 0;
     *data = NULL;
     *size = 0;
     f = fopen(path, "rb");
     if (!f)
         return brki_error(ctx, BRK_E_IO, "%s: cannot open: %s", path,
                           strerror(errno));
+    if (fstat(fileno(f), &sb) == 0 && S_ISREG(sb.st_mode)) {
+        regular = 1;
+        if (sb.st_size > 0 && (uintmax_t)sb.st_size > (uintmax_t)max) {
+            fclose(f);
+            return too_large(ctx, path, max);
+        }
+        /* the whole file and one byte (to see the end) in one block */
+        if (sb.st_size > 0 && (uintmax_t)sb.st_size < (uintmax_t)max)
+            first = (size_t)sb.st_size + 1;
+    }
     for (;;) {
         size_t got;
+        if (!regular && image && len > 0 && !brki_is_png(buf, len) &&
+            !brki_is_pgm(buf, len)) {
+            fclose(f);
+            brki_free(&ctx->alloc, buf);
+            return brki_error(ctx, BRK_E_FORMAT,
+                              "%s: not a PNG or PGM image (no regular file: "
+                              "read no further than its first %zu bytes)",
+                              path, len);
+        }
         if (len == cap) {
-            size_t ncap = cap ? cap * 2 : 65536;
+            size_t ncap = cap ? cap * 2 : first;
             uint8_t *nbuf;
             if (max < (size_t)-1 && ncap > max + 1 && max + 1 > len)
                 ncap = max + 1; /* one byte over max tells it is too large */
@@ -171,10 +203,7 @@ brk_status brki_read_file_max(brk_ctx *ctx, const char *path, size_t max,
             /* /dev/zero, or a file no map of max_cells cells needs */
             fclose(f);
             brki_free(&ctx->alloc, buf);
-            return brki_error(ctx, BRK_E_TOO_LARGE,
-                              "%s: larger than %zu bytes, which no map file "
-                              "of this kind needs",
-                              path, max);
+            return too_large(ctx, path, max);
         }
         if (got == 0 || len < cap) {
             if (ferror(f)) {
@@ -192,6 +221,18 @@ brk_status brki_read_file_max(brk_ctx *ctx, const char *path, size_t max,
     *data = buf;
     *size = len;
     return BRK_OK;
+}
+
+brk_status brki_read_file_max(brk_ctx *ctx, const char *path, size_t max,
+                              uint8_t **data, size_t *size)
+{
+    return read_file(ctx, path, max, 0, data, size);
+}
+
+brk_status brki_read_image_file(brk_ctx *ctx, const char *path,
+                                uint8_t **data, size_t *size)
+{
+    return read_file(ctx, path, brki_image_file_max(ctx), 1, data, size);
 }
 
 /* ---- atomic output --------------------------------------------------- */
@@ -530,8 +571,7 @@ brk_status brki_decode_file(brk_ctx *ctx, const char *api,
     st = brki_check_args(ctx, api, out != NULL, path, "path");
     if (st != BRK_OK)
         return st;
-    st = brki_read_file_max(ctx, path, brki_image_file_max(ctx), &data,
-                            &size);
+    st = brki_read_image_file(ctx, path, &data, &size);
     if (st != BRK_OK)
         return st;
     st = decode(ctx, fn, data, size, path, out);

@@ -456,8 +456,7 @@ brk_status brki_grid_read_yaml_text(brk_ctx *ctx, const char *name,
         st = brki_error(ctx, BRK_E_NO_MEMORY, "%s: out of memory", name);
         goto done;
     }
-    st = brki_read_file_max(ctx, ipath, brki_image_file_max(ctx), &img,
-                            &isize);
+    st = brki_read_image_file(ctx, ipath, &img, &isize);
     if (st != BRK_OK) {
         char why[BRKI_ERR_LEN];
         snprintf(why, sizeof why, "%s", brk_ctx_last_error(ctx));

@@ -218,8 +218,26 @@ done
 if [ -r /dev/zero ]; then
     expect 1 "brk: /dev/zero: larger than" "$BRK" info /dev/zero
     y zeroimg.yaml 'image: /dev/zero' 'resolution: 0.1'
-    expect 1 "brk: zeroimg.yaml: its image: /dev/zero: larger than" \
+    expect 1 "brk: zeroimg.yaml: its image: /dev/zero: not a PNG or PGM image" \
         "$BRK" info -P max_cells=1000 zeroimg.yaml
+fi
+# issue 29, class 5: an image that is no regular file and does not start
+# like an image is refused after its first block (/dev/urandom as a YAML's
+# image read 2 GB, 23 s and 4.2 GB of memory); a PGM through a pipe is
+# still read
+if [ -r /dev/urandom ]; then
+    y urandomimg.yaml 'image: /dev/urandom' 'resolution: 0.1'
+    expect 1 "brk: urandomimg.yaml: its image: /dev/urandom: not a PNG or PGM image" \
+        "$BRK" info urandomimg.yaml
+    expect 1 "brk: /dev/urandom: " "$BRK" info /dev/urandom
+fi
+if [ -e /dev/stdin ]; then
+    y pipeimg.yaml 'image: /dev/stdin' 'resolution: 0.1'
+    if cat room.pgm | "$BRK" info pipeimg.yaml > out.txt 2> err.txt; then
+        ok
+    else
+        bad "a YAML whose image is a pipe of a PGM: $(head -c 300 err.txt)"
+    fi
 fi
 
 # max_cells smaller than the map: refused by size, naming the file
