@@ -4,6 +4,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "cli.h"
 
+#include <ctype.h>
 #include <errno.h>
 #include <getopt.h>
 #include <math.h>
@@ -144,7 +145,9 @@ int cli_parse_u64(const char *s, uint64_t *out)
 {
     char *end;
     unsigned long long v;
-    if (!s || !*s || *s == '-')
+    /* digits only: strtoull would skip blanks and take a sign, so that
+     * " -1" became 2^64 - 1 while "-1" was refused */
+    if (!s || !isdigit((unsigned char)*s))
         return -1;
     errno = 0;
     v = strtoull(s, &end, 10);
@@ -158,7 +161,9 @@ int cli_parse_double(const char *s, double *out)
 {
     char *end;
     double v;
-    if (!s || !*s)
+    /* no leading blanks (strtod skips them; trailing ones are refused,
+     * and so are both in -P values, by the library) */
+    if (!s || !*s || isspace((unsigned char)*s))
         return -1;
     errno = 0;
     v = strtod(s, &end);

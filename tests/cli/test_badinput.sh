@@ -307,6 +307,15 @@ done
 expect 2 "" "$BRK" dt -m -3 -o dt.png room.yaml
 expect 2 "" "$BRK" dt -m nan -o dt.png room.yaml
 expect 2 "" "$BRK" register -s -1 room.yaml room.yaml
+# issue 29, class 8: numbers parse the same way everywhere: no blanks,
+# no sign for a whole number (' -1' was seed 2^64 - 1)
+for s in ' -1' ' 1' '+1' '1 ' '' 18446744073709551616; do
+    expect 2 "--seed wants a whole number" "$BRK" register -s "$s" \
+        room.yaml room.yaml
+done
+expect 2 "" "$BRK" dt -m ' 5' -o d.pgm room.yaml
+expect 2 "--initial wants" "$BRK" register --initial ' 0,1,2' room.yaml room.yaml
+expect 2 "--initial wants" "$BRK" register --initial '0, 1,2' room.yaml room.yaml
 expect 2 "" "$BRK" register --initial 1,2 room.yaml room.yaml
 expect 2 "" "$BRK" register --initial nan,0,0 room.yaml room.yaml
 expect 2 "" "$BRK" analyze -s 1x room.yaml room.yaml
