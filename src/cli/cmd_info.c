@@ -41,17 +41,65 @@ static void num(char *buf, size_t cap, double v)
     }
 }
 
-static void add_json_string(cli_text *t, const char *s)
+/* num() for JSON: null for a value that is not finite (a resolution of
+ * 1.7e308 makes an extent of inf), which JSON cannot write. */
+static void jnum(char *buf, size_t cap, double v)
 {
+    if (isfinite(v))
+        num(buf, cap, v);
+    else
+        snprintf(buf, cap, "null");
+}
+
+/* The length of the well-formed UTF-8 sequence at s (1 to 4), 0 when the
+ * bytes there are none (a stray continuation byte, an overlong form, a
+ * surrogate, a code point over U+10FFFF, a sequence cut short). */
+static size_t utf8_len(const unsigned char *s)
+{
+    size_t n, k;
+    unsigned long cp;
+    if (s[0] < 0x80)
+        return 1;
+    if (s[0] >= 0xc2 && s[0] <= 0xdf)
+        n = 2, cp = s[0] & 0x1f;
+    else if (s[0] >= 0xe0 && s[0] <= 0xef)
+        n = 3, cp = s[0] & 0x0f;
+    else if (s[0] >= 0xf0 && s[0] <= 0xf4)
+        n = 4, cp = s[0] & 0x07;
+    else
+        return 0;
+    for (k = 1; k < n; k++) {
+        if ((s[k] & 0xc0) != 0x80) /* also the terminating NUL */
+            return 0;
+        cp = cp << 6 | (s[k] & 0x3f);
+    }
+    if ((n == 3 && cp < 0x800) || (n == 4 && cp < 0x10000) ||
+        (cp >= 0xd800 && cp <= 0xdfff) || cp > 0x10ffff)
+        return 0;
+    return n;
+}
+
+/* s as a JSON string. A file name is bytes, not always UTF-8: a byte that
+ * is not part of a well-formed UTF-8 sequence is written as \u00XX, the
+ * code point of the same value (as if the byte were Latin-1), so that the
+ * output is always valid JSON and the byte can be told back. */
+static void add_json_string(cli_text *t, const char *str)
+{
+    const unsigned char *s = (const unsigned char *)str;
     cli_text_add(t, "\"");
-    for (; *s; s++) {
-        unsigned char c = (unsigned char)*s;
+    while (*s) {
+        unsigned char c = *s;
+        size_t n = utf8_len(s);
         if (c == '"' || c == '\\')
             cli_text_add(t, "\\%c", c);
-        else if (c < 0x20)
+        else if (c < 0x20 || c == 0x7f || n == 0)
             cli_text_add(t, "\\u%04x", c);
-        else
-            cli_text_add(t, "%c", c);
+        else {
+            cli_text_add(t, "%.*s", (int)n, (const char *)s);
+            s += n;
+            continue;
+        }
+        s++;
     }
     cli_text_add(t, "\"");
 }
@@ -78,24 +126,24 @@ static void describe(cli_text *t, const char *path, const brk_grid *g,
         cli_text_add(t, ", \"width\": %zu, \"height\": %zu, \"cells\": %zu", w, h,
             total);
         if (res > 0) {
-            num(a, sizeof a, res);
+            jnum(a, sizeof a, res);
             cli_text_add(t, ", \"resolution\": %s", a);
-            num(a, sizeof a, (double)w * res);
-            num(b, sizeof b, (double)h * res);
+            jnum(a, sizeof a, (double)w * res);
+            jnum(b, sizeof b, (double)h * res);
             cli_text_add(t, ", \"extent_m\": [%s, %s]", a, b);
         } else {
             cli_text_add(t, ", \"resolution\": null, \"extent_m\": null");
         }
-        num(a, sizeof a, ox);
-        num(b, sizeof b, oy);
-        num(c, sizeof c, oyaw);
+        jnum(a, sizeof a, ox);
+        jnum(b, sizeof b, oy);
+        jnum(c, sizeof c, oyaw);
         cli_text_add(t, ", \"origin\": {\"x\": %s, \"y\": %s, \"yaw\": %s}", a, b, c);
         cli_text_add(t, ", \"occupied\": %zu, \"free\": %zu, \"unknown\": %zu", occ,
             fre, unk);
         cli_text_add(t, ", \"walls\": {\"0\": %zu, \"1\": %zu}", occ, walls);
-        num(a, sizeof a, total ? (double)occ / (double)total : 0.0);
-        num(b, sizeof b, total ? (double)fre / (double)total : 0.0);
-        num(c, sizeof c, total ? (double)unk / (double)total : 0.0);
+        jnum(a, sizeof a, total ? (double)occ / (double)total : 0.0);
+        jnum(b, sizeof b, total ? (double)fre / (double)total : 0.0);
+        jnum(c, sizeof c, total ? (double)unk / (double)total : 0.0);
         cli_text_add(t,
             ", \"occupied_fraction\": %s, \"free_fraction\": %s, "
             "\"unknown_fraction\": %s}\n",

@@ -99,4 +99,25 @@ has "$t/out" '"walls": {"0": 544, "1": 15313}'
 expect 0 "$BRK" info "$data/room.yaml"
 grep -q 'try -P walls' "$t/out" && fail "room.yaml: a hint at walls=1"
 
+# issue 29, class 8: --json is always valid JSON. A resolution of 1.7e308
+# makes an extent of inf (written null); a file name that is not UTF-8 has
+# its stray bytes as \u00XX; valid UTF-8 and control bytes as JSON wants.
+cp "$data/room.pgm" "$t/room.pgm"
+printf 'image: room.pgm\nresolution: 1.7e308\norigin: [1e300, -1e300, 0]\n' \
+    > "$t/huge.yaml"
+expect 0 "$BRK" info --json "$t/huge.yaml"
+has "$t/out" '"extent_m": [null, null]'
+has "$t/out" '"resolution": 1.7e+308'
+odd=$(printf 'x\377\303\251\300\257\tq"y.yaml')
+cp "$data/room.yaml" "$t/$odd"
+expect 0 "$BRK" info --json "$t/$odd"
+has "$t/out" 'x\u00ff'"$(printf '\303\251')"'\u00c0\u00af\u0009q\"y.yaml"'
+if command -v python3 > /dev/null 2>&1; then
+    for f in "$t/huge.yaml" "$t/$odd"; do
+        "$BRK" info --json "$f" | python3 -c 'import json, sys
+json.loads(sys.stdin.buffer.read().decode("utf-8"))' ||
+            fail "info --json $f is not valid JSON (UTF-8)"
+    done
+fi
+
 [ "$fails" -eq 0 ]
