@@ -13,9 +13,17 @@
 #include <string.h>
 #include <unistd.h>
 
+/* Set once a failure of standard output has been reported, so that the
+ * check at exit (cli_stdout_reported) does not print it again. */
+static int stdout_reported;
+
+int cli_stdout_reported(void) { return stdout_reported; }
+
 void cli_error(const char *file, const char *fmt, ...)
 {
     va_list ap;
+    if (file && strcmp(file, "stdout") == 0 && ferror(stdout))
+        stdout_reported = 1;
     fputs("brk: ", stderr);
     if (file)
         fprintf(stderr, "%s: ", file);

@@ -29,6 +29,10 @@ void cli_error(const char *file, const char *fmt, ...)
     __attribute__((format(printf, 2, 3)))
 #endif
     ;
+/* Whether cli_error() has reported a failure of standard output (named
+ * "stdout", with its error indicator set): main's check at exit then
+ * fails the run without a second message. */
+int cli_stdout_reported(void);
 /* A usage error of COMMAND: message, then a hint to -h; returns CLI_USAGE. */
 int cli_usage(const char *command, const char *fmt, ...)
 #if defined(__GNUC__)

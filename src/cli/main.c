@@ -61,11 +61,12 @@ int cmd_params(int argc, char **argv)
 }
 
 /* Output lost on a full disk or a closed pipe is a failure, whatever the
- * command printed. */
+ * command printed; reported once (not again when the command did). */
 static int finish(int status)
 {
     if (fflush(stdout) != 0 || ferror(stdout)) {
-        cli_error("stdout", "%s", strerror(errno ? errno : EIO));
+        if (!cli_stdout_reported())
+            cli_error("stdout", "%s", strerror(errno ? errno : EIO));
         return status == CLI_OK ? CLI_FAIL : status;
     }
     return status;

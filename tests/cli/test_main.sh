@@ -38,4 +38,27 @@ if [ -w /dev/full ]; then
         grep -q '^brk: stdout: ' "$t/err" || { echo "not ok - brk $a names stdout"; fail=1; }
     done
 fi
+# issue 29, class 8: a full or closed standard output is reported once, by
+# every command that prints to it
+d=$(cd "$(dirname "$0")/../data" && pwd)
+for a in "info $d/room.yaml" "info --json $d/room.yaml" \
+    "register $d/room.yaml $d/room.yaml" \
+    "register --json - $d/room.yaml $d/room.yaml" \
+    "analyze $d/room.yaml $d/room.yaml" \
+    "analyze --json - $d/room.yaml $d/room.yaml" \
+    "perturb -s 1 $d/room.yaml $t/pp" params; do
+    for how in full closed; do
+        rm -rf "$t/pp"
+        if [ $how = full ]; then
+            [ -w /dev/full ] || continue
+            "$BRK" $a >/dev/full 2>"$t/err"
+        else
+            "$BRK" $a >&- 2>"$t/err"
+        fi
+        got=$?
+        [ "$got" -eq 1 ] || { echo "not ok - brk $a, stdout $how: exit $got, want 1"; fail=1; }
+        n=$(grep -c '^brk: stdout: ' "$t/err")
+        [ "$n" -eq 1 ] || { echo "not ok - brk $a, stdout $how: $n messages, want 1: $(cat "$t/err")"; fail=1; }
+    done
+done
 exit $fail
