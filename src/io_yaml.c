@@ -3,7 +3,8 @@
  * The reader understands the subset of YAML that map files use: top-level
  * "key: value" lines, plain, 'single' or "double" quoted scalars, flow
  * ([x, y, yaw]) or block ("- x" lines) sequences for origin, comments,
- * blank lines, "---", and CRLF line ends. Unknown keys are ignored. */
+ * blank lines, "---", and CRLF line ends. Unknown keys are ignored; a
+ * flow-style mapping ({key: value, ...}) is refused with a message. */
 #include "io_internal.h"
 
 #include <math.h>
@@ -301,6 +302,13 @@ static brk_status parse_yaml(brk_ctx *ctx, const char *name,
         }
         if (indented)
             continue; /* nested under a key we ignore */
+        if (*lb == '{')
+            /* {image: m.pgm, resolution: 0.05, ...}: its keys would go
+             * unseen, and "missing 'image'" mislead */
+            return brki_error(ctx, BRK_E_FORMAT,
+                              "%s: flow style ({key: value, ...}) is not "
+                              "supported: write one 'key: value' a line",
+                              name);
         /* key: value, the key possibly quoted */
         kb = lb;
         if (*kb == '"' || *kb == '\'') {

@@ -175,6 +175,9 @@ y imgempty.yaml 'image: empty.pgm' 'resolution: 0.05'
 y imgself.yaml 'image: imgself.yaml' 'resolution: 0.05'
 y imgtrunc.yaml 'image: trunc_pixels.pgm' 'resolution: 0.05'
 y quote.yaml 'image: "room.pgm' 'resolution: 0.05'
+# issue 29, class 8: a flow-style YAML is refused as such, not as "missing 'image'"
+y flow.yaml '{image: room.pgm, resolution: 0.05, origin: [0, 0, 0], negate: 0}'
+y flow2.yaml '# map' '{image: room.pgm,' ' resolution: 0.05}'
 y garbage.yaml 'image room.pgm' 'resolution: 0.05'
 y tiny.yaml 'image: room.pgm' 'resolution: 1e-300'
 y vast.yaml 'image: room.pgm' 'resolution: 1e300' 'origin: [1e300, -1e300, 1e300]'
@@ -255,7 +258,8 @@ for f in noimage.yaml:image nores.yaml:resolution negres.yaml:resolution \
          origin2.yaml:origin origin4.yaml:origin twice.yaml:twice \
          noimgfile.yaml:nosuch.pgm imgdir.yaml:adir imgtext.yaml:text.txt \
          imgempty.yaml:empty.pgm imgself.yaml:imgself.yaml \
-         imgtrunc.yaml:truncated quote.yaml:quote garbage.yaml:'key: value'; do
+         imgtrunc.yaml:truncated quote.yaml:quote garbage.yaml:'key: value' \
+         flow.yaml:'flow style' flow2.yaml:'flow style'; do
     file=${f%%:*} why=${f#*:}
     expect_why 1 "brk: $file: " "$why" "$BRK" info "$file"
     expect 1 "brk: $file: " "$BRK" analyze room.yaml "$file"

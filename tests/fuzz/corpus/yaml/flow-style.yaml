@@ -1,0 +1,1 @@
+{image: img.pgm, resolution: 0.05, origin: [0, 0, 0]}
