@@ -3,7 +3,8 @@
  * The reader understands the subset of YAML that map files use: top-level
  * "key: value" lines, plain, 'single' or "double" quoted scalars, flow
  * ([x, y, yaw]) or block ("- x" lines) sequences for origin, comments,
- * blank lines, "---", and CRLF line ends. Unknown keys are ignored. */
+ * blank lines, "---", and CRLF line ends. Unknown keys are ignored; a
+ * flow-style mapping ({key: value, ...}) is refused with a message. */
 #include "io_internal.h"
 
 #include <math.h>
@@ -301,6 +302,13 @@ static brk_status parse_yaml(brk_ctx *ctx, const char *name,
         }
         if (indented)
             continue; /* nested under a key we ignore */
+        if (*lb == '{')
+            /* {image: m.pgm, resolution: 0.05, ...}: its keys would go
+             * unseen, and "missing 'image'" mislead */
+            return brki_error(ctx, BRK_E_FORMAT,
+                              "%s: flow style ({key: value, ...}) is not "
+                              "supported: write one 'key: value' a line",
+                              name);
         /* key: value, the key possibly quoted */
         kb = lb;
         if (*kb == '"' || *kb == '\'') {
@@ -456,8 +464,7 @@ brk_status brki_grid_read_yaml_text(brk_ctx *ctx, const char *name,
         st = brki_error(ctx, BRK_E_NO_MEMORY, "%s: out of memory", name);
         goto done;
     }
-    st = brki_read_file_max(ctx, ipath, brki_image_file_max(ctx), &img,
-                            &isize);
+    st = brki_read_image_file(ctx, ipath, &img, &isize);
     if (st != BRK_OK) {
         char why[BRKI_ERR_LEN];
         snprintf(why, sizeof why, "%s", brk_ctx_last_error(ctx));

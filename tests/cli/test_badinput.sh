@@ -175,6 +175,9 @@ y imgempty.yaml 'image: empty.pgm' 'resolution: 0.05'
 y imgself.yaml 'image: imgself.yaml' 'resolution: 0.05'
 y imgtrunc.yaml 'image: trunc_pixels.pgm' 'resolution: 0.05'
 y quote.yaml 'image: "room.pgm' 'resolution: 0.05'
+# issue 29, class 8: a flow-style YAML is refused as such, not as "missing 'image'"
+y flow.yaml '{image: room.pgm, resolution: 0.05, origin: [0, 0, 0], negate: 0}'
+y flow2.yaml '# map' '{image: room.pgm,' ' resolution: 0.05}'
 y garbage.yaml 'image room.pgm' 'resolution: 0.05'
 y tiny.yaml 'image: room.pgm' 'resolution: 1e-300'
 y vast.yaml 'image: room.pgm' 'resolution: 1e300' 'origin: [1e300, -1e300, 1e300]'
@@ -218,8 +221,26 @@ done
 if [ -r /dev/zero ]; then
     expect 1 "brk: /dev/zero: larger than" "$BRK" info /dev/zero
     y zeroimg.yaml 'image: /dev/zero' 'resolution: 0.1'
-    expect 1 "brk: zeroimg.yaml: its image: /dev/zero: larger than" \
+    expect 1 "brk: zeroimg.yaml: its image: /dev/zero: not a PNG or PGM image" \
         "$BRK" info -P max_cells=1000 zeroimg.yaml
+fi
+# issue 29, class 5: an image that is no regular file and does not start
+# like an image is refused after its first block (/dev/urandom as a YAML's
+# image read 2 GB, 23 s and 4.2 GB of memory); a PGM through a pipe is
+# still read
+if [ -r /dev/urandom ]; then
+    y urandomimg.yaml 'image: /dev/urandom' 'resolution: 0.1'
+    expect 1 "brk: urandomimg.yaml: its image: /dev/urandom: not a PNG or PGM image" \
+        "$BRK" info urandomimg.yaml
+    expect 1 "brk: /dev/urandom: " "$BRK" info /dev/urandom
+fi
+if [ -e /dev/stdin ]; then
+    y pipeimg.yaml 'image: /dev/stdin' 'resolution: 0.1'
+    if cat room.pgm | "$BRK" info pipeimg.yaml > out.txt 2> err.txt; then
+        ok
+    else
+        bad "a YAML whose image is a pipe of a PGM: $(head -c 300 err.txt)"
+    fi
 fi
 
 # max_cells smaller than the map: refused by size, naming the file
@@ -237,7 +258,8 @@ for f in noimage.yaml:image nores.yaml:resolution negres.yaml:resolution \
          origin2.yaml:origin origin4.yaml:origin twice.yaml:twice \
          noimgfile.yaml:nosuch.pgm imgdir.yaml:adir imgtext.yaml:text.txt \
          imgempty.yaml:empty.pgm imgself.yaml:imgself.yaml \
-         imgtrunc.yaml:truncated quote.yaml:quote garbage.yaml:'key: value'; do
+         imgtrunc.yaml:truncated quote.yaml:quote garbage.yaml:'key: value' \
+         flow.yaml:'flow style' flow2.yaml:'flow style'; do
     file=${f%%:*} why=${f#*:}
     expect_why 1 "brk: $file: " "$why" "$BRK" info "$file"
     expect 1 "brk: $file: " "$BRK" analyze room.yaml "$file"
@@ -289,6 +311,15 @@ done
 expect 2 "" "$BRK" dt -m -3 -o dt.png room.yaml
 expect 2 "" "$BRK" dt -m nan -o dt.png room.yaml
 expect 2 "" "$BRK" register -s -1 room.yaml room.yaml
+# issue 29, class 8: numbers parse the same way everywhere: no blanks,
+# no sign for a whole number (' -1' was seed 2^64 - 1)
+for s in ' -1' ' 1' '+1' '1 ' '' 18446744073709551616; do
+    expect 2 "--seed wants a whole number" "$BRK" register -s "$s" \
+        room.yaml room.yaml
+done
+expect 2 "" "$BRK" dt -m ' 5' -o d.pgm room.yaml
+expect 2 "--initial wants" "$BRK" register --initial ' 0,1,2' room.yaml room.yaml
+expect 2 "--initial wants" "$BRK" register --initial '0, 1,2' room.yaml room.yaml
 expect 2 "" "$BRK" register --initial 1,2 room.yaml room.yaml
 expect 2 "" "$BRK" register --initial nan,0,0 room.yaml room.yaml
 expect 2 "" "$BRK" analyze -s 1x room.yaml room.yaml
