@@ -41,17 +41,24 @@ brk_status brki_read_file_max(brk_ctx *ctx, const char *path, size_t max,
 size_t brki_image_file_max(const brk_ctx *ctx);
 #define BRKI_YAML_MAX ((size_t)16 << 20)
 
-/* Atomic output: opens a temporary file beside `path`; brki_out_commit()
- * closes it and renames it into place, brki_out_abort() closes and
- * removes it. Errors name `path`. */
+/* Atomic output: brki_out_open() creates a temporary file exclusively
+ * beside `path` (never through a link planted there; a device or FIFO is
+ * written in place, a directory refused); brki_out_commit() closes it and
+ * renames it into place with the old file's mode, brki_out_abort() closes
+ * and removes it. brki_out_commit_all() commits several together: when
+ * one rename fails, the files the earlier ones replaced are put back.
+ * Errors name `path`. */
 typedef struct brki_out {
     void *file; /* FILE* */
-    char *tmp_path;
+    char *tmp_path; /* NULL: written in place */
     const char *path;
+    char *target; /* malloc(): the file a symbolic link `path` names */
     const brk_allocator *alloc;
 } brki_out;
 brk_status brki_out_open(brk_ctx *ctx, brki_out *o, const char *path);
 brk_status brki_out_commit(brk_ctx *ctx, brki_out *o);
+brk_status brki_out_commit_all(brk_ctx *ctx, brki_out *const *outs,
+                               size_t n);
 void brki_out_abort(brki_out *o);
 
 /* A new owned grid for a decoder, after brki_check_size(); names `name`
@@ -156,9 +163,11 @@ enum { BRKI_IMG_AUTO = 0, BRKI_IMG_PNG = 1, BRKI_IMG_PNM = 2,
        BRKI_IMG_FLAT = 16 };
 
 /* The map_saver image of a grid (occupied 0, free 254, unknown 205, 8-bit
- * grey) written to `path` in `format`, as brk_image_write() would. */
+ * grey) written to `path` in `format`, as brk_image_write() would; with
+ * `staged` not NULL it is left there uncommitted (brki_out_commit_all). */
 brk_status brki_grid_write_grey(brk_ctx *ctx, const brk_grid *grid,
-                                const char *path, int format);
+                                const char *path, int format,
+                                brki_out *staged);
 
 /* ---- io_yaml.c -------------------------------------------------------- */
 

@@ -5,6 +5,7 @@
  * the front ends that read, decode and classify an image with the default
  * classification. Calls no other io_*.c (io_internal.h: the order). */
 #define _POSIX_C_SOURCE 200809L
+#define _XOPEN_SOURCE 700
 #include "io_internal.h"
 #include "simd.h"
 
@@ -16,7 +17,9 @@
 
 #if !defined(_WIN32)
 #include <fcntl.h>
+#include <stdint.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 #endif
 
@@ -196,14 +199,46 @@ brk_status brki_read_file_max(brk_ctx *ctx, const char *path, size_t max,
 
 /* ---- atomic output --------------------------------------------------- */
 
-/* Creates the temporary file exclusively: "<path>.tmp<pid>-<n>", in the
- * directory of path so that rename() stays on one file system. The mode is
- * 0666 less the umask, as for any file the program would create. */
+#if !defined(_WIN32)
+/* A name in the directory of `target` that no one can predict:
+ * "<dir>/.brkXXXXXX" (short, so that it fits wherever the target's name
+ * does). */
+static void out_tmp_name(char *buf, const char *target, unsigned n)
+{
+    static const char chars[] =
+        "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789";
+    static unsigned long counter;
+    const char *slash = strrchr(target, '/');
+    size_t dlen = slash ? (size_t)(slash - target) + 1 : 0;
+    unsigned long long r;
+    struct timespec ts;
+    int i;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    r = (unsigned long long)ts.tv_nsec * 6364136223846793005ull ^
+        (unsigned long long)getpid() << 32 ^ (unsigned long long)ts.tv_sec ^
+        (unsigned long long)(uintptr_t)buf ^ (++counter * 0x9e3779b97f4a7c15ull) ^
+        n;
+    memcpy(buf, target, dlen);
+    memcpy(buf + dlen, ".brk", 4);
+    for (i = 0; i < 6; i++) {
+        r ^= r >> 29;
+        r *= 0xbf58476d1ce4e5b9ull;
+        r ^= r >> 32;
+        buf[dlen + 4 + i] = chars[r % 62];
+    }
+    buf[dlen + 10] = '\0';
+}
+#endif
+
+/* Stages the output: a temporary file created exclusively (O_EXCL,
+ * O_NOFOLLOW: never through a planted link) beside the target, with the
+ * target's mode when it exists, else 0666 less the umask. A target that
+ * is a symbolic link to a file is replaced where the link points; a
+ * device or FIFO (/dev/null, /dev/stdout on a pipe) is written in place;
+ * a directory is refused before anything is written. */
 brk_status brki_out_open(brk_ctx *ctx, brki_out *o, const char *path)
 {
-    size_t len;
     unsigned n;
-    long pid;
     if (!o)
         return brki_error(ctx, BRK_E_INVALID_ARGUMENT, "brki_out_open: NULL");
     memset(o, 0, sizeof *o);
@@ -212,19 +247,13 @@ brk_status brki_out_open(brk_ctx *ctx, brki_out *o, const char *path)
                           "output path is NULL or empty");
     o->path = path;
     o->alloc = &ctx->alloc;
-    len = strlen(path);
-    o->tmp_path = brki_malloc(o->alloc, len + 48);
+#if defined(_WIN32)
+    o->tmp_path = brki_malloc(o->alloc, strlen(path) + 16);
     if (!o->tmp_path)
         return brki_error(ctx, BRK_E_NO_MEMORY, "%s: out of memory", path);
-#if defined(_WIN32)
-    pid = 0;
-#else
-    pid = (long)getpid();
-#endif
     for (n = 0; n < 1000; n++) {
         FILE *f;
-        sprintf(o->tmp_path, "%s.tmp%ld-%u", path, pid, n);
-#if defined(_WIN32)
+        sprintf(o->tmp_path, "%s.brk%u", path, n);
         f = fopen(o->tmp_path, "rb");
         if (f) {
             fclose(f);
@@ -233,41 +262,100 @@ brk_status brki_out_open(brk_ctx *ctx, brki_out *o, const char *path)
         f = fopen(o->tmp_path, "wb");
         if (!f)
             break;
-#else
-        {
-            int fd = open(o->tmp_path, O_WRONLY | O_CREAT | O_EXCL, 0666);
-            if (fd < 0) {
-                if (errno == EEXIST)
-                    continue;
-                break;
-            }
-            f = fdopen(fd, "wb");
-            if (!f) {
-                int e = errno;
-                close(fd);
-                remove(o->tmp_path);
-                errno = e;
-                break;
-            }
-        }
-#endif
         o->file = f;
         return BRK_OK;
     }
+    brki_free(o->alloc, o->tmp_path);
+    o->tmp_path = NULL;
+    return brki_error(ctx, BRK_E_IO, "%s: cannot create: %s", path,
+                      strerror(errno));
+#else
     {
-        int e = errno;
+        struct stat sb;
+        const char *target = path;
+        int have = 0, fd = -1, e = 0;
+        if (lstat(path, &sb) == 0) {
+            have = 1;
+            if (S_ISLNK(sb.st_mode)) {
+                have = stat(path, &sb) == 0;
+                if (have && S_ISREG(sb.st_mode)) {
+                    o->target = realpath(path, NULL);
+                    if (!o->target)
+                        return brki_error(ctx, BRK_E_IO,
+                                          "%s: cannot resolve: %s", path,
+                                          strerror(errno));
+                    target = o->target;
+                }
+            }
+        }
+        if (have && S_ISDIR(sb.st_mode))
+            return brki_error(ctx, BRK_E_IO, "%s: cannot write: %s", path,
+                              strerror(EISDIR));
+        if (have && (!S_ISREG(sb.st_mode) || strncmp(path, "/dev/", 5) == 0 ||
+                     strncmp(path, "/proc/", 6) == 0)) {
+            /* a device or FIFO, or /dev/stdout and its kin even when they
+             * lead to a file: written in place, never replaced */
+            free(o->target);
+            o->target = NULL;
+            FILE *f;
+            fd = open(path, O_WRONLY | O_NOCTTY |
+                                (S_ISREG(sb.st_mode) ? O_APPEND : 0));
+            f = fd >= 0 ? fdopen(fd, "wb") : NULL;
+            if (!f) {
+                e = errno;
+                if (fd >= 0)
+                    close(fd);
+                return brki_error(ctx, BRK_E_IO, "%s: cannot open: %s", path,
+                                  strerror(e));
+            }
+            o->file = f;
+            return BRK_OK;
+        }
+        o->tmp_path = brki_malloc(o->alloc, strlen(target) + 16);
+        if (!o->tmp_path) {
+            free(o->target);
+            o->target = NULL;
+            return brki_error(ctx, BRK_E_NO_MEMORY, "%s: out of memory",
+                              path);
+        }
+        for (n = 0; n < 100; n++) {
+            out_tmp_name(o->tmp_path, target, n);
+            fd = open(o->tmp_path,
+                      O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_NOCTTY,
+                      have ? 0600 : 0666);
+            if (fd >= 0 || errno != EEXIST)
+                break;
+        }
+        e = errno;
+        if (fd >= 0) {
+            FILE *f = NULL;
+            if (!have || fchmod(fd, sb.st_mode & 07777) == 0)
+                f = fdopen(fd, "wb");
+            if (f) {
+                o->file = f;
+                return BRK_OK;
+            }
+            e = errno;
+            close(fd);
+            remove(o->tmp_path);
+        }
         brki_free(o->alloc, o->tmp_path);
         o->tmp_path = NULL;
+        free(o->target);
+        o->target = NULL;
         return brki_error(ctx, BRK_E_IO, "%s: cannot create: %s", path,
-                          n == 1000 ? "too many temporary files"
-                                    : strerror(e));
+                          n == 100 ? "too many temporary files"
+                                   : strerror(e));
     }
+#endif
 }
 
 static void out_release(brki_out *o)
 {
     if (o->tmp_path)
         brki_free(o->alloc, o->tmp_path);
+    free(o->target);
+    o->target = NULL;
     o->tmp_path = NULL;
     o->file = NULL;
 }
@@ -283,42 +371,111 @@ void brki_out_abort(brki_out *o)
     out_release(o);
 }
 
-brk_status brki_out_commit(brk_ctx *ctx, brki_out *o)
+/* Flushes and closes the staged file; BRK_OK or the error (o aborted). */
+static brk_status out_close(brk_ctx *ctx, brki_out *o)
 {
-    FILE *f;
+    FILE *f = (FILE *)o->file;
     int bad;
-    if (!o || !o->file)
-        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
-                          "brki_out_commit: no open output");
-    f = (FILE *)o->file;
     errno = 0;
     bad = fflush(f) != 0 || ferror(f);
+    o->file = NULL;
+    if (fclose(f) != 0 && !bad)
+        bad = 1;
     if (bad) {
         int e = errno ? errno : EIO;
         brki_out_abort(o);
         return brki_error(ctx, BRK_E_IO, "%s: cannot write: %s", o->path,
                           strerror(e));
     }
-    o->file = NULL;
-    if (fclose(f) != 0) {
-        int e = errno;
-        remove(o->tmp_path);
-        out_release(o);
-        return brki_error(ctx, BRK_E_IO, "%s: cannot write: %s", o->path,
-                          strerror(e));
-    }
-#if defined(_WIN32)
-    remove(o->path);
-#endif
-    if (rename(o->tmp_path, o->path) != 0) {
-        int e = errno;
-        remove(o->tmp_path);
-        out_release(o);
-        return brki_error(ctx, BRK_E_IO, "%s: cannot rename into place: %s",
-                          o->path, strerror(e));
-    }
-    out_release(o);
     return BRK_OK;
+}
+
+brk_status brki_out_commit_all(brk_ctx *ctx, brki_out *const *outs,
+                               size_t n)
+{
+    size_t i, j;
+    char *backup[8] = {NULL};
+    brk_status st = BRK_OK;
+    if (n > 8)
+        return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
+                          "brki_out_commit_all: too many outputs");
+    for (i = 0; i < n; i++)
+        if (!outs[i] || !outs[i]->file) {
+            for (j = 0; j < n; j++)
+                if (outs[j])
+                    brki_out_abort(outs[j]);
+            return brki_error(ctx, BRK_E_INVALID_ARGUMENT,
+                              "brki_out_commit: no open output");
+        }
+    for (i = 0; i < n && st == BRK_OK; i++)
+        st = out_close(ctx, outs[i]);
+    if (st != BRK_OK) {
+        for (j = 0; j < n; j++)
+            brki_out_abort(outs[j]);
+        return st;
+    }
+    for (i = 0; i < n; i++) {
+        brki_out *o = outs[i];
+        const char *target = o->target ? o->target : o->path;
+        if (!o->tmp_path)
+            continue; /* written in place */
+#if !defined(_WIN32)
+        if (n > 1 && access(target, F_OK) == 0) {
+            /* a link to the old file, to put it back if a later rename
+             * fails */
+            unsigned k;
+            backup[i] = brki_malloc(o->alloc, strlen(target) + 16);
+            for (k = 0; backup[i] && k < 100; k++) {
+                out_tmp_name(backup[i], target, k + 100);
+                if (link(target, backup[i]) == 0)
+                    break;
+                if (errno != EEXIST)
+                    k = 100;
+            }
+            if (backup[i] && k >= 100) {
+                brki_free(o->alloc, backup[i]);
+                backup[i] = NULL;
+            }
+        }
+#else
+        remove(target);
+#endif
+        if (rename(o->tmp_path, target) != 0) {
+            int e = errno;
+            st = brki_error(ctx, BRK_E_IO,
+                            "%s: cannot rename into place: %s", o->path,
+                            strerror(e));
+            /* put back what the earlier renames replaced */
+            for (j = i; j-- > 0;) {
+                const char *tj = outs[j]->target ? outs[j]->target
+                                                 : outs[j]->path;
+                if (!outs[j]->tmp_path)
+                    continue;
+                if (backup[j])
+                    rename(backup[j], tj);
+                else
+                    remove(tj);
+            }
+            break;
+        }
+    }
+    for (j = 0; j < n; j++) {
+        if (backup[j]) {
+            remove(backup[j]); /* a no-op once renamed back */
+            brki_free(outs[j]->alloc, backup[j]);
+        }
+        if (st != BRK_OK && outs[j]->tmp_path && j >= i)
+            remove(outs[j]->tmp_path);
+        out_release(outs[j]);
+    }
+    return st;
+}
+
+brk_status brki_out_commit(brk_ctx *ctx, brki_out *o)
+{
+    brki_out *outs[1];
+    outs[0] = o;
+    return brki_out_commit_all(ctx, outs, 1);
 }
 
 /* ---- grids for the decoders ------------------------------------------ */

@@ -67,7 +67,7 @@ static int ext_is(const char *path, const char *ext)
 static brk_status image_write(brk_ctx *ctx, const char *path, int format,
                               const void *pixels, size_t width,
                               size_t height, int channels, int bit_depth,
-                              size_t row_stride)
+                              size_t row_stride, brki_out *staged)
 {
     brki_out o;
     brk_status st;
@@ -142,6 +142,10 @@ static brk_status image_write(brk_ctx *ctx, const char *path, int format,
         brki_out_abort(&o);
         return st;
     }
+    if (staged) {
+        *staged = o;
+        return BRK_OK;
+    }
     return brki_out_commit(ctx, &o);
 }
 
@@ -150,7 +154,7 @@ brk_status brk_image_write(brk_ctx *ctx, const char *path,
                            int channels, int bit_depth, size_t row_stride)
 {
     return image_write(ctx, path, BRKI_IMG_AUTO, pixels, width, height,
-                       channels, bit_depth, row_stride);
+                       channels, bit_depth, row_stride, NULL);
 }
 
 /* ---- grids as map_saver images ----------------------------------------- */
@@ -180,14 +184,15 @@ static brk_status grid_to_grey(brk_ctx *ctx, const brk_grid *grid,
 }
 
 brk_status brki_grid_write_grey(brk_ctx *ctx, const brk_grid *grid,
-                                const char *path, int format)
+                                const char *path, int format,
+                                brki_out *staged)
 {
     uint8_t *px;
     brk_status st = grid_to_grey(ctx, grid, &px);
     if (st != BRK_OK)
         return st;
     st = image_write(ctx, path, format, px, grid->width, grid->height, 1,
-                     8, 0);
+                     8, 0, staged);
     brki_free(&ctx->alloc, px);
     return st;
 }
@@ -206,7 +211,7 @@ static brk_status grid_write(brk_ctx *ctx, const brk_grid *grid,
     if ((format & ~BRKI_IMG_FLAT) == BRKI_IMG_PNG)
         return brki_png_unsupported(ctx, path);
 #endif
-    return brki_grid_write_grey(ctx, grid, path, format);
+    return brki_grid_write_grey(ctx, grid, path, format, NULL);
 }
 
 brk_status brk_grid_write_pgm(brk_ctx *ctx, const brk_grid *grid,

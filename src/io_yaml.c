@@ -550,7 +550,8 @@ static int needs_quotes(const char *s)
 brk_status brk_grid_write_yaml(brk_ctx *ctx, const brk_grid *grid,
                                const char *yaml_path, const char *image_path_)
 {
-    brki_out o;
+    brki_out o, img;
+    brki_out *both[2];
     brk_status st;
     char *ipath = NULL, *derived = NULL, *px_path = NULL;
     char res[64], ox[64], oy[64], oyaw[64];
@@ -603,7 +604,7 @@ brk_status brk_grid_write_yaml(brk_ctx *ctx, const brk_grid *grid,
     if (st != BRK_OK)
         goto done;
     st = brki_grid_write_grey(ctx, grid, ipath,
-                              BRKI_IMG_AUTO | BRKI_IMG_FLAT);
+                              BRKI_IMG_AUTO | BRKI_IMG_FLAT, &img);
     if (st != BRK_OK) {
         brki_out_abort(&o);
         goto done;
@@ -628,9 +629,10 @@ brk_status brk_grid_write_yaml(brk_ctx *ctx, const brk_grid *grid,
             "mode: trinary\nresolution: %s\norigin: [%s, %s, %s]\n"
             "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
             res, ox, oy, oyaw);
-    st = brki_out_commit(ctx, &o);
-    if (st != BRK_OK)
-        remove(ipath); /* leave nothing half-written behind */
+    /* both or neither: a failed rename puts the old image back */
+    both[0] = &img;
+    both[1] = &o;
+    st = brki_out_commit_all(ctx, both, 2);
 done:
     brki_free(&ctx->alloc, px_path);
     brki_free(&ctx->alloc, derived);

@@ -1152,10 +1152,67 @@ static void test_io_failed_write_leaves_nothing(void **state)
                   brk_image_write(s->ctx, tmp_path(s, 1, "x.pgm"), px, 2, 2,
                                   1, 8, 1));
     assert_int_equal(dir_entries(s->dir), 0);
-    /* writing over a directory fails at the rename; the temp goes too */
+    /* writing over a directory is refused before a temp is made */
     assert_int_equal(mkdir(tmp_path(s, 2, "adir.pgm"), 0700), 0);
     assert_status(BRK_E_IO, brk_grid_write_pgm(s->ctx, g, s->path[2]));
     assert_int_equal(dir_entries(s->dir), 1);
+    brk_grid_free(g);
+}
+
+/* Issue 29: a failed YAML leaves the old image; modes and links are kept;
+ * temporary names fit beside a 250-byte name. */
+static size_t file_bytes(const char *path, char *buf, size_t cap)
+{
+    FILE *f = fopen(path, "rb");
+    size_t n;
+    if (!f)
+        return 0;
+    n = fread(buf, 1, cap, f);
+    fclose(f);
+    return n;
+}
+
+static void test_io_outputs_keep_files(void **state)
+{
+    io_state *s = *state;
+    brk_grid *g = layout_grid(s->ctx);
+    char before[4096], after[4096], name[251];
+    size_t nb, na;
+    struct stat sb;
+    assert_status_ok(s->ctx, brk_grid_set_resolution(g, 0.1));
+    /* the old image stays when the YAML cannot be written */
+    tmp_path(s, 0, "x.pgm");
+    assert_status_ok(s->ctx, brk_grid_write_pgm(s->ctx, g, s->path[0]));
+    nb = file_bytes(s->path[0], before, sizeof before);
+    assert_true(nb > 0);
+    brk_grid_set(g, 0, 0, BRK_CELL_OCCUPIED == brk_grid_get(g, 0, 0)
+                              ? BRK_CELL_FREE
+                              : BRK_CELL_OCCUPIED);
+    assert_int_equal(mkdir(tmp_path(s, 1, "x.yaml"), 0700), 0);
+    assert_status(BRK_E_IO, brk_grid_write_yaml(s->ctx, g, s->path[1],
+                                                "x.pgm"));
+    assert_non_null(strstr(brk_ctx_last_error(s->ctx), s->path[1]));
+    na = file_bytes(s->path[0], after, sizeof after);
+    assert_int_equal(na, nb);
+    assert_memory_equal(before, after, nb);
+    assert_int_equal(dir_entries(s->dir), 2);
+    assert_int_equal(rmdir(s->path[1]), 0);
+    /* an existing file keeps its mode; a link to it stays a link */
+    assert_int_equal(chmod(s->path[0], 0600), 0);
+    assert_status_ok(s->ctx, brk_grid_write_pgm(s->ctx, g, s->path[0]));
+    assert_int_equal(stat(s->path[0], &sb), 0);
+    assert_int_equal(sb.st_mode & 07777, 0600);
+    assert_int_equal(symlink("x.pgm", tmp_path(s, 1, "l.pgm")), 0);
+    assert_status_ok(s->ctx, brk_grid_write_pgm(s->ctx, g, s->path[1]));
+    assert_int_equal(lstat(s->path[1], &sb), 0);
+    assert_true(S_ISLNK(sb.st_mode));
+    assert_int_equal(dir_entries(s->dir), 2);
+    /* a 250-byte name */
+    memset(name, 'a', 246);
+    strcpy(name + 246, ".pgm");
+    assert_status_ok(s->ctx,
+                     brk_grid_write_pgm(s->ctx, g, tmp_path(s, 2, name)));
+    assert_int_equal(dir_entries(s->dir), 3);
     brk_grid_free(g);
 }
 
@@ -1329,6 +1386,7 @@ int main(void)
         T(test_io_yaml_nav2_205_warning),
         T(test_io_yaml_write_round_trip),
         T(test_io_failed_write_leaves_nothing),
+        T(test_io_outputs_keep_files),
         T(test_io_image_write_16_bit_and_rgb),
         T(test_io_numbers_ignore_locale),
         T(test_io_shared_maps_plausible),
