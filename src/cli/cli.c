@@ -2,6 +2,7 @@
  * the context and its parameters, number parsing, reading maps, writing
  * text, and the options every command has (cli_opts). */
 #define _POSIX_C_SOURCE 200809L
+#define _XOPEN_SOURCE 700
 #include "cli.h"
 
 #include <errno.h>
@@ -10,6 +11,9 @@
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 void cli_error(const char *file, const char *fmt, ...)
@@ -201,11 +205,424 @@ int cli_read_map(brk_ctx *ctx, const char *path, brk_grid **out)
     return CLI_OK;
 }
 
-int cli_write_text(const char *path, const char *text, size_t len)
+/* ---- outputs ------------------------------------------------------------ */
+
+/* Replaces every `from` in msg by `to` into a new string (NULL: no
+ * memory). */
+static char *replace_all(const char *msg, const char *from, const char *to)
 {
-    char *tmp;
+    size_t fl = strlen(from), tl = strlen(to), n = 0, len;
+    const char *p;
+    char *out, *q;
+    if (fl == 0)
+        return NULL;
+    for (p = msg; (p = strstr(p, from)) != NULL; p += fl)
+        n++;
+    len = strlen(msg) + n * (tl > fl ? tl - fl : 0) + 1;
+    out = malloc(len);
+    if (!out)
+        return NULL;
+    for (q = out, p = msg; *p;) {
+        if (strncmp(p, from, fl) == 0) {
+            memcpy(q, to, tl);
+            q += tl;
+            p += fl;
+        } else {
+            *q++ = *p++;
+        }
+    }
+    *q = '\0';
+    return out;
+}
+
+int cli_fail_as(brk_ctx *ctx, const char *from, const char *to,
+                brk_status st)
+{
+    const char *msg = ctx ? brk_ctx_last_error(ctx) : "";
+    char *fixed;
+    if (!msg[0])
+        msg = brk_strerror(st);
+    fixed = from && to && strstr(msg, from) ? replace_all(msg, from, to)
+                                            : NULL;
+    if (fixed) {
+        if (strncmp(fixed, to, strlen(to)) == 0)
+            cli_error(NULL, "%s", fixed);
+        else
+            cli_error(to, "%s", fixed);
+        free(fixed);
+        return CLI_FAIL;
+    }
+    return cli_fail(ctx, to, st);
+}
+
+int cli_out_fail(brk_ctx *ctx, const cli_out *o, brk_status st)
+{
+    return cli_fail_as(ctx, o->tmp, o->path, st);
+}
+
+/* A name no one can predict in the directory of `target`:
+ * "<dir>/.brkXXXXXX<ext>" with target's extension (the image writers
+ * choose the format by it), short enough for any name the target fits. */
+static void tmp_name(char *buf, const char *target, const char *ext)
+{
+    static const char chars[] =
+        "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789";
+    static unsigned long long state;
+    const char *slash = strrchr(target, '/');
+    size_t dlen = slash ? (size_t)(slash - target) + 1 : 0;
+    struct timespec ts;
+    int i;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    state += (unsigned long long)ts.tv_nsec ^
+             (unsigned long long)ts.tv_sec << 20 ^
+             (unsigned long long)getpid() << 40 ^ 0x9e3779b97f4a7c15ull;
+    memcpy(buf, target, dlen);
+    memcpy(buf + dlen, ".brk", 4);
+    for (i = 0; i < 6; i++) {
+        unsigned long long r = state + (unsigned long long)i * 0x632be5ab;
+        r ^= r >> 29;
+        r *= 0xbf58476d1ce4e5b9ull;
+        r ^= r >> 32;
+        buf[dlen + 4 + i] = chars[r % 62];
+    }
+    strcpy(buf + dlen + 10, ext);
+}
+
+/* A new file created exclusively (never through a link) under a fresh
+ * name beside `target`; the descriptor, or -1 with errno. */
+static int create_beside(const char *target, const char *ext, int mode,
+                         char **name)
+{
+    size_t n = strlen(target) + strlen(ext) + 16;
+    int k, fd = -1;
+    *name = malloc(n);
+    if (!*name) {
+        errno = ENOMEM;
+        return -1;
+    }
+    for (k = 0; k < 100; k++) {
+        tmp_name(*name, target, ext);
+        fd = open(*name, O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_NOCTTY,
+                  mode);
+        if (fd >= 0 || errno != EEXIST)
+            break;
+    }
+    if (fd < 0) {
+        int e = errno;
+        free(*name);
+        *name = NULL;
+        errno = e;
+    }
+    return fd;
+}
+
+int cli_out_check(cli_out *o, const char *path)
+{
+    struct stat sb;
+    const char *slash;
+    char *dir;
+    int have = 0;
+    memset(o, 0, sizeof *o);
+    o->path = path;
+    if (!path || !*path) {
+        cli_error("''", "not a file name");
+        return CLI_FAIL;
+    }
+    if (lstat(path, &sb) == 0) {
+        have = 1;
+        if (S_ISLNK(sb.st_mode)) {
+            have = stat(path, &sb) == 0;
+            if (have && S_ISREG(sb.st_mode)) {
+                /* replaced where the link points; the link stays */
+                o->target = realpath(path, NULL);
+                if (!o->target) {
+                    cli_error(path, "cannot resolve: %s", strerror(errno));
+                    return CLI_FAIL;
+                }
+            }
+        }
+    }
+    if (have && S_ISDIR(sb.st_mode)) {
+        cli_error(path, "cannot write: %s", strerror(EISDIR));
+        return CLI_FAIL;
+    }
+    if (have) {
+        o->exists = 1;
+        o->dev = sb.st_dev;
+        o->ino = sb.st_ino;
+        o->mode = sb.st_mode & 07777;
+        /* a device or FIFO, or /dev/stdout and its kin even when they
+         * lead to a file (an append to it must stay an append): written,
+         * never replaced */
+        if (!S_ISREG(sb.st_mode) || strncmp(path, "/dev/", 5) == 0 ||
+            strncmp(path, "/proc/", 6) == 0) {
+            free(o->target);
+            o->target = NULL;
+            o->inplace = 1;
+            return CLI_OK;
+        }
+        if (access(path, W_OK) != 0) {
+            cli_error(path, "cannot write: %s", strerror(errno));
+            return CLI_FAIL;
+        }
+    }
+    if (!o->target) {
+        o->target = strdup(path);
+        if (!o->target) {
+            cli_error(path, "out of memory");
+            return CLI_FAIL;
+        }
+    }
+    slash = strrchr(o->target, '/');
+    if (!slash)
+        dir = strdup(".");
+    else if (slash == o->target)
+        dir = strdup("/");
+    else if ((dir = malloc((size_t)(slash - o->target) + 1)) != NULL) {
+        memcpy(dir, o->target, (size_t)(slash - o->target));
+        dir[slash - o->target] = '\0';
+    }
+    if (!dir) {
+        cli_error(path, "out of memory");
+        return CLI_FAIL;
+    }
+    if (stat(dir, &sb) != 0 || !S_ISDIR(sb.st_mode) ||
+        access(dir, W_OK) != 0) {
+        int e = errno;
+        if (stat(dir, &sb) == 0 && !S_ISDIR(sb.st_mode))
+            e = ENOTDIR;
+        cli_error(path, "cannot write into %s: %s", dir, strerror(e));
+        free(dir);
+        cli_out_discard(o);
+        return CLI_FAIL;
+    }
+    free(dir);
+    return CLI_OK;
+}
+
+int cli_out_stage(cli_out *o)
+{
+    const char *base, *dot;
+    char ext[24] = "";
+    int fd;
+    if (o->inplace || o->tmp)
+        return CLI_OK;
+    base = strrchr(o->target, '/');
+    base = base ? base + 1 : o->target;
+    dot = strrchr(base, '.');
+    if (dot && dot != base && strlen(dot) < sizeof ext)
+        strcpy(ext, dot);
+    fd = create_beside(o->target, ext, o->exists ? 0600 : 0666, &o->tmp);
+    if (fd < 0) {
+        cli_error(o->path, "cannot create: %s", strerror(errno));
+        return CLI_FAIL;
+    }
+    close(fd);
+    return CLI_OK;
+}
+
+const char *cli_out_name(const cli_out *o)
+{
+    return o->inplace ? o->path : o->tmp;
+}
+
+int cli_out_write(cli_out *o, const char *text, size_t len)
+{
+    int fd, ok;
+    if (cli_out_stage(o) != CLI_OK)
+        return CLI_FAIL;
+    fd = open(cli_out_name(o),
+              O_WRONLY | O_NOCTTY |
+                  (o->inplace ? O_APPEND : O_NOFOLLOW | O_TRUNC));
+    if (fd < 0) {
+        cli_error(o->path, "cannot open: %s", strerror(errno));
+        return CLI_FAIL;
+    }
+    ok = 1;
+    while (ok && len > 0) {
+        ssize_t w = write(fd, text, len);
+        if (w < 0 && errno == EINTR)
+            continue;
+        ok = w > 0;
+        if (ok) {
+            text += w;
+            len -= (size_t)w;
+        }
+    }
+    if (!ok && errno == 0)
+        errno = ENOSPC;
+    if (!ok) {
+        int e = errno;
+        close(fd);
+        errno = e;
+    } else {
+        ok = close(fd) == 0;
+    }
+    if (!ok) {
+        cli_error(o->path, "cannot write: %s", strerror(errno));
+        return CLI_FAIL;
+    }
+    return CLI_OK;
+}
+
+int cli_outs_commit(cli_out *outs, size_t n)
+{
+    size_t i, j;
+    int rc = CLI_OK;
+    char **backup = calloc(n + 1, sizeof *backup);
+    if (!backup) {
+        cli_error(NULL, "out of memory");
+        return CLI_FAIL;
+    }
+    for (i = 0; i < n; i++) {
+        cli_out *o = &outs[i];
+        if (o->inplace || !o->tmp)
+            continue;
+        if (o->exists && chmod(o->tmp, o->mode) != 0) {
+            cli_error(o->path, "cannot set its mode: %s", strerror(errno));
+            rc = CLI_FAIL;
+            break;
+        }
+        if (n > 1 && o->exists) {
+            /* a second name of the old file, to put it back if a later
+             * rename fails */
+            int k;
+            backup[i] = malloc(strlen(o->target) + 16);
+            for (k = 0; backup[i] && k < 100; k++) {
+                tmp_name(backup[i], o->target, "");
+                if (link(o->target, backup[i]) == 0)
+                    break;
+                if (errno != EEXIST)
+                    k = 100;
+            }
+            if (backup[i] && k >= 100) {
+                free(backup[i]);
+                backup[i] = NULL;
+            }
+        }
+        if (rename(o->tmp, o->target) != 0) {
+            cli_error(o->path, "cannot move into place: %s",
+                      strerror(errno));
+            rc = CLI_FAIL;
+            break;
+        }
+        free(o->tmp);
+        o->tmp = NULL;
+    }
+    if (rc != CLI_OK) /* put back what the earlier renames replaced */
+        for (j = i; j-- > 0;) {
+            if (outs[j].inplace)
+                continue;
+            if (backup[j])
+                rename(backup[j], outs[j].target);
+            else
+                remove(outs[j].target);
+        }
+    for (j = 0; j < n; j++)
+        if (backup[j]) {
+            remove(backup[j]); /* nothing left once put back */
+            free(backup[j]);
+        }
+    free(backup);
+    return rc;
+}
+
+void cli_out_discard(cli_out *o)
+{
+    if (o->tmp)
+        remove(o->tmp);
+    free(o->tmp);
+    free(o->target);
+    o->tmp = NULL;
+    o->target = NULL;
+}
+
+/* The image a map_server YAML names (relative to the YAML's directory),
+ * from a look at its first lines; NULL when path is no such YAML. */
+static char *yaml_image(const char *path)
+{
+    char buf[4096], *line, *img = NULL;
+    struct stat sb;
+    size_t n;
     FILE *f;
-    int ok;
+    if (stat(path, &sb) != 0 || !S_ISREG(sb.st_mode))
+        return NULL;
+    f = fopen(path, "rb");
+    if (!f)
+        return NULL;
+    n = fread(buf, 1, sizeof buf - 1, f);
+    fclose(f);
+    buf[n] = '\0';
+    for (line = buf; line && *line; line = strchr(line, '\n') ? strchr(line, '\n') + 1 : NULL) {
+        char *v, *end;
+        const char *slash;
+        size_t dl;
+        if (strncmp(line, "image:", 6) != 0)
+            continue;
+        v = line + 6;
+        while (*v == ' ' || *v == '\t')
+            v++;
+        end = v + strcspn(v, "\r\n#");
+        while (end > v && (end[-1] == ' ' || end[-1] == '\t'))
+            end--;
+        if (end - v >= 2 && (*v == '"' || *v == '\'') && end[-1] == *v) {
+            v++;
+            end--;
+        }
+        if (end == v)
+            return NULL;
+        slash = *v == '/' ? NULL : strrchr(path, '/');
+        dl = slash ? (size_t)(slash - path) + 1 : 0;
+        img = malloc(dl + (size_t)(end - v) + 1);
+        if (img) {
+            memcpy(img, path, dl);
+            memcpy(img + dl, v, (size_t)(end - v));
+            img[dl + (size_t)(end - v)] = '\0';
+        }
+        return img;
+    }
+    return NULL;
+}
+
+/* Whether output o is the file `input` (device and inode). */
+static int same_file(const cli_out *o, const char *input)
+{
+    struct stat sb;
+    return o->exists && stat(input, &sb) == 0 && sb.st_dev == o->dev &&
+           sb.st_ino == o->ino && S_ISREG(sb.st_mode);
+}
+
+int cli_not_an_input(const cli_out *o, const char *const *inputs, size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++) {
+        char *img;
+        if (!inputs[i])
+            continue;
+        if (same_file(o, inputs[i])) {
+            cli_error(o->path,
+                      "is the input %s; refusing to overwrite it", inputs[i]);
+            return CLI_FAIL;
+        }
+        img = yaml_image(inputs[i]);
+        if (img && same_file(o, img)) {
+            cli_error(o->path,
+                      "is the image of the input %s; refusing to overwrite "
+                      "it",
+                      inputs[i]);
+            free(img);
+            return CLI_FAIL;
+        }
+        free(img);
+    }
+    return CLI_OK;
+}
+
+int cli_write_text(const char *path, const char *text, size_t len,
+                   const char *const *inputs, size_t ninputs)
+{
+    cli_out o;
+    int rc;
     if (strcmp(path, "-") == 0) {
         if (fwrite(text, 1, len, stdout) != len || fflush(stdout) != 0) {
             cli_error("stdout", "%s", strerror(errno));
@@ -213,28 +630,15 @@ int cli_write_text(const char *path, const char *text, size_t len)
         }
         return CLI_OK;
     }
-    tmp = malloc(strlen(path) + 16);
-    if (!tmp) {
-        cli_error(path, "out of memory");
-        return CLI_FAIL;
-    }
-    sprintf(tmp, "%s.tmp%ld", path, (long)getpid());
-    f = fopen(tmp, "wb");
-    if (!f) {
-        cli_error(path, "cannot create: %s", strerror(errno));
-        free(tmp);
-        return CLI_FAIL;
-    }
-    ok = fwrite(text, 1, len, f) == len;
-    ok = (fclose(f) == 0) && ok;
-    if (!ok || rename(tmp, path) != 0) {
-        cli_error(path, "cannot write: %s", strerror(errno));
-        remove(tmp);
-        free(tmp);
-        return CLI_FAIL;
-    }
-    free(tmp);
-    return CLI_OK;
+    rc = cli_out_check(&o, path);
+    if (rc == CLI_OK)
+        rc = cli_not_an_input(&o, inputs, ninputs);
+    if (rc == CLI_OK)
+        rc = cli_out_write(&o, text, len);
+    if (rc == CLI_OK)
+        rc = cli_outs_commit(&o, 1);
+    cli_out_discard(&o);
+    return rc;
 }
 
 /* ---- the options every command shares ----------------------------------- */

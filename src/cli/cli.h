@@ -8,6 +8,7 @@
 #include "../pose.h"
 #include <stdint.h>
 #include <stdio.h>
+#include <sys/types.h>
 
 /* Exit statuses, documented in brk(1). */
 #define CLI_OK 0
@@ -129,9 +130,55 @@ int cli_parse_double(const char *s, double *out);
 /* Reads a map; CLI_OK or CLI_FAIL after the message. */
 int cli_read_map(brk_ctx *ctx, const char *path, brk_grid **out);
 
-/* Writes text to PATH ("-" = stdout) through a temporary file renamed into
- * place; CLI_OK or CLI_FAIL after the message. */
-int cli_write_text(const char *path, const char *text, size_t len);
+/* Writes text to PATH ("-" = stdout) as one cli_out (below), refusing a
+ * PATH that is one of inputs[0..ninputs-1] (cli_not_an_input); CLI_OK or
+ * CLI_FAIL after the message. */
+int cli_write_text(const char *path, const char *text, size_t len,
+                   const char *const *inputs, size_t ninputs);
+
+/* ---- outputs -------------------------------------------------------------
+ * Every file a command writes is first checked (cli_out_check: before
+ * anything is written, so that a bad target fails the run while no file
+ * has changed), then staged under a fresh name beside its target, created
+ * exclusively (never through a planted link), and at the end all are
+ * renamed into place together (cli_outs_commit), keeping an existing
+ * file's mode. A device or FIFO (/dev/null, /dev/stdout) is written in
+ * place; a symbolic link to a file is replaced where it points. */
+typedef struct cli_out {
+    const char *path; /* the user's name, in every message            */
+    char *target;     /* where it goes (path, or what a link names)   */
+    char *tmp;        /* the staged file, NULL before cli_out_stage   */
+    int inplace;      /* a device or FIFO                              */
+    int exists;       /* the target exists: dev, ino, mode are its     */
+    dev_t dev;
+    ino_t ino;
+    mode_t mode;
+} cli_out;
+
+/* Whether PATH can take an output (not a directory, its directory
+ * writable); sets up o. CLI_OK, or CLI_FAIL after the message. */
+int cli_out_check(cli_out *o, const char *path);
+/* Creates the staged file (nothing for a device); CLI_OK or CLI_FAIL. */
+int cli_out_stage(cli_out *o);
+/* The name to write to: the staged file, or the device itself. */
+const char *cli_out_name(const cli_out *o);
+/* Stages o and writes text to it; CLI_OK or CLI_FAIL after the message. */
+int cli_out_write(cli_out *o, const char *text, size_t len);
+/* Renames every staged outs[0..n-1] into place; when one fails, the
+ * files the earlier ones replaced are put back. CLI_OK or CLI_FAIL. */
+int cli_outs_commit(cli_out *outs, size_t n);
+/* Removes what is still staged and frees o (safe to repeat). */
+void cli_out_discard(cli_out *o);
+/* Whether output o is none of inputs[0..n-1] (NULL entries skipped) nor
+ * the image a YAML among them names: CLI_OK, or CLI_FAIL after a message
+ * that names both. */
+int cli_not_an_input(const cli_out *o, const char *const *inputs, size_t n);
+/* cli_fail() for a library error about o's staged file: the message
+ * names o->path instead. */
+int cli_out_fail(brk_ctx *ctx, const cli_out *o, brk_status st);
+/* cli_fail() with every `from` of the message replaced by `to`. */
+int cli_fail_as(brk_ctx *ctx, const char *from, const char *to,
+                brk_status st);
 
 /* A string that grows as it is printed to. After an allocation failure
  * `failed` is set and further additions are ignored; free `s` with free(). */

@@ -2,6 +2,7 @@
  * reference, as a table like the paper's Table 1, JSON, a CSV row, a labels
  * image and an overlay. */
 #define _POSIX_C_SOURCE 200809L
+#define _DEFAULT_SOURCE
 #include "cli.h"
 
 #include <errno.h>
@@ -11,6 +12,7 @@
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -121,13 +123,15 @@ static void put_field(cli_text *t, const char *v)
 
 /* Builds the row first and appends it (with the header when the file is
  * empty) in one write, so that a failure never leaves half a row. */
-static int append_csv(const char *path, const char *reference,
+static int append_csv(const cli_out *out, const char *reference,
                       const char *map, uint64_t seed, const brk_report *rep)
 {
     cli_text t = CLI_TEXT_INIT;
     size_t n = brk_report_partition_count(rep), i;
+    const char *path = out->path;
     struct stat sb;
-    int fd, rc = CLI_OK;
+    int fd, rc = CLI_OK, created = 0;
+    off_t size0 = 0;
     ssize_t w;
     put_field(&t, reference);
     cli_text_add(&t, ",");
@@ -154,13 +158,33 @@ static int append_csv(const char *path, const char *reference,
         cli_error(path, "out of memory");
         return CLI_FAIL;
     }
-    fd = open(path, O_WRONLY | O_APPEND | O_CREAT, 0666);
+    /* Created here (so removed again if the row cannot be written), or
+     * appended to; the lock makes "is it empty, then the header" one step
+     * among concurrent writers of one file. */
+    fd = out->inplace ? -1
+                      : open(path, O_WRONLY | O_APPEND | O_CREAT | O_EXCL |
+                                       O_NOFOLLOW | O_NOCTTY,
+                             0666);
+    if (fd >= 0)
+        created = 1;
+    else if (out->inplace || errno == EEXIST)
+        fd = open(path, O_WRONLY | O_APPEND | O_NOCTTY);
     if (fd < 0) {
         cli_error(path, "cannot open: %s", strerror(errno));
         free(t.s);
         return CLI_FAIL;
     }
-    if (fstat(fd, &sb) == 0 && sb.st_size == 0) {
+    if (!out->inplace && flock(fd, LOCK_EX) != 0) {
+        cli_error(path, "cannot lock: %s", strerror(errno));
+        close(fd);
+        if (created)
+            remove(path);
+        free(t.s);
+        return CLI_FAIL;
+    }
+    if (fstat(fd, &sb) == 0 && S_ISREG(sb.st_mode))
+        size0 = sb.st_size;
+    if (size0 == 0) {
         /* a new file: header and row in the same write */
         cli_text h = CLI_TEXT_INIT;
         cli_text_add(&h, "%s%s", CSV_HEADER, t.s);
@@ -168,6 +192,8 @@ static int append_csv(const char *path, const char *reference,
             free(h.s);
             free(t.s);
             close(fd);
+            if (created)
+                remove(path);
             cli_error(path, "out of memory");
             return CLI_FAIL;
         }
@@ -177,8 +203,19 @@ static int append_csv(const char *path, const char *reference,
     w = write(fd, t.s, t.len);
     if (w < 0 || (size_t)w != t.len) {
         cli_error(path, "cannot append: %s",
-                  w < 0 ? strerror(errno) : "short write");
+                  w < 0 ? strerror(errno) : strerror(ENOSPC));
         rc = CLI_FAIL;
+    }
+    if (rc == CLI_OK && !out->inplace && fsync(fd) != 0 && errno != EINVAL) {
+        cli_error(path, "cannot append: %s", strerror(errno));
+        rc = CLI_FAIL;
+    }
+    if (rc != CLI_OK && !out->inplace) {
+        /* no half row; no new file that holds nothing */
+        if (ftruncate(fd, size0) != 0) { /* best effort */
+        }
+        if (created && size0 == 0)
+            remove(path);
     }
     if (close(fd) != 0 && rc == CLI_OK) {
         cli_error(path, "cannot append: %s", strerror(errno));
@@ -222,7 +259,7 @@ static brk_pose2 part_pose(const brk_report *rep, size_t i)
 /* Left: the map, each partition in its colour, unassigned cells black,
  * over the reference in grey placed by partition 0. Right: the reference in
  * grey with every partition moved onto it by its own transform. */
-static int write_overlay(brk_ctx *ctx, const char *tmp, const char *path,
+static int write_overlay(brk_ctx *ctx, const cli_out *out,
                          const brk_grid *ref, const brk_grid *map,
                          const brk_report *rep, const uint16_t *labels)
 {
@@ -235,7 +272,8 @@ static int write_overlay(brk_ctx *ctx, const char *tmp, const char *path,
     uint8_t *img = malloc(iw * ih * 3);
     brk_status st;
     if (!img) {
-        cli_error(path, "out of memory for a %zu x %zu overlay", iw, ih);
+        cli_error(out->path, "out of memory for a %zu x %zu overlay", iw,
+                  ih);
         return CLI_FAIL;
     }
     memset(img, 255, iw * ih * 3);
@@ -272,86 +310,14 @@ static int write_overlay(brk_ctx *ctx, const char *tmp, const char *path,
             brki_pose_apply(&t, (double)x, (double)y, &qx, &qy);
             plot(img, iw, ih, mw + gap, rw, rh, qx, qy, c);
         }
-    st = brk_image_write(ctx, tmp, img, iw, ih, 3, 8, 0);
+    st = brk_image_write(ctx, cli_out_name(out), img, iw, ih, 3, 8, 0);
     free(img);
     if (st != BRK_OK)
-        return cli_fail(ctx, path, st);
+        return cli_out_fail(ctx, out, st);
     return CLI_OK;
 }
 
 /* ---- all outputs or none ----------------------------------------------- */
-
-typedef struct staged {
-    const char *path; /* where it goes                   */
-    char *tmp;        /* where it is written first       */
-} staged;
-
-/* Whether an output can go to PATH: its directory exists and is writable
- * (and the file itself, when it exists). Says why not. */
-static int writable(const char *path)
-{
-    const char *slash = strrchr(path, '/');
-    char *dir;
-    int ok;
-    if (access(path, F_OK) == 0 && access(path, W_OK) != 0) {
-        cli_error(path, "cannot write: %s", strerror(errno));
-        return 0;
-    }
-    if (!slash)
-        return access(".", W_OK) == 0 ||
-               (cli_error(path, "cannot write here: %s", strerror(errno)),
-                0);
-    dir = malloc((size_t)(slash - path) + 2);
-    if (!dir) {
-        cli_error(path, "out of memory");
-        return 0;
-    }
-    memcpy(dir, path, (size_t)(slash - path));
-    dir[slash - path] = '\0';
-    if (slash == path)
-        strcpy(dir, "/");
-    ok = access(dir, W_OK) == 0;
-    if (!ok)
-        cli_error(path, "cannot write into %s: %s", dir, strerror(errno));
-    free(dir);
-    return ok;
-}
-
-/* A temporary name beside PATH that keeps its extension (the image
- * writers choose the format by it). */
-static int stage(staged *s, const char *path)
-{
-    const char *dot = strrchr(path, '.'), *slash = strrchr(path, '/');
-    size_t n = strlen(path) + 48;
-    if (!dot || (slash && dot < slash))
-        dot = "";
-    s->path = path;
-    s->tmp = malloc(n);
-    if (!s->tmp) {
-        cli_error(path, "out of memory");
-        return CLI_FAIL;
-    }
-    snprintf(s->tmp, n, "%s.tmp%ld%s", path, (long)getpid(), dot);
-    return CLI_OK;
-}
-
-static int write_file(const char *tmp, const char *path, const char *text,
-                      size_t len)
-{
-    FILE *f = fopen(tmp, "wb");
-    int ok;
-    if (!f) {
-        cli_error(path, "cannot create: %s", strerror(errno));
-        return CLI_FAIL;
-    }
-    ok = fwrite(text, 1, len, f) == len;
-    ok = (fclose(f) == 0) && ok;
-    if (!ok) {
-        cli_error(path, "cannot write: %s", strerror(errno));
-        return CLI_FAIL;
-    }
-    return CLI_OK;
-}
 
 /* ---- the command -------------------------------------------------------- */
 
@@ -451,14 +417,40 @@ static int run(brk_ctx *ctx, const analyze_opts *o, brk_grid **ref,
 }
 
 /* The outputs of one run, staged beside their targets until all are
- * written. */
+ * written: JSON, labels, overlay (those given) and the CSV, checked with
+ * the others but appended in place at the end. */
+enum { OUT_JSON, OUT_LABELS, OUT_OVERLAY, OUT_CSV, N_OUT };
 typedef struct outputs {
-    staged out[3];
-    size_t n;
+    cli_out out[N_OUT];
+    int used[N_OUT];
     char *json_text;
     size_t json_len;
     uint16_t *labels;
 } outputs;
+
+/* Checks every output's target before anything is written. */
+static int check_outputs(const analyze_opts *o, outputs *os)
+{
+    const char *paths[N_OUT];
+    const char *inputs[2];
+    size_t i;
+    paths[OUT_JSON] = o->json && strcmp(o->json, "-") != 0 ? o->json : NULL;
+    paths[OUT_LABELS] = o->labels;
+    paths[OUT_OVERLAY] = o->overlay;
+    paths[OUT_CSV] = o->csv;
+    inputs[0] = o->refpath;
+    inputs[1] = o->mappath;
+    for (i = 0; i < N_OUT; i++) {
+        if (!paths[i])
+            continue;
+        os->used[i] = 1;
+        if (cli_out_check(&os->out[i], paths[i]) != CLI_OK)
+            return CLI_FAIL;
+        if (cli_not_an_input(&os->out[i], inputs, 2) != CLI_OK)
+            return CLI_FAIL;
+    }
+    return CLI_OK;
+}
 
 /* Writes the JSON, labels and overlay files under temporary names (the
  * JSON text for stdout is kept in os->json_text). */
@@ -479,13 +471,9 @@ static int stage_outputs(brk_ctx *ctx, const analyze_opts *o,
         }
         brk_report_json(rep, res, o->times, os->json_text, len + 1);
         os->json_len = len;
-        if (strcmp(o->json, "-") != 0) {
-            rc = stage(&os->out[os->n], o->json);
-            if (rc != CLI_OK)
-                return rc;
-            os->n++;
-            rc = write_file(os->out[os->n - 1].tmp, o->json, os->json_text,
-                            os->json_len);
+        if (os->used[OUT_JSON]) {
+            rc = cli_out_write(&os->out[OUT_JSON], os->json_text,
+                               os->json_len);
             if (rc != CLI_OK)
                 return rc;
         }
@@ -499,49 +487,47 @@ static int stage_outputs(brk_ctx *ctx, const analyze_opts *o,
         brk_report_labels(rep, os->labels, w * h, 0, 0);
     }
     if (o->labels) {
-        rc = stage(&os->out[os->n], o->labels);
+        cli_out *out = &os->out[OUT_LABELS];
+        rc = cli_out_stage(out);
         if (rc != CLI_OK)
             return rc;
-        os->n++;
-        st = brk_image_write(ctx, os->out[os->n - 1].tmp, os->labels, w, h,
-                             1, 16, 0);
+        st = brk_image_write(ctx, cli_out_name(out), os->labels, w, h, 1,
+                             16, 0);
         if (st != BRK_OK)
-            return cli_fail(ctx, o->labels, st);
+            return cli_out_fail(ctx, out, st);
     }
     if (o->overlay) {
-        rc = stage(&os->out[os->n], o->overlay);
+        rc = cli_out_stage(&os->out[OUT_OVERLAY]);
         if (rc != CLI_OK)
             return rc;
-        os->n++;
-        rc = write_overlay(ctx, os->out[os->n - 1].tmp, o->overlay, ref, map,
-                           rep, os->labels);
+        rc = write_overlay(ctx, &os->out[OUT_OVERLAY], ref, map, rep,
+                           os->labels);
     }
     return rc;
 }
 
-/* Renames the staged files into place. */
+/* Renames the staged files into place (the CSV is appended after). */
 static int commit_outputs(outputs *os)
 {
-    size_t i;
-    for (i = 0; i < os->n; i++) {
-        if (rename(os->out[i].tmp, os->out[i].path) != 0) {
-            cli_error(os->out[i].path, "cannot write: %s", strerror(errno));
-            return CLI_FAIL;
-        }
-        free(os->out[i].tmp);
-        os->out[i].tmp = NULL;
-    }
-    return CLI_OK;
+    cli_out staged[OUT_CSV];
+    size_t i, n = 0;
+    int rc;
+    for (i = 0; i < OUT_CSV; i++)
+        if (os->used[i])
+            staged[n++] = os->out[i];
+    rc = cli_outs_commit(staged, n);
+    for (i = 0, n = 0; i < OUT_CSV; i++)
+        if (os->used[i])
+            os->out[i] = staged[n++];
+    return rc;
 }
 
 static void outputs_free(outputs *os)
 {
     size_t i;
-    for (i = 0; i < os->n; i++)
-        if (os->out[i].tmp) {
-            remove(os->out[i].tmp);
-            free(os->out[i].tmp);
-        }
+    for (i = 0; i < N_OUT; i++)
+        if (os->used[i])
+            cli_out_discard(&os->out[i]);
     free(os->json_text);
     free(os->labels);
 }
@@ -551,7 +537,7 @@ static int print_result(const analyze_opts *o, const outputs *os,
                         const brk_report *rep)
 {
     if (o->json && strcmp(o->json, "-") == 0)
-        return cli_write_text("-", os->json_text, os->json_len);
+        return cli_write_text("-", os->json_text, os->json_len, NULL, 0);
     print_table(rep, o->mappath);
     if (fflush(stdout) != 0 || ferror(stdout)) {
         cli_error("stdout", "cannot write: %s", strerror(errno));
@@ -599,17 +585,14 @@ int cmd_analyze(int argc, char **argv)
     /* Every output or none: check where they go, write them beside their
      * targets under temporary names, then rename them all into place and
      * append the CSV row last. */
-    if (rc == CLI_OK &&
-        ((o.json && strcmp(o.json, "-") != 0 && !writable(o.json)) ||
-         (o.labels && !writable(o.labels)) ||
-         (o.overlay && !writable(o.overlay)) || (o.csv && !writable(o.csv))))
-        rc = CLI_FAIL;
+    if (rc == CLI_OK)
+        rc = check_outputs(&o, &os);
     if (rc == CLI_OK)
         rc = stage_outputs(ctx, &o, ref, map, rep, &os);
     if (rc == CLI_OK)
         rc = commit_outputs(&os);
     if (rc == CLI_OK && o.csv)
-        rc = append_csv(o.csv, o.refpath, o.mappath, o.common.seed, rep);
+        rc = append_csv(&os.out[OUT_CSV], o.refpath, o.mappath, o.common.seed, rep);
     if (rc == CLI_OK)
         rc = print_result(&o, &os, rep);
     if (rc == CLI_OK)

@@ -103,9 +103,23 @@ int cmd_dt(int argc, char **argv)
                 map, maxd < 65535 ? (unsigned)maxd : 65535u);
     for (i = 0; i < n; i++)
         img[i] = dist[i] < 65535u ? (uint16_t)dist[i] : (uint16_t)65535u;
-    st = brk_image_write(ctx, output, img, w, h, 1, 16, 0);
-    if (st != BRK_OK)
-        rc = cli_fail(ctx, output, st);
+    {
+        cli_out out;
+        rc = cli_out_check(&out, output);
+        if (rc == CLI_OK)
+            rc = cli_not_an_input(&out, (const char *const *)&map, 1);
+        if (rc == CLI_OK)
+            rc = cli_out_stage(&out);
+        if (rc == CLI_OK) {
+            st = brk_image_write(ctx, cli_out_name(&out), img, w, h, 1, 16,
+                                 0);
+            if (st != BRK_OK)
+                rc = cli_out_fail(ctx, &out, st);
+        }
+        if (rc == CLI_OK)
+            rc = cli_outs_commit(&out, 1);
+        cli_out_discard(&out);
+    }
 done:
     free(dist);
     free(img);

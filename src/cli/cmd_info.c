@@ -183,7 +183,8 @@ int cmd_info(int argc, char **argv)
             cli_error(NULL, "out of memory");
             rc = CLI_FAIL;
         } else {
-            rc = cli_write_text(output, t.s, t.len);
+            const char *in = argv[optind];
+            rc = cli_write_text(output, t.s, t.len, &in, 1);
         }
     }
     free(t.s);

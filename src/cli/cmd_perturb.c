@@ -104,6 +104,9 @@ static const char *const outputs[] = {"ref.yaml", "ref.pgm", "map.yaml",
                                       "truth.json", "log.txt"};
 #define N_OUTPUTS (sizeof outputs / sizeof outputs[0])
 
+/* OUTDIR, for messages about the files of the temporary directory. */
+static const char *tmp_outdir = "";
+
 static char *join(const char *dir, const char *name)
 {
     size_t a = strlen(dir), b = strlen(name);
@@ -176,7 +179,8 @@ static int gunzip_to(const char *log, const char *dst)
 
 static int out_of_memory(const char *tmp)
 {
-    cli_error(tmp, "out of memory");
+    (void)tmp;
+    cli_error(NULL, "out of memory");
     return CLI_FAIL;
 }
 
@@ -191,7 +195,7 @@ static int write_yaml(brk_ctx *ctx, const char *tmp, const char *name,
         return out_of_memory(tmp);
     st = brk_grid_write_yaml(ctx, g, path, image);
     if (st != BRK_OK)
-        rc = cli_fail(ctx, path, st);
+        rc = cli_fail_as(ctx, tmp, tmp_outdir, st);
     free(path);
     return rc;
 }
@@ -208,8 +212,6 @@ static int write_labels(brk_ctx *ctx, const brk_scenario *sc,
     brk_status st;
     int rc = CLI_OK;
 
-    *labels_name =
-        brk_has_feature(BRK_FEATURE_PNG) ? "labels.png" : "labels.pgm";
     path = join(tmp, *labels_name);
     labels = malloc(w * h * sizeof *labels + 1);
     if (!path || !labels) {
@@ -219,7 +221,7 @@ static int write_labels(brk_ctx *ctx, const brk_scenario *sc,
         if (st == BRK_OK)
             st = brk_image_write(ctx, path, labels, w, h, 1, 16, 0);
         if (st != BRK_OK)
-            rc = cli_fail(ctx, path, st);
+            rc = cli_fail_as(ctx, tmp, tmp_outdir, st);
     }
     free(labels);
     free(path);
@@ -238,7 +240,7 @@ static int write_truth(const brk_scenario *sc, const char *tmp)
         rc = out_of_memory(tmp);
     } else {
         brk_scenario_json(sc, text, n + 1);
-        rc = cli_write_text(path, text, n);
+        rc = cli_write_text(path, text, n, NULL, 0);
     }
     free(text);
     free(path);
@@ -261,39 +263,89 @@ static int write_outputs(brk_ctx *ctx, const brk_scenario *sc,
     return rc;
 }
 
-/* Moves the finished files into OUTDIR. */
-static int publish(const char *tmp, const char *outdir, int outdir_exists,
-                   const char *labels_name)
+/* The files of OUTDIR, in the order they are moved into place. */
+#define N_PUBLISHED 6
+static void published(const char **names, const char *labels_name)
 {
-    const char *names[6];
-    size_t i;
     names[0] = "ref.pgm";
     names[1] = "ref.yaml";
     names[2] = "map.pgm";
     names[3] = "map.yaml";
     names[4] = labels_name;
     names[5] = "truth.json";
+}
+
+/* When OUTDIR exists: checks each file it will get before anything is
+ * written (no directory in the way, none of them an input). */
+static int check_outdir(const char *outdir, const char *labels_name,
+                        const char *const *inputs, size_t ninputs,
+                        cli_out *outs)
+{
+    const char *names[N_PUBLISHED];
+    size_t i;
+    published(names, labels_name);
+    for (i = 0; i < N_PUBLISHED; i++) {
+        char *p = join(outdir, names[i]);
+        int rc;
+        if (!p) {
+            cli_error(NULL, "out of memory");
+            return CLI_FAIL;
+        }
+        rc = cli_out_check(&outs[i], p);
+        outs[i].path = p; /* freed by outs_free */
+        if (rc == CLI_OK)
+            rc = cli_not_an_input(&outs[i], inputs, ninputs);
+        if (rc != CLI_OK)
+            return rc;
+    }
+    return CLI_OK;
+}
+
+static void outs_free(cli_out *outs)
+{
+    size_t i;
+    for (i = 0; i < N_PUBLISHED; i++) {
+        free(outs[i].tmp); /* in the temporary directory: removed with it */
+        outs[i].tmp = NULL;
+        cli_out_discard(&outs[i]);
+        free((char *)outs[i].path);
+        outs[i].path = NULL;
+    }
+}
+
+/* Moves the finished files into OUTDIR: the directory itself when OUTDIR
+ * did not exist, else its files, all together (cli_outs_commit). */
+static int publish(const char *tmp, const char *outdir, int outdir_exists,
+                   const char *labels_name, cli_out *outs)
+{
+    const char *names[N_PUBLISHED];
+    size_t i;
+    int rc;
+    published(names, labels_name);
     if (!outdir_exists) {
         if (rename(tmp, outdir) == 0)
             return CLI_OK;
-        if (errno != EEXIST && errno != ENOTEMPTY) {
-            cli_error(outdir, "cannot create: %s", strerror(errno));
+        cli_error(outdir, "cannot create: %s",
+                  errno == EEXIST || errno == ENOTEMPTY
+                      ? "it appeared while the files were written"
+                      : strerror(errno));
+        return CLI_FAIL;
+    }
+    for (i = 0; i < N_PUBLISHED; i++) {
+        outs[i].tmp = join(tmp, names[i]);
+        if (!outs[i].tmp) {
+            cli_error(NULL, "out of memory");
             return CLI_FAIL;
         }
     }
-    for (i = 0; i < 6; i++) {
-        char *a = join(tmp, names[i]), *b = join(outdir, names[i]);
-        int ok = a && b && rename(a, b) == 0;
-        if (!ok)
-            cli_error(b ? b : outdir, "cannot move into place: %s",
-                      strerror(errno));
-        free(a);
-        free(b);
-        if (!ok)
-            return CLI_FAIL;
+    rc = cli_outs_commit(outs, N_PUBLISHED);
+    for (i = 0; i < N_PUBLISHED; i++) {
+        free(outs[i].tmp);
+        outs[i].tmp = NULL;
     }
-    rmdir(tmp);
-    return CLI_OK;
+    if (rc == CLI_OK)
+        rmdir(tmp);
+    return rc;
 }
 
 /* What brk perturb was asked to do. */
@@ -428,18 +480,22 @@ static char *output_dir(const char *arg, int *exists)
     return outdir;
 }
 
-/* A fresh directory beside OUTDIR with the usual mode (mkdtemp makes it
- * 0700); NULL after the message. */
+/* A fresh directory beside OUTDIR ("<parent>/.brkXXXXXX": short, so that
+ * any name OUTDIR's files fit in fits) with the usual mode (mkdtemp makes
+ * it 0700); NULL after the message. */
 static char *make_tmpdir(const char *outdir)
 {
-    char *tmp = malloc(strlen(outdir) + 16);
+    const char *slash = strrchr(outdir, '/');
+    size_t dl = slash ? (size_t)(slash - outdir) + 1 : 0;
+    char *tmp = malloc(dl + 16);
     mode_t um;
 
     if (!tmp) {
         cli_error(NULL, "out of memory");
         return NULL;
     }
-    sprintf(tmp, "%s.tmp-XXXXXX", outdir);
+    memcpy(tmp, outdir, dl);
+    strcpy(tmp + dl, ".brkXXXXXX");
     if (!mkdtemp(tmp)) {
         cli_error(outdir, "cannot create a temporary directory beside it: %s",
                   strerror(errno));
@@ -515,7 +571,10 @@ int cmd_perturb(int argc, char **argv)
     brk_ctx *ctx = NULL;
     brk_grid *env = NULL;
     brk_scenario *sc = NULL;
-    const char *labels_name = "labels.png";
+    const char *labels_name =
+        brk_has_feature(BRK_FEATURE_PNG) ? "labels.png" : "labels.pgm";
+    const char *inputs[2];
+    cli_out outs[N_PUBLISHED];
     char *outdir = NULL, *tmp = NULL;
     int rc = parse_args(&a, argc, argv), outdir_exists;
 
@@ -525,8 +584,15 @@ int cmd_perturb(int argc, char **argv)
     if (rc != CLI_OK)
         return rc;
     rc = CLI_FAIL;
+    memset(outs, 0, sizeof outs);
     outdir = output_dir(a.outdir, &outdir_exists);
     if (!outdir)
+        goto done;
+    tmp_outdir = outdir;
+    inputs[0] = a.carmen ? a.carmen : a.envpath;
+    inputs[1] = NULL;
+    if (outdir_exists &&
+        check_outdir(outdir, labels_name, inputs, 1, outs) != CLI_OK)
         goto done;
     if (!a.carmen) {
         if (cli_read_map(ctx, a.envpath, &env) != CLI_OK)
@@ -543,7 +609,7 @@ int cmd_perturb(int argc, char **argv)
     if (rc == CLI_OK)
         rc = write_outputs(ctx, sc, tmp, &labels_name);
     if (rc == CLI_OK)
-        rc = publish(tmp, outdir, outdir_exists, labels_name);
+        rc = publish(tmp, outdir, outdir_exists, labels_name, outs);
     if (rc != CLI_OK)
         goto done;
     free(tmp);
@@ -555,6 +621,7 @@ done:
         remove_tmpdir(tmp);
         free(tmp);
     }
+    outs_free(outs);
     free(outdir);
     brk_scenario_free(sc);
     brk_grid_free(env);

@@ -69,8 +69,9 @@ static int parse_initial(const char *s, brk_pose2 *p)
 
 static int write_aligned(brk_ctx *ctx, const brk_grid *ref,
                          const brk_grid *map, const brk_pose2 *pose,
-                         const char *path)
+                         cli_out *out)
 {
+    const char *path = out->path;
     brk_grid *al = NULL;
     brk_status st;
     double ox, oy, oyaw;
@@ -81,20 +82,25 @@ static int write_aligned(brk_ctx *ctx, const brk_grid *ref,
     brk_grid_origin(ref, &ox, &oy, &oyaw);
     brk_grid_set_resolution(al, brk_grid_resolution(ref));
     brk_grid_set_origin(al, ox, oy, oyaw);
+    if (cli_out_stage(out) != CLI_OK) {
+        brk_grid_free(al);
+        return CLI_FAIL;
+    }
     if (ends_with(path, ".pgm"))
-        st = brk_grid_write_pgm(ctx, al, path);
+        st = brk_grid_write_pgm(ctx, al, cli_out_name(out));
     else
-        st = brk_grid_write_png(ctx, al, path);
+        st = brk_grid_write_png(ctx, al, cli_out_name(out));
     brk_grid_free(al);
-    return st == BRK_OK ? CLI_OK : cli_fail(ctx, path, st);
+    return st == BRK_OK ? CLI_OK : cli_out_fail(ctx, out, st);
 }
 
 /* REFERENCE occupied blue, aligned MAP occupied red, both green; free in
  * either white, unknown in both grey. */
 static int write_overlay(brk_ctx *ctx, const brk_grid *ref,
                          const brk_grid *map, const brk_pose2 *pose,
-                         const char *path)
+                         cli_out *out)
 {
+    const char *path = out->path;
     brk_grid *al = NULL;
     brk_status st;
     size_t w = brk_grid_width(ref), h = brk_grid_height(ref), x, y;
@@ -129,9 +135,13 @@ static int write_overlay(brk_ctx *ctx, const brk_grid *ref,
             memcpy(p, c, 3);
         }
     brk_grid_free(al);
-    st = brk_image_write(ctx, path, px, w, h, 3, 8, 0);
+    if (cli_out_stage(out) != CLI_OK) {
+        free(px);
+        return CLI_FAIL;
+    }
+    st = brk_image_write(ctx, cli_out_name(out), px, w, h, 3, 8, 0);
     free(px);
-    return st == BRK_OK ? CLI_OK : cli_fail(ctx, path, st);
+    return st == BRK_OK ? CLI_OK : cli_out_fail(ctx, out, st);
 }
 
 /* What brk register was asked to do. */
@@ -230,7 +240,7 @@ static int register_maps(brk_ctx *ctx, const register_args *a,
 }
 
 static int write_json(const brk_registration *reg, double res,
-                      const char *path)
+                      const char *path, cli_out *out)
 {
     size_t n = brk_registration_json(reg, res, NULL, 0);
     char *text = malloc(n + 1);
@@ -240,7 +250,8 @@ static int write_json(const brk_registration *reg, double res,
         return CLI_FAIL;
     }
     brk_registration_json(reg, res, text, n + 1);
-    rc = cli_write_text(path, text, n);
+    rc = out ? cli_out_write(out, text, n)
+             : cli_write_text(path, text, n, NULL, 0);
     free(text);
     return rc;
 }
@@ -276,38 +287,51 @@ static int print_result(const brk_registration *reg, const brk_pose2 *pose,
     return CLI_OK;
 }
 
-/* The outputs asked for: images first, the JSON last, then the text
- * (unless the JSON went to stdout). When one output cannot be written the
- * run fails and the outputs written before it are removed. */
+/* The outputs asked for, all or none: every target is checked first,
+ * then the images and the JSON are staged and renamed into place
+ * together, then the text goes out (unless the JSON went to stdout). */
 static int write_results(brk_ctx *ctx, const register_args *a,
                          const brk_grid *ref, const brk_grid *map,
                          const brk_registration *reg)
 {
-    const char *written[2];
-    size_t nwritten = 0;
+    cli_out out[3];
+    const char *paths[3], *inputs[2];
+    size_t n = 0, i;
+    int ial = -1, iov = -1, ijs = -1;
     brk_pose2 pose;
     double res;
     int rc = CLI_OK;
 
     brk_registration_pose(reg, &pose);
     res = brk_grid_pair_resolution(ref, map);
-    if (a->aligned) {
-        rc = write_aligned(ctx, ref, map, &pose, a->aligned);
+    if (a->aligned)
+        ial = (int)n, paths[n++] = a->aligned;
+    if (a->overlay)
+        iov = (int)n, paths[n++] = a->overlay;
+    if (a->json && strcmp(a->json, "-") != 0)
+        ijs = (int)n, paths[n++] = a->json;
+    inputs[0] = a->refpath;
+    inputs[1] = a->mappath;
+    memset(out, 0, sizeof out);
+    for (i = 0; i < n && rc == CLI_OK; i++) {
+        rc = cli_out_check(&out[i], paths[i]);
         if (rc == CLI_OK)
-            written[nwritten++] = a->aligned;
+            rc = cli_not_an_input(&out[i], inputs, 2);
     }
-    if (rc == CLI_OK && a->overlay) {
-        rc = write_overlay(ctx, ref, map, &pose, a->overlay);
-        if (rc == CLI_OK)
-            written[nwritten++] = a->overlay;
-    }
-    if (rc == CLI_OK && a->json)
-        rc = write_json(reg, res, a->json);
+    if (rc == CLI_OK && ial >= 0)
+        rc = write_aligned(ctx, ref, map, &pose, &out[ial]);
+    if (rc == CLI_OK && iov >= 0)
+        rc = write_overlay(ctx, ref, map, &pose, &out[iov]);
+    if (rc == CLI_OK && ijs >= 0)
+        rc = write_json(reg, res, a->json, &out[ijs]);
+    if (rc == CLI_OK)
+        rc = cli_outs_commit(out, n);
+    if (rc == CLI_OK && a->json && ijs < 0)
+        rc = write_json(reg, res, a->json, NULL); /* stdout */
+    for (i = 0; i < n; i++)
+        cli_out_discard(&out[i]);
     if (rc == CLI_OK && (!a->json || strcmp(a->json, "-") != 0))
         rc = print_result(reg, &pose, res);
-    if (rc != CLI_OK)
-        while (nwritten > 0)
-            remove(written[--nwritten]);
     return rc;
 }
 

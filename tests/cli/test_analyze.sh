@@ -165,7 +165,7 @@ if [ -f "$tb3" ]; then
     awk -v s="$s" 'BEGIN { d = s * 1.03 - 1; exit !(d < 0.005 && d > -0.005) }' ||
         fail "scale_range=0.05: scale $s, want 1/1.03"
 fi
-for f in "$t"/*.tmp*; do
+for f in "$t"/*.tmp* "$t"/.brk*; do
     [ -e "$f" ] && fail "temporary file left: $f"
 done
 

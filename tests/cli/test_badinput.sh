@@ -104,7 +104,7 @@ absent() {
             ok
         fi
     done
-    leftover=$(ls -a | grep -e '\.tmp[0-9]' || true)
+    leftover=$(ls -a | grep -e '\.tmp[0-9]' -e '^\.brk' || true)
     if [ -n "$leftover" ]; then
         bad "$what: temporary files left: $leftover"
         rm -f $leftover

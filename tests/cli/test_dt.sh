@@ -27,7 +27,7 @@ is_png() { # the eight-byte PNG signature
         fail "$1 is not a PNG"
 }
 no_litter() { # no temporary files left in the directory
-    for f in "$t"/*.tmp*; do
+    for f in "$t"/*.tmp* "$t"/.brk*; do
         [ -e "$f" ] && fail "temporary file left: $f"
     done
 }

@@ -137,7 +137,7 @@ grep -q "^brk: $t/bad.log.gz:2: " "$t/err" ||
 [ -e "$t/m" ] && fail "bad gzip log created OUTDIR"
 expect 1 "$BRK" perturb --step 100000 --bumps 5 "$t/env.pgm" "$t/e"
 [ -f "$t/e/other.txt" ] && [ -f "$t/e/map.pgm" ] || fail "failure touched OUTDIR"
-ls "$t" | grep -q 'tmp-' && fail "temporary directory left behind"
+ls -a "$t" | grep -q -e 'tmp-' -e '^\.brk' && fail "temporary directory left behind"
 
 # CARMEN logs, plain and gzip-compressed give the same bytes
 expect 0 "$BRK" perturb --carmen "$data/perturb_room.log" --resolution 0.1 --bumps 1 "$t/l1"
@@ -149,6 +149,6 @@ done
 grep -q '"generator": "brk_perturb_carmen"' "$t/l1/truth.json" ||
     fail "carmen: truth.json names no generator"
 grep -q '^resolution: 0.1$' "$t/l1/ref.yaml" || fail "carmen: resolution"
-ls "$t" | grep -q 'tmp-' && fail "temporary directory left behind"
+ls -a "$t" | grep -q -e 'tmp-' -e '^\.brk' && fail "temporary directory left behind"
 
 [ "$fails" -eq 0 ]
