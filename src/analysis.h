@@ -125,6 +125,22 @@ typedef struct brki_round {
     size_t nseen;
 } brki_round;
 
+/* The index of cell c among the n ascending cells, or n (a binary
+ * search). */
+static inline size_t brki_find_cell(const uint32_t *cells, size_t n,
+                                    uint32_t c)
+{
+    size_t lo = 0, hi = n;
+    while (lo < hi) {
+        size_t mid = lo + (hi - lo) / 2;
+        if (cells[mid] < c)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return lo < n && cells[lo] == c ? lo : n;
+}
+
 /* ---- round.c ------------------------------------------------------------ */
 
 /* Round round_no: searches for the largest consistent region and takes it

@@ -265,20 +265,6 @@ static brk_status analyze_rigid(brk_ctx *ctx, const brk_grid *reference,
     return st;
 }
 
-/* The index of cell c among the n ascending cells, or n. */
-static size_t find_cell(const uint32_t *cells, size_t n, uint32_t c)
-{
-    size_t lo = 0, hi = n;
-    while (lo < hi) {
-        size_t mid = lo + (hi - lo) / 2;
-        if (cells[mid] < c)
-            lo = mid + 1;
-        else
-            hi = mid;
-    }
-    return lo < n && cells[lo] == c ? lo : n;
-}
-
 /* scale_range > 0: the map's scale s (scale.c), the analysis of the map
  * resampled by s (M_s, brki_grid_scaled), and its report carried back to
  * the map: each occupied cell takes the label of its image in M_s, the
@@ -318,7 +304,7 @@ static brk_status analyze_scaled(brk_ctx *ctx, const brk_grid *reference,
             if (!brki_occupied(map, x, y) || k >= n)
                 continue;
             cells[k] = (uint32_t)(y * map->width + x);
-            image[k++] = find_cell(brki_report_cells(rs),
+            image[k++] = brki_find_cell(brki_report_cells(rs),
                                    brki_report_n_cells(rs),
                                    (uint32_t)(v * ms->width + u));
         }

@@ -166,20 +166,6 @@ static brk_status place_near(brki_analysis *an, const uint32_t *cells,
     return st;
 }
 
-/* Index of cell c among n listed cells (ascending), or n. */
-static size_t find_cell(const uint32_t *cells, size_t n, uint32_t c)
-{
-    size_t lo = 0, hi = n;
-    while (lo < hi) {
-        size_t mid = lo + (hi - lo) / 2;
-        if (cells[mid] < c)
-            lo = mid + 1;
-        else
-            hi = mid;
-    }
-    return lo < n && cells[lo] == c ? lo : n;
-}
-
 /* What two_pieces() found. */
 typedef struct pieces {
     brk_pose2 pa, pb; /* the two poses                                    */
@@ -262,7 +248,7 @@ static brk_status two_pieces(brki_analysis *an, const uint32_t *cells,
             double sum = 0.0;
             for (v = by; v < by + block && v < map->height; v++)
                 for (u = bx; u < bx + block && u < w; u++) {
-                    size_t j = find_cell(cells, n, (uint32_t)(v * w + u));
+                    size_t j = brki_find_cell(cells, n, (uint32_t)(v * w + u));
                     if (j < n)
                         sum += da[j] - db[j];
                 }
