@@ -300,9 +300,10 @@ static brk_status analyze_scaled(brk_ctx *ctx, const brk_grid *reference,
     for (y = 0; st == BRK_OK && y < map->height; y++) {
         size_t v = brki_scaled_coord(y, s, ms->height);
         for (x = 0; x < map->width; x++) {
-            size_t u = brki_scaled_coord(x, s, ms->width);
+            size_t u;
             if (!brki_occupied(map, x, y) || k >= n)
                 continue;
+            u = brki_scaled_coord(x, s, ms->width);
             cells[k] = (uint32_t)(y * map->width + x);
             image[k++] = brki_find_cell(brki_report_cells(rs),
                                    brki_report_n_cells(rs),

@@ -186,48 +186,41 @@ static double best_near(const brki_analysis *an, const uint32_t *S, size_t ns,
 /* Test 2: the mean best share of agreeing cells at null_poses chance poses
  * aligned with R's walls (rwall: the nr occupied R cells with a wall
  * direction); NaN when neither side has a wall direction. S: every k-th of
- * the n cells of partition i (ascending), scratch for as many again. */
-static double chance_agreement(brki_analysis *an, size_t i,
-                               const uint32_t *cells, size_t n,
+ * the nd cells of partition i that have a wall direction (ascending),
+ * scratch for as many again. */
+static double chance_agreement(brki_analysis *an, size_t i, size_t nd,
                                const uint32_t *rwall, size_t nr, uint32_t *S,
                                uint32_t *scratch)
 {
     const brki_tune_significance *ts = &an->tune->sig;
+    const uint16_t *labels = brki_report_labels_of(an->rep);
+    const uint8_t *odir = brki_mask_directions(an->mk);
     size_t w = an->map->width, rw = an->reference->width;
-    size_t step, ns = 0, nd = 0, k, m = 0;
+    size_t step, ns = 0, k, m = 0;
     double cx = 0.0, cy = 0.0, sum = 0.0;
     brki_rng rng;
     /* only cells on a wall (with a direction) tell a pose: the inside of a
      * solid blob agrees anywhere over another */
-    for (k = 0; k < n; k++)
-        nd += brki_mask_direction(an->mk, cells[k]) < 180;
     step = (nd + ts->null_cells - 1) / (ts->null_cells ? ts->null_cells : 1);
-    for (k = 0; k < n && step > 0; k++) {
-        if (brki_mask_direction(an->mk, cells[k]) >= 180 || m++ % step)
+    for (k = 0; k < an->n_occ && step > 0; k++) {
+        if (labels[k] != i + 1 || odir[k] >= 180 || m++ % step)
             continue;
-        S[ns++] = cells[k];
-        cx += (double)(cells[k] % w);
-        cy += (double)(cells[k] / w);
+        S[ns++] = an->occ[k];
+        cx += (double)(an->occ[k] % w);
+        cy += (double)(an->occ[k] / w);
     }
-    nd = ns;
-    if (nd == 0 || nr == 0 || nr > UINT32_MAX)
+    if (ns == 0 || nr == 0 || nr > UINT32_MAX)
         return NAN;
     cx /= (double)ns;
     cy /= (double)ns;
     brki_rng_seed(&rng, an->ctx->seed + 0x9E3779B97F4A7C15ULL * (i + 1),
                   BRKI_RNG_STREAM + 2);
     for (k = 0; k < ts->null_poses; k++) {
-        size_t a = 0, q, skip = brki_rng_below(&rng, (uint32_t)nd);
+        size_t a = brki_rng_below(&rng, (uint32_t)ns); /* all have one */
         uint32_t j = rwall[brki_rng_below(&rng, (uint32_t)nr)];
-        unsigned da, dr;
+        unsigned da = brki_mask_direction(an->mk, S[a]), dr;
         double xa, ya, xr = (double)(j % rw), yr = (double)(j / rw), ax, ay;
         brk_pose2 pose;
-        for (q = 0; q < ns; q++) /* the skip-th cell with a direction */
-            if (brki_mask_direction(an->mk, S[q]) < 180 && skip-- == 0) {
-                a = q;
-                break;
-            }
-        da = brki_mask_direction(an->mk, S[a]);
         dr = brki_mask_ref_direction(an->mk, j % rw, j / rw);
         xa = (double)(S[a] % w);
         ya = (double)(S[a] / w);
@@ -315,11 +308,10 @@ static brk_status test_one(brki_analysis *an, size_t i, int *pass)
     const brki_tune_significance *ts = &an->tune->sig;
     brki_report_part *p = brki_report_part_at(an->rep, i);
     const uint16_t *labels = brki_report_labels_of(an->rep);
+    const uint8_t *odir = brki_mask_directions(an->mk);
     size_t side = 2 * (size_t)ts->radius + 1;
-    uint32_t *visited = an->sig_cells;
-    uint32_t *S = visited + side * side * ts->window_cells;
-    uint32_t *cells = S + 2 * ts->null_cells;
-    size_t n = 0, known = 0, k;
+    uint32_t *visited, *S, *cells;
+    size_t n = 0, nd = 0, known = 0, k;
     brk_status st = scratch(an);
     *pass = 0;
     if (st != BRK_OK)
@@ -328,14 +320,16 @@ static brk_status test_one(brki_analysis *an, size_t i, int *pass)
     S = visited + side * side * ts->window_cells;
     cells = S + 2 * ts->null_cells;
     for (k = 0; k < an->n_occ; k++)
-        if (labels[k] == i + 1)
+        if (labels[k] == i + 1) {
             cells[n++] = an->occ[k];
+            nd += odir[k] < 180;
+        }
     if (n == 0)
         return BRK_OK;
     p->conflict = conflict_rate(an, i, cells, n, an->sig_seen, visited,
                                 &known);
-    p->chance = chance_agreement(an, i, cells, n, an->sig_rwall, an->sig_nr,
-                                 S, S + ts->null_cells);
+    p->chance = chance_agreement(an, i, nd, an->sig_rwall, an->sig_nr, S,
+                                 S + ts->null_cells);
     *pass = passes(ts, brki_param(an->ctx, BRKI_P_MAX_CONFLICT),
                    brki_param(an->ctx, BRKI_P_MAX_CHANCE), known, n, p);
     brki_log(an->ctx, BRK_LOG_DEBUG,
